@@ -34,10 +34,11 @@ import handoverkit  # noqa: F401
 import numpy as np
 from tqdm import tqdm
 
-from handoverkit.core.errors import HandoverkitError, SceneError
-from handoverkit.perception.chain import run_chain
+from handoverkit.core.errors import HandoverkitError, PerceptionError, SceneError
+from handoverkit.perception.box import MIN_BOX_POINTS, box_on_hand_plane
+from handoverkit.perception.chain import ChainConfig, run_chain
+from handoverkit.perception.object_mask import object_cloud
 from handoverkit.perception.segmenter import make_segmenter
-from handoverkit.perception.hand_pose import estimate_hand_pose
 from handoverkit.perception.hands_mediapipe import MediaPipeHands
 from handoverkit.sim.config import CameraMount, GiverConfig, HoldType, SceneConfig
 from handoverkit.sim.objects import OBJECTS
@@ -108,7 +109,9 @@ def evaluate(frame, ideal_depth, labels, world: SimWorld, result, tally: Tally, 
     m, d = world.model, world.data
     obj_label = ENTITIES.index("object")
     k = frame.intrinsics
-    if result.hand is not None and prefix == "hand":
+    if prefix == "hand":
+        if result.hand is None:
+            return
         kp_cam = _to_camera(frame, gt.hand_keypoints_m)
         skeleton = 0.5 * (kp_cam[9] + kp_cam[13])
         u, v = np.round(k.project(skeleton[None])[0]).astype(int)
@@ -122,6 +125,7 @@ def evaluate(frame, ideal_depth, labels, world: SimWorld, result, tally: Tally, 
         n_gt = _to_camera(frame, R_palm[:, 1][None] + np.asarray(frame.T_world_camera.position_m))[0]
         cosang = abs(float(n_gt @ result.hand.normal_camera)) / np.linalg.norm(n_gt)
         tally.add("hand normal error (deg)", np.degrees(np.arccos(np.clip(cosang, -1, 1))))
+        return
     if result.object_points is not None and len(result.object_points):
         px = np.round(k.project(result.object_points.points_m)).astype(int)
         ok = (px[:, 0] >= 0) & (px[:, 0] < k.width_px) & (px[:, 1] >= 0) & (px[:, 1] < k.height_px)
@@ -137,12 +141,30 @@ def evaluate(frame, ideal_depth, labels, world: SimWorld, result, tally: Tally, 
         if truth:
             tally.add(f"{prefix} object-point recall", len(truth & found) / len(truth))
     if result.box is not None:
-        obj = world.scene.obj
-        centre_world = np.array(gt.object_pose.position_m) + gt.object_pose.rotation @ np.asarray(obj.center_m)
-        c = _to_camera(frame, centre_world)[0]
-        tally.add(f"{prefix} box centre error (cm)", 100 * np.linalg.norm(result.box.center_m - c))
-        size_err = np.abs(np.sort(result.box.extent_m) - np.sort(obj.size_m))
-        tally.add(f"{prefix} box size error, median side (cm)", 100 * np.median(size_err))
+        box_errors(result.box, world, frame, tally, prefix)
+    if result.object_points is not None and result.hand is not None and len(result.object_points) >= MIN_BOX_POINTS:
+        completed = box_on_hand_plane(result.object_points, result.hand.T_camera_hand, complete_hidden_side=True)
+        box_errors(completed, world, frame, tally, f"{prefix} completed")
+
+
+def box_errors(box, world: SimWorld, frame, tally: Tally, prefix: str) -> None:
+    gt, obj = world.ground_truth(), world.scene.obj
+    centre_world = np.array(gt.object_pose.position_m) + gt.object_pose.rotation @ np.asarray(obj.center_m)
+    c = _to_camera(frame, centre_world)[0]
+    tally.add(f"{prefix} box centre error (cm)", 100 * np.linalg.norm(box.center_m - c))
+    size_err = np.abs(np.sort(box.extent_m) - np.sort(obj.size_m))
+    tally.add(f"{prefix} box size error, median side (cm)", 100 * np.median(size_err))
+
+
+def ground_truth_mask_boxes(frame, labels, world: SimWorld, hand, config: ChainConfig, tally: Tally) -> None:
+    """The boxes a perfect segmenter would give (true object pixels, the noisy depth, the chain's
+    hand estimate): what is left of the box error is the view's, not the segmenter's."""
+    try:
+        cloud = object_cloud(frame, labels == ENTITIES.index("object"), hand, min_cluster_fraction=config.min_cluster_fraction)
+        for complete, key in ((False, "true mask"), (True, "true mask completed")):
+            box_errors(box_on_hand_plane(cloud, hand.T_camera_hand, complete_hidden_side=complete), world, frame, tally, key)
+    except PerceptionError:
+        pass
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -152,8 +174,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--camera", default="kinect-v1", help="camera model (low precision by default)")
     ap.add_argument("--segmenters", default="model-free", help="comma-separated, e.g. model-free,learned")
     ap.add_argument("--out", default="runs/perception_accuracy", help="folder for the per-frame JSON lines")
+    ap.add_argument("--cluster-fraction", type=float, default=ChainConfig().min_cluster_fraction,
+                    help="keep object point clusters of at least this fraction of the largest (1: the largest only)")
     args = ap.parse_args(argv)
     try:
+        config = ChainConfig(min_cluster_fraction=args.cluster_fraction)
         names = [s.strip() for s in args.segmenters.split(",") if s.strip()]
         masks = {n: make_segmenter(n) for n in names}
         rng = np.random.default_rng(args.seed)
@@ -179,12 +204,15 @@ def main(argv: list[str] | None = None) -> int:
             per_hold = by_hold.setdefault(row["hold"], Tally())
             detections = hands.detect(frame.rgb)  # once per frame: every segmenter sees the same hand
             for name, segmenter in masks.items():
-                res = run_chain(frame, lambda _rgb: detections, segmenter)
+                res = run_chain(frame, lambda _rgb: detections, segmenter, config)
                 first = first or res
                 for t in (tally, per_hold):
                     evaluate(frame, ideal.depth_m, labels, world, res, t, name)
                 row[name] = res.summary()
             detected += first.detection is not None
+            if first.hand is not None:
+                for t in (tally, per_hold):
+                    ground_truth_mask_boxes(frame, labels, world, first.hand, config, t)
             for t in (tally, per_hold):
                 evaluate(frame, ideal.depth_m, labels, world, first, t, "hand")
             log.write(json.dumps(row) + "\n")
@@ -202,11 +230,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {key:48s} median {tally.median(key)}")
     print("object (targets: precision >= 0.95, recall >= 0.8, box centre within 1 cm):")
     for name in names:
-        for key in ("object-point precision", "object-point recall", "box centre error (cm)", "box size error, median side (cm)"):
-            print(f"  {name:12s} {key:36s} median {tally.median(f'{name} {key}')}")
+        for key in ("object-point precision", "object-point recall", "box centre error (cm)", "box size error, median side (cm)",
+                    "completed box centre error (cm)", "completed box size error, median side (cm)"):
+            print(f"  {name:12s} {key:42s} median {tally.median(f'{name} {key}')}")
+    print("boxes from the true object pixels (a perfect segmenter; the chain's hand; the same depth):")
+    for key in ("box centre error (cm)", "completed box centre error (cm)"):
+        print(f"  {'true mask':12s} {key:42s} median {tally.median('true mask ' + key)}")
     print("per hold (median):")
     keys = ["hand position error vs skin surface (cm)", "hand normal error (deg)"] + [
-        f"{n} {k}" for n in names for k in ("object-point precision", "object-point recall", "box centre error (cm)")]
+        f"{n} {k}" for n in names for k in ("object-point precision", "object-point recall", "box centre error (cm)",
+                                             "completed box centre error (cm)")] + [
+        "true mask box centre error (cm)", "true mask completed box centre error (cm)"]
     for hold, t in sorted(by_hold.items()):
         print(f"  {hold:13s} " + "; ".join(f"{k.replace(' (cm)', '').replace(' (deg)', '')} {t.median(k).strip()}" for k in keys))
     print(f"per-frame results: {out / 'frames.jsonl'}")

@@ -8,7 +8,7 @@ import pytest
 
 from handoverkit.core.errors import ConfigError
 from handoverkit.learning.segmentation_data import (CLASSES, SegmentationDataConfig, generate_dataset,
-                                                    ground_truth_hand, labels_from_entities, load_dataset,
+                                                    ground_truth_hand, labels_from_entities, load_dataset, load_depth,
                                                     render_sample, resize_crop)
 from handoverkit.perception.object_mask import cube_region
 from handoverkit.sim.scene import build_scene
@@ -28,6 +28,19 @@ def test_generated_shards_have_the_right_shapes_labels_and_manifest(tmp_path):
     assert manifest["seed"] == 3 and manifest["count"] == 5 and manifest["classes"] == list(CLASSES)
     assert len(manifest["shards"]) == 3 and manifest["scenes"] >= 1
     assert rgb.std() > 10  # rendered images, not blank
+    depth, hand_depth = load_depth(tmp_path)
+    assert depth.shape == (5, 64, 64) and hand_depth.shape == (5,)
+    assert np.all((hand_depth > 0.2) & (hand_depth < 2.0)) and (depth > 0).mean() > 0.2  # beyond range reads 0
+
+
+def test_parallel_generation_writes_every_part_with_distinct_scenes(tmp_path):
+    data = SegmentationDataConfig(samples=4, seed=5, size_px=32, views_per_scene=4, render_widths_px=(128,), shard_size=10)
+    manifest = generate_dataset(tmp_path, data, progress=False, jobs=2)
+    rgb, labels, scene, _ = load_dataset(tmp_path)
+    assert manifest["count"] == len(rgb) == 4 and len(manifest["shards"]) == 2
+    assert set(scene[:2]).isdisjoint(scene[2:])  # the two parts never share a scene id
+    with pytest.raises(ConfigError, match="jobs"):
+        generate_dataset(tmp_path, data, jobs=0)
 
 
 def test_a_view_is_the_hand_cube_crop_with_ground_truth_labels():

@@ -55,3 +55,41 @@ def test_a_short_training_run_saves_weights_the_segmenter_loads(tmp_path):
     assert seg.config.channels == (8, 16)
     assert seg.probabilities(rgb[0]).shape == (32, 32, 3)
     assert all(i.mask.shape == (32, 32) for i in seg.segment(rgb[0]))
+
+
+def test_depth_is_read_relative_to_the_hand_with_holes_as_far():
+    from handoverkit.perception.segmenter import depth_feature
+
+    d = np.array([[0.0, 0.7, 0.85], [1.0, 1.5, np.nan]], np.float32)
+    np.testing.assert_allclose(depth_feature(d, 0.85), [[1.0, -0.5, 0.0], [0.5, 1.0, 1.0]], atol=1e-6)
+    stack = depth_feature(np.stack([d, d]), np.array([0.85, 0.7]))
+    assert stack.shape == (2, 2, 3) and stack[1, 0, 1] == pytest.approx(0.0)
+    x = rgb_to_input(np.zeros((2, 3, 3), np.uint8), depth_feature(d, 0.85))
+    assert x.shape == (1, 4, 2, 3) and float(x[0, 3].max()) == pytest.approx(0.5)
+    with pytest.raises(Exception, match="depth must have"):
+        rgb_to_input(np.zeros((2, 3, 3), np.uint8), np.zeros((3, 2)))
+
+
+def test_a_depth_reading_segmenter_trains_and_asks_for_depth(tmp_path):
+    from handoverkit.core.errors import ConfigError
+    from handoverkit.perception.segmenter import depth_feature
+
+    labels = np.zeros((6, 32, 32), np.uint8)
+    labels[:, 8:20, 8:20], labels[:, 20:28, 20:28] = 1, 2
+    rgb = np.full((6, 32, 32, 3), 90, np.uint8)  # colour says nothing: depth must
+    depth_m = np.where(labels == 2, 0.75, np.where(labels == 1, 0.8, 1.4)).astype(np.float32)
+    feats = depth_feature(depth_m, np.full(6, 0.8))
+    config = TrainSegmenterConfig(epochs=1, batch_size=3, threads=1, val_fraction=0.34,
+                                  net=SegmenterNetConfig(channels=(8, 16), full_res_channels=4, input_size_px=32,
+                                                         depth_input=True))
+    net, history, _ = train_segmenter(rgb, labels, np.arange(6), config, log=lambda _: None, depth=feats)
+    with pytest.raises(ConfigError):
+        train_segmenter(rgb, labels, np.arange(6), config, log=lambda _: None)  # depth missing
+    pt, _ = save_segmenter(net, config.net, tmp_path / "seg.pt", {})
+    seg = LearnedSegmenter(pt)
+    assert seg.config.depth_input
+    assert seg.probabilities(rgb[0], depth_m[0], 0.8).shape == (32, 32, 3)
+    with pytest.raises(ConfigError, match="trained with depth"):
+        seg.probabilities(rgb[0])
+    with pytest.raises(ConfigError, match="crop's shape"):
+        seg.probabilities(rgb[0], depth_m[0, :10], 0.8)

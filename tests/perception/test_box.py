@@ -94,3 +94,24 @@ def test_stability_monitor_on_the_running_median_ignores_single_outliers_but_not
     assert not any(flags[1:])  # it really moved 5 cm: unstable once the median moves (a frame later)
     with pytest.raises(ConfigError):
         StabilityConfig(median_of=0)
+
+
+def test_completion_deepens_the_box_away_from_the_camera_but_not_through_the_palm():
+    """A ball seen from above the palm: only its top cap is visible."""
+    rng = np.random.default_rng(1)
+    r, centre = 0.03, np.array([0.0, 0.0, 0.5])  # camera frame: the camera at the origin looks along +z
+    d = rng.normal(size=(4000, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    cap = centre + r * d[d[:, 2] < -0.3]  # the part facing the camera
+    palm = Pose(position_m=(0.0, 0.0, 0.5 + r), quat_wxyz=(0.0, 1.0, 0.0, 0.0))  # z toward the camera
+    cloud = PointCloud(points_m=cap, frame="cam")
+    seed_box = box_on_hand_plane(cloud, palm)
+    done = box_on_hand_plane(cloud, palm, complete_hidden_side=True)
+    assert np.linalg.norm(seed_box.center_m - centre) > 0.015  # too close to the camera
+    assert np.linalg.norm(done.center_m - centre) < 0.004
+    assert done.extent_m[2] == pytest.approx(done.extent_m[1], abs=1e-9)
+    # the palm 1 cm under the ball's middle: the completed box stops at it
+    high_palm = Pose(position_m=(0.0, 0.0, 0.51), quat_wxyz=(0.0, 1.0, 0.0, 0.0))
+    near = cloud.select(cloud.points_m[:, 2] < 0.51)
+    box = box_on_hand_plane(near, high_palm, complete_hidden_side=True)
+    assert box.center_m[2] + box.extent_m[2] / 2 == pytest.approx(0.51, abs=1e-9)

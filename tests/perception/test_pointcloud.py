@@ -79,3 +79,30 @@ def test_icp_recovers_a_small_calibration_error(method):
         icp(moving, ref, method="generalized")
     with pytest.raises(TooFewPointsError):
         icp(moving.select(np.arange(3)), ref)
+
+
+def test_largest_cluster_can_keep_the_pieces_fingers_cut_an_object_into():
+    from handoverkit.perception.pointcloud import largest_cluster
+
+    rng = np.random.default_rng(0)
+    big = rng.uniform(0, 0.03, (300, 3))
+    piece = rng.uniform(0, 0.02, (100, 3)) + [0.06, 0, 0]  # the same object beyond a finger
+    speck = rng.uniform(0, 0.004, (10, 3)) + [0, 0.08, 0]  # a stray patch
+    cloud = PointCloud(points_m=np.vstack([big, piece, speck]), frame="cam")
+    assert len(largest_cluster(cloud, radius_m=0.01)) == 300
+    assert len(largest_cluster(cloud, radius_m=0.01, min_fraction=0.2)) == 400
+    with pytest.raises(ConfigError):
+        largest_cluster(cloud, min_fraction=0.0)
+
+
+def test_depth_edge_mask_marks_both_sides_of_a_jump_only():
+    from handoverkit.perception.pointcloud import depth_edge_mask
+
+    z = np.full((8, 8), 1.0, np.float32)
+    z[:, 4:] = 1.3
+    z[6, 1] = 0.0  # a hole is not an edge
+    edge = depth_edge_mask(z, radius_px=0)
+    assert edge[:, 3].all() and edge[:, 4].all() and edge.sum() == 16
+    assert depth_edge_mask(z, radius_px=1)[:, 2:6].all()
+    z[:, 4:] = 1.005  # noise, not an edge
+    assert not depth_edge_mask(z).any()

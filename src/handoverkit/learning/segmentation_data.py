@@ -19,7 +19,10 @@ in for the error of the estimated hand position; ground truth is used for data g
 
 Output: `shard_NNN.npz` files (compressed; `rgb` N x S x S x 3 uint8, `labels` N x S x S uint8,
 `scene` N int32 (views of one scene share it: split train and validation by it), optionally
-`depth_m` N x S x S float16) and `manifest.json` (seed, count, classes, config, time).
+`depth_m` N x S x S float16, the noisy depth of the crop, and `hand_depth_m` N float32, the depth of
+the jittered hand position the crop is centred on) and `manifest.json` (seed, count, classes,
+config, time). `jobs` > 1 generates in that many processes, each from its own seed sequence
+(`numpy.random.SeedSequence([seed, job])`), into the same folder.
 """
 from __future__ import annotations
 
@@ -64,7 +67,7 @@ class SegmentationDataConfig:
     natural_skin_prob: float = 0.6  # scenes whose hand keeps its skin texture (else a random pattern)
     plain_prob: float = 0.2  # scenes left as the scene registry paints them (no appearance randomisation)
     min_hand_fraction: float = 0.003  # views whose crop shows less of the hand are dropped
-    store_depth: bool = False
+    store_depth: bool = True  # the noisy depth crop and the hand's depth, for a network that reads depth
     shard_size: int = 500
 
     def __post_init__(self) -> None:
@@ -193,6 +196,7 @@ def render_sample(world: SimWorld, camera: str, data: SegmentationDataConfig, rn
               "labels": resize_crop(labels, region, data.size_px, nearest=True)}
     if data.store_depth:
         sample["depth_m"] = resize_crop(frame.depth_m, region, data.size_px, nearest=True).astype(np.float16)
+        sample["hand_depth_m"] = np.float32(hand.position_camera_m[2])
     return sample
 
 
@@ -233,38 +237,62 @@ def scene_samples(data: SegmentationDataConfig, rng: np.random.Generator) -> lis
 
 
 # ---- the data set -------------------------------------------------------------------------------
-def _write_shard(folder: Path, index: int, samples: list[dict[str, NDArray]]) -> str:
-    name = f"shard_{index:03d}.npz"
-    np.savez_compressed(folder / name, **{k: np.stack([s[k] for s in samples]) for k in samples[0]})
-    return name
-
-
-def generate_dataset(folder: str | Path, data: SegmentationDataConfig = SegmentationDataConfig(), *,
-                     progress: bool = True) -> dict:
-    """Write `data.samples` samples as shards plus manifest.json into `folder`; returns the manifest."""
+def _generate_part(folder: Path, data: SegmentationDataConfig, samples: int, part: int | None,
+                   progress: bool) -> tuple[list[str], int]:
+    """`samples` samples into shards of `folder`; (shard names, scenes). `part` None: the
+    single-process stream from `data.seed`; else part `part` of a parallel run."""
     from tqdm import tqdm
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    for old in folder.glob("shard_*.npz"):
-        old.unlink()
-    rng = np.random.default_rng(data.seed)
-    t0 = time.perf_counter()
+    rng = np.random.default_rng(data.seed if part is None else [data.seed, part])
+    prefix = "shard_" if part is None else f"shard_p{part}_"
+    scene_base = 0 if part is None else part * 1_000_000  # scene ids stay unique across parts
     shards, pending, count, scenes = [], [], 0, 0
-    with tqdm(total=data.samples, desc="segmentation data", unit="sample", disable=not progress) as bar:
-        while count < data.samples:
-            new = scene_samples(data, rng)[:data.samples - count]
+    desc = "segmentation data" if part is None else f"segmentation data, part {part}"
+    with tqdm(total=samples, desc=desc, unit="sample", disable=not progress, position=part or 0) as bar:
+        while count < samples:
+            new = scene_samples(data, rng)[:samples - count]
             for sample in new:
-                sample["scene"] = np.int32(scenes)
+                sample["scene"] = np.int32(scene_base + scenes)
             scenes += 1
             pending += new
             count += len(new)
             bar.update(len(new))
-            while len(pending) >= data.shard_size or (pending and count >= data.samples):
-                shards.append(_write_shard(folder, len(shards), pending[:data.shard_size]))
+            while len(pending) >= data.shard_size or (pending and count >= samples):
+                name = f"{prefix}{len(shards):03d}.npz"
+                np.savez_compressed(folder / name, **{k: np.stack([s[k] for s in pending[:data.shard_size]])
+                                                      for k in pending[0]})
+                shards.append(name)
                 pending = pending[data.shard_size:]
+    return shards, scenes
+
+
+def _part_worker(args: tuple) -> tuple[list[str], int]:
+    import handoverkit  # noqa: F401  (MUJOCO_GL in the child)
+
+    return _generate_part(*args)
+
+
+def generate_dataset(folder: str | Path, data: SegmentationDataConfig = SegmentationDataConfig(), *,
+                     progress: bool = True, jobs: int = 1) -> dict:
+    """Write `data.samples` samples as shards plus manifest.json into `folder`; returns the manifest."""
+    if not (isinstance(jobs, int) and 1 <= jobs <= 64):
+        raise ConfigError(f"jobs must be an integer in [1, 64], got {jobs!r}")
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for old in folder.glob("shard_*.npz"):
+        old.unlink()
+    t0 = time.perf_counter()
+    if jobs == 1:
+        shards, scenes = _generate_part(folder, data, data.samples, None, progress)
+    else:
+        import multiprocessing as mp
+
+        sizes = [data.samples // jobs + (k < data.samples % jobs) for k in range(jobs)]
+        with mp.get_context("spawn").Pool(jobs) as pool:
+            parts = pool.map(_part_worker, [(folder, data, n, k, progress) for k, n in enumerate(sizes)])
+        shards, scenes = [s for p in parts for s in p[0]], sum(p[1] for p in parts)
     labels = np.concatenate([np.load(folder / s)["labels"].reshape(-1) for s in shards])
-    manifest = {"seed": data.seed, "count": count, "classes": list(CLASSES), "shards": shards,
+    manifest = {"seed": data.seed, "jobs": jobs, "count": data.samples, "classes": list(CLASSES), "shards": shards,
                 "scenes": scenes, "seconds": round(time.perf_counter() - t0, 1),
                 "class_fractions": [round(float((labels == c).mean()), 4) for c in range(len(CLASSES))],
                 "config": asdict(data)}
@@ -285,5 +313,16 @@ def load_dataset(folder: str | Path) -> tuple[NDArray[np.uint8], NDArray[np.uint
     return tuple(np.concatenate([p[k] for p in parts]) for k in ("rgb", "labels", "scene")) + (manifest,)
 
 
+def load_depth(folder: str | Path) -> tuple[NDArray[np.float16], NDArray[np.float32]]:
+    """(depth N x S x S in metres, hand depth N) of a data set generated with `store_depth`."""
+    folder = Path(folder)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    parts = [np.load(folder / s) for s in manifest["shards"]]
+    if not all("depth_m" in p and "hand_depth_m" in p for p in parts):
+        raise ConfigError(f"the data set in {folder} holds no depth (generated with store_depth=False); "
+                          "generate it again to train a network that reads depth")
+    return np.concatenate([p["depth_m"] for p in parts]), np.concatenate([p["hand_depth_m"] for p in parts])
+
+
 __all__ = ["CLASSES", "SegmentationDataConfig", "generate_dataset", "ground_truth_hand", "labels_from_entities",
-           "load_dataset", "random_scene", "render_sample", "resize_crop", "scene_samples"]
+           "load_dataset", "load_depth", "random_scene", "render_sample", "resize_crop", "scene_samples"]

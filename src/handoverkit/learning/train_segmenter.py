@@ -23,11 +23,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.core.errors import ConfigError
-from handoverkit.learning.segmentation_data import SegmentationDataConfig, generate_dataset, load_dataset
+from handoverkit.learning.segmentation_data import SegmentationDataConfig, generate_dataset, load_dataset, load_depth
 from handoverkit.learning.segmenter_model import (SegmenterNetConfig, build_segmenter_net, class_weights,
                                                   confusion_matrix, count_parameters, iou_per_class, rgb_to_input,
                                                   save_segmenter)
-from handoverkit.perception.segmenter import DEFAULT_WEIGHTS, SEGMENTER_CLASSES, TRAIN_COMMAND
+from handoverkit.perception.segmenter import DEFAULT_WEIGHTS, SEGMENTER_CLASSES, TRAIN_COMMAND, depth_feature
 
 DEFAULT_DATA_DIR = Path("runs/segmenter_data")
 
@@ -66,23 +66,27 @@ def split_by_scene(scene: NDArray, val_fraction: float, seed: int) -> tuple[NDAr
     return np.flatnonzero(~val), np.flatnonzero(val)
 
 
-def _augment(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], rng: np.random.Generator):
-    """Horizontal flips and per-image brightness, contrast and colour gains."""
+def _augment(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], rng: np.random.Generator,
+             depth: NDArray | None = None):
+    """Horizontal flips and per-image brightness, contrast and colour gains (colour only)."""
     rgb, labels = rgb.copy(), labels.copy()
     flip = rng.uniform(size=len(rgb)) < 0.5
     rgb[flip], labels[flip] = rgb[flip, :, ::-1], labels[flip, :, ::-1]
-    x = rgb_to_input(rgb)
+    if depth is not None:
+        depth = np.array(depth, np.float32)
+        depth[flip] = depth[flip, :, ::-1]
+    x = rgb_to_input(rgb, depth)
     import torch
 
     n = len(rgb)
     gain = torch.from_numpy(rng.uniform(0.75, 1.25, (n, 1, 1, 1)) * rng.uniform(0.9, 1.1, (n, 3, 1, 1))).float()
     shift = torch.from_numpy(rng.uniform(-0.1, 0.1, (n, 1, 1, 1))).float()
-    x = ((x + 0.5) * gain + shift).clamp_(0, 1) - 0.5
+    x[:, :3] = ((x[:, :3] + 0.5) * gain + shift).clamp_(0, 1) - 0.5
     return x, torch.from_numpy(np.ascontiguousarray(labels)).long()
 
 
 def evaluate(net, rgb: NDArray[np.uint8], labels: NDArray[np.uint8], batch_size: int = 64,
-             weight=None) -> dict[str, float]:
+             weight=None, depth: NDArray | None = None) -> dict[str, float]:
     """Validation loss and per-class IoU over all pixels of the set."""
     import torch
     from torch.nn import functional as F
@@ -91,7 +95,7 @@ def evaluate(net, rgb: NDArray[np.uint8], labels: NDArray[np.uint8], batch_size:
     conf, loss, n = np.zeros((len(SEGMENTER_CLASSES),) * 2, np.int64), 0.0, 0
     with torch.inference_mode():
         for i in range(0, len(rgb), batch_size):
-            logits = net(rgb_to_input(rgb[i:i + batch_size]))
+            logits = net(rgb_to_input(rgb[i:i + batch_size], None if depth is None else depth[i:i + batch_size]))
             target = torch.from_numpy(labels[i:i + batch_size]).long()
             loss += float(F.cross_entropy(logits, target, weight=weight)) * len(target)
             n += len(target)
@@ -101,8 +105,11 @@ def evaluate(net, rgb: NDArray[np.uint8], labels: NDArray[np.uint8], batch_size:
 
 
 def train_segmenter(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], scene: NDArray, config: TrainSegmenterConfig,
-                    log: Callable[[str], None] = print):
-    """(net, history, split): the trained network, per-epoch metrics and the (train, val) indices."""
+                    log: Callable[[str], None] = print, depth: NDArray | None = None):
+    """(net, history, split): the trained network, per-epoch metrics and the (train, val) indices.
+    `depth`: N x S x S `depth_feature` of the crops, required when `config.net.depth_input`."""
+    if config.net.depth_input != (depth is not None):
+        raise ConfigError("pass depth features exactly when the network reads depth (net.depth_input)")
     import torch
     from torch.nn import functional as F
 
@@ -124,7 +131,7 @@ def train_segmenter(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], scene: ND
         order = rng.permutation(train_idx)
         for i in range(0, len(order), config.batch_size):
             b = np.sort(order[i:i + config.batch_size])
-            x, y = _augment(rgb[b], labels[b], rng)
+            x, y = _augment(rgb[b], labels[b], rng, None if depth is None else depth[b])
             loss = F.cross_entropy(net(x), y, weight=weight)
             opt.zero_grad()
             loss.backward()
@@ -132,7 +139,8 @@ def train_segmenter(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], scene: ND
             sched.step()
             net_loss += float(loss.detach()) * len(b)
             seen += len(b)
-        val = evaluate(net, rgb[val_idx], labels[val_idx], weight=weight)
+        val = evaluate(net, rgb[val_idx], labels[val_idx], weight=weight,
+                       depth=None if depth is None else depth[val_idx])
         row = {"epoch": epoch + 1, "train_loss": round(net_loss / seen, 4), **{f"val_{k}": v for k, v in val.items()},
                "seconds": round(time.perf_counter() - t0, 1)}
         history.append(row)
@@ -154,6 +162,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=int, default=128, help="network input side in pixels (default 128)")
     p.add_argument("--batch-size", type=int, default=16)
     p.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    p.add_argument("--jobs", type=int, default=1, help="processes generating the data set (default 1)")
+    p.add_argument("--no-depth", dest="depth", action="store_false",
+                   help="train on colour only (default: colour and the crop's depth relative to the hand)")
     return p
 
 
@@ -162,18 +173,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = args.out if args.out.suffix == ".pt" else args.out / "segmenter.pt"
     data_cfg = SegmentationDataConfig(samples=args.samples, seed=args.seed, size_px=args.size)
     train_cfg = TrainSegmenterConfig(epochs=args.epochs, batch_size=args.batch_size, seed=args.seed, threads=args.threads,
-                                     net=SegmenterNetConfig(input_size_px=args.size))
+                                     net=SegmenterNetConfig(input_size_px=args.size, depth_input=args.depth))
     if not args.reuse_data:
-        manifest = generate_dataset(args.data, data_cfg)
+        manifest = generate_dataset(args.data, data_cfg, jobs=args.jobs)
         print(f"data: {manifest['count']} crops from {manifest['scenes']} scenes in {manifest['seconds']:.0f} s -> {args.data}")
     rgb, labels, scene, manifest = load_dataset(args.data)
+    depth = depth_feature(*load_depth(args.data)).astype(np.float16) if args.depth else None
     t0 = time.perf_counter()
-    net, history, (_, val_idx) = train_segmenter(rgb, labels, scene, train_cfg)
+    net, history, (_, val_idx) = train_segmenter(rgb, labels, scene, train_cfg, depth=depth)
     train_s = time.perf_counter() - t0
     net.load_state_dict({k: v.half().float() if v.is_floating_point() else v for k, v in net.state_dict().items()})
-    final = evaluate(net, rgb[val_idx], labels[val_idx])
+    final = evaluate(net, rgb[val_idx], labels[val_idx], depth=None if depth is None else depth[val_idx])
     meta = {"command": f"{TRAIN_COMMAND} --samples {args.samples} --epochs {args.epochs} --batch-size {args.batch_size} "
-                       f"--threads {args.threads} --seed {args.seed}",
+                       f"--threads {args.threads} --seed {args.seed} --jobs {args.jobs}" + ("" if args.depth else " --no-depth"),
             "data": {k: manifest[k] for k in ("seed", "count", "scenes", "seconds", "class_fractions")},
             "training": {**asdict(train_cfg), "seconds": round(train_s, 1), "parameters": count_parameters(net)},
             "validation": {"crops": int(len(val_idx)), **final, "note": "last epoch, float16 weights, pixel IoU "

@@ -11,6 +11,13 @@ the hull, and checks that Open3D returned it as one (PerceptionError otherwise).
 
 Box axes (columns of `R_frame_box`) and `extent_m` are ordered: x = the major in-plane axis
 (sign: toward the hand frame's +x), y = the minor in-plane axis, z = the hand-plane normal.
+
+`complete_hidden_side=True` is an addition to the seed. One camera sees only the object's near
+surface, so the box of the visible points is too thin along the view and its centre sits too
+close to the camera (by about a radius for a ball). Completion assumes the object is about as
+deep as it is wide: the box's extent along the hand normal grows to its minor in-plane extent,
+on the side away from the camera, but never through the hand plane when the object lies on the
+camera's side of it (the hidden part cannot be inside the palm).
 """
 from __future__ import annotations
 
@@ -68,11 +75,14 @@ BOX_METHODS: dict[str, Callable[[NDArray], NDArray]] = {"plane-pca": _axes_plane
 
 
 def box_on_hand_plane(cloud: PointCloud, T_frame_hand: Pose, *, method: str = "plane-pca",
-                      min_points: int = MIN_BOX_POINTS) -> OrientedBox:
+                      min_points: int = MIN_BOX_POINTS, complete_hidden_side: bool = False,
+                      viewpoint_m: NDArray | None = None) -> OrientedBox:
     """The oriented box of `cloud` with its z along the hand normal (see the module docstring).
 
     `T_frame_hand` is the hand frame in the cloud's frame (e.g. `HandObservation.T_camera_hand` for
-    a camera-frame cloud). The box is returned in the cloud's frame.
+    a camera-frame cloud). The box is returned in the cloud's frame. `viewpoint_m`: where the
+    camera is in the cloud's frame, for `complete_hidden_side` (default: the frame's origin, which
+    is the camera for a camera-frame cloud).
     """
     if method not in BOX_METHODS:
         raise ConfigError(f"unknown box method {method!r}; accepted: {', '.join(BOX_METHODS)}")
@@ -88,9 +98,30 @@ def box_on_hand_plane(cloud: PointCloud, T_frame_hand: Pose, *, method: str = "p
     R_hand_box[:2, :2] = axes2
     box_coords = local @ R_hand_box
     lo, hi = box_coords.min(axis=0), box_coords.max(axis=0)
+    if complete_hidden_side:
+        lo, hi = _complete_along_normal(lo, hi, R_h, t_h, viewpoint_m)
     center_hand = R_hand_box @ ((lo + hi) / 2)
     return OrientedBox(center_m=R_h @ center_hand + t_h, R_frame_box=R_h @ R_hand_box, extent_m=hi - lo,
                        frame=cloud.frame)
+
+
+def _complete_along_normal(lo: NDArray, hi: NDArray, R_h: NDArray, t_h: NDArray,
+                           viewpoint_m: NDArray | None) -> tuple[NDArray, NDArray]:
+    """Box bounds (hand/box coordinates, z = normal) deepened away from the viewpoint (see the
+    module docstring)."""
+    eye = np.zeros(3) if viewpoint_m is None else np.asarray(viewpoint_m, float).reshape(3)
+    eye_z = float((eye - t_h) @ R_h[:, 2])  # the viewpoint's height over the hand plane
+    missing = max(0.0, float(hi[1] - lo[1]) - float(hi[2] - lo[2]))
+    lo, hi = lo.copy(), hi.copy()
+    if eye_z >= hi[2]:  # camera above the box: the hidden side is below it
+        if lo[2] >= 0.0:  # the whole object on the camera's side of the hand: stop at the plane
+            missing = min(missing, float(lo[2]))
+        lo[2] -= missing
+    elif eye_z <= lo[2]:
+        if hi[2] <= 0.0:
+            missing = min(missing, -float(hi[2]))
+        hi[2] += missing
+    return lo, hi
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -55,6 +55,7 @@ class SegmenterNetConfig:
     full_res_channels: int = 8  # the one full-resolution layer (input side and output side)
     num_classes: int = len(SEGMENTER_CLASSES)
     input_size_px: int = 128  # square network input; crops are resized to it and back
+    depth_input: bool = False  # a 4th input channel: the crop's depth relative to the hand (`depth_feature`)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "channels", tuple(int(c) for c in self.channels))
@@ -82,7 +83,7 @@ def _unet_class() -> type:
         def __init__(self, config: SegmenterNetConfig) -> None:
             super().__init__()
             ch, f = config.channels, config.full_res_channels
-            self.full = nn.Sequential(*cbr(3, f))
+            self.full = nn.Sequential(*cbr(4 if config.depth_input else 3, f))
             self.stem = nn.Sequential(*cbr(f, ch[0], 2))
             self.encoder, self.decoder, width = nn.ModuleList(), nn.ModuleList(), ch[0]
             for c in ch:
@@ -93,7 +94,7 @@ def _unet_class() -> type:
                 width = c
             self.head = nn.Sequential(*cbr(width + f, f), nn.Conv2d(f, config.num_classes, 1))
 
-        def forward(self, x):  # x: B x 3 x H x W in [-0.5, 0.5]; returns B x classes x H x W logits
+        def forward(self, x):  # x: B x 3 (or 4) x H x W in [-0.5, 0.5]; returns B x classes x H x W logits
             full = self.full(x)
             x, skips = self.stem(full), []
             for k, enc in enumerate(self.encoder):
@@ -113,8 +114,24 @@ def build_segmenter_net(config: SegmenterNetConfig = SegmenterNetConfig()):
     return _unet_class()(config)
 
 
-def rgb_to_input(rgb: NDArray[np.uint8]):
-    """N x H x W x 3 (or H x W x 3) uint8 RGB -> N x 3 x H x W float tensor in [-0.5, 0.5]."""
+def depth_feature(depth_m: NDArray, hand_depth_m: float | NDArray) -> NDArray[np.float32]:
+    """Depth as the network reads it: (depth - the hand's depth) / the cube side (0.30 m), clipped
+    to [-1, 1]; pixels without a reading (0 or NaN) read 1, as far away. Relative, not absolute,
+    depth, so that the network sees the same numbers at 0.4 m as at 1.2 m. `depth_m`: H x W with a
+    scalar `hand_depth_m`, or N x H x W with one hand depth per image."""
+    d = np.asarray(depth_m, np.float32)
+    ref = np.asarray(hand_depth_m, np.float32)
+    if d.ndim == 3:
+        ref = ref.reshape(-1, 1, 1)
+    with np.errstate(invalid="ignore"):
+        f = np.clip((d - ref) / CUBE_SIDE_M, -1.0, 1.0)
+    f[~(d > 0)] = 1.0
+    return f
+
+
+def rgb_to_input(rgb: NDArray[np.uint8], depth: NDArray | None = None):
+    """N x H x W x 3 (or H x W x 3) uint8 RGB, and optionally its `depth_feature` (N x H x W or
+    H x W), -> N x 3 (or 4) x H x W float tensor in [-0.5, 0.5]."""
     import torch
 
     a = np.asarray(rgb)
@@ -122,7 +139,13 @@ def rgb_to_input(rgb: NDArray[np.uint8]):
         a = a[None]
     if a.ndim != 4 or a.shape[-1] != 3:
         raise ConfigError(f"expected H x W x 3 (or N x H x W x 3) RGB, got shape {a.shape}")
-    return torch.from_numpy(np.ascontiguousarray(a)).permute(0, 3, 1, 2).float().div_(255.0).sub_(0.5)
+    x = torch.from_numpy(np.ascontiguousarray(a)).permute(0, 3, 1, 2).float().div_(255.0).sub_(0.5)
+    if depth is None:
+        return x
+    d = np.asarray(depth, np.float32)
+    if d.shape not in (a.shape[:3], a.shape[1:3] if len(a) == 1 else None):
+        raise ConfigError(f"depth must have the RGB's shape N x H x W {a.shape[:3]}, got {d.shape}")
+    return torch.cat([x, torch.from_numpy(0.5 * d.reshape(len(a), 1, *a.shape[1:3]))], 1)
 
 
 # ---- the learned segmenter ----------------------------------------------------------------------
@@ -177,8 +200,10 @@ class LearnedSegmenter:
 
             torch.set_num_threads(threads)
 
-    def probabilities(self, rgb_crop: NDArray[np.uint8]) -> NDArray[np.float32]:
-        """H x W x classes softmax of the crop (resized to the input size and back)."""
+    def probabilities(self, rgb_crop: NDArray[np.uint8], depth_crop_m: NDArray | None = None,
+                      hand_depth_m: float | None = None) -> NDArray[np.float32]:
+        """H x W x classes softmax of the crop (resized to the input size and back). A network
+        trained with depth (`config.depth_input`) needs the crop's depth and the hand's depth."""
         import cv2
         import torch
 
@@ -187,16 +212,26 @@ class LearnedSegmenter:
             raise ConfigError(f"rgb_crop must be H x W x 3 uint8 with H, W >= 2, got {crop.shape} {crop.dtype}")
         s = self.config.input_size_px
         small = cv2.resize(np.ascontiguousarray(crop), (s, s), interpolation=cv2.INTER_AREA)
+        depth = None
+        if self.config.depth_input:
+            if depth_crop_m is None or hand_depth_m is None:
+                raise ConfigError(f"the segmenter weights {self.weights.name} were trained with depth: pass "
+                                  "depth_crop_m (the crop's depth) and hand_depth_m")
+            if np.shape(depth_crop_m) != crop.shape[:2]:
+                raise ConfigError(f"depth_crop_m must have the crop's shape {crop.shape[:2]}, got {np.shape(depth_crop_m)}")
+            d = cv2.resize(np.ascontiguousarray(depth_crop_m, np.float32), (s, s), interpolation=cv2.INTER_NEAREST)
+            depth = depth_feature(d, hand_depth_m)
         with torch.inference_mode():
-            logits = self.net(rgb_to_input(small))
+            logits = self.net(rgb_to_input(small, depth))
             logits = torch.nn.functional.interpolate(logits, size=crop.shape[:2], mode="bilinear", align_corners=False)
             return torch.softmax(logits, 1)[0].permute(1, 2, 0).numpy()
 
-    def segment(self, rgb_crop: NDArray[np.uint8]) -> list[InstanceMask]:
+    def segment(self, rgb_crop: NDArray[np.uint8], depth_crop_m: NDArray | None = None,
+                hand_depth_m: float | None = None) -> list[InstanceMask]:
         """Crop-sized instances: one 'hand' (all hand pixels) and one 'object' per connected object
         component, each without components below `min_component_fraction` of the crop; score =
         the mean probability of its class over its pixels."""
-        prob = self.probabilities(rgb_crop)
+        prob = self.probabilities(rgb_crop, depth_crop_m, hand_depth_m)
         label = prob.argmax(axis=2)
         min_px = self.min_component_fraction * label.size
         out = []
@@ -218,7 +253,8 @@ class LearnedSegmenter:
     def object_mask(self, frame: RGBDFrame, hand: HandObservation) -> NDArray[np.bool_]:
         """H x W object mask: Algorithm 1 over `segment` of the hand's cube region."""
         region = cube_region(hand, frame.intrinsics, self.cube_side_m)
-        instances = self.segment(frame.rgb[region.slices])
+        instances = self.segment(frame.rgb[region.slices], frame.depth_m[region.slices],
+                                 float(hand.position_camera_m[2]))
         return algorithm1_object_mask(instances, hand.keypoints_px, region, frame.depth_m.shape)
 
 
@@ -249,6 +285,6 @@ def make_segmenter(name: str, **kwargs: Any) -> ObjectSegmenter:
     return SEGMENTERS.get(name)(**kwargs)
 
 
-__all__ = ["DEFAULT_WEIGHTS", "LearnedSegmenter", "ModelFreeSegmenter", "ObjectSegmenter", "SEGMENTERS",
+__all__ = ["DEFAULT_WEIGHTS", "depth_feature", "LearnedSegmenter", "ModelFreeSegmenter", "ObjectSegmenter", "SEGMENTERS",
            "SEGMENTER_CLASSES", "SegmenterNetConfig", "SegmenterWeightsError", "TRAIN_COMMAND",
            "build_segmenter_net", "make_segmenter", "rgb_to_input"]
