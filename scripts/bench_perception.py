@@ -66,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     w0 = frames[0].intrinsics
     print(f"{len(frames)} frames {w0.width_px}x{w0.height_px} ({args.camera}), segmenter {args.segmenter}; "
-          f"{complete} ran to a box. {platform.machine()}, {len(os.sched_getaffinity(0))} cores")
+          f"{complete} ran to a box. {platform.machine()}, {len(os.sched_getaffinity(0))} cores, "
+          f"load average {os.getloadavg()[0]:.1f} at the end")
     for s in STAGES:
         t = np.array(times[s])
         if len(t):

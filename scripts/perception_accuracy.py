@@ -63,6 +63,14 @@ class Tally:
         return f"{np.median(v):7.3f} (n={len(v)})" if v else "    n/a (n=0)"
 
 
+def view_side(world: SimWorld, frame) -> str:
+    """'palm' when the camera looks at the palm side of the hand, 'back' when at its back (where
+    curled fingers hide much of a grasped object)."""
+    into_palm = world.data.xmat[world.model.body("giver/palm").id].reshape(3, 3)[:, 1]
+    to_camera = np.asarray(frame.T_world_camera.position_m) - world.data.site_xpos[world.model.site("giver/palm_center").id]
+    return "back" if into_palm @ to_camera > 0 else "palm"
+
+
 def _world(i: int, rng: np.random.Generator, camera_model: str) -> SimWorld | None:
     hold = HOLDS[i % 3]
     obj = OBJECTS_3CM[int(rng.integers(len(OBJECTS_3CM)))]
@@ -201,7 +209,8 @@ def main(argv: list[str] | None = None) -> int:
             frames += 1
             row = {"frame": frames - 1, "object": world.scene.config.object, "hold": world.scene.config.giver.hold.value}
             first = None
-            per_hold = by_hold.setdefault(row["hold"], Tally())
+            row["view"] = view_side(world, frame)
+            per_hold = by_hold.setdefault(f"{row['hold']}, {row['view']}", Tally())
             detections = hands.detect(frame.rgb)  # once per frame: every segmenter sees the same hand
             for name, segmenter in masks.items():
                 res = run_chain(frame, lambda _rgb: detections, segmenter, config)
@@ -236,13 +245,13 @@ def main(argv: list[str] | None = None) -> int:
     print("boxes from the true object pixels (a perfect segmenter; the chain's hand; the same depth):")
     for key in ("box centre error (cm)", "completed box centre error (cm)"):
         print(f"  {'true mask':12s} {key:42s} median {tally.median('true mask ' + key)}")
-    print("per hold (median):")
+    print("per hold and side of the hand the camera sees (median):")
     keys = ["hand position error vs skin surface (cm)", "hand normal error (deg)"] + [
         f"{n} {k}" for n in names for k in ("object-point precision", "object-point recall", "box centre error (cm)",
                                              "completed box centre error (cm)")] + [
         "true mask box centre error (cm)", "true mask completed box centre error (cm)"]
     for hold, t in sorted(by_hold.items()):
-        print(f"  {hold:13s} " + "; ".join(f"{k.replace(' (cm)', '').replace(' (deg)', '')} {t.median(k).strip()}" for k in keys))
+        print(f"  {hold:19s} " + "; ".join(f"{k.replace(' (cm)', '').replace(' (deg)', '')} {t.median(k).strip()}" for k in keys))
     print(f"per-frame results: {out / 'frames.jsonl'}")
     return 0
 

@@ -70,6 +70,11 @@ def test_perceive_writes_an_overlay_and_a_json_of_what_it_found(tmp_path, capsys
     assert found["ok"], found["failure"]
     assert 0.02 < min(found["box"]["extent_m"]) and max(found["box"]["extent_m"]) < 0.08  # a 4.3 cm golf ball
     assert (tmp_path / "open-palm-golf-ball_overview_overlay.png").stat().st_size > 1000
+    assert main(["perceive", "--scene", "open-palm-golf-ball", "--camera", "overview", "--complete-box",
+                 "--out", str(tmp_path / "completed")]) == 0
+    done = json.loads((tmp_path / "completed" / "open-palm-golf-ball_overview_perception.json").read_text())
+    assert done["box_hidden_side_completed"] and not found["box_hidden_side_completed"]
+    assert done["box"]["extent_m"][2] >= found["box"]["extent_m"][2]  # deeper along the hand normal, never thinner
 
 
 @pytest.mark.parametrize("args, expected", [

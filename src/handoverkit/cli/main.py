@@ -141,7 +141,7 @@ def cmd_perceive(args: argparse.Namespace) -> int:
     import json
 
     from handoverkit.bench.visuals import save_png
-    from handoverkit.perception.chain import run_chain
+    from handoverkit.perception.chain import ChainConfig, run_chain
     from handoverkit.perception.segmenter import make_segmenter
     from handoverkit.perception.hands_mediapipe import MediaPipeHands
     from handoverkit.perception.overlay import draw_overlay
@@ -156,11 +156,11 @@ def cmd_perceive(args: argparse.Namespace) -> int:
     else:
         frame, name = _settled_frame(args), f"{args.scene}_{args.camera}"
     with MediaPipeHands(max_num_hands=2) as hands:
-        result = run_chain(frame, hands.detect, segmenter)
+        result = run_chain(frame, hands.detect, segmenter, ChainConfig(complete_hidden_side=args.complete_box))
     out = Path(args.out)
     save_png(out / f"{name}_overlay.png", draw_overlay(frame, result))
     summary = {"source": args.recorded or args.scene, "camera": frame.camera_name, "segmenter": args.segmenter,
-               **result.summary()}
+               "box_hidden_side_completed": args.complete_box, **result.summary()}
     (out / f"{name}_perception.json").write_text(json.dumps(summary, indent=2))
     found = "found hand and object box" if result.ok else f"stopped at {result.failure[0]}: {result.failure[1]}"
     print(f"{name}: {found} ({result.timings_ms['total']:.0f} ms) -> {out}/{name}_overlay.png, {name}_perception.json")
@@ -272,6 +272,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument(flag, help=f"swap the scene's {flag[2:]}")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     p.add_argument("--segmenter", default="model-free", help="object mask: model-free (default) or learned")
+    p.add_argument("--complete-box", action="store_true",
+                   help="deepen the box on the side the camera cannot see (default: the seed's box of the visible points)")
     p.add_argument("--out", default="runs/perceive", help="output folder (default runs/perceive)")
     p.set_defaults(func=cmd_perceive)
 

@@ -184,7 +184,7 @@ class LearnedSegmenter:
     name = "learned"
 
     def __init__(self, weights: str | Path = DEFAULT_WEIGHTS, *, min_component_fraction: float = 0.002,
-                 cube_side_m: float = CUBE_SIDE_M, threads: int | None = None, erode_px: int = 0) -> None:
+                 cube_side_m: float = CUBE_SIDE_M, threads: int | None = 1, erode_px: int = 0) -> None:
         if not 0.0 <= min_component_fraction < 0.5:
             raise ConfigError(f"min_component_fraction must be in [0, 0.5), got {min_component_fraction}")
         if not (isinstance(erode_px, int) and 0 <= erode_px <= 10):
@@ -195,6 +195,9 @@ class LearnedSegmenter:
         self.weights = Path(weights)
         self.min_component_fraction, self.cube_side_m = min_component_fraction, cube_side_m
         self.net, self.config, self.meta = _load(self.weights)
+        # One torch thread by default (process-wide; None leaves torch's setting): a 128 x 128 crop
+        # gains little from a second one, and on a small CPU shared with MediaPipe's and the
+        # simulator's threads, two torch threads ran the network several times slower, not faster.
         if threads is not None:
             import torch
 
