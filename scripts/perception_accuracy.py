@@ -168,7 +168,7 @@ def ground_truth_mask_boxes(frame, labels, world: SimWorld, hand, config: ChainC
     """The boxes a perfect segmenter would give (true object pixels, the noisy depth, the chain's
     hand estimate): what is left of the box error is the view's, not the segmenter's."""
     try:
-        cloud = object_cloud(frame, labels == ENTITIES.index("object"), hand, min_cluster_fraction=config.min_cluster_fraction)
+        cloud = object_cloud(frame, labels == ENTITIES.index("object"), hand, cube_side_m=config.cube_side_m)
         for complete, key in ((False, "true mask"), (True, "true mask completed")):
             box_errors(box_on_hand_plane(cloud, hand.T_camera_hand, complete_hidden_side=complete), world, frame, tally, key)
     except PerceptionError:
@@ -182,16 +182,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--camera", default="kinect-v1", help="camera model (low precision by default)")
     ap.add_argument("--segmenters", default="model-free", help="comma-separated, e.g. model-free,learned")
     ap.add_argument("--out", default="runs/perception_accuracy", help="folder for the per-frame JSON lines")
-    ap.add_argument("--cluster-fraction", type=float, default=ChainConfig().min_cluster_fraction,
-                    help="keep object point clusters of at least this fraction of the largest (1: the largest only)")
     args = ap.parse_args(argv)
     try:
-        config = ChainConfig(min_cluster_fraction=args.cluster_fraction)
+        config = ChainConfig()
         names = [s.strip() for s in args.segmenters.split(",") if s.strip()]
         masks = {n: make_segmenter(n) for n in names}
         rng = np.random.default_rng(args.seed)
         tally, detected, frames = Tally(), 0, 0
         by_hold: dict[str, Tally] = {}
+        by_view: dict[str, Tally] = {}
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         log = (out / "frames.jsonl").open("w")
@@ -211,18 +210,19 @@ def main(argv: list[str] | None = None) -> int:
             first = None
             row["view"] = view_side(world, frame)
             per_hold = by_hold.setdefault(f"{row['hold']}, {row['view']}", Tally())
+            per_view = by_view.setdefault(row["view"], Tally())
             detections = hands.detect(frame.rgb)  # once per frame: every segmenter sees the same hand
             for name, segmenter in masks.items():
                 res = run_chain(frame, lambda _rgb: detections, segmenter, config)
                 first = first or res
-                for t in (tally, per_hold):
+                for t in (tally, per_hold, per_view):
                     evaluate(frame, ideal.depth_m, labels, world, res, t, name)
                 row[name] = res.summary()
             detected += first.detection is not None
             if first.hand is not None:
-                for t in (tally, per_hold):
+                for t in (tally, per_hold, per_view):
                     ground_truth_mask_boxes(frame, labels, world, first.hand, config, t)
-            for t in (tally, per_hold):
+            for t in (tally, per_hold, per_view):
                 evaluate(frame, ideal.depth_m, labels, world, first, t, "hand")
             log.write(json.dumps(row) + "\n")
             log.flush()
@@ -250,7 +250,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{n} {k}" for n in names for k in ("object-point precision", "object-point recall", "box centre error (cm)",
                                              "completed box centre error (cm)")] + [
         "true mask box centre error (cm)", "true mask completed box centre error (cm)"]
-    for hold, t in sorted(by_hold.items()):
+    for hold, t in sorted(by_hold.items()) + [(f"every hold, {v}", t) for v, t in sorted(by_view.items())]:
         print(f"  {hold:19s} " + "; ".join(f"{k.replace(' (cm)', '').replace(' (deg)', '')} {t.median(k).strip()}" for k in keys))
     print(f"per-frame results: {out / 'frames.jsonl'}")
     return 0

@@ -81,28 +81,18 @@ def test_icp_recovers_a_small_calibration_error(method):
         icp(moving.select(np.arange(3)), ref)
 
 
-def test_largest_cluster_can_keep_the_pieces_fingers_cut_an_object_into():
+def test_largest_cluster_keeps_the_object_and_drops_stray_patches():
     from handoverkit.perception.pointcloud import largest_cluster
 
     rng = np.random.default_rng(0)
-    big = rng.uniform(0, 0.03, (300, 3))
-    piece = rng.uniform(0, 0.02, (100, 3)) + [0.06, 0, 0]  # the same object beyond a finger
-    speck = rng.uniform(0, 0.004, (10, 3)) + [0, 0.08, 0]  # a stray patch
-    cloud = PointCloud(points_m=np.vstack([big, piece, speck]), frame="cam")
-    assert len(largest_cluster(cloud, radius_m=0.01)) == 300
-    assert len(largest_cluster(cloud, radius_m=0.01, min_fraction=0.2)) == 400
+    # a dense 4 x 4 cm surface patch (2 mm spacing) with a 1.5 cm gap to a second, smaller patch
+    g = np.arange(0, 0.04, 0.002)
+    surface = np.array([(x, y, 0.6) for x in g for y in g]) + rng.normal(0, 0.0005, (len(g) ** 2, 3))
+    patch = surface[:100] + [0.055, 0, 0]
+    cloud = PointCloud(points_m=np.vstack([surface, patch]), frame="cam")
+    kept = largest_cluster(cloud, radius_m=0.01)
+    assert len(kept) == len(surface)
+    assert len(largest_cluster(cloud, radius_m=0.03)) == len(cloud)  # a radius over the gap joins them
     with pytest.raises(ConfigError):
-        largest_cluster(cloud, min_fraction=0.0)
+        largest_cluster(cloud, radius_m=0.0)
 
-
-def test_depth_edge_mask_marks_both_sides_of_a_jump_only():
-    from handoverkit.perception.pointcloud import depth_edge_mask
-
-    z = np.full((8, 8), 1.0, np.float32)
-    z[:, 4:] = 1.3
-    z[6, 1] = 0.0  # a hole is not an edge
-    edge = depth_edge_mask(z, radius_px=0)
-    assert edge[:, 3].all() and edge[:, 4].all() and edge.sum() == 16
-    assert depth_edge_mask(z, radius_px=1)[:, 2:6].all()
-    z[:, 4:] = 1.005  # noise, not an edge
-    assert not depth_edge_mask(z).any()

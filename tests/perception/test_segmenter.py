@@ -38,7 +38,7 @@ def test_shipped_weights_find_the_held_object_through_algorithm1(open_palm, lear
     hand = estimate_hand_pose(view.detection, frame)
     region = cube_region(hand, frame.intrinsics)
     ball = view.mask("object") & region.to_mask(frame.depth_m.shape)
-    instances = learned.segment(frame.rgb[region.slices])
+    instances = learned.segment(frame.rgb[region.slices], frame.depth_m[region.slices], hand.position_camera_m[2])
     objects = [i for i in instances if i.label == "object"]
     assert objects and all(i.mask.shape == region.shape for i in instances)
     assert [i.label for i in instances].count("hand") == 1

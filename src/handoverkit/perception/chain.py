@@ -27,19 +27,15 @@ from handoverkit.perception.segmenter import ModelFreeSegmenter, ObjectSegmenter
 
 @dataclass(frozen=True, kw_only=True)
 class ChainConfig:
-    """`min_cluster_fraction`: object point clusters kept besides the largest (see
-    `pointcloud.largest_cluster`; 1 keeps the largest only). `complete_hidden_side`: deepen the
-    box on the side the camera cannot see (`box.box_on_hand_plane`; off: the seed's box)."""
+    """`complete_hidden_side`: deepen the box on the side the camera cannot see
+    (`box.box_on_hand_plane`; off: the seed's box)."""
 
     hand: HandPoseConfig = field(default_factory=HandPoseConfig)
     cube_side_m: float = CUBE_SIDE_M
     box_method: str = "plane-pca"
-    min_cluster_fraction: float = 1.0
     complete_hidden_side: bool = False
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.min_cluster_fraction <= 1.0:
-            raise ConfigError(f"min_cluster_fraction must be in (0, 1], got {self.min_cluster_fraction}")
         if not 0.05 <= self.cube_side_m <= 1.0:
             raise ConfigError(f"cube_side_m must be in [0.05, 1] m, got {self.cube_side_m}")
 
@@ -116,9 +112,8 @@ def run_chain(frame: RGBDFrame, detect: Callable[[NDArray[np.uint8]], list[HandD
         res.detection = timed("keypoints", lambda: pick_hand(detect(frame.rgb)))
         res.hand = timed("hand_pose", lambda: estimate_hand_pose(res.detection, frame, config.hand))
         res.object_mask = timed("object_mask", mask)
-        res.object_points = timed("object_points", lambda: object_cloud(
-            frame, res.object_mask, res.hand, cube_side_m=config.cube_side_m,
-            min_cluster_fraction=config.min_cluster_fraction))
+        res.object_points = timed("object_points", lambda: object_cloud(frame, res.object_mask, res.hand,
+                                                                        cube_side_m=config.cube_side_m))
         res.box = timed("box", lambda: box_on_hand_plane(res.object_points, res.hand.T_camera_hand,
                                                          method=config.box_method,
                                                          complete_hidden_side=config.complete_hidden_side))

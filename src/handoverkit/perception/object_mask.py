@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.errors import ConfigError, PerceptionError
 from handoverkit.core.observations import HandObservation, PointCloud
-from handoverkit.perception.pointcloud import depth_edge_mask, depth_to_points, largest_cluster, near_mask, remove_statistical_outliers
+from handoverkit.perception.pointcloud import depth_to_points, largest_cluster, near_mask, remove_statistical_outliers
 from handoverkit.perception.skin import SkinThresholds, skin_mask
 
 CUBE_SIDE_M = 0.30
@@ -189,16 +189,13 @@ def model_free_object_mask(frame: RGBDFrame, hand: HandObservation,
 
 def object_cloud(frame: RGBDFrame, mask: NDArray[np.bool_], hand: HandObservation | None = None, *,
                  cube_side_m: float = CUBE_SIDE_M, outlier_k: int = 10, outlier_std_ratio: float = 2.0,
-                 cluster_radius_m: float = 0.01, edge_jump_m: float = 0.0,
-                 min_cluster_fraction: float = 1.0) -> PointCloud:
+                 cluster_radius_m: float = 0.01) -> PointCloud:
     """The object's points (camera frame) from the mask's valid depth pixels; with `hand`, only those
     inside the hand's cube. Statistical outlier removal (`outlier_k` neighbours, `outlier_std_ratio`;
     `outlier_k=0` turns it off) then drops the flying pixels a depth camera reports along the
     object's silhouette, which would otherwise stretch the box by centimetres, and only the largest
     Euclidean cluster (`cluster_radius_m`; 0 turns it off) is kept: stray patches of background
     or hand that passed the mask are not the object."""
-    if edge_jump_m > 0:
-        mask = mask & ~depth_edge_mask(frame.depth_m, jump_m=edge_jump_m)
     pts, rows, cols = depth_to_points(frame.depth_m, frame.intrinsics, mask)
     if hand is not None:
         keep = inside_cube(pts, hand, cube_side_m)
@@ -206,9 +203,7 @@ def object_cloud(frame: RGBDFrame, mask: NDArray[np.bool_], hand: HandObservatio
     cloud = PointCloud(points_m=pts, frame=frame.camera_name, colors_rgb=frame.rgb[rows, cols])
     if outlier_k > 0:
         cloud = remove_statistical_outliers(cloud, k=outlier_k, std_ratio=outlier_std_ratio)
-    if cluster_radius_m <= 0:
-        return cloud
-    return largest_cluster(cloud, radius_m=cluster_radius_m, min_fraction=min_cluster_fraction)
+    return largest_cluster(cloud, radius_m=cluster_radius_m) if cluster_radius_m > 0 else cloud
 
 
 __all__ = ["CUBE_SIDE_M", "HAND_LABELS", "ImageRegion", "InstanceMask", "MIN_HAND_KEYPOINTS", "ModelFreeConfig",

@@ -93,32 +93,6 @@ def near_mask(points_m: NDArray, reference_m: NDArray, radius_m: float = RADIUS_
     return np.isfinite(dist) & (dist <= radius_m)
 
 
-def depth_edge_mask(depth_m: NDArray, *, jump_m: float = 0.015, radius_px: int = 1) -> NDArray[np.bool_]:
-    """H x W: pixels within `radius_px` of a depth jump larger than `jump_m` between two valid
-    4-neighbours. RGB-D cameras report mixed, 'flying' depths along object
-    silhouettes, on rays between the object and what lies behind it; these pixels are where the
-    segmentation is least sure too. 1.5 cm is five times the Kinect v1's axial noise at 1 m and
-    well above the step between neighbouring pixels on a surface seen at up to 75 degrees."""
-    if jump_m <= 0 or not (isinstance(radius_px, int) and radius_px >= 0):
-        raise ConfigError(f"jump_m must be positive and radius_px an integer >= 0, got {jump_m}, {radius_px!r}")
-    z = np.asarray(depth_m, np.float32)
-    valid = z > 0
-    edge = np.zeros_like(valid)
-    for axis in (0, 1):
-        a = np.moveaxis(z, axis, 0)
-        v = np.moveaxis(valid, axis, 0)
-        jump = (np.abs(a[1:] - a[:-1]) > jump_m) & v[1:] & v[:-1]
-        e = np.moveaxis(edge, axis, 0)
-        e[1:] |= jump
-        e[:-1] |= jump
-    if radius_px:
-        import cv2
-
-        k = 2 * radius_px + 1
-        edge = cv2.dilate(edge.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
-    return edge & valid
-
-
 def remove_statistical_outliers(cloud: PointCloud, *, k: int = 10, std_ratio: float = 2.0) -> PointCloud:
     """Drop points whose mean distance to their `k` nearest neighbours exceeds the cloud's mean of
     that distance by more than `std_ratio` standard deviations (the filter PCL and Open3D call
@@ -132,25 +106,34 @@ def remove_statistical_outliers(cloud: PointCloud, *, k: int = 10, std_ratio: fl
     return cloud.select(mean <= mean.mean() + std_ratio * mean.std())
 
 
-def largest_cluster(cloud: PointCloud, *, radius_m: float = 0.01, min_fraction: float = 1.0) -> PointCloud:
-    """The largest Euclidean cluster: points joined when closer than `radius_m` (PCL's Euclidean
-    cluster extraction). Stray patches of background or hand that survived the mask are separate
-    clusters, and one of them would stretch a box. But fingers wrapped around an object cut its
-    visible surface into pieces: `min_fraction` < 1 also keeps every cluster with at least that
-    fraction of the largest one's points."""
-    if not 0.0 < min_fraction <= 1.0:
-        raise ConfigError(f"min_fraction must be in (0, 1], got {min_fraction}")
+def largest_cluster(cloud: PointCloud, *, radius_m: float = 0.01) -> PointCloud:
+    """The largest Euclidean cluster: points joined when closer than about `radius_m` (PCL's
+    Euclidean cluster extraction). A held object is one connected surface; stray patches of
+    background or hand that survived the mask are separate clusters, and one of them would
+    stretch a box. The points are first binned into voxels of half the radius and the voxels
+    joined when their centres are within `radius_m`: a depth camera puts hundreds of points
+    within 1 cm of each other at arm's length, and joining them point by point cost 15-45 ms
+    for a few thousand points, against about 2 ms for the voxels."""
+    if radius_m <= 0:
+        raise ConfigError(f"radius_m must be positive, got {radius_m}")
     if len(cloud) < 2:
         return cloud
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    pairs = cKDTree(cloud.points_m).query_pairs(radius_m, output_type="ndarray")
-    n = len(cloud)
+    cells = np.floor(cloud.points_m / (radius_m / 2)).astype(np.int64)
+    voxels, member = np.unique(cells, axis=0, return_inverse=True)
+    member = member.reshape(-1)
+    centres = np.zeros((len(voxels), 3))
+    np.add.at(centres, member, cloud.points_m)
+    counts = np.bincount(member, minlength=len(voxels))
+    centres /= counts[:, None]
+    pairs = cKDTree(centres).query_pairs(radius_m, output_type="ndarray")
+    n = len(voxels)
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)) if len(pairs) else coo_matrix((n, n))
     _, label = connected_components(graph, directed=False)
-    sizes = np.bincount(label)
-    return cloud.select(sizes[label] >= min_fraction * sizes.max())
+    sizes = np.bincount(label, weights=counts)
+    return cloud.select(label[member] == int(np.argmax(sizes)))
 
 
 def extract_object_points(scene: PointCloud, hand: PointCloud, obj: PointCloud, *, radius_m: float = RADIUS_M,
@@ -247,6 +230,6 @@ def fuse_two_cameras(reference: RGBDFrame | PointCloud, moving: RGBDFrame | Poin
     return Fusion(cloud=PointCloud.concatenate([ref, corrected]), T_correction=reg.T_target_source, registration=reg)
 
 
-__all__ = ["FPS_SAMPLES", "depth_edge_mask", "Fusion", "ICP_METHODS", "RADIUS_M", "Registration", "cloud_from_frame",
+__all__ = ["FPS_SAMPLES", "Fusion", "ICP_METHODS", "RADIUS_M", "Registration", "cloud_from_frame",
            "deproject_pixels", "depth_to_points", "extract_object_points", "farthest_point_sampling",
            "fuse_two_cameras", "icp", "near_mask", "pixel_rays", "remove_statistical_outliers"]
