@@ -267,8 +267,15 @@ def _generate_part(folder: Path, data: SegmentationDataConfig, samples: int, par
 
 
 def _part_worker(args: tuple) -> tuple[list[str], int]:
+    import threading
+
+    from tqdm import tqdm
+
     import handoverkit  # noqa: F401  (MUJOCO_GL in the child)
 
+    # tqdm's default lock is a multiprocessing one, which the spawned child leaks at exit
+    # (a resource_tracker warning); bars in one child need only a thread lock.
+    tqdm.set_lock(threading.RLock())
     return _generate_part(*args)
 
 
