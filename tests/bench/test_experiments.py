@@ -22,6 +22,10 @@ def test_the_plans_follow_the_seeds_protocol():
         plan("soft-9")
     with pytest.raises(ConfigError):
         plan("soft-1", 0)
+    assert {t.segmenter for t in exp1} == {"model-free"}
+    assert {t.segmenter for t in plan("soft-1", 1, "learned")} == {"learned"}
+    with pytest.raises(UnknownNameError, match="model-free"):
+        plan("soft-1", 1, "yolo")
 
 
 def test_a_report_is_written_from_the_results_file(tmp_path):

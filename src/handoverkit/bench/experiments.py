@@ -60,6 +60,7 @@ class Trial:
     center_error_m: tuple[float, float] = (0.0, 0.0)
     cell: tuple[int, int] | None = None
     condition: str = ""
+    segmenter: str = "model-free"  # the pipelines' object mask (perception.segmenter.SEGMENTERS)
 
 
 def _exp1(trials: int) -> Iterator[Trial]:
@@ -100,15 +101,18 @@ def _policy(trial: Trial):
 
     cls = {"soft-open-palm": SoftOpenPalm, "soft-baseline-pinch": SoftBaselinePinch}[trial.policy]
     POLICIES.get(trial.policy)  # registered, and so a known name
-    return lambda: cls(SoftHandoverConfig(center_error_m=trial.center_error_m))
+    return lambda: cls(SoftHandoverConfig(center_error_m=trial.center_error_m, segmenter=trial.segmenter))
 
 
-def plan(name: str, trials: int | None = None) -> list[Trial]:
+def plan(name: str, trials: int | None = None, segmenter: str = "model-free") -> list[Trial]:
+    from handoverkit.perception.segmenter import SEGMENTERS
+
     make = EXPERIMENTS.get(name)  # an unknown name fails here, listing the accepted ones
+    SEGMENTERS.get(segmenter)  # so does an unknown segmenter
     n = DEFAULT_TRIALS[name] if trials is None else trials
     if n < 1:
         raise ConfigError(f"trials must be at least 1, got {n}")
-    return list(make(n))
+    return [replace(t, segmenter=segmenter) for t in make(n)]
 
 
 def run_trial(trial: Trial, max_sim_s: float = 25.0) -> EpisodeOutcome:
@@ -118,7 +122,8 @@ def run_trial(trial: Trial, max_sim_s: float = 25.0) -> EpisodeOutcome:
     outcome = run_episode(EpisodeSpec(scene_name=SCENE, scene=config, seed=trial.seed, max_sim_s=max_sim_s),
                           _policy(trial))
     metrics = {**outcome.metrics, "trial": trial.key, "center_error_m": list(trial.center_error_m),
-               "cell": list(trial.cell) if trial.cell else None, "condition": trial.condition}
+               "cell": list(trial.cell) if trial.cell else None, "condition": trial.condition,
+               "segmenter": trial.segmenter}
     return replace(outcome, metrics=metrics)
 
 

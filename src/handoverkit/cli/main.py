@@ -198,8 +198,9 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
     from handoverkit.bench.experiments import done_keys, plan, record, run_trial, write_report
 
-    trials = plan(args.name, args.trials)
-    out = Path(args.out or f"runs/experiments/{args.name}")
+    trials = plan(args.name, args.trials, args.segmenter)
+    suffix = "" if args.segmenter == "model-free" else f"-{args.segmenter}"
+    out = Path(args.out or f"runs/experiments/{args.name}{suffix}")
     results = out / "episodes.jsonl"
     done = done_keys(results)
     todo = [t for t in trials if t.key not in done]
@@ -287,6 +288,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default runs/experiments/NAME)")
     p.add_argument("--max-sim-s", type=float, default=25.0, help="simulated seconds per episode (default 25)")
     p.add_argument("--jobs", type=int, default=1, help="episodes run in parallel processes (default 1)")
+    p.add_argument("--segmenter", default="model-free",
+                   help="the pipelines' object mask: model-free (default, as measured in docs/soft_handover.md) or learned")
     p.set_defaults(func=cmd_experiment)
 
     p = sub.add_parser("report", help="tables and a figure from a results file (never re-runs episodes)")
