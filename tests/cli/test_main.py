@@ -86,3 +86,24 @@ def test_perceive_bad_input_is_one_line(args, expected, capsys):
     assert main(args) == 2
     err = capsys.readouterr().err.strip()
     assert expected in err and len(err.splitlines()) == 1
+
+
+def test_experiment_resumes_and_runs_the_rest_in_worker_processes(tmp_path):
+    """All but the last two episodes of soft-1 (one trial each) are on record; --jobs 2 runs
+    those two in spawned processes and writes the report."""
+    import json
+
+    from handoverkit.bench.experiments import plan
+    from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings, append_outcome
+
+    trials = plan("soft-1", 1)
+    results = tmp_path / "episodes.jsonl"
+    for trial in trials[:-2]:
+        append_outcome(results, EpisodeOutcome(
+            episode_id=trial.key, scene="open-palm-golf-ball", policy=trial.policy, seed=0,
+            status=EpisodeStatus.GRASP_FAILURE, reason="", timings=Timings(), max_human_force_n=0.0,
+            metrics={"object": trial.object, "trial": trial.key, "cell": None, "condition": ""}))
+    assert main(["experiment", "soft-1", "--trials", "1", "--jobs", "2", "--max-sim-s", "3", "--out", str(tmp_path)]) == 0
+    rows = [json.loads(line) for line in results.read_text().splitlines()]
+    assert sorted(r["metrics"]["trial"] for r in rows) == sorted(t.key for t in trials)
+    assert (tmp_path / "report.md").is_file()

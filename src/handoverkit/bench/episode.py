@@ -90,6 +90,7 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy],
         status, reason = EpisodeStatus.TIMEOUT, f"simulation diverged: {exc}"
     finally:
         world.close()
+        policy.close()
     now = time.perf_counter()
     r = policy.report
     timings = Timings(perception_s=r.perception_s, planning_s=r.planning_s,

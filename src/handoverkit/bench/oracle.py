@@ -189,6 +189,9 @@ class OracleParallelJaw:
         self.report.finished = True
         self.tracker.q = world.data.qpos[world.arm_qpos].copy()
 
+    def close(self) -> None:
+        """Nothing to free: the oracle reads ground truth."""
+
 
 def _backed_off(pose: Pose, distance_m: float) -> Pose:
     return Pose(position_m=tuple(np.array(pose.position_m) - pose.rotation[:, 2] * distance_m), quat_wxyz=pose.quat_wxyz)

@@ -211,18 +211,25 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         outcomes = (run_trial(t, max_sim_s=args.max_sim_s) for t in todo)
         pool = None
     else:  # episodes are independent: one process each, results recorded here as they end
-        from functools import partial
+        from concurrent.futures import ProcessPoolExecutor, as_completed
         from multiprocessing import get_context
 
-        pool = get_context("spawn").Pool(args.jobs)
-        outcomes = pool.imap_unordered(partial(run_trial, max_sim_s=args.max_sim_s), todo)
+        # An executor, not multiprocessing.Pool: when a worker dies (out of memory, killed), the
+        # Pool waits forever for its episode, the executor raises BrokenProcessPool.
+        pool = ProcessPoolExecutor(args.jobs, mp_context=get_context("spawn"))
+        outcomes = (f.result() for f in as_completed([pool.submit(run_trial, t, max_sim_s=args.max_sim_s) for t in todo]))
+    from concurrent.futures.process import BrokenProcessPool
+
     try:
         for outcome in tqdm(outcomes, total=len(todo), desc=args.name, unit="episode"):
             record(results, outcome)
             tqdm.write(f"{outcome.metrics.get('trial')}: {outcome.status.value}")
+    except BrokenProcessPool:
+        raise HandoverkitError(f"a worker process died (out of memory or killed); the episodes that ended are in "
+                               f"{results}: run the same command again to go on from there") from None
     finally:
         if pool is not None:
-            pool.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
     report = write_report(args.name, results, out)
     print(f"report: {report}")
     return 0

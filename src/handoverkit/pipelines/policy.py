@@ -43,6 +43,9 @@ class Policy(Protocol):
     def stop(self, world: SimWorld) -> None:
         """Hold still now (a safety stop): no further motion."""
 
+    def close(self) -> None:
+        """Free what the policy holds (detectors, models); the runner calls it once, at the end."""
+
 
 def require_effector(world_or_effector, policy: str, kind) -> None:
     """A policy built for one kind of hand refuses a scene (or an effector model) with another."""

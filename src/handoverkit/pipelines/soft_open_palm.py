@@ -130,6 +130,7 @@ class _SoftHandover:
     # ---- the Policy protocol -------------------------------------------------------------
     def reset(self, world: SimWorld) -> None:
         require_effector(world, self.name, self.effector_kind)
+        self.close()  # a policy reset for a new episode frees the last one's detector
         cfg = self.config
         self.report = PolicyReport()
         self.ik = SiteIK(world.model, world.tcp_site, world.arm_joints)
@@ -168,6 +169,13 @@ class _SoftHandover:
         self.report.finished = True
         self.impedance = None
         self.hold_q = world.data.qpos[world.arm_qpos].copy()
+
+    def close(self) -> None:
+        # MediaPipe's graph keeps threads and ~100 MB alive until closed; an experiment runs
+        # hundreds of episodes in one process.
+        detector, self.detector = getattr(self, "detector", None), None
+        if detector is not None:
+            detector.close()
 
     def act(self, world: SimWorld) -> None:
         r = self.report
