@@ -182,9 +182,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--camera", default="kinect-v1", help="camera model (low precision by default)")
     ap.add_argument("--segmenters", default="model-free", help="comma-separated, e.g. model-free,learned")
     ap.add_argument("--out", default="runs/perception_accuracy", help="folder for the per-frame JSON lines")
+    ap.add_argument("--refine-hand", action="store_true", help="refit the hand plane without keypoints on the object mask")
     args = ap.parse_args(argv)
     try:
-        config = ChainConfig()
+        config = ChainConfig(refine_hand=args.refine_hand)
         names = [s.strip() for s in args.segmenters.split(",") if s.strip()]
         masks = {n: make_segmenter(n) for n in names}
         rng = np.random.default_rng(args.seed)

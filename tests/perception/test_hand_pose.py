@@ -71,6 +71,25 @@ def test_object_in_front_of_knuckles_and_thumb_is_rejected():
         estimate_hand_pose(det, _with_depth(frame, depth), HandPoseConfig(plane_fallback=False))
 
 
+def test_keypoints_on_a_known_object_mask_get_no_depth():
+    """An object pressed against the palm, tilted: its surface lends three knuckles a plane of its
+    own; told where the object is, the fit keeps to the hand."""
+    frame, det, kp_cam, n, R = _plane_scene()
+    depth = frame.depth_m.copy()
+    v, u = np.mgrid[0:K.height_px, 0:K.width_px]
+    on_object = np.zeros(depth.shape, bool)
+    for i in (9, 13, 17):
+        c = det.keypoints_px[i]
+        disc = (u - c[0]) ** 2 + (v - c[1]) ** 2 <= 6 ** 2
+        depth[disc] -= 0.03 + 0.01 * (c[0] - det.keypoints_px[0][0]) / 40.0  # a tilted surface in front
+        on_object |= disc
+    obs = estimate_hand_pose(det, _with_depth(frame, depth), not_hand=on_object)
+    assert not obs.keypoint_valid[[9, 13, 17]].any() and obs.keypoint_valid[[0, 1, 2, 5]].all()
+    assert _deg(obs.normal_camera, n) < 0.5
+    with pytest.raises(Exception, match="not_hand must have"):
+        estimate_hand_pose(det, frame, not_hand=on_object[:10])
+
+
 def test_holes_at_the_hand_pixel():
     frame, det, kp_cam, n, R = _plane_scene()
     mid = np.rint((det.keypoints_px[9] + det.keypoints_px[13]) / 2).astype(int)

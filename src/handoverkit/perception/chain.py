@@ -28,12 +28,15 @@ from handoverkit.perception.segmenter import ModelFreeSegmenter, ObjectSegmenter
 @dataclass(frozen=True, kw_only=True)
 class ChainConfig:
     """`complete_hidden_side`: deepen the box on the side the camera cannot see
-    (`box.box_on_hand_plane`; off: the seed's box)."""
+    (`box.box_on_hand_plane`; off: the seed's box). `refine_hand`: once the object mask is
+    known, fit the hand plane again without the keypoints that lie on the object (a grasped
+    object in front of the palm lends them its depth); kept only if enough palm keypoints remain."""
 
     hand: HandPoseConfig = field(default_factory=HandPoseConfig)
     cube_side_m: float = CUBE_SIDE_M
     box_method: str = "plane-pca"
     complete_hidden_side: bool = False
+    refine_hand: bool = False
 
     def __post_init__(self) -> None:
         if not 0.05 <= self.cube_side_m <= 1.0:
@@ -78,6 +81,13 @@ class ChainResult:
         return out
 
 
+def _refined_hand(res: ChainResult, frame: RGBDFrame, config: ChainConfig) -> HandObservation:
+    try:
+        return estimate_hand_pose(res.detection, frame, config.hand, not_hand=res.object_mask)
+    except PerceptionError:
+        return res.hand
+
+
 def pick_hand(detections: list[HandDetection]) -> HandDetection | None:
     """The giving hand when several are seen: the highest-scoring one (a policy on top may prefer
     the nearest, as the dexterous seed filters the idle hand by distance)."""
@@ -112,6 +122,8 @@ def run_chain(frame: RGBDFrame, detect: Callable[[NDArray[np.uint8]], list[HandD
         res.detection = timed("keypoints", lambda: pick_hand(detect(frame.rgb)))
         res.hand = timed("hand_pose", lambda: estimate_hand_pose(res.detection, frame, config.hand))
         res.object_mask = timed("object_mask", mask)
+        if config.refine_hand:
+            res.hand = timed("hand_refine", lambda: _refined_hand(res, frame, config))
         res.object_points = timed("object_points", lambda: object_cloud(frame, res.object_mask, res.hand,
                                                                         cube_side_m=config.cube_side_m))
         res.box = timed("box", lambda: box_on_hand_plane(res.object_points, res.hand.T_camera_hand,

@@ -122,8 +122,12 @@ def _ray_plane(ray: NDArray, c: NDArray, n: NDArray) -> float | None:
 
 
 def estimate_hand_pose(detection: HandDetection | None, frame: RGBDFrame,
-                       config: HandPoseConfig = HandPoseConfig()) -> HandObservation:
+                       config: HandPoseConfig = HandPoseConfig(),
+                       not_hand: NDArray[np.bool_] | None = None) -> HandObservation:
     """The hand's position, plane and frame in `frame`'s camera frame.
+
+    `not_hand`: an H x W mask of pixels known to show something else (the held object's mask):
+    keypoints on it get no depth, since their depth is the object's, not the hand's.
 
     Raises NoHandError (no detection, score below `min_score`, or the hand outside the image),
     TooFewKeypointsError (fewer than `min_plane_keypoints` non-fingertip keypoints with depth on one
@@ -147,6 +151,11 @@ def estimate_hand_pose(detection: HandDetection | None, frame: RGBDFrame,
     r = config.window_radius_px
     depth = np.array([np.median(d) if len(d := window_depths(frame.depth_m, u, v, r)) else 0.0 for u, v in kp])
     valid = inside & (depth > 0)
+    if not_hand is not None:
+        if np.shape(not_hand) != frame.depth_m.shape:
+            raise ConfigError(f"not_hand must have the frame's shape {frame.depth_m.shape}, got {np.shape(not_hand)}")
+        px = np.clip(np.rint(kp).astype(int), 0, [k.width_px - 1, k.height_px - 1])
+        valid &= ~np.asarray(not_hand, bool)[px[:, 1], px[:, 0]]
     rays = pixel_rays(kp[:, 0], kp[:, 1], k)
     # Depth is read around the nearest pixel, so the point is deprojected through that pixel's
     # centre: it lies on the surface even where the surface is steep in the image.
