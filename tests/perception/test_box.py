@@ -89,7 +89,8 @@ def test_stability_monitor_on_the_running_median_ignores_single_outliers_but_not
     assert not any([raw.update(b) for b in seq])  # one 80 % volume outlier in every 4 frames
     flags = [smoothed.update(b) for b in seq]
     assert flags[:6] == [False] * 6 and all(flags[6:])  # 3 to fill the median, 5 smoothed boxes: never sees it
-    assert smoothed.smoothed_center_m is not None
+    assert smoothed.smoothed_box is not None
+    np.testing.assert_allclose(smoothed.smoothed_box.extent_m, (0.05, 0.04, 0.03))  # the outliers' extents are out-voted
     flags = [smoothed.update(_box([0.05, 0, 0.7])) for _ in range(4)]
     assert not any(flags[1:])  # it really moved 5 cm: unstable once the median moves (a frame later)
     with pytest.raises(ConfigError):

@@ -160,7 +160,7 @@ class BoxStabilityMonitor:
         self.config = config
         self._centers: deque[NDArray] = deque(maxlen=config.window)
         self._volumes: deque[float] = deque(maxlen=config.window)
-        self._raw: deque[tuple[NDArray, float]] = deque(maxlen=config.median_of)
+        self._raw: deque[OrientedBox] = deque(maxlen=config.median_of)
         self._frame: str | None = None
 
     def reset(self) -> None:
@@ -177,17 +177,22 @@ class BoxStabilityMonitor:
         if self._frame is not None and box.frame != self._frame:
             raise ConfigError(f"boxes must stay in one frame, got {box.frame!r} after {self._frame!r}")
         self._frame = box.frame
-        self._raw.append((np.asarray(box.center_m, float), float(box.volume_m3)))
+        self._raw.append(box)
         if len(self._raw) < self.config.median_of:
             return False
-        self._centers.append(np.median([c for c, _ in self._raw], axis=0))
-        self._volumes.append(float(np.median([v for _, v in self._raw])))
+        self._centers.append(np.median([b.center_m for b in self._raw], axis=0))
+        self._volumes.append(float(np.median([b.volume_m3 for b in self._raw])))
         return self.is_stable
 
     @property
-    def smoothed_center_m(self) -> NDArray[np.float64] | None:
-        """The latest (median-smoothed) centre the window judges, or None before the first."""
-        return self._centers[-1].copy() if self._centers else None
+    def smoothed_box(self) -> OrientedBox | None:
+        """The latest box's axes with the median centre and extents of the last `median_of` boxes
+        (fewer until that many came), or None since the last reset: what the monitor judges."""
+        if not self._raw:
+            return None
+        last = self._raw[-1]
+        return OrientedBox(center_m=np.median([b.center_m for b in self._raw], axis=0), R_frame_box=last.R_frame_box,
+                           extent_m=np.median([b.extent_m for b in self._raw], axis=0), frame=last.frame)
 
     @property
     def is_stable(self) -> bool:

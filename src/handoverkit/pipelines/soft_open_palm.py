@@ -151,7 +151,6 @@ class _SoftHandover:
         self.last_failure = "no frame yet"
         self.box = None
         self.last_perception = None
-        self._boxes: list = []
         self.hand_x_world = None
         self.home_pose = world.tcp_pose()
         self.plan: SoftGraspPlan | None = None
@@ -236,10 +235,8 @@ class _SoftHandover:
         r.perception_s += time.perf_counter() - t0
         if box is None:
             self.last_failure = f"{res.failure[0]}: {res.failure[1]}"
-            self._boxes = []
             return
-        self._boxes = (self._boxes + [box])[-cfg.stability.median_of:]
-        self.box = _with_center_error(_median_box(self._boxes), cfg.center_error_m)
+        self.box = _with_center_error(self.monitor.smoothed_box, cfg.center_error_m)
         self.hand_x_world = frame.T_world_camera.rotation @ res.hand.T_camera_hand.rotation[:, 0]
         self.last_failure = "box found, not yet stable"
         if stable:
@@ -405,14 +402,6 @@ class _SoftHandover:
             if self.ik.solve(pose, q_now, qpos, max_iters=300).converged:
                 return pose
         return Pose(position_m=tuple(goal - start.rotation @ self.object_in_tool), quat_wxyz=start.quat_wxyz)
-
-
-def _median_box(boxes: list[OrientedBox]) -> OrientedBox:
-    """The latest box's axes with the median centre and extents of `boxes` (one frame's box on a
-    few hundred Kinect points is noisy; the median of the last few is what the monitor judged)."""
-    last = boxes[-1]
-    return OrientedBox(center_m=np.median([b.center_m for b in boxes], axis=0), R_frame_box=last.R_frame_box,
-                       extent_m=np.median([b.extent_m for b in boxes], axis=0), frame=last.frame)
 
 
 class SoftOpenPalm(_SoftHandover):
