@@ -5,7 +5,7 @@ import pytest
 
 from handoverkit.bench.stiffness import measure_tool_stiffness
 from handoverkit.control.ik import SiteIK
-from handoverkit.control.impedance import CartesianImpedance, GuardedMove, GuardStatus, ImpedanceConfig, compliant_z
+from handoverkit.control.impedance import CartesianImpedance, GuardedMove, GuardStatus, ImpedanceGains, compliant_z
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import Pose, matrix_to_quat
 from handoverkit.sim.config import GiverConfig, HoldType, SceneConfig
@@ -64,7 +64,7 @@ def test_a_guarded_descent_onto_the_open_palm_stops_near_its_threshold():
 
 def test_bad_impedance_settings_are_refused():
     with pytest.raises(ConfigError):
-        ImpedanceConfig(stiffness=(1.0, 2.0))
+        ImpedanceGains(stiffness=(1.0, 2.0))
     with pytest.raises(ConfigError):
         GuardedMove(start=Pose(position_m=(0, 0, 0), quat_wxyz=(1, 0, 0, 0)), direction=np.zeros(3), distance_m=0.1,
                     speed_mps=0.01, threshold_n=5, t0_s=0)

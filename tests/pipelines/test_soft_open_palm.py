@@ -10,7 +10,8 @@ from handoverkit.core.geometry import Pose, axis_angle_to_quat, quat_to_matrix
 from handoverkit.core.observations import OrientedBox
 from handoverkit.core.outcomes import EpisodeStatus
 from handoverkit.pipelines import PIPELINES
-from handoverkit.pipelines.soft_grasp import box_to_world, closing_reach_m, grasp_rotation, plan_soft_grasp
+from handoverkit.pipelines.soft_grasp import box_to_world, grasp_rotation, plan_soft_grasp
+from handoverkit.sim.effectors.soft import closing_reach_m
 from handoverkit.sim.scenes import compose
 
 
@@ -105,12 +106,13 @@ def test_one_baseline_pinch_episode_ends_in_a_defined_status_without_touching_th
 def test_no_stable_box_is_a_perception_failure():
     from dataclasses import replace
 
+    from handoverkit.control.handover import HandoverSpine
     from handoverkit.pipelines.soft_open_palm import SoftHandoverConfig, SoftOpenPalm
 
     spec = EpisodeSpec(scene_name="open-palm-golf-ball", scene=compose("open-palm-golf-ball"), seed=0)
     cfg = replace(SoftHandoverConfig(), camera="wrist", perception_timeout_s=0.3)  # sees no hand from home
-    out = run_episode(spec, lambda: SoftOpenPalm(cfg))
-    assert out.status is EpisodeStatus.PERCEPTION_FAILURE and "no stable object box" in out.reason
+    out = run_episode(spec, lambda: HandoverSpine(SoftOpenPalm(cfg)))
+    assert out.status is EpisodeStatus.PERCEPTION_FAILURE and "nothing to plan from within 0.3 s" in out.reason
 
 
 def test_round_boxes_lay_the_fingers_along_the_given_direction():

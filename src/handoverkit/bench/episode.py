@@ -7,12 +7,17 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from handoverkit.pipelines.policy import Policy
+from handoverkit.bench.judge import SensingJudge
+from handoverkit.control.handover import HandoverSpine, HandoverStrategy
+from handoverkit.control.robots.base import HandoverTask
+from handoverkit.control.robots.sim import SimRobot
 from handoverkit.core.errors import SimulationError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
 from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.scene import build_scene
 from handoverkit.sim.world import GiverState, SimWorld
+
+Policy = HandoverSpine
 
 DROP_BELOW_M = 0.12  # the object fell this far below where it was offered
 LOST_GRASP_S = 0.3  # after the release, the robot must not lose the object for this long
@@ -39,34 +44,50 @@ def jitter_giver(config: SceneConfig, seed: int) -> SceneConfig:
     return replace(config, giver=giver)
 
 
-def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy],
-                on_step: Callable[[SimWorld], None] | None = None) -> EpisodeOutcome:
+def task_of(config: SceneConfig) -> HandoverTask:
+    return HandoverTask(goal_position_m=tuple(config.goal_position_m), goal_radius_m=config.goal_radius_m,
+                        contact_force_limit_n=config.contact_force_limit_n)
+
+
+def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverStrategy],
+                on_step: Callable[[SimWorld], None] | None = None,
+                on_robot: Callable[[SimRobot], SimRobot] | None = None) -> EpisodeOutcome:
+    """One episode, judged from the simulator's truth: the policy sees only the `SimRobot`.
+
+    `on_robot` may wrap the robot (a recorder); `on_step` sees the world after every period."""
     t_start = time.perf_counter()
     scene = build_scene(jitter_giver(spec.scene, spec.seed))
     world = SimWorld(scene, seed=spec.seed)
+    robot = SimRobot(world)
+    if on_robot is not None:
+        robot = on_robot(robot)
     policy = make_policy()
-    policy.reset(world)
-    offered_z = float(world.data.xpos[world.object_body][2])
-    limit = spec.scene.contact_force_limit_n
+    if isinstance(policy, HandoverStrategy):  # a bare strategy runs on the default spine
+        policy = HandoverSpine(policy)
+    if policy.strategy.reads_ground_truth:  # a bench baseline (the oracle), never a pipeline
+        policy.strategy.world = world
+    judge = SensingJudge(world)
     status, reason = None, ""
-    lost_since = delivered_since = None
-    over_limit_steps = 0
     t_exec = time.perf_counter()
     try:
+        policy.reset(robot, task_of(spec.scene))
+        offered_z = float(world.data.xpos[world.object_body][2])
+        limit = spec.scene.contact_force_limit_n
+        lost_since = delivered_since = None
         while status is None:
             report = policy.report
             if report.failure is not None:
                 status, reason = report.failure, report.reason
                 break
-            policy.act(world)
-            world.step()
+            policy.act(robot)
+            robot.tick()
+            judge.update(policy)
             if on_step is not None:
                 on_step(world)
             t = world.time_s
             force = world.human_contact_force_n()
-            over_limit_steps = over_limit_steps + 1 if force > limit else 0
-            if over_limit_steps >= 1:
-                policy.stop(world)  # the safety stop: no further motion against the human
+            if force > limit:
+                policy.stop(robot)  # the safety stop: no further motion against the human
                 status, reason = EpisodeStatus.HUMAN_CONTACT, f"contact force on the human {force:.0f} N > {limit:.0f} N"
                 break
             obj_z = float(world.data.xpos[world.object_body][2])
@@ -89,12 +110,13 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy],
     except SimulationError as exc:
         status, reason = EpisodeStatus.TIMEOUT, f"simulation diverged: {exc}"
     finally:
+        robot.close()
         world.close()
         policy.close()
     now = time.perf_counter()
     r = policy.report
     timings = Timings(perception_s=r.perception_s, planning_s=r.planning_s,
-                      execution_s=now - t_exec - r.perception_s - r.planning_s * 0, total_s=now - t_start,
+                      execution_s=now - t_exec - r.perception_s - r.planning_s, total_s=now - t_start,
                       sim_time_s=world.time_s)
     gt = world.ground_truth()
     return EpisodeOutcome(
@@ -102,7 +124,8 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy],
         seed=spec.seed, status=status, reason=reason, timings=timings, max_human_force_n=world.max_human_force_n,
         release_time_s=world.release_time_s, events=r.events,
         metrics={"object": spec.scene.object, "hold": spec.scene.giver.hold.value if spec.scene.giver else None,
-                 "final_object_position_m": [round(v, 4) for v in gt.object_pose.position_m]})
+                 "final_object_position_m": [round(v, 4) for v in gt.object_pose.position_m],
+                 "sensing": judge.summary()})
 
 
 def _scene_label(spec: EpisodeSpec) -> str:

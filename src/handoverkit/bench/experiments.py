@@ -97,11 +97,9 @@ DEFAULT_TRIALS = {"soft-1": 10, "soft-2": 2, "soft-givers": 3}
 
 
 def _policy(trial: Trial):
-    from handoverkit.pipelines.soft_open_palm import SoftBaselinePinch, SoftHandoverConfig, SoftOpenPalm
-
-    cls = {"soft-open-palm": SoftOpenPalm, "soft-baseline-pinch": SoftBaselinePinch}[trial.policy]
-    POLICIES.get(trial.policy)  # registered, and so a known name
-    return lambda: cls(SoftHandoverConfig(center_error_m=trial.center_error_m, segmenter=trial.segmenter))
+    entry = POLICIES.get(trial.policy)
+    config = replace(entry.default_config(), center_error_m=trial.center_error_m, segmenter=trial.segmenter)
+    return lambda: entry.build(config)
 
 
 def plan(name: str, trials: int | None = None, segmenter: str = "model-free") -> list[Trial]:

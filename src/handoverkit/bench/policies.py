@@ -1,14 +1,15 @@
-"""Policies by name. Pipelines register here too as they land."""
+"""Policies by name: every registered pipeline, and the bench's ground-truth oracle baseline."""
 from __future__ import annotations
-
-from collections.abc import Callable
 
 from handoverkit.bench.oracle import OracleParallelJaw
 from handoverkit.core.registry import Registry
 from handoverkit.pipelines import PIPELINES
-from handoverkit.pipelines.policy import Policy
+from handoverkit.pipelines.registry import PipelineEntry, register_pipeline
 
-POLICIES: Registry[Callable[[], Policy]] = Registry("policy")
-POLICIES.add(OracleParallelJaw.name, OracleParallelJaw)
+POLICIES: Registry[PipelineEntry] = Registry("policy")
+register_pipeline(OracleParallelJaw, None, "bench baseline: parallel-jaw grasp from the simulator's ground truth "
+                  "(an upper bound, not a pipeline)", registry=POLICIES)
 for _name in PIPELINES:
     POLICIES.add(_name, PIPELINES.get(_name))
+
+__all__ = ["POLICIES"]

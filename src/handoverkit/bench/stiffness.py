@@ -7,7 +7,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from handoverkit.control.impedance import CartesianImpedance, ImpedanceConfig
+from handoverkit.control.impedance import CartesianImpedance, ImpedanceGains
 from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.scene import build_scene
 from handoverkit.sim.world import SimWorld
@@ -29,7 +29,7 @@ def measure_tool_stiffness(arm: str, stiffness: tuple[float, ...], force_n: floa
     """Measured translational stiffness (N/m) along tool x, y, z of `arm` under `stiffness`."""
     world = SimWorld(build_scene(SceneConfig(arm=arm, object="golf-ball", cameras=())), seed=0)
     ctl = CartesianImpedance(world.model, world.tcp_site, world.arm_dofs, world.arm_actuators,
-                             ImpedanceConfig(stiffness=stiffness, max_force_n=200.0))
+                             ImpedanceGains(stiffness=stiffness, max_force_n=200.0))
     ctl.posture_rad = world.data.qpos[world.arm_qpos].copy()
     target = world.tcp_pose()
     R = world.data.site_xmat[world.tcp_site].reshape(3, 3).copy()

@@ -5,7 +5,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from handoverkit.core.errors import HandoverkitError
+from handoverkit.core.errors import ConfigError, HandoverkitError
 
 
 def _add_scene_args(p: argparse.ArgumentParser, many: bool = False) -> None:
@@ -88,15 +88,21 @@ def cmd_episode(args: argparse.Namespace) -> int:
     from handoverkit.bench.report import format_table, summarize
     from handoverkit.core.outcomes import append_outcome, read_outcomes
 
-    make_policy = POLICIES.get(args.policy)
+    entry = POLICIES.get(args.policy)
     configs = {name: _scene_from(args, name) for name in args.scenes}  # every name checked before a run starts
-    from handoverkit.pipelines.policy import require_effector
     from handoverkit.sim.effectors import EFFECTORS
 
     for config in configs.values():
-        require_effector(EFFECTORS.get(config.effector), args.policy, getattr(make_policy, "effector_kind", None))
+        have = EFFECTORS.get(config.effector)
+        if entry.effector_kind is not None and have.kind is not entry.effector_kind:
+            raise ConfigError(f"policy {args.policy!r} needs a {entry.effector_kind.value.replace('_', '-')} "
+                              f"end-effector; the scene has {have.name!r} (swap it with --effector)")
+    entry.build(overrides=tuple(args.set)).close()  # --set values are checked before a run starts
+
+    def make_policy():
+        return entry.build(overrides=tuple(args.set))
     results = Path(args.out) / "episodes.jsonl"
-    policy_name = make_policy().name
+    policy_name = entry.name
     done = ({(o.scene, o.metrics.get("object"), o.policy, o.seed) for o in read_outcomes(results)}
             if results.exists() and args.resume else set())
     jobs = [(name, seed) for name in configs for seed in range(args.seed, args.seed + args.episodes)
@@ -183,13 +189,16 @@ def _settled_frame(args: argparse.Namespace):
 
 
 def cmd_pipeline_list(args: argparse.Namespace) -> int:
+    from handoverkit.bench.policies import POLICIES
     from handoverkit.pipelines import PIPELINES
 
-    print("pipelines (run them with `handoverkit episode SCENE --policy NAME`):")
+    print("pipelines (run them with `handoverkit episode SCENE --policy NAME [--set FIELD=VALUE]`):")
     for name in PIPELINES:
-        doc = (PIPELINES.get(name).__doc__ or "").strip().splitlines()
-        print(f"  {name:22s} {doc[0] if doc else ''}")
-    print("baselines:\n  oracle-parallel-jaw    scripted parallel-jaw grasp from the ground-truth pose (an upper bound)")
+        print(f"  {name:22s} {PIPELINES.get(name).summary}")
+    print("baselines:")
+    for name in POLICIES:
+        if name not in PIPELINES:
+            print(f"  {name:22s} {POLICIES.get(name).summary}")
     return 0
 
 
@@ -235,6 +244,12 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _policy_names() -> list[str]:
+    from handoverkit.bench.policies import POLICIES
+
+    return POLICIES.names()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="handoverkit", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -254,7 +269,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("episode", help="run seeded episodes of a policy on a set of scenes and summarise them")
     _add_scene_args(p, many=True)
-    p.add_argument("--policy", default="oracle-parallel-jaw", help="a registered policy")
+    p.add_argument("--policy", default="oracle-parallel-jaw", metavar="POLICY",
+                   help="a registered policy: " + ", ".join(_policy_names()))
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a field of the policy's config (repeatable), e.g. --set force_threshold_n=4")
     p.add_argument("--episodes", type=int, default=10, help="how many seeds (default 10)")
     p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     p.add_argument("--out", default="runs/episodes", help="folder of the JSON-lines results")

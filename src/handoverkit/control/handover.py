@@ -1,387 +1,483 @@
-"""The human-to-robot handover state machine, with its safety monitors.
+"""The handover spine: one state machine, with its safety monitors, that drives every pipeline.
 
-One `step` per control period: it reads what the robot knows now (the latest grasp target from
-perception with its time stamp, the tool pose, the force on the human, the gripper state, whether
-the human has let go) and returns the next tool set-point, the speed it may move at, the gripper
-command and the indicator state shown to the person. It knows nothing of MuJoCo, so the same
-machine drives a simulated or a real arm.
+A pipeline (a `HandoverStrategy`) supplies what is specific to its seed: perception until it is
+sure enough to plan, the grasp plan, the approach and the closure. The spine does the rest, the
+same for every pipeline and on any `Robot`:
 
-    WAIT_TARGET -> PREGRASP -> APPROACH -> GRASP -> WAIT_RELEASE -> RETREAT -> DONE
-         ^            |  ^        |                                        \
-         +------------+  +--------+  (target lost or jumped: back off, wait)   ABORTED
-    HAND_IN: the target is out of reach; wait at the closest reachable pose, close on contact.
+    PERCEIVE -> REACH -> SETTLE -> APPROACH -> CLOSE -> [LIFT] -> CONFIRM_HOLD -> WAIT_RELEASE
+        -> [LET_GO] -> RETREAT -> [HOLD_HOME] -> CARRY -> DELIVER
+    HAND_IN: the grasp is out of reach; wait at the closest reachable pose for the person to put
+             the object into the hand, then CLOSE.
+    BACK_OFF: the force on the person passed the limit: stop in that very period, yield while it
+             lasts, then move back along the approach; the episode ends in human contact.
 
-Safety monitors, checked first in every step:
-- force on the human above the limit: stop in this very step, yield (compliant) while the force
-  lasts, then back off along the approach; the run ends ABORTED once clear;
-- speed near the human: set-points move at most `near_human_speed_mps` within
-  `near_human_radius_m` of the target;
-- stale perception: a target older than `stale_after_s` stops the approach where it is.
-Every transition is logged with its time and reason.
+Monitors, checked first in every control period:
+- force on the person above `safety_fraction` of the limit: the motion clock stops, so every
+  set-point holds still (no motion goes on against the person); above the limit: BACK_OFF;
+- hold and release are sensed (control/sensing.py), never read from a simulator;
+- every phase has a time limit that ends the episode in a defined status with a reason.
+
+Motions run on the motion clock: minimum-jerk tool moves tracked through `Robot.track_tool`.
 """
 from __future__ import annotations
 
-from collections.abc import Callable
+import time
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.core.errors import ConfigError
-from handoverkit.core.geometry import Pose
+from handoverkit.control.motion import CartesianMove, duration_for
+from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
+from handoverkit.control.sensing import HoldEstimator, HoldSensingConfig, ReleaseDetector, ReleaseSensingConfig
+from handoverkit.core.effector import EffectorCommand, EffectorKind
+from handoverkit.core.errors import ConfigError, HandoverkitError, PlanningError, UnreachableError
+from handoverkit.core.geometry import Pose, axis_angle_to_quat, matrix_to_quat, quat_to_matrix
+from handoverkit.core.outcomes import EpisodeStatus
 
 
 class Phase(str, Enum):
-    WAIT_TARGET = "wait_target"
-    PREGRASP = "pregrasp"
+    PERCEIVE = "perceive"
+    REACH = "reach"
+    SETTLE = "settle"
     APPROACH = "approach"
-    GRASP = "grasp"
+    CLOSE = "close"
+    LIFT = "lift"
+    CONFIRM_HOLD = "confirm_hold"
     WAIT_RELEASE = "wait_release"
+    LET_GO = "let_go"
     RETREAT = "retreat"
+    HOLD_HOME = "hold_home"
+    CARRY = "carry"
+    DELIVER = "deliver"
     HAND_IN = "hand_in"
     BACK_OFF = "back_off"
-    DONE = "done"
-    ABORTED = "aborted"
+    ENDED = "ended"
 
 
-class Indicator(str, Enum):
-    """What the person is shown (a light, a screen, a sound)."""
-
-    READY = "ready"  # waiting for an object to be offered
-    MOVING = "moving"
-    WAITING_FOR_HUMAN = "waiting_for_human"  # holding on: let go now
-    STOPPED = "stopped"
-
-
-class Gripper(str, Enum):
-    OPEN = "open"
-    CLOSE = "close"
-
-
-TERMINAL = (Phase.DONE, Phase.ABORTED)
+INDICATOR = {Phase.PERCEIVE: Indicator.READY, Phase.WAIT_RELEASE: Indicator.WAITING_FOR_HUMAN,
+             Phase.HAND_IN: Indicator.WAITING_FOR_HUMAN, Phase.BACK_OFF: Indicator.STOPPED,
+             Phase.ENDED: Indicator.STOPPED}
 
 
 @dataclass(frozen=True, kw_only=True)
-class HandoverConfig:
-    control_period_s: float = 0.002
-    stable_for_s: float = 0.5  # the target must stay within stable_motion_m this long before moving
-    stable_motion_m: float = 0.01
-    pregrasp_offset_m: float = 0.04  # the parallel-jaw seed's pre-grasp distance
-    approach_speed_mps: float = 0.05
-    transit_speed_mps: float = 0.30
-    angular_speed_rps: float = 1.0
-    near_human_radius_m: float = 0.25
-    near_human_speed_mps: float = 0.10
-    stale_after_s: float = 0.5
-    jump_m: float = 0.05  # a target that moves this much between steps has jumped
-    reached_m: float = 0.005
-    reached_rad: float = 0.1
-    stall_timeout_s: float = 3.0  # the tool stays away from an arrived set-point this long: give up
-    grasp_timeout_s: float = 2.0
-    release_timeout_s: float = 5.0
-    target_timeout_s: float = 10.0  # no usable target this long: give up
-    retreat_m: float = 0.15
-    force_limit_n: float = 140.0  # ISO/TS 15066 quasi-static limit for the hand
+class SpineConfig:
+    """The shared phases' parameters; each pipeline sets its seed's values."""
+
+    perception_period_s: float = 0.05  # time between frames
+    perception_timeout_s: float = 6.0  # no plan by then: perception failure
+    transit_speed_mps: float = 0.45
+    angular_speed_rps: float = 2.5
+    settle_s: float = 0.25  # still at the pre-grasp pose before the approach; the wrist is tared here
+    lift_m: float = 0.0  # after closing, move this far along the plan's lift direction (0: none)
+    lift_speed_mps: float = 0.10
+    confirm_timeout_s: float = 0.1  # the hold must be sensed within this after the closure (and lift)
+    release_timeout_s: float = 3.0
+    let_go_wait_s: float = 0.0  # after the release, wait this long (the giver's fingers open)
+    retreat: str = "home"  # "home": back to the start position, palm kept; "back_out": along the approach
+    back_out_m: float = 0.08
+    back_out_speed_mps: float = 0.12
+    carry_speed_mps: float = 0.2
+    home_hold_s: float = 0.0  # hold at the retreat pose this long before carrying
+    safety_fraction: float = 0.5  # motions pause above this fraction of the force limit
     back_off_m: float = 0.05
-    hand_in_trigger_n: float = 3.0  # the person pushes the object into the open hand
+    back_off_speed_mps: float = 0.05
+    hand_in: bool = False  # an unreachable grasp waits for the object to be handed in
+    hand_in_trigger_n: float = 3.0  # tared wrist force that says the object was pushed into the hand
+    hand_in_timeout_s: float = 10.0
+    hold: HoldSensingConfig = field(default_factory=HoldSensingConfig)
+    release: ReleaseSensingConfig = field(default_factory=ReleaseSensingConfig)
 
     def __post_init__(self) -> None:
-        for name in ("control_period_s", "stable_for_s", "approach_speed_mps", "transit_speed_mps", "angular_speed_rps",
-                     "near_human_speed_mps", "stale_after_s", "jump_m", "reached_m", "reached_rad", "grasp_timeout_s",
-                     "release_timeout_s", "target_timeout_s", "stall_timeout_s", "force_limit_n", "back_off_m", "hand_in_trigger_n"):
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")
-        if self.near_human_speed_mps > self.transit_speed_mps:
-            raise ConfigError("near_human_speed_mps must not exceed transit_speed_mps")
+        for name in ("perception_period_s", "perception_timeout_s", "transit_speed_mps", "angular_speed_rps",
+                     "lift_speed_mps", "confirm_timeout_s", "release_timeout_s", "back_out_m", "back_out_speed_mps",
+                     "carry_speed_mps", "back_off_m", "back_off_speed_mps", "hand_in_trigger_n", "hand_in_timeout_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise ConfigError(f"{name} must be a positive number, got {value!r}")
+        for name in ("settle_s", "lift_m", "let_go_wait_s", "home_hold_s"):
+            if not getattr(self, name) >= 0:
+                raise ConfigError(f"{name} must be at least 0, got {getattr(self, name)!r}")
+        if self.retreat not in ("home", "back_out"):
+            raise ConfigError(f"retreat must be 'home' or 'back_out', got {self.retreat!r}")
+        if not 0.0 < self.safety_fraction <= 1.0:
+            raise ConfigError(f"safety_fraction must be in (0, 1], got {self.safety_fraction}")
 
 
 @dataclass(frozen=True, kw_only=True)
-class Inputs:
-    t_s: float
-    tcp: Pose  # measured tool pose, world
-    target: Pose | None  # latest grasp pose from perception (tool frame at the grasp), world
-    target_stamp_s: float | None  # when that target was observed
-    human_force_n: float  # contact force between robot and human, measured or estimated
-    holding: bool  # the gripper holds the object
-    human_released: bool  # the giver has let go
-    wrist_force_n: float = 0.0  # tared wrist force magnitude, for the hand-in trigger
+class GraspPlan:
+    """What a pipeline decided, in the world frame."""
 
-
-@dataclass(frozen=True, kw_only=True)
-class Command:
-    setpoint: Pose  # where the tool should be after this step
-    gripper: Gripper
-    phase: Phase
-    indicator: Indicator
-    # Yield to the person: a torque-controlled arm then only compensates gravity and damps its
-    # motion, so a push moves it at once instead of meeting a stiff position servo.
-    compliant: bool = False
-
-
-@dataclass(frozen=True)
-class Transition:
-    t_s: float
-    source: Phase
-    destination: Phase
-    reason: str
-
-
-def _offset(pose: Pose, distance_m: float) -> Pose:
-    """The pose moved back along its own z (approach) axis."""
-    p = np.asarray(pose.position_m) - pose.rotation[:, 2] * distance_m
-    return Pose(position_m=tuple(p), quat_wxyz=pose.quat_wxyz)
-
-
-def _dist(a: Pose, b: Pose) -> float:
-    return float(np.linalg.norm(np.subtract(a.position_m, b.position_m)))
+    pregrasp: Pose  # where the reach ends and the approach starts
+    preshape: EffectorCommand  # the hand's shape during the reach
+    object_center_m: tuple[float, float, float]  # the object's estimated centre, to carry it to the goal
+    lift_direction: tuple[float, float, float] = (0.0, 0.0, 1.0)  # unit: the LIFT phase's direction
 
 
 @dataclass
-class HandoverStateMachine:
-    config: HandoverConfig = field(default_factory=HandoverConfig)
-    reachable: Callable[[Pose], bool] = lambda pose: True  # is a tool pose reachable (IK, limits)?
-    closest_reachable: Callable[[Pose], Pose] | None = None  # for hand-in mode
-    goal: Pose | None = None  # where to bring the object; None retreats along the approach
+class PolicyReport:
+    """What a policy says about itself while it runs; the episode runner reads it every period."""
 
-    def __post_init__(self) -> None:
-        self.phase = Phase.WAIT_TARGET
-        self.log: list[Transition] = []
-        self.outcome_reason = ""
-        self._setpoint: Pose | None = None
-        self._since = 0.0
-        self._grasp: Pose | None = None
-        self._stable_since: float | None = None
-        self._stable_anchor: Pose | None = None
-        self._seen: tuple[Pose, float] | None = None
-        self._yielding = False
-        self._stall_since: float | None = None
-        self._stalled = False
+    failure: EpisodeStatus | None = None
+    reason: str = ""
+    finished: bool = False  # the object is delivered and held still
+    perception_s: float = 0.0
+    planning_s: float = 0.0
+    phase: str = "start"
+    events: list[tuple[float, str]] = field(default_factory=list)
+
+    def enter(self, t_s: float, phase: str) -> None:
+        self.phase = phase
+        self.events.append((round(t_s, 4), phase))
+
+    def fail(self, status: EpisodeStatus, reason: str) -> None:
+        if self.failure is None:
+            self.failure, self.reason = status, reason
+
+
+class Motion:
+    """The spine's motion clock and the one tool move in progress, shared with the strategy."""
+
+    def __init__(self, robot: Robot, config: SpineConfig, report: PolicyReport) -> None:
+        self.robot, self.config, self.report = robot, config, report
+        self.clock_s = 0.0  # stops while the force on the person is above the safety fraction
+        self.phase_t0_s = 0.0
+        self.move: CartesianMove | None = None
+
+    @property
+    def elapsed_s(self) -> float:
+        """Motion-clock time in the current phase."""
+        return self.clock_s - self.phase_t0_s
+
+    def start(self, goal: Pose, speed_mps: float, start: Pose | None = None) -> None:
+        start = start or self.robot.tool_pose()
+        self.move = CartesianMove(start=start, goal=goal, t0_s=self.clock_s,
+                                  duration_s=duration_for(start, goal, speed_mps, self.config.angular_speed_rps))
+
+    def follow(self) -> bool:
+        """Track the move at the motion clock; True once it has arrived."""
+        self.robot.track_tool(self.move.pose_at(self.clock_s))
+        return self.move.done(self.clock_s)
+
+    def note(self, text: str) -> None:
+        """An event in the episode's log, at the robot's time."""
+        self.report.events.append((round(self.robot.time_s, 4), text))
+
+    def hold(self) -> None:
+        """Keep the tool at the goal of the last move (or where it is)."""
+        self.robot.track_tool(self.move.goal if self.move is not None else self.robot.tool_pose())
+
+
+class HandoverStrategy(ABC):
+    """What a pipeline supplies to the spine. Subclasses set `name`, `effector_kind`, `spine`."""
+
+    name: str = "strategy"
+    effector_kind: EffectorKind | None = None
+    spine: SpineConfig = SpineConfig()
+    approach_label = "approach"  # the seed's name for its approach, for the event log
+    last_perception: tuple | None = None  # (frame, chain result) the plan came from, for reports
+    last_failure: str = "no frame yet"  # why the last observation gave nothing to plan from
+    reads_ground_truth = False  # True only for bench baselines (the oracle), never for a pipeline
+
+    def start(self, robot: Robot, task: HandoverTask) -> None:
+        """Called once per episode before the first period (build detectors here)."""
+
+    @abstractmethod
+    def observe(self, robot: Robot) -> bool:
+        """Take one observation; True once the pipeline is ready to plan."""
+
+    @abstractmethod
+    def plan(self, robot: Robot) -> GraspPlan:
+        """Plan from what was observed; raise PlanningError (or UnreachableError) with the reason."""
+
+    @abstractmethod
+    def begin_approach(self, robot: Robot, motion: Motion) -> None: ...
+
+    @abstractmethod
+    def approach(self, robot: Robot, motion: Motion) -> bool:
+        """One period of the approach; True once the hand is where it closes."""
+
+    @abstractmethod
+    def close_hand(self, robot: Robot, motion: Motion) -> bool:
+        """One period of the closure; True once it is complete."""
+
+    def object_in_tool_m(self, robot: Robot, estimate_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Where the held object's centre is in the tool frame when carrying starts; by default
+        the estimate made at the closure, from the plan's object centre."""
+        return estimate_m
+
+    def shutdown(self) -> None:
+        """Free detectors and models; called once at the end of an episode."""
+
+
+class HandoverSpine:
+    """Drives one `HandoverStrategy` on a `Robot`: the Policy the episode runner steps."""
+
+    def __init__(self, strategy: HandoverStrategy, config: SpineConfig | None = None) -> None:
+        self.strategy = strategy
+        self.config = config or strategy.spine
+        self.name = strategy.name
+        self.report = PolicyReport()
+
+    @property
+    def last_perception(self) -> tuple | None:
+        return self.strategy.last_perception
+
+    # ---- the Policy protocol ------------------------------------------------------------------
+    def reset(self, robot: Robot, task: HandoverTask) -> None:
+        kind = self.strategy.effector_kind
+        if kind is not None and robot.effector.kind is not kind:
+            raise ConfigError(f"policy {self.name!r} needs a {kind.value.replace('_', '-')} end-effector; the robot "
+                              f"has {robot.effector.name!r} (swap it with --effector)")
+        self.robot, self.task = robot, task
+        self.report = PolicyReport()
+        self.motion = Motion(robot, self.config, self.report)
+        self.hold_sensor = HoldEstimator(robot.effector.kind, self.config.hold)
+        self.release_sensor = ReleaseDetector(self.config.release)
+        self.home_pose = robot.tool_pose()
+        self.plan: GraspPlan | None = None
+        self.object_in_tool = np.zeros(3)
+        self._next_frame_s = 0.0
+        self._tare_samples: list[NDArray] = []
         self._back_off_to: Pose | None = None
-        self._retreat_to: Pose | None = None
-        self._gripper = Gripper.OPEN
+        self.believed_held: bool | None = None  # what the robot believes, for the judge to compare
+        self.believed_released: bool | None = None
+        self.phase = Phase.PERCEIVE
+        self.report.enter(robot.time_s, Phase.PERCEIVE.value)
+        robot.show(Indicator.READY)
+        try:
+            self.strategy.start(robot, task)
+        except HandoverkitError as exc:
+            self._fail(EpisodeStatus.PERCEPTION_FAILURE, str(exc))
 
-    # ---- helpers --------------------------------------------------------------------------
-    def _go(self, t: float, phase: Phase, reason: str) -> None:
-        if phase is not self.phase:
-            self.log.append(Transition(t, self.phase, phase, reason))
-            self.phase, self._since = phase, t
-            if phase in TERMINAL:
-                self.outcome_reason = reason
+    def act(self, robot: Robot) -> None:
+        m, cfg = self.motion, self.config
+        force = robot.contact_force_n()
+        limit = self.task.contact_force_limit_n
+        if force > limit and self.phase not in (Phase.BACK_OFF, Phase.ENDED):
+            self._start_back_off(robot, force, limit)
+        if force <= cfg.safety_fraction * limit:
+            m.clock_s += robot.control_period_s
+        if self.phase is Phase.ENDED:
+            return  # the robot keeps the stop it was given when the run ended
+        self._sense(robot)
+        getattr(self, f"_on_{self.phase.value}")(robot)
 
-    def _toward(self, goal: Pose, speed_mps: float, target: Pose | None) -> Pose:
-        """Rate-limited set-point: at most speed * period closer to the goal this step, and never
-        faster than the near-human limit within its radius of the person's hand."""
+    def stop(self, robot: Robot) -> None:
+        """A stop from outside (the judge's safety stop): hold still, nothing more."""
+        robot.stop()
+        self.report.finished = True
+        self.phase = Phase.ENDED
+
+    def close(self) -> None:
+        self.strategy.shutdown()
+
+    # ---- helpers ------------------------------------------------------------------------------
+    def _enter(self, phase: Phase, label: str | None = None) -> None:
+        self.phase = phase
+        self.report.enter(self.robot.time_s, label or phase.value)
+        self.motion.phase_t0_s = self.motion.clock_s
+        self.motion.move = None
+        self.robot.show(INDICATOR.get(phase, Indicator.MOVING))
+
+    def _fail(self, status: EpisodeStatus, reason: str) -> None:
+        self.report.fail(status, reason)
+        self.phase = Phase.ENDED
+        self.robot.stop()
+        self.robot.show(Indicator.STOPPED)
+
+    def _event(self, text: str) -> None:
+        self.motion.note(text)
+
+    def _sense(self, robot: Robot) -> None:
+        """Hold and release beliefs, from the hand's state and the wrist force only."""
+        if self.phase in (Phase.CONFIRM_HOLD, Phase.WAIT_RELEASE, Phase.LET_GO, Phase.RETREAT, Phase.HOLD_HOME,
+                          Phase.CARRY, Phase.DELIVER):
+            self.believed_held = self.hold_sensor.update(robot.effector_state(), robot.time_s)
+        if self.phase is Phase.WAIT_RELEASE:
+            self.believed_released = self.release_sensor.update(robot.wrist_wrench().force_n, robot.time_s)
+
+    # ---- the phases ------------------------------------------------------------------------------
+    def _on_perceive(self, robot: Robot) -> None:
+        cfg, r, s = self.config, self.report, self.strategy
+        robot.servo_joints(robot.home_joints_rad)
+        t = robot.time_s
+        if t > cfg.perception_timeout_s:
+            self._fail(EpisodeStatus.PERCEPTION_FAILURE, f"nothing to plan from within {cfg.perception_timeout_s:.1f} s "
+                                                         f"(last frame: {s.last_failure})")
+            return
+        if t + 1e-9 < self._next_frame_s:
+            return
+        self._next_frame_s = t + cfg.perception_period_s
+        t0 = time.perf_counter()
+        try:
+            ready = s.observe(robot)
+        finally:
+            r.perception_s += time.perf_counter() - t0
+        if ready:
+            self._plan(robot)
+
+    def _plan(self, robot: Robot) -> None:
+        t0 = time.perf_counter()
+        try:
+            self.plan = self.strategy.plan(robot)
+        except UnreachableError as exc:
+            self.report.planning_s += time.perf_counter() - t0
+            if self.config.hand_in and exc.closest is not None:
+                self._enter(Phase.HAND_IN)
+                robot.command_effector(exc.preshape)
+                self.motion.start(exc.closest, self.config.transit_speed_mps)
+                self.plan = GraspPlan(pregrasp=exc.closest, preshape=exc.preshape, object_center_m=exc.closest.position_m)
+            else:
+                self._fail(EpisodeStatus.PLANNING_FAILURE, str(exc))
+            return
+        except PlanningError as exc:
+            self.report.planning_s += time.perf_counter() - t0
+            self._fail(EpisodeStatus.PLANNING_FAILURE, str(exc))
+            return
+        self.report.planning_s += time.perf_counter() - t0
+        self._enter(Phase.REACH)
+        robot.command_effector(self.plan.preshape)
+        self.motion.start(self.plan.pregrasp, self.config.transit_speed_mps)
+
+    def _on_reach(self, robot: Robot) -> None:
+        if self.motion.follow():
+            self._tare_samples = []
+            self._enter(Phase.SETTLE)
+
+    def _on_settle(self, robot: Robot) -> None:
         cfg = self.config
-        # Checked with a step's margin, so that the step that enters the zone is slow already.
-        if target is not None and _dist(self._setpoint, target) < cfg.near_human_radius_m + speed_mps * cfg.control_period_s:
-            speed_mps = min(speed_mps, cfg.near_human_speed_mps)
-        a, b = np.asarray(self._setpoint.position_m), np.asarray(goal.position_m)
-        step = speed_mps * cfg.control_period_s
-        d = np.linalg.norm(b - a)
-        p = b if d <= step else a + (b - a) * step / d
-        q0, q1 = np.asarray(self._setpoint.quat_wxyz), np.asarray(goal.quat_wxyz)
-        angle = _angle(q0, q1)
-        turn = cfg.angular_speed_rps * cfg.control_period_s
-        q = q1 if angle <= turn else _slerp(q0, q1, turn / angle)
-        return Pose(position_m=tuple(p), quat_wxyz=tuple(q))
+        robot.track_tool(self.plan.pregrasp)
+        if self.motion.elapsed_s > cfg.settle_s - 0.1:
+            self._tare_samples.append(robot.raw_wrist_force_n())
+        if self.motion.elapsed_s >= cfg.settle_s:
+            robot.set_wrist_tare(np.mean(self._tare_samples, axis=0) if self._tare_samples else robot.raw_wrist_force_n())
+            self._enter(Phase.APPROACH, self.strategy.approach_label)
+            self.strategy.begin_approach(robot, self.motion)
 
-    def _arrived(self, inp: Inputs, setpoint: Pose, goal: Pose, tolerance_m: float) -> bool:
-        """The set-point has reached the goal and the measured tool is within tolerance of it.
+    def _on_approach(self, robot: Robot) -> None:
+        if self.strategy.approach(robot, self.motion):
+            self._enter(Phase.CLOSE)
 
-        A tool that stays away from a set-point that has arrived (a joint limit, an obstacle,
-        an unreachable orientation) is a stall: the run ends rather than waiting forever."""
-        there = _dist(setpoint, goal) < 1e-6 and _angle(np.asarray(setpoint.quat_wxyz), np.asarray(goal.quat_wxyz)) < 1e-3
-        close = (_dist(inp.tcp, goal) < tolerance_m
-                 and _angle(np.asarray(inp.tcp.quat_wxyz), np.asarray(goal.quat_wxyz)) < self.config.reached_rad)
-        if there and not close:
-            self._stall_since = inp.t_s if self._stall_since is None else self._stall_since
-            if inp.t_s - self._stall_since > self.config.stall_timeout_s:
-                self._stalled = True
-        else:
-            self._stall_since = None
-        return there and close
+    def _on_close(self, robot: Robot) -> None:
+        if self.strategy.close_hand(robot, self.motion):
+            tcp = robot.tool_pose()
+            self.object_in_tool = tcp.rotation.T @ (np.asarray(self.plan.object_center_m) - np.asarray(tcp.position_m))
+            if self.config.lift_m > 0:
+                self._enter(Phase.LIFT)
+                p = np.asarray(tcp.position_m) + self.config.lift_m * np.asarray(self.plan.lift_direction)
+                self.motion.start(Pose(position_m=tuple(p), quat_wxyz=tcp.quat_wxyz), self.config.lift_speed_mps)
+            else:
+                self._enter(Phase.CONFIRM_HOLD)
 
-    def _usable_target(self, inp: Inputs) -> Pose | None:
-        """The newest target seen, unless it is older than `stale_after_s`: a frame or two
-        without a detection is bridged, a frozen or lost perception is not."""
-        if inp.target is not None and inp.target_stamp_s is not None:
-            if self._seen is None or inp.target_stamp_s >= self._seen[1]:
-                self._seen = (inp.target, inp.target_stamp_s)
-        if self._seen is None or inp.t_s - self._seen[1] > self.config.stale_after_s:
-            return None
-        return self._seen[0]
+    def _on_lift(self, robot: Robot) -> None:
+        if self.motion.follow():
+            self._enter(Phase.CONFIRM_HOLD)
 
-    # ---- the step ---------------------------------------------------------------------------
-    def step(self, inp: Inputs) -> Command:
-        cfg, t = self.config, inp.t_s
-        if self._setpoint is None:
-            self._setpoint = inp.tcp
-            self._since = t
-        target = self._usable_target(inp)
+    def _on_confirm_hold(self, robot: Robot) -> None:
+        self.motion.hold() if self.motion.move is not None else None
+        if self.believed_held:
+            self.release_sensor.reset()
+            self._enter(Phase.WAIT_RELEASE)
+        elif self.motion.elapsed_s > self.config.confirm_timeout_s:
+            self._fail(EpisodeStatus.GRASP_FAILURE, "the hand closed but senses no object in it")
 
-        # Safety first: above the force limit the robot stops now and backs off.
-        # (Backing off is motion away from the person, so it goes on while the force lasts.)
-        if inp.human_force_n > cfg.force_limit_n and self.phase not in TERMINAL + (Phase.BACK_OFF,):
-            self._setpoint = inp.tcp  # stop where the arm is: no further motion against the human
-            approach = self._grasp if self._grasp is not None else inp.tcp
-            p = np.asarray(inp.tcp.position_m) - approach.rotation[:, 2] * cfg.back_off_m
-            self._back_off_to = Pose(position_m=tuple(p), quat_wxyz=inp.tcp.quat_wxyz)
-            self._yielding = True
-            self._go(t, Phase.BACK_OFF, f"contact force on the human {inp.human_force_n:.0f} N > {cfg.force_limit_n:.0f} N")
-            return self._command(self._setpoint, Indicator.STOPPED)
-        if self.phase is Phase.BACK_OFF and self._yielding:
-            # Yield while the force lasts; once it is below the limit, back off from where the
-            # push left the arm.
-            if inp.human_force_n > cfg.force_limit_n:
-                self._setpoint = inp.tcp
-                return self._command(inp.tcp, Indicator.STOPPED)
-            self._yielding = False
-            self._setpoint = inp.tcp
-            approach = self._grasp if self._grasp is not None else inp.tcp
-            p = np.asarray(inp.tcp.position_m) - approach.rotation[:, 2] * cfg.back_off_m
-            self._back_off_to = Pose(position_m=tuple(p), quat_wxyz=inp.tcp.quat_wxyz)
-
-        handler = getattr(self, f"_on_{self.phase.value}")
-        setpoint, indicator = handler(inp, target)
-        if self._stalled:
-            self._stalled, self._stall_since = False, None
-            self._gripper = Gripper.OPEN if not inp.holding else self._gripper
-            self._go(t, Phase.ABORTED, f"the arm could not follow its set-point in {self.phase.value} "
-                                       f"for {cfg.stall_timeout_s:.0f} s (joint limit or obstacle)")
-            setpoint, indicator = inp.tcp, Indicator.STOPPED
-        self._setpoint = setpoint
-        return self._command(setpoint, indicator)
-
-    def _command(self, setpoint: Pose, indicator: Indicator) -> Command:
-        return Command(setpoint=setpoint, gripper=self._gripper, phase=self.phase, indicator=indicator,
-                       compliant=self.phase is Phase.BACK_OFF and self._yielding)
-
-    # ---- phases -----------------------------------------------------------------------------
-    def _on_wait_target(self, inp: Inputs, target: Pose | None):
-        cfg, t = self.config, inp.t_s
-        if t - self._since > cfg.target_timeout_s:
-            self._go(t, Phase.ABORTED, f"no stable, reachable target within {cfg.target_timeout_s:.0f} s")
-            return self._setpoint, Indicator.STOPPED
-        if target is None:
-            self._stable_since = None
-            return self._setpoint, Indicator.READY
-        if self._stable_since is None or _dist(target, self._stable_anchor) > cfg.stable_motion_m:
-            self._stable_since, self._stable_anchor = t, target
-        if t - self._stable_since < cfg.stable_for_s:
-            return self._setpoint, Indicator.READY
-        if not self.reachable(target) or not self.reachable(_offset(target, cfg.pregrasp_offset_m)):
-            if self.closest_reachable is not None:
-                self._grasp = self.closest_reachable(target)
-                self._go(t, Phase.HAND_IN, "the target is out of reach: waiting at the closest reachable pose")
-                return self._setpoint, Indicator.MOVING
-            return self._setpoint, Indicator.READY
-        self._grasp = target
-        self._go(t, Phase.PREGRASP, "the target is stable")
-        return self._setpoint, Indicator.MOVING
-
-    def _track(self, inp: Inputs, target: Pose | None) -> bool:
-        """Follow a slowly moving target; False when it jumped or was lost (the caller backs out)."""
+    def _on_wait_release(self, robot: Robot) -> None:
         cfg = self.config
-        if target is None:
-            return False
-        if _dist(target, self._grasp) > cfg.jump_m:
-            return False
-        self._grasp = target
-        return True
+        self.motion.hold() if self.motion.move is not None else None
+        if self.believed_held is False:
+            self._fail(EpisodeStatus.GRASP_FAILURE, "the grasp was lost before the giver let go")
+        elif self.believed_released:
+            self._event("release sensed")
+            self._enter(Phase.LET_GO)
+        elif self.motion.elapsed_s > cfg.release_timeout_s:
+            self._fail(EpisodeStatus.GRASP_FAILURE,
+                       f"the giver did not let go within {cfg.release_timeout_s:.0f} s: the grasp did not feel firm")
 
-    def _on_pregrasp(self, inp: Inputs, target: Pose | None):
-        cfg, t = self.config, inp.t_s
-        if not self._track(inp, target):
-            self._go(t, Phase.WAIT_TARGET, "the target was lost or jumped before the approach")
-            return self._setpoint, Indicator.READY
-        pre = _offset(self._grasp, cfg.pregrasp_offset_m)
-        sp = self._toward(pre, cfg.transit_speed_mps, self._grasp)
-        if self._arrived(inp, sp, pre, cfg.reached_m):
-            self._go(t, Phase.APPROACH, "at the pre-grasp pose")
-        return sp, Indicator.MOVING
+    def _on_let_go(self, robot: Robot) -> None:
+        self.motion.hold() if self.motion.move is not None else None
+        if self.motion.elapsed_s >= self.config.let_go_wait_s:
+            self._enter(Phase.RETREAT, "home" if self.config.retreat == "home" else "back_out")
+            tcp = robot.tool_pose()
+            if self.config.retreat == "home":
+                # Back to the start position with the grasp's orientation kept: turning a caged
+                # object over on the way would pour it out.
+                goal = Pose(position_m=self.home_pose.position_m, quat_wxyz=tcp.quat_wxyz)
+                self.motion.start(goal, self.config.carry_speed_mps)
+            else:
+                p = np.asarray(tcp.position_m) - tcp.rotation[:, 2] * self.config.back_out_m
+                self.motion.start(Pose(position_m=tuple(p), quat_wxyz=tcp.quat_wxyz), self.config.back_out_speed_mps)
 
-    def _on_approach(self, inp: Inputs, target: Pose | None):
-        cfg, t = self.config, inp.t_s
-        if not self._track(inp, target):
-            # Lost, stale or jumped during the final approach: stop, back out, wait for a new target.
-            self._go(t, Phase.WAIT_TARGET, "the target was lost, stale or jumped during the approach")
-            return inp.tcp, Indicator.READY
-        sp = self._toward(self._grasp, cfg.approach_speed_mps, self._grasp)
-        if self._arrived(inp, sp, self._grasp, cfg.reached_m):
-            self._gripper = Gripper.CLOSE
-            self._go(t, Phase.GRASP, "at the grasp pose")
-        return sp, Indicator.MOVING
+    def _on_retreat(self, robot: Robot) -> None:
+        if self.motion.follow():
+            goal = self.motion.move.goal
+            self._enter(Phase.HOLD_HOME)
+            self.motion.move = CartesianMove(start=goal, goal=goal, t0_s=self.motion.clock_s, duration_s=0.0)
 
-    def _on_grasp(self, inp: Inputs, target: Pose | None):
-        cfg, t = self.config, inp.t_s
-        if inp.holding:
-            self._go(t, Phase.WAIT_RELEASE, "the object is held")
-            return self._setpoint, Indicator.WAITING_FOR_HUMAN
-        if t - self._since > cfg.grasp_timeout_s:
-            self._gripper = Gripper.OPEN
-            self._go(t, Phase.ABORTED, f"the gripper closed without holding the object for {cfg.grasp_timeout_s:.1f} s")
-        return self._setpoint, Indicator.MOVING
+    def _on_hold_home(self, robot: Robot) -> None:
+        self.motion.hold()
+        if self.motion.elapsed_s >= self.config.home_hold_s:
+            self.object_in_tool = self.strategy.object_in_tool_m(robot, self.object_in_tool)
+            self._enter(Phase.CARRY)
+            self.motion.start(self._delivery_pose(robot), self.config.carry_speed_mps)
 
-    def _on_wait_release(self, inp: Inputs, target: Pose | None):
-        cfg, t = self.config, inp.t_s
-        if inp.human_released and inp.holding:
-            self._retreat_to = self.goal if self.goal is not None else _offset(inp.tcp, cfg.retreat_m)
-            self._go(t, Phase.RETREAT, "the human let go")
-            return self._setpoint, Indicator.MOVING
-        if not inp.holding:
-            self._gripper = Gripper.OPEN
-            self._go(t, Phase.ABORTED, "the object slipped out of the gripper before the human let go")
-        elif t - self._since > cfg.release_timeout_s:
-            self._gripper = Gripper.OPEN  # never pull an object out of a hand that holds on
-            self._go(t, Phase.ABORTED, f"the human did not let go within {cfg.release_timeout_s:.0f} s")
-        return self._setpoint, Indicator.WAITING_FOR_HUMAN
+    def _on_carry(self, robot: Robot) -> None:
+        if self.motion.follow():
+            self._enter(Phase.DELIVER)
+            self.report.finished = True
 
-    def _on_retreat(self, inp: Inputs, target: Pose | None):
-        cfg, t = self.config, inp.t_s
-        if not inp.holding:
-            self._go(t, Phase.ABORTED, "the object was lost during the retreat")
-            return self._setpoint, Indicator.STOPPED
-        sp = self._toward(self._retreat_to, cfg.transit_speed_mps, self._grasp)  # slow until clear of the hand
-        if self._arrived(inp, sp, self._retreat_to, 2 * cfg.reached_m):
-            self._go(t, Phase.DONE, "the object was taken and brought away")
-        return sp, Indicator.MOVING
+    def _on_deliver(self, robot: Robot) -> None:
+        self.motion.hold()
+        if self.believed_held is False and not self.report.failure:
+            self._event("the hold is no longer sensed at the goal")
 
-    def _on_hand_in(self, inp: Inputs, target: Pose | None):
-        cfg, t = self.config, inp.t_s
-        sp = self._toward(self._grasp, cfg.transit_speed_mps, target)
-        if self._gripper is Gripper.OPEN and (inp.wrist_force_n > cfg.hand_in_trigger_n or inp.holding) \
-                and _dist(inp.tcp, self._grasp) < 2 * cfg.reached_m:
-            self._gripper = Gripper.CLOSE
-            self._go(t, Phase.GRASP, "the person put the object into the hand")
-        elif t - self._since > cfg.target_timeout_s:
-            self._go(t, Phase.ABORTED, f"nothing was handed in within {cfg.target_timeout_s:.0f} s")
-        return sp, Indicator.WAITING_FOR_HUMAN
+    def _on_hand_in(self, robot: Robot) -> None:
+        cfg = self.config
+        self.motion.follow()
+        pushed = float(np.linalg.norm(robot.wrist_wrench().force_n)) > cfg.hand_in_trigger_n
+        if self.motion.move.done(self.motion.clock_s) and pushed:
+            self._event("the person put the object into the hand")
+            self._enter(Phase.CLOSE)
+            self.strategy.begin_approach(robot, self.motion)
+        elif self.motion.elapsed_s > cfg.hand_in_timeout_s:
+            self._fail(EpisodeStatus.PLANNING_FAILURE, f"the grasp is out of reach and nothing was handed in within "
+                                                       f"{cfg.hand_in_timeout_s:.0f} s")
 
-    def _on_back_off(self, inp: Inputs, target: Pose | None):
-        cfg, t = self.config, inp.t_s
-        sp = self._toward(self._back_off_to, cfg.approach_speed_mps, self._grasp)
-        if self._arrived(inp, sp, self._back_off_to, 2 * cfg.reached_m):
-            self._go(t, Phase.ABORTED, "backed off after excessive contact force on the human")
-        return sp, Indicator.STOPPED
+    def _start_back_off(self, robot: Robot, force: float, limit: float) -> None:
+        robot.stop()
+        robot.yield_to_contact()  # the arm gives way to the push at once
+        tcp = robot.tool_pose()
+        p = np.asarray(tcp.position_m) - tcp.rotation[:, 2] * self.config.back_off_m
+        self._back_off_to = Pose(position_m=tuple(p), quat_wxyz=tcp.quat_wxyz)
+        self.report.fail(EpisodeStatus.HUMAN_CONTACT, f"contact force on the human {force:.0f} N > {limit:.0f} N")
+        self._enter(Phase.BACK_OFF)
 
-    def _on_done(self, inp: Inputs, target: Pose | None):
-        return self._setpoint, Indicator.READY
+    def _on_back_off(self, robot: Robot) -> None:
+        if robot.contact_force_n() > self.task.contact_force_limit_n:
+            robot.yield_to_contact()
+            self.motion.move = None
+            return
+        if self.motion.move is None:
+            self.motion.start(self._back_off_to, self.config.back_off_speed_mps)
+        if self.motion.follow():
+            self._event("backed off after excessive contact force on the human")
+            self.phase = Phase.ENDED
+            robot.stop()
 
-    def _on_aborted(self, inp: Inputs, target: Pose | None):
-        return self._setpoint, Indicator.STOPPED
-
-
-def _angle(q0: NDArray, q1: NDArray) -> float:
-    return float(2 * np.arccos(np.clip(abs(q0 @ q1), -1.0, 1.0)))
+    def _delivery_pose(self, robot: Robot) -> Pose:
+        """A tool pose that puts the held object's estimated centre at the goal, in a wrist
+        orientation the arm reaches: the present one first, then turned about the vertical."""
+        start = robot.tool_pose()
+        goal = np.asarray(self.task.goal_position_m)
+        q_now = robot.joint_positions_rad()
+        for deg in (0, 45, -45, 90, -90, 135, -135, 180):
+            R = quat_to_matrix(axis_angle_to_quat(np.array([0.0, 0.0, 1.0]), np.radians(deg))) @ start.rotation
+            pose = Pose(position_m=tuple(goal - R @ self.object_in_tool), quat_wxyz=tuple(matrix_to_quat(R)))
+            if robot.solve_ik(pose, q_now).converged:
+                return pose
+        return Pose(position_m=tuple(goal - start.rotation @ self.object_in_tool), quat_wxyz=start.quat_wxyz)
 
 
-def _slerp(q0: NDArray, q1: NDArray, s: float) -> NDArray:
-    if q0 @ q1 < 0:
-        q1 = -q1
-    d = float(np.clip(q0 @ q1, -1, 1))
-    if d > 0.9995:
-        q = q0 + s * (q1 - q0)
-        return q / np.linalg.norm(q)
-    th = np.arccos(d)
-    return (np.sin((1 - s) * th) * q0 + np.sin(s * th) * q1) / np.sin(th)
+__all__ = ["GraspPlan", "HandoverSpine", "HandoverStrategy", "Motion", "Phase", "PolicyReport", "SpineConfig"]

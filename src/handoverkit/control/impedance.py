@@ -18,32 +18,14 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from handoverkit.control.robots.base import ImpedanceGains
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import Pose, quat_multiply
 
 
-@dataclass(frozen=True, kw_only=True)
-class ImpedanceConfig:
-    """Stiffness per tool axis: translation x, y, z (N/m) and rotation about x, y, z (N m/rad)."""
-
-    stiffness: tuple[float, float, float, float, float, float] = (1500.0, 1500.0, 1500.0, 100.0, 100.0, 100.0)
-    damping_ratio: float = 1.0
-    posture_stiffness: float = 10.0  # N m/rad toward the posture, in the null space only
-    max_force_n: float = 60.0  # the spring's force is capped: a far target never means a hard push
-    max_torque_nm: float = 10.0
-
-    def __post_init__(self) -> None:
-        if len(self.stiffness) != 6 or any(not (0 <= k <= 1e5) for k in self.stiffness):
-            raise ConfigError(f"stiffness must be six values in [0, 1e5], got {self.stiffness}")
-        if not 0.1 <= self.damping_ratio <= 3.0:
-            raise ConfigError(f"damping_ratio must be in [0.1, 3], got {self.damping_ratio}")
-        if self.max_force_n <= 0 or self.max_torque_nm <= 0:
-            raise ConfigError("max_force_n and max_torque_nm must be positive")
-
-
-def compliant_z(z_stiffness_n_per_m: float = 200.0, stiff_n_per_m: float = 2000.0) -> ImpedanceConfig:
+def compliant_z(z_stiffness_n_per_m: float = 200.0, stiff_n_per_m: float = 2000.0) -> ImpedanceGains:
     """The soft-handover seed's setting: compliant along the tool z axis, stiff elsewhere."""
-    return ImpedanceConfig(stiffness=(stiff_n_per_m, stiff_n_per_m, z_stiffness_n_per_m, 150.0, 150.0, 150.0))
+    return ImpedanceGains(stiffness=(stiff_n_per_m, stiff_n_per_m, z_stiffness_n_per_m, 150.0, 150.0, 150.0))
 
 
 def _rotation_vector(q_target: NDArray, q: NDArray) -> NDArray:
@@ -58,14 +40,14 @@ class CartesianImpedance:
     """Computes and applies the arm torques for a tool-pose target, one physics step at a time."""
 
     def __init__(self, model: mujoco.MjModel, site_id: int, arm_dofs: NDArray, arm_actuators: NDArray,
-                 config: ImpedanceConfig = ImpedanceConfig()) -> None:
+                 config: ImpedanceGains = ImpedanceGains()) -> None:
         self.model, self.site, self.dofs, self.actuators = model, site_id, np.asarray(arm_dofs), np.asarray(arm_actuators)
         self.config = config
         self.K = np.array(config.stiffness, float)
         self.posture_rad: NDArray | None = None
         self.last_wrench_tool = np.zeros(6)
 
-    def set_config(self, config: ImpedanceConfig) -> None:
+    def set_config(self, config: ImpedanceGains) -> None:
         self.config, self.K = config, np.array(config.stiffness, float)
 
     def torques(self, data: mujoco.MjData, target: Pose) -> NDArray[np.float64]:

@@ -60,3 +60,20 @@ class TooFewKeypointsError(PerceptionError):
 
 class TooFewPointsError(PerceptionError):
     """A point cloud holds too few (or degenerate) points for the requested geometry."""
+
+
+class PlanningError(HandoverkitError):
+    """No grasp or motion could be planned from this observation; the message says why."""
+
+
+class UnreachableError(PlanningError):
+    """The planned grasp is beyond the arm's reach. `closest` is the nearest reachable tool pose
+    toward it (or None), where hand-in mode waits; `preshape` the hand's shape while waiting."""
+
+    def __init__(self, message: str, closest=None, preshape=None) -> None:
+        super().__init__(message)
+        self.closest, self.preshape = closest, preshape
+
+
+class RobotConnectionError(HandoverkitError):
+    """A real robot cannot be reached: nothing answers at its address, or it refused the connection."""

@@ -1,16 +1,12 @@
 """Each seed system as a named composition of the layers above, in one registry.
 
-    PIPELINES.get("soft-open-palm")()  # a Policy the episode runner drives
+    PIPELINES.get("soft-open-palm").build()  # a policy (the handover spine) the episode runner drives
+
+A pipeline never imports the simulator: it sees only the Robot interface (control/robots/base.py).
 """
 from __future__ import annotations
 
-from collections.abc import Callable
+from handoverkit.pipelines import soft_open_palm  # noqa: F401  (registers soft-open-palm, soft-baseline-pinch)
+from handoverkit.pipelines.registry import PIPELINES, PipelineEntry, register_pipeline
 
-from handoverkit.core.registry import Registry
-from handoverkit.pipelines.soft_open_palm import SoftBaselinePinch, SoftOpenPalm
-
-PIPELINES: Registry[Callable[[], object]] = Registry("pipeline")
-PIPELINES.add(SoftOpenPalm.name, SoftOpenPalm)
-PIPELINES.add(SoftBaselinePinch.name, SoftBaselinePinch)
-
-__all__ = ["PIPELINES"]
+__all__ = ["PIPELINES", "PipelineEntry", "register_pipeline"]

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
@@ -89,39 +88,5 @@ def plan_soft_grasp(box_world: OrientedBox, *, offset_m: float, below_plane_m: f
     return SoftGraspPlan(above=above, deepest=deepest, descent_m=descent, box_center_m=c, hand_normal=n)
 
 
-def closing_reach_m(model: mujoco.MjModel, tcp_site: int, closures: NDArray, tendon: str = "ee/synergy") -> float:
-    """How far past the tool point, along the tool z axis, any part of the soft hand reaches while
-    the synergy closes through `closures` with nothing in the way (capsule ends plus radius).
-
-    Computed from the model alone: each tendon joint rests where its spring balances its share of
-    the tendon force (angle = pulley x force / stiffness, clipped to the joint's range)."""
-    m = model
-    d = mujoco.MjData(m)
-    tid = m.tendon(tendon).id
-    adr, num = m.tendon_adr[tid], m.tendon_num[tid]
-    wraps = [(int(m.wrap_objid[adr + k]), float(m.wrap_prm[adr + k])) for k in range(num)]
-    act = [a for a in range(m.nu) if m.actuator_trnid[a, 0] == tid][0]
-    f_max = float(m.actuator_ctrlrange[act, 1])
-    geoms = [g for g in range(m.ngeom) if m.body_rootid[m.geom_bodyid[g]] == m.body_rootid[m.site_bodyid[tcp_site]]
-             and m.geom_bodyid[g] != 0 and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE
-             and m.body(m.geom_bodyid[g]).name.startswith("ee/")]
-    if not geoms:
-        raise ConfigError("the end-effector has no finger capsules to compute a closing envelope from")
-    reach = -np.inf
-    for c in np.atleast_1d(closures):
-        for j, coef in wraps:
-            k = float(m.jnt_stiffness[j])
-            angle = coef * c * f_max / k if k > 0 else 0.0
-            lo, hi = m.jnt_range[j]
-            d.qpos[m.jnt_qposadr[j]] = np.clip(angle, lo, hi)
-        mujoco.mj_kinematics(m, d)
-        R, p = d.site_xmat[tcp_site].reshape(3, 3), d.site_xpos[tcp_site]
-        for g in geoms:
-            axis = d.geom_xmat[g].reshape(3, 3)[:, 2] * m.geom_size[g, 1]
-            for end in (d.geom_xpos[g] + axis, d.geom_xpos[g] - axis):
-                reach = max(reach, float((end - p) @ R[:, 2]) + float(m.geom_size[g, 0]))
-    return reach
-
-
-__all__ = ["SoftGraspPlan", "box_to_world", "closing_reach_m", "grasp_rotation", "plan_soft_grasp",
+__all__ = ["SoftGraspPlan", "box_to_world", "grasp_rotation", "plan_soft_grasp",
            "rotation_with_fingers_along"]

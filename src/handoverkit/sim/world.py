@@ -62,6 +62,7 @@ class SimWorld:
         body_names = [m.body(m.geom_bodyid[g]).name for g in range(m.ngeom)]
         self.robot_geoms = {g for g, n in enumerate(body_names) if n.startswith(("arm/", "ee/"))}
         self.human_geoms = {g for g, n in enumerate(body_names) if n.startswith(("giver/", "receiver/"))}
+        self.giver_geoms = {g for g, n in enumerate(body_names) if n.startswith("giver/")}
         self.object_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == self.object_body}
         self.grasp_geoms = {m.geom(f"ee/{n}").id for n in scene.effector.contact_geoms}
         self._object_weight_n = float(m.body_subtreemass[self.object_body] * np.linalg.norm(m.opt.gravity))
@@ -70,6 +71,7 @@ class SimWorld:
         self._release_time_s: float | None = None
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self.max_human_force_n = 0.0
+        self.grip_eq = None
         if scene.placement is not None:
             self.giver_mocap = m.body_mocapid[m.body("giver/root").id]
             self.giver_actuators = {m.actuator_trnid[a, 0]: a for a in range(m.nu)
@@ -257,6 +259,14 @@ class SimWorld:
 
     def object_touches_human(self) -> bool:
         return any((g1 in self.object_geoms and g2 in self.human_geoms) or (g2 in self.object_geoms and g1 in self.human_geoms)
+                   for g1, g2, _ in self._contact_pairs())
+
+    def giver_holds_object(self) -> bool:
+        """Whether the giver still holds the object: it has not let go, and its hand still touches
+        the object (an object lifted off an open palm is no longer held, whatever the giver intends)."""
+        if self.giver_state is GiverState.RELEASED:
+            return False
+        return any((g1 in self.object_geoms and g2 in self.giver_geoms) or (g2 in self.object_geoms and g1 in self.giver_geoms)
                    for g1, g2, _ in self._contact_pairs())
 
     # ---- state ------------------------------------------------------------------------------

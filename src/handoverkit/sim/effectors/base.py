@@ -3,17 +3,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from enum import Enum
 
 import mujoco
 
+from handoverkit.core.effector import EffectorKind
 from handoverkit.core.registry import Registry
-
-
-class EffectorKind(str, Enum):
-    PARALLEL_JAW = "parallel_jaw"
-    DEXTEROUS = "dexterous"
-    SOFT = "soft"
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -1,0 +1,184 @@
+"""The robot boundary: everything a pipeline may know about and do to a robot.
+
+A pipeline is handed a `Robot` and nothing else: cameras, joint state, the tool pose, the tared
+wrist wrench, the hand's state and commands, joint and tool motions, a Cartesian impedance
+target, stop, and a clock. `SimRobot` implements it over MuJoCo, `FrankaRobot` and `URRobot` over
+their vendors' libraries, `RecordedRobot` by replaying a recording. What a real robot cannot know
+(whether the giver let go, whether the hand holds the object) is not here: a pipeline estimates it
+from these sensors (`control/sensing.py`), and only the benchmark's judge reads simulator truth.
+
+Frames: every pose and force is in the robot's world frame (the arm's base frame for a real
+arm, as calibrated in its robot file). Quaternions are (w, x, y, z) as everywhere in handoverkit.
+
+A control loop calls the motion commands at most once per `tick()`; `tick()` advances one
+control period (the simulator steps its physics; a real driver waits for the next period).
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+from numpy.typing import NDArray
+
+from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorState
+from handoverkit.core.errors import ConfigError
+from handoverkit.core.geometry import Pose
+from handoverkit.sensors.base import CameraSource
+
+
+@dataclass(frozen=True, kw_only=True)
+class Wrench:
+    """Force (N) and torque (N m) at the wrist sensor, expressed in the world frame, tared."""
+
+    force_n: NDArray[np.float64]
+    torque_nm: NDArray[np.float64]
+
+
+@dataclass(frozen=True, kw_only=True)
+class IKSolution:
+    q_rad: NDArray[np.float64]
+    position_error_m: float
+    rotation_error_rad: float
+    converged: bool
+
+
+@dataclass(frozen=True, kw_only=True)
+class ImpedanceGains:
+    """Cartesian impedance: stiffness per TOOL axis, translation x, y, z (N/m) and rotation about x, y, z (N m/rad)."""
+
+    stiffness: tuple[float, float, float, float, float, float] = (1500.0, 1500.0, 1500.0, 100.0, 100.0, 100.0)
+    damping_ratio: float = 1.0
+    posture_stiffness: float = 10.0  # N m/rad toward the posture, in the null space only
+    max_force_n: float = 60.0  # the spring's force is capped: a far target never means a hard push
+    max_torque_nm: float = 10.0
+
+    def __post_init__(self) -> None:
+        if len(self.stiffness) != 6 or any(not (0 <= k <= 1e5) for k in self.stiffness):
+            raise ConfigError(f"stiffness must be six values in [0, 1e5], got {self.stiffness}")
+        if not 0.1 <= self.damping_ratio <= 3.0:
+            raise ConfigError(f"damping_ratio must be in [0.1, 3], got {self.damping_ratio}")
+        if self.max_force_n <= 0 or self.max_torque_nm <= 0:
+            raise ConfigError("max_force_n and max_torque_nm must be positive")
+
+
+@dataclass(frozen=True, kw_only=True)
+class HandoverTask:
+    """What the robot is asked to do, from the scene or the robot file, not from its sensors."""
+
+    goal_position_m: tuple[float, float, float]  # world: where a taken object is brought
+    goal_radius_m: float
+    contact_force_limit_n: float  # force on the person the robot must never exceed
+
+
+class Indicator(str, Enum):
+    """What the person is shown (a light, a screen, a sound)."""
+
+    READY = "ready"  # waiting for an object to be offered
+    MOVING = "moving"
+    WAITING_FOR_HUMAN = "waiting_for_human"  # holding on: let go now
+    STOPPED = "stopped"
+
+
+class Robot(ABC):
+    """One arm with one hand, its cameras and its wrist force/torque sensor."""
+
+    name: str
+    effector: EffectorInfo
+
+    # ---- clock -------------------------------------------------------------------------------
+    @property
+    @abstractmethod
+    def time_s(self) -> float:
+        """Seconds since the robot was started (simulated time in simulation)."""
+
+    @property
+    @abstractmethod
+    def control_period_s(self) -> float: ...
+
+    @abstractmethod
+    def tick(self) -> None:
+        """Advance one control period, executing the last motion and hand commands."""
+
+    # ---- sensing -------------------------------------------------------------------------------
+    @abstractmethod
+    def camera_names(self) -> tuple[str, ...]: ...
+
+    @abstractmethod
+    def camera(self, name: str) -> CameraSource:
+        """The named RGB-D source; unknown names raise UnknownNameError listing the others."""
+
+    @abstractmethod
+    def joint_positions_rad(self) -> NDArray[np.float64]: ...
+
+    @abstractmethod
+    def tool_pose(self) -> Pose:
+        """The tool centre point in the world: z out of the hand along the approach."""
+
+    @abstractmethod
+    def wrist_wrench(self) -> Wrench:
+        """The wrist F/T reading minus the tare (`set_wrist_tare`), in the world frame."""
+
+    @abstractmethod
+    def raw_wrist_force_n(self) -> NDArray[np.float64]:
+        """The wrist force without tare, world frame: what `set_wrist_tare` is averaged from."""
+
+    @abstractmethod
+    def set_wrist_tare(self, force_n: NDArray[np.float64]) -> None: ...
+
+    @abstractmethod
+    def contact_force_n(self) -> float:
+        """Magnitude of the estimated external contact force on the arm and hand, excluding the
+        hand's own grip on the object: what the safety monitor compares with the limit."""
+
+    @abstractmethod
+    def effector_state(self) -> EffectorState: ...
+
+    # ---- kinematics ------------------------------------------------------------------------------
+    @property
+    @abstractmethod
+    def home_joints_rad(self) -> NDArray[np.float64]: ...
+
+    @property
+    @abstractmethod
+    def joint_limits_rad(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+
+    @abstractmethod
+    def solve_ik(self, pose: Pose, q_seed_rad: NDArray, *, max_iters: int = 300,
+                 tol_pos_m: float = 1e-3) -> IKSolution:
+        """Joints that put the tool at `pose`, from the robot's kinematic model, near the seed."""
+
+    # ---- commands --------------------------------------------------------------------------------
+    @abstractmethod
+    def command_effector(self, command: EffectorCommand) -> None: ...
+
+    @abstractmethod
+    def servo_joints(self, q_rad: NDArray) -> None:
+        """Hold or move to these joint positions (position control)."""
+
+    @abstractmethod
+    def track_tool(self, pose: Pose) -> bool:
+        """Move the tool toward `pose` this period (IK, warm-started, then position control).
+        False when the pose could not be tracked closely (beyond reach, a joint limit)."""
+
+    @abstractmethod
+    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray | None = None) -> None:
+        """Cartesian impedance toward `target` (torque control), stiffness per tool axis."""
+
+    @abstractmethod
+    def yield_to_contact(self) -> None:
+        """Compliant hold: compensate gravity and damp, so a push moves the arm at once."""
+
+    @abstractmethod
+    def stop(self) -> None:
+        """Stop now where the arm is and hold there."""
+
+    def show(self, indicator: Indicator) -> None:
+        """Show the person the robot's state; a robot without an indicator ignores it."""
+
+    def close(self) -> None:
+        """Release the connection and the cameras; safe to call twice."""
+
+
+__all__ = ["HandoverTask", "IKSolution", "ImpedanceGains", "Indicator", "Robot", "Wrench"]

@@ -1,0 +1,218 @@
+"""`SimRobot`: the Robot interface over a MuJoCo SimWorld, playing the part of a real arm's driver.
+
+What it reports is what the robot's own sensors would: rendered (noisy) camera frames, joint
+positions, the tool pose from the kinematics, the wrist F/T reading, the hand's joint positions.
+Two deviations from a real arm, both written down in docs/architecture.md: `contact_force_n` is
+the simulator's robot-to-human contact force (the role a tactile skin or the arm's external-force
+estimate plays on hardware), and the commands take effect at once, one physics step per tick.
+Ground truth (object pose, whether the hand holds it, the giver's state) is not reachable from
+here: the judge in bench reads it from the world it built.
+"""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from handoverkit.control import effector_commands as ec
+from handoverkit.control.ik import SiteIK
+from handoverkit.control.impedance import CartesianImpedance
+from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Indicator, Robot, Wrench
+from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorKind, EffectorState, Grip, SetClosure, SetJoints
+from handoverkit.core.errors import ConfigError, UnknownNameError
+from handoverkit.core.geometry import Pose
+from handoverkit.sensors.base import CameraSource
+from handoverkit.sensors.sim_source import SimCameraSource
+from handoverkit.sim.world import SimWorld
+
+YIELD_DAMPING = 20.0  # N m s/rad per joint while yielding: brakes the arm within a control period
+
+
+class SimRobot(Robot):
+    def __init__(self, world: SimWorld, *, camera_noise: bool = True) -> None:
+        self._world = world
+        w, m = world, world.model
+        e = w.scene.effector
+        self.name = f"sim-{w.scene.config.arm}"
+        self._ik = SiteIK(m, w.tcp_site, w.arm_joints)
+        self._home = w.data.qpos[w.arm_qpos].copy()
+        self._free_closed = _free_closed_joints(w)
+        # Joints grouped by finger ("ee/ff_j1" -> "ff"), as a hand's per-finger encoders report them.
+        groups: dict[str, list[int]] = {}
+        for k, j in enumerate(self._free_closed):
+            groups.setdefault(m.joint(j).name.removeprefix("ee/").split("_")[0], []).append(k)
+        self._finger_joints = [np.array(v) for v in groups.values()]
+        self.effector = EffectorInfo(name=e.name, kind=e.kind, max_aperture_m=e.max_aperture_m,
+                                     closing_reach_m=_closing_reach(w) if e.kind is EffectorKind.SOFT else 0.0)
+        self._cameras = {c.mount.name: SimCameraSource(w, c.mount.name, noise=camera_noise) for c in w.scene.cameras}
+        self._tare = np.zeros(3)
+        self._mode = "servo"
+        self._q_target = self._home.copy()
+        self._tracker_q = self._home.copy()
+        self._impedance: CartesianImpedance | None = None
+        self._impedance_target: Pose | None = None
+        self._closure_cmd = 0.0
+        self.indicator = Indicator.READY
+
+    # ---- clock ---------------------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        return self._world.time_s
+
+    @property
+    def control_period_s(self) -> float:
+        return self._world.dt
+
+    def tick(self) -> None:
+        w = self._world
+        if self._mode == "impedance":
+            self._impedance.apply(w.data, self._impedance_target)
+        elif self._mode == "yield":
+            d = w.data
+            tau = d.qfrc_bias[w.arm_dofs] - YIELD_DAMPING * d.qvel[w.arm_dofs]
+            lo, hi = w.model.actuator_ctrlrange[w.arm_actuators].T
+            d.ctrl[w.arm_actuators] = np.clip(tau, lo, hi)
+        else:
+            w.apply_joint_servo(self._q_target)
+        w.step()
+
+    # ---- sensing ---------------------------------------------------------------------------------
+    def camera_names(self) -> tuple[str, ...]:
+        return tuple(self._cameras)
+
+    def camera(self, name: str) -> CameraSource:
+        if name not in self._cameras:
+            raise UnknownNameError("camera", name, self._cameras)
+        return self._cameras[name]
+
+    def joint_positions_rad(self) -> NDArray[np.float64]:
+        w = self._world
+        return w.data.qpos[w.arm_qpos].copy()
+
+    def tool_pose(self) -> Pose:
+        return self._world.tcp_pose()
+
+    def raw_wrist_force_n(self) -> NDArray[np.float64]:
+        return self._world.wrist_force_world_n()
+
+    def set_wrist_tare(self, force_n: NDArray[np.float64]) -> None:
+        self._tare = np.asarray(force_n, float).copy()
+
+    def wrist_wrench(self) -> Wrench:
+        w = self._world
+        R = w.data.site_xmat[w.model.site("ft_sensor").id].reshape(3, 3)
+        return Wrench(force_n=w.wrist_force_world_n() - self._tare, torque_nm=R @ w.wrist_wrench()[1])
+
+    def contact_force_n(self) -> float:
+        return self._world.human_contact_force_n()
+
+    def effector_state(self) -> EffectorState:
+        w, kind = self._world, self.effector.kind
+        if kind is EffectorKind.PARALLEL_JAW:
+            width = ec.jaw_width_m(w)
+            return EffectorState(command=self._closure_cmd, closure=float(1.0 - width / self.effector.max_aperture_m),
+                                 jaw_width_m=width)
+        q = np.array([w.data.qpos[w.model.jnt_qposadr[j]] for j in self._free_closed])
+        free = np.array(list(self._free_closed.values()))
+        frac = np.clip(np.divide(q, free, out=np.zeros_like(q), where=np.abs(free) > 1e-6), -0.5, 1.5)
+        fingers = [float(frac[idx].mean()) for idx in self._finger_joints]
+        return EffectorState(command=self._closure_cmd, closure=float(frac.mean()) if frac.size else 0.0,
+                             joint_positions_rad=tuple(float(v) for v in q), finger_closures=tuple(fingers))
+
+    # ---- kinematics --------------------------------------------------------------------------------
+    @property
+    def home_joints_rad(self) -> NDArray[np.float64]:
+        return self._home.copy()
+
+    @property
+    def joint_limits_rad(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        return self._ik.lo.copy(), self._ik.hi.copy()
+
+    def solve_ik(self, pose: Pose, q_seed_rad: NDArray, *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
+        r = self._ik.solve(pose, q_seed_rad, self._world.data.qpos.copy(), max_iters=max_iters, tol_pos_m=tol_pos_m)
+        return IKSolution(q_rad=r.q_rad, position_error_m=r.position_error_m, rotation_error_rad=r.rotation_error_rad,
+                          converged=r.converged)
+
+    # ---- commands -----------------------------------------------------------------------------------
+    def command_effector(self, command: EffectorCommand) -> None:
+        w = self._world
+        if isinstance(command, SetClosure):
+            self._closure_cmd = command.closure
+            w.set_effector(command.closure)
+        elif isinstance(command, Grip):
+            ec.grip(w, command.width_m, command.force_n)
+            self._closure_cmd = 1.0 - command.width_m / self.effector.max_aperture_m
+        elif isinstance(command, SetJoints):
+            ec.set_hand_configuration(w, np.asarray(command.q_rad))
+            self._closure_cmd = float("nan")
+        else:
+            raise ConfigError(f"unknown effector command {command!r}; accepted: SetClosure, Grip, SetJoints")
+
+    def servo_joints(self, q_rad: NDArray) -> None:
+        self._mode, self._q_target = "servo", np.asarray(q_rad, float).copy()
+        self._tracker_q = self._q_target.copy()
+
+    def track_tool(self, pose: Pose) -> bool:
+        if self._mode != "servo":  # leaving torque control: track from where the arm is
+            self._tracker_q = self.joint_positions_rad()
+        r = self._ik.solve(pose, self._tracker_q, self._world.data.qpos.copy(), max_iters=20, tol_pos_m=5e-4,
+                           tol_rot_rad=5e-3)
+        self._tracker_q = r.q_rad  # the best effort even when not converged: the next period starts closer
+        self._mode, self._q_target = "servo", r.q_rad.copy()
+        return r.position_error_m < 0.01 and r.rotation_error_rad < 0.1
+
+    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray | None = None) -> None:
+        w = self._world
+        if self._impedance is None or self._impedance.config != gains or self._mode != "impedance":
+            self._impedance = CartesianImpedance(w.model, w.tcp_site, w.arm_dofs, w.arm_actuators, gains)
+            self._impedance.posture_rad = self.joint_positions_rad() if posture_rad is None else np.asarray(posture_rad)
+        elif posture_rad is not None:
+            self._impedance.posture_rad = np.asarray(posture_rad)
+        self._mode, self._impedance_target = "impedance", target
+
+    def yield_to_contact(self) -> None:
+        self._mode = "yield"
+
+    def stop(self) -> None:
+        self._mode = "servo"
+        self._q_target = self.joint_positions_rad()
+        self._tracker_q = self._q_target.copy()
+
+    def show(self, indicator: Indicator) -> None:
+        self.indicator = indicator
+
+    def close(self) -> None:
+        for cam in self._cameras.values():
+            cam.close()
+
+
+def _free_closed_joints(world: SimWorld) -> dict[int, float]:
+    """Hand joint id -> the angle it reaches when the hand closes in free air (rad).
+
+    Soft hand: each tendon joint rests where its spring balances its share of the full tendon
+    pull (pulley x force / stiffness, within its range). Dexterous hand: the closed posture's
+    command. Parallel jaw: none (its closure is read from the jaw width)."""
+    m, e = world.model, world.scene.effector
+    if e.kind is EffectorKind.SOFT:
+        tid = m.tendon("ee/synergy").id
+        adr, num = m.tendon_adr[tid], m.tendon_num[tid]
+        f_max = float(e.ctrl_close[0])
+        out = {}
+        for k in range(num):
+            j, coef = int(m.wrap_objid[adr + k]), float(m.wrap_prm[adr + k])
+            stiff = float(m.jnt_stiffness[j])
+            lo, hi = m.jnt_range[j]
+            out[j] = float(np.clip(coef * f_max / stiff if stiff > 0 else hi, lo, hi))
+        return out
+    if e.kind is EffectorKind.DEXTEROUS:
+        return {int(m.actuator_trnid[a, 0]): float(c) for a, c in zip(world.ee_actuators, e.ctrl_close)}
+    return {}
+
+
+def _closing_reach(world: SimWorld) -> float:
+    from handoverkit.sim.effectors.soft import closing_reach_m
+
+    return closing_reach_m(world.model, world.tcp_site, np.linspace(0.0, 1.0, 21))
+
+
+__all__ = ["SimRobot"]
