@@ -17,6 +17,7 @@ PY=${PYTHON:-python3.11}
 command -v "$PY" >/dev/null 2>&1 || PY=python3
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 .venv/bin/pip install -q --upgrade pip
-# torch==2.13.0 is pinned in pyproject.toml; pip takes the local CPU wheel.
-.venv/bin/pip install -q -e '.[test]'
+# torch==2.13.0 is pinned in pyproject.toml; pip takes the local CPU wheel. The franka and ur extras
+# (franky-control, ur-rtde; 8.5 MB) let the tests check the hardware drivers against the real libraries.
+.venv/bin/pip install -q -e '.[test,franka,ur]'
 echo "handoverkit installed in .venv"

@@ -253,6 +253,9 @@ def _policy_names() -> list[str]:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="handoverkit", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
+    from handoverkit.cli.robot_cmd import add_robot_parser
+
+    add_robot_parser(sub)
 
     scene = sub.add_parser("scene", help="list and render simulated scenes").add_subparsers(dest="scene_cmd", required=True)
     p = scene.add_parser("list", help="registered scenes and parts")

@@ -435,9 +435,13 @@ class HandoverSpine:
 
     def _on_hand_in(self, robot: Robot) -> None:
         cfg = self.config
-        self.motion.follow()
-        pushed = float(np.linalg.norm(robot.wrist_wrench().force_n)) > cfg.hand_in_trigger_n
-        if self.motion.move.done(self.motion.clock_s) and pushed:
+        arrived = self.motion.follow()
+        if arrived and not self._tare_samples:
+            # Tared once still at the waiting pose, so that only a push by the person counts.
+            self._tare_samples = [robot.raw_wrist_force_n()]
+            robot.set_wrist_tare(self._tare_samples[0])
+        pushed = bool(self._tare_samples) and float(np.linalg.norm(robot.wrist_wrench().force_n)) > cfg.hand_in_trigger_n
+        if pushed:
             self._event("the person put the object into the hand")
             self._enter(Phase.CLOSE)
             self.strategy.begin_approach(robot, self.motion)

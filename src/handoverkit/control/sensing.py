@@ -2,7 +2,7 @@
 the giver let go of it. No simulator truth: only the hand's reported state and the wrist force.
 
 Hold: a closing hand that holds something stops short of where it ends in free air. The
-measured closure (EffectorState.closure: 1 = the free-air end) stays below `blocked_below`, and,
+measured closure of some finger joint (1 = its free-air end) stays below `blocked_below`, and,
 for a parallel jaw, the jaws stay at least `min_width_m` apart. An object that slips out lets the
 hand close on: the belief turns false. Both decisions are debounced over `debounce_s`.
 
@@ -28,10 +28,10 @@ from handoverkit.core.errors import ConfigError
 @dataclass(frozen=True, kw_only=True)
 class HoldSensingConfig:
     commanded_above: float = 0.5  # the hand is closing: its closure command is at least this
-    # A finger whose measured closure stays below this fraction of its free-air closure is blocked
-    # by something (the soft hand closes empty to 0.97-1.0 per finger; around a golf ball its thumb
-    # stops at 0.88).
-    blocked_below: float = 0.94
+    # A finger joint whose measured closure stays below this fraction of its free-air closure is
+    # blocked by something (the soft hand's joints close empty to 0.97-1.01; around a golf ball the
+    # thumb's stop at 0.88, around a 2 x 2 Lego brick one joint at 0.87-0.94).
+    blocked_below: float = 0.95
     min_width_m: float = 0.004  # parallel jaw: closer than this means closed on nothing
     # The hand has stopped: its measured closure changed less than this over `debounce_s` (a
     # closing jaw passes every width on its way; only one that stalls has met something).
@@ -101,9 +101,9 @@ class HoldEstimator:
             return False
         if self.kind is EffectorKind.PARALLEL_JAW:
             return stalled and state.jaw_width_m is not None and state.jaw_width_m >= cfg.min_width_m
-        # The finger stopped furthest from its free-air closure decides: a small object blocks one
-        # or two fingers only, while the others close fully past it.
-        closures = state.finger_closures or (state.closure,)
+        # The joint stopped furthest from its free-air closure decides: a small object blocks one
+        # or two joints only, while the others close fully past it.
+        closures = state.joint_closures or (state.closure,)
         return stalled and min(closures) < cfg.blocked_below
 
     def update(self, state: EffectorState, t_s: float) -> bool:

@@ -39,7 +39,7 @@ class EffectorState:
     closure: float
     jaw_width_m: float | None = None  # parallel jaw only: the distance between the pads
     joint_positions_rad: tuple[float, ...] = ()
-    finger_closures: tuple[float, ...] = ()  # dexterous / soft: per finger, as `closure`
+    joint_closures: tuple[float, ...] = ()  # dexterous / soft: per finger joint, as `closure`
 
 
 @dataclass(frozen=True, kw_only=True)

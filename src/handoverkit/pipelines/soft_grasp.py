@@ -40,11 +40,11 @@ def box_to_world(box: OrientedBox, T_world_camera: Pose) -> OrientedBox:
                        frame="world")
 
 
-def grasp_rotation(box_world: OrientedBox, preferred_x: NDArray | None = None) -> NDArray[np.float64]:
+def grasp_rotation(world_box: OrientedBox, preferred_x: NDArray | None = None) -> NDArray[np.float64]:
     """R_world_tool: z = -(hand normal) (the box's z axis, see perception/box.py), y = the box's
     minor in-plane axis. Of the two signs of y, the one whose x (fingers) is closer to
     `preferred_x` (default: world +x) is taken."""
-    R_box = box_world.R_frame_box
+    R_box = world_box.R_frame_box
     normal = R_box[:, 2]
     z = -normal
     y = R_box[:, 1] - (R_box[:, 1] @ z) * z
@@ -56,11 +56,11 @@ def grasp_rotation(box_world: OrientedBox, preferred_x: NDArray | None = None) -
     return np.column_stack([x, y, z])
 
 
-def rotation_with_fingers_along(box_world: OrientedBox, x_dir: NDArray) -> NDArray[np.float64]:
+def rotation_with_fingers_along(world_box: OrientedBox, x_dir: NDArray) -> NDArray[np.float64]:
     """R_world_tool with z = -(hand normal) and x (the fingers) along `x_dir` projected on the
     hand plane: the choice for boxes whose in-plane sides are about equal, where the seed's
     "y along the shortest side" is arbitrary."""
-    z = -box_world.R_frame_box[:, 2]
+    z = -world_box.R_frame_box[:, 2]
     x = np.asarray(x_dir, float) - (np.asarray(x_dir, float) @ z) * z
     if np.linalg.norm(x) < 1e-6:
         raise ConfigError("the finger direction is along the hand normal; give one in the hand plane")
@@ -68,21 +68,21 @@ def rotation_with_fingers_along(box_world: OrientedBox, x_dir: NDArray) -> NDArr
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def plan_soft_grasp(box_world: OrientedBox, *, offset_m: float, below_plane_m: float,
+def plan_soft_grasp(world_box: OrientedBox, *, offset_m: float, below_plane_m: float,
                     preferred_x: NDArray | None = None, rotation: NDArray | None = None) -> SoftGraspPlan:
     """The seed's pose "above the object centre with a fixed offset" (`rotation`, if given,
     replaces the seed's tool orientation; its z must be against the hand normal): the tool sits `offset_m`
     above the box centre along the normal; the descent may go on to `below_plane_m` past the
     hand plane (the box's bottom face), where only the force guard can have stopped it."""
-    if box_world.frame != "world":
-        raise ConfigError(f"plan_soft_grasp needs a world-frame box, got frame {box_world.frame!r}")
+    if world_box.frame != "world":
+        raise ConfigError(f"plan_soft_grasp needs a world-frame box, got frame {world_box.frame!r}")
     if offset_m <= 0 or below_plane_m < 0:
         raise ConfigError(f"offset_m must be positive and below_plane_m >= 0, got {offset_m}, {below_plane_m}")
-    R = grasp_rotation(box_world, preferred_x) if rotation is None else np.asarray(rotation, float)
+    R = grasp_rotation(world_box, preferred_x) if rotation is None else np.asarray(rotation, float)
     n = -R[:, 2]
-    c = np.asarray(box_world.center_m, float)
+    c = np.asarray(world_box.center_m, float)
     q = tuple(matrix_to_quat(R))
-    descent = offset_m + 0.5 * float(box_world.extent_m[2]) + below_plane_m
+    descent = offset_m + 0.5 * float(world_box.extent_m[2]) + below_plane_m
     above = Pose(position_m=tuple(c + offset_m * n), quat_wxyz=q)
     deepest = Pose(position_m=tuple(c + (offset_m - descent) * n), quat_wxyz=q)
     return SoftGraspPlan(above=above, deepest=deepest, descent_m=descent, box_center_m=c, hand_normal=n)

@@ -37,11 +37,6 @@ class SimRobot(Robot):
         self._ik = SiteIK(m, w.tcp_site, w.arm_joints)
         self._home = w.data.qpos[w.arm_qpos].copy()
         self._free_closed = _free_closed_joints(w)
-        # Joints grouped by finger ("ee/ff_j1" -> "ff"), as a hand's per-finger encoders report them.
-        groups: dict[str, list[int]] = {}
-        for k, j in enumerate(self._free_closed):
-            groups.setdefault(m.joint(j).name.removeprefix("ee/").split("_")[0], []).append(k)
-        self._finger_joints = [np.array(v) for v in groups.values()]
         self.effector = EffectorInfo(name=e.name, kind=e.kind, max_aperture_m=e.max_aperture_m,
                                      closing_reach_m=_closing_reach(w) if e.kind is EffectorKind.SOFT else 0.0)
         self._cameras = {c.mount.name: SimCameraSource(w, c.mount.name, noise=camera_noise) for c in w.scene.cameras}
@@ -115,9 +110,8 @@ class SimRobot(Robot):
         q = np.array([w.data.qpos[w.model.jnt_qposadr[j]] for j in self._free_closed])
         free = np.array(list(self._free_closed.values()))
         frac = np.clip(np.divide(q, free, out=np.zeros_like(q), where=np.abs(free) > 1e-6), -0.5, 1.5)
-        fingers = [float(frac[idx].mean()) for idx in self._finger_joints]
         return EffectorState(command=self._closure_cmd, closure=float(frac.mean()) if frac.size else 0.0,
-                             joint_positions_rad=tuple(float(v) for v in q), finger_closures=tuple(fingers))
+                             joint_positions_rad=tuple(float(v) for v in q), joint_closures=tuple(float(v) for v in frac))
 
     # ---- kinematics --------------------------------------------------------------------------------
     @property

@@ -1,0 +1,137 @@
+"""The handover spine on the simulated arm: a nominal handover through every shared phase, the
+safety reaction when the robot is sent into the giver's palm, and hand-in mode."""
+from dataclasses import replace
+
+import numpy as np
+
+from handoverkit.bench.episode import EpisodeSpec, run_episode, task_of
+from handoverkit.bench.oracle import OracleParallelJaw
+from handoverkit.control.handover import GraspPlan, HandoverSpine, HandoverStrategy, Phase, SpineConfig
+from handoverkit.control.robots.base import Indicator
+from handoverkit.control.robots.sim import SimRobot
+from handoverkit.core.effector import EffectorKind, SetClosure
+from handoverkit.core.errors import UnreachableError
+from handoverkit.core.geometry import Pose, matrix_to_quat
+from handoverkit.core.outcomes import EpisodeStatus
+from handoverkit.sim.scene import build_scene
+from handoverkit.sim.scenes import SCENES
+from handoverkit.sim.world import SimWorld
+
+# Tool z along world +x (toward the giver), jaws closing horizontally.
+FORWARD = tuple(matrix_to_quat(np.column_stack([[0, 0, -1], [0, 1, 0], [1, 0, 0]]).astype(float)))
+
+
+def test_a_nominal_oracle_handover_passes_every_shared_phase_in_order():
+    spec = EpisodeSpec(scene_name="pinch-banana", scene=SCENES.get("pinch-banana"), seed=0)
+    out = run_episode(spec, OracleParallelJaw)
+    assert out.status is EpisodeStatus.SUCCESS, out.reason
+    phases = [e[1] for e in out.events]
+    expected = ["perceive", "reach", "settle", "approach", "close", "confirm_hold", "wait_release", "release sensed",
+                "let_go", "back_out", "hold_home", "carry", "deliver"]
+    assert [p for p in phases if p in expected] == expected
+    sensing = out.metrics["sensing"]
+    assert sensing["release_decision_correct"] is True
+    assert sensing["hold_agree"] >= 0.95 * sensing["hold_periods"]
+
+
+class _IntoThePalm(HandoverStrategy):
+    """A wrong plan on purpose: the approach drives the tool into the giver's palm."""
+
+    name = "into-the-palm"
+    effector_kind = EffectorKind.PARALLEL_JAW
+    # Motions would pause at half the limit (the default safety_fraction): disabled here so that the
+    # hard limit itself is tested.
+    spine = SpineConfig(settle_s=0.0, safety_fraction=1.0)
+
+    def __init__(self, palm_position_m):
+        self.palm = np.asarray(palm_position_m)
+
+    def observe(self, robot):
+        return True
+
+    def plan(self, robot):
+        pre = Pose(position_m=tuple(self.palm - [0.25, 0.0, 0.0]), quat_wxyz=FORWARD)
+        return GraspPlan(pregrasp=pre, preshape=SetClosure(closure=0.0), object_center_m=tuple(self.palm))
+
+    def begin_approach(self, robot, motion):
+        motion.start(Pose(position_m=tuple(self.palm + [0.05, 0.0, 0.0]), quat_wxyz=FORWARD), 0.05)
+
+    def approach(self, robot, motion):
+        motion.follow()
+        return False
+
+    def close_hand(self, robot, motion):
+        return True
+
+
+def _run(world, robot, spine, task, max_s, on_period=None):
+    spine.reset(robot, task)
+    while spine.phase is not Phase.ENDED and world.time_s < max_s:
+        spine.act(robot)
+        robot.tick()
+        if on_period is not None:
+            on_period()
+
+
+def test_motions_pause_while_the_force_is_above_half_the_limit():
+    cfg = replace(SCENES.get("multi-finger-marker"), cameras=(), contact_force_limit_n=30.0)
+    world = SimWorld(build_scene(cfg), seed=0)
+    robot = SimRobot(world)
+    palm = world.data.xpos[world.model.body("giver/palm").id].copy()
+    strategy = _IntoThePalm(palm)
+    strategy.spine = SpineConfig(settle_s=0.0)
+    spine = HandoverSpine(strategy)
+    forces = []
+    _run(world, robot, spine, task_of(cfg), 8.0, lambda: forces.append(world.human_contact_force_n()))
+    assert max(forces) > 5.0, "the robot never touched the palm"
+    assert max(forces) < 30.0, "the force reached the limit although motions pause at half of it"
+    world.close()
+
+
+def test_pressing_into_the_palm_is_stopped_and_yielded_within_one_control_period():
+    cfg = replace(SCENES.get("multi-finger-marker"), cameras=(), contact_force_limit_n=30.0)
+    world = SimWorld(build_scene(cfg), seed=0)
+    robot = SimRobot(world)
+    palm = world.data.xpos[world.model.body("giver/palm").id].copy()
+    spine = HandoverSpine(_IntoThePalm(palm))
+    forces, phases = [], []
+    _run(world, robot, spine, task_of(cfg), 15.0,
+         lambda: (forces.append(world.human_contact_force_n()), phases.append(spine.phase)))
+    over = np.array(forces) > 30.0
+    assert over.any(), "the robot never pressed into the palm"
+    first = int(np.argmax(over))
+    # The force measured after period `first` is what the spine reads at the start of the next one.
+    assert phases[first + 1] is Phase.BACK_OFF, "the spine did not stop in the period it sensed the force"
+    longest = run = 0
+    for o in over:
+        run = run + 1 if o else 0
+        longest = max(longest, run)
+    assert longest <= 1, f"the force stayed above the limit for {longest} control periods"
+    assert spine.report.failure is EpisodeStatus.HUMAN_CONTACT
+    assert any("backed off" in e[1] for e in spine.report.events)
+    world.close()
+
+
+class _OutOfReach(_IntoThePalm):
+    name = "out-of-reach"
+    spine = SpineConfig(hand_in=True, hand_in_timeout_s=3.0)
+
+    def plan(self, robot):
+        raise UnreachableError("the grasp is out of reach", closest=self.closest, preshape=SetClosure(closure=0.0))
+
+
+def test_an_unreachable_grasp_in_hand_in_mode_waits_at_the_closest_pose_then_ends_defined():
+    cfg = replace(SCENES.get("pinch-banana"), cameras=())
+    world = SimWorld(build_scene(cfg), seed=0)
+    robot = SimRobot(world)
+    strategy = _OutOfReach(np.zeros(3))
+    home = np.asarray(robot.tool_pose().position_m)
+    strategy.closest = Pose(position_m=tuple(home + [0.15, 0.0, 0.0]), quat_wxyz=robot.tool_pose().quat_wxyz)
+    spine = HandoverSpine(strategy)
+    shown = []
+    _run(world, robot, spine, task_of(cfg), 10.0, lambda: shown.append(robot.indicator))
+    assert "hand_in" in [e[1] for e in spine.report.events]
+    assert Indicator.WAITING_FOR_HUMAN in shown
+    assert np.linalg.norm(np.subtract(robot.tool_pose().position_m, strategy.closest.position_m)) < 0.02
+    assert spine.report.failure is EpisodeStatus.PLANNING_FAILURE and "nothing was handed in" in spine.report.reason
+    world.close()

@@ -1,0 +1,73 @@
+"""Every registered pipeline builds, resets on a matching scene and runs; no pipeline reaches
+into the simulator."""
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from handoverkit.bench.episode import task_of
+from handoverkit.control.handover import Phase
+from handoverkit.control.robots.sim import SimRobot
+from handoverkit.pipelines import PIPELINES
+from handoverkit.sim.effectors import EFFECTORS
+from handoverkit.sim.scene import build_scene
+from handoverkit.sim.scenes import SCENES
+from handoverkit.sim.world import SimWorld
+
+PIPELINE_SRC = Path(__file__).resolve().parents[2] / "src" / "handoverkit" / "pipelines"
+
+
+def _scene_for(kind):
+    for name in SCENES:
+        cfg = SCENES.get(name)
+        if EFFECTORS.get(cfg.effector).kind is kind and cfg.giver is not None:
+            return cfg
+    pytest.skip(f"no registered scene has a {kind} hand")
+
+
+@pytest.mark.parametrize("name", PIPELINES.names())
+def test_every_pipeline_builds_resets_and_runs_a_few_periods(name):
+    entry = PIPELINES.get(name)
+    cfg = _scene_for(entry.effector_kind)
+    world = SimWorld(build_scene(cfg), seed=0)
+    robot = SimRobot(world)
+    policy = entry.build()
+    try:
+        policy.reset(robot, task_of(cfg))
+        for _ in range(60):
+            policy.act(robot)
+            robot.tick()
+        assert isinstance(policy.phase, Phase) and policy.report.events
+        assert policy.report.failure is None, policy.report.reason
+    finally:
+        policy.close()
+        robot.close()
+        world.close()
+
+
+def test_no_pipeline_module_mentions_the_simulator():
+    offenders = [f"{p.name}:{i + 1}" for p in PIPELINE_SRC.glob("*.py")
+                 for i, line in enumerate(p.read_text().splitlines())
+                 if "handoverkit.sim" in line or "world." in line]
+    assert not offenders, offenders
+
+
+def test_importing_the_pipelines_loads_no_simulator_module():
+    code = ("import sys, handoverkit.pipelines; "
+            "bad = sorted(m for m in sys.modules if m.startswith('handoverkit.sim')); print(bad); sys.exit(bool(bad))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stdout + res.stderr
+
+
+def test_a_pipeline_refuses_a_robot_with_the_wrong_hand():
+    from handoverkit.core.errors import ConfigError
+
+    cfg = replace(SCENES.get("pinch-banana"), cameras=())
+    world = SimWorld(build_scene(cfg), seed=0)
+    try:
+        with pytest.raises(ConfigError, match="needs a soft end-effector"):
+            PIPELINES.get("soft-open-palm").build().reset(SimRobot(world), task_of(cfg))
+    finally:
+        world.close()
