@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+import dataclasses
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -51,16 +53,24 @@ def task_of(config: SceneConfig) -> HandoverTask:
 
 def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverStrategy],
                 on_step: Callable[[SimWorld], None] | None = None,
-                on_robot: Callable[[SimRobot], SimRobot] | None = None) -> EpisodeOutcome:
+                on_robot: Callable[[SimRobot], SimRobot] | None = None,
+                record_dir: Path | None = None, overrides: tuple[str, ...] = ()) -> EpisodeOutcome:
     """One episode, judged from the simulator's truth: the policy sees only the `SimRobot`.
 
-    `on_robot` may wrap the robot (a recorder); `on_step` sees the world after every period."""
+    `on_robot` may wrap the robot; `on_step` sees the world after every period. With `record_dir`
+    the robot's side of the episode is recorded there for `handoverkit replay` (the policy's
+    name and `overrides` are stored with it, so that the replay builds the same policy)."""
     t_start = time.perf_counter()
     scene = build_scene(jitter_giver(spec.scene, spec.seed))
     world = SimWorld(scene, seed=spec.seed)
     robot = SimRobot(world)
     if on_robot is not None:
         robot = on_robot(robot)
+    recorder = None
+    if record_dir is not None:
+        from handoverkit.control.robots.recorded import RobotRecorder
+
+        robot = recorder = RobotRecorder(robot, record_dir)
     policy = make_policy()
     if isinstance(policy, HandoverStrategy):  # a bare strategy runs on the default spine
         policy = HandoverSpine(policy)
@@ -110,6 +120,10 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
     except SimulationError as exc:
         status, reason = EpisodeStatus.TIMEOUT, f"simulation diverged: {exc}"
     finally:
+        if recorder is not None:
+            recorder.extra = {"policy": policy.name, "overrides": list(overrides),
+                              "task": dataclasses.asdict(task_of(spec.scene)), "status": status.value if status else None}
+            recorder.trace = list(getattr(policy.strategy, "trace", []))
         robot.close()
         world.close()
         policy.close()
@@ -140,3 +154,21 @@ def _scene_label(spec: EpisodeSpec) -> str:
 def _in_goal(world: SimWorld) -> bool:
     cfg = world.scene.config
     return float(np.linalg.norm(world.data.xpos[world.object_body] - np.array(cfg.goal_position_m))) < cfg.goal_radius_m
+
+
+@dataclass(frozen=True, kw_only=True)
+class EpisodeJob:
+    """One episode as a picklable job for the batch runner (bench/batch.py)."""
+
+    spec: EpisodeSpec
+    policy: str
+    overrides: tuple[str, ...] = ()
+    record_dir: str | None = None
+
+
+def run_job(job: EpisodeJob) -> EpisodeOutcome:
+    from handoverkit.bench.policies import POLICIES
+
+    entry = POLICIES.get(job.policy)
+    return run_episode(job.spec, lambda: entry.build(overrides=job.overrides),
+                       record_dir=Path(job.record_dir) if job.record_dir else None, overrides=job.overrides)

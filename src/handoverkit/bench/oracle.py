@@ -50,6 +50,7 @@ class OracleParallelJaw(HandoverStrategy):
             raise ConfigError("the oracle reads ground truth: it runs only in the simulated benchmark")
         self.frozen: Pose | None = None
         self.last_failure = "not planned yet"
+        self.trace = []
 
     def observe(self, robot: Robot) -> bool:
         return True  # the truth is known at once

@@ -81,9 +81,8 @@ def cmd_scene_render(args: argparse.Namespace) -> int:
 
 
 def cmd_episode(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from handoverkit.bench.episode import EpisodeSpec, run_episode
+    from handoverkit.bench.batch import note, run_batch
+    from handoverkit.bench.episode import EpisodeJob, EpisodeSpec, run_job
     from handoverkit.bench.policies import POLICIES
     from handoverkit.bench.report import format_table, summarize
     from handoverkit.core.outcomes import append_outcome, read_outcomes
@@ -98,25 +97,40 @@ def cmd_episode(args: argparse.Namespace) -> int:
             raise ConfigError(f"policy {args.policy!r} needs a {entry.effector_kind.value.replace('_', '-')} "
                               f"end-effector; the scene has {have.name!r} (swap it with --effector)")
     entry.build(overrides=tuple(args.set)).close()  # --set values are checked before a run starts
-
-    def make_policy():
-        return entry.build(overrides=tuple(args.set))
     results = Path(args.out) / "episodes.jsonl"
     policy_name = entry.name
     done = ({(o.scene, o.metrics.get("object"), o.policy, o.seed) for o in read_outcomes(results)}
             if results.exists() and args.resume else set())
-    jobs = [(name, seed) for name in configs for seed in range(args.seed, args.seed + args.episodes)
+    jobs = [EpisodeJob(spec=EpisodeSpec(scene_name=name, scene=configs[name], seed=seed, max_sim_s=args.max_sim_s),
+                       policy=args.policy, overrides=tuple(args.set),
+                       record_dir=str(Path(args.record) / f"{name}_{configs[name].object}_{seed}") if args.record else None)
+            for name in configs for seed in range(args.seed, args.seed + args.episodes)
             if (name, configs[name].object, policy_name, seed) not in done]
-    for name, seed in tqdm(jobs, desc=f"{args.policy}", unit="episode"):
-        outcome = run_episode(EpisodeSpec(scene_name=name, scene=configs[name], seed=seed, max_sim_s=args.max_sim_s),
-                              make_policy)
+    for outcome in run_batch(run_job, jobs, workers=args.jobs, desc=args.policy):
         append_outcome(results, outcome)
-        tqdm.write(f"{outcome.episode_id}: {outcome.status.value}")
+        note(f"{outcome.episode_id}: {outcome.status.value} ({outcome.reason})")
+    if args.record:
+        print(f"recordings: {args.record} (replay one with `handoverkit replay DIR`)")
     outcomes = [o for o in read_outcomes(results) if o.scene in configs and o.policy == args.policy
                 and o.metrics.get("object") == configs[o.scene].object]
     print(format_table(summarize(outcomes)))
     print(f"results: {results}")
     return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from handoverkit.bench.replay import replay
+
+    res = replay(args.recording)
+    print(f"{args.recording}: {res.periods} control periods replayed; {len(res.recorded)} recorded decisions, "
+          f"{len(res.replayed)} replayed")
+    if res.equal:
+        print("every decision (perception box) is equal to the last digit")
+        return 0
+    k = res.first_difference
+    print(f"decision {k} differs: recorded {res.recorded[k] if k < len(res.recorded) else '(none)'}, "
+          f"replayed {res.replayed[k] if k < len(res.replayed) else '(none)'}", file=sys.stderr)
+    return 1
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -203,8 +217,6 @@ def cmd_pipeline_list(args: argparse.Namespace) -> int:
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from handoverkit.bench.experiments import done_keys, plan, record, run_trial, write_report
 
     trials = plan(args.name, args.trials, args.segmenter)
@@ -214,31 +226,11 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     done = done_keys(results)
     todo = [t for t in trials if t.key not in done]
     print(f"experiment {args.name}: {len(trials)} episodes, {len(trials) - len(todo)} already in {results}")
-    if args.jobs < 1:
-        raise HandoverkitError(f"--jobs must be at least 1, got {args.jobs}")
-    if args.jobs == 1:
-        outcomes = (run_trial(t, max_sim_s=args.max_sim_s) for t in todo)
-        pool = None
-    else:  # episodes are independent: one process each, results recorded here as they end
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-        from multiprocessing import get_context
+    from handoverkit.bench.batch import note, run_batch
 
-        # An executor, not multiprocessing.Pool: when a worker dies (out of memory, killed), the
-        # Pool waits forever for its episode, the executor raises BrokenProcessPool.
-        pool = ProcessPoolExecutor(args.jobs, mp_context=get_context("spawn"))
-        outcomes = (f.result() for f in as_completed([pool.submit(run_trial, t, max_sim_s=args.max_sim_s) for t in todo]))
-    from concurrent.futures.process import BrokenProcessPool
-
-    try:
-        for outcome in tqdm(outcomes, total=len(todo), desc=args.name, unit="episode"):
-            record(results, outcome)
-            tqdm.write(f"{outcome.metrics.get('trial')}: {outcome.status.value}")
-    except BrokenProcessPool:
-        raise HandoverkitError(f"a worker process died (out of memory or killed); the episodes that ended are in "
-                               f"{results}: run the same command again to go on from there") from None
-    finally:
-        if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
+    for outcome in run_batch(run_trial, todo, workers=args.jobs, desc=args.name, kwargs={"max_sim_s": args.max_sim_s}):
+        record(results, outcome)
+        note(f"{outcome.metrics.get('trial')}: {outcome.status.value}")
     report = write_report(args.name, results, out)
     print(f"report: {report}")
     return 0
@@ -282,7 +274,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="skip seeds already in the results file")
     p.add_argument("--max-sim-s", type=float, default=25.0,
                    help="simulated seconds before an episode ends as a timeout (default 25)")
+    p.add_argument("--jobs", type=int, default=1, help="episodes run in parallel processes (default 1)")
+    p.add_argument("--record", metavar="DIR",
+                   help="record each episode's robot side (frames, joint states, wrench) under DIR for `replay`")
     p.set_defaults(func=cmd_episode)
+
+    p = sub.add_parser("replay", help="re-run a recorded episode's pipeline offline and compare its decisions")
+    p.add_argument("recording", help="a folder written by `handoverkit episode --record`")
+    p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("demo", help="the main job: one recorded handover and its report")
     p.add_argument("--scene", default="open-palm-golf-ball", help="a registered scene (default open-palm-golf-ball)")

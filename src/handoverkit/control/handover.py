@@ -180,6 +180,10 @@ class HandoverStrategy(ABC):
     last_perception: tuple | None = None  # (frame, chain result) the plan came from, for reports
     last_failure: str = "no frame yet"  # why the last observation gave nothing to plan from
     reads_ground_truth = False  # True only for bench baselines (the oracle), never for a pipeline
+    # What the strategy decided, one JSON-able entry per decision (e.g. each box it saw): written
+    # into recordings and compared on replay. Reset it in `start`.
+    trace: list
+
 
     def start(self, robot: Robot, task: HandoverTask) -> None:
         """Called once per episode before the first period (build detectors here)."""

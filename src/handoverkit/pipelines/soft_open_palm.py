@@ -153,6 +153,7 @@ class _SoftHandover(HandoverStrategy):
         self.box: OrientedBox | None = None
         self.hand_x_world = None
         self.soft_plan: SoftGraspPlan | None = None
+        self.trace = []
 
     def shutdown(self) -> None:
         # MediaPipe's graph keeps threads and ~100 MB alive until closed; an experiment runs
@@ -171,6 +172,8 @@ class _SoftHandover(HandoverStrategy):
         if box is None:
             self.last_failure = f"{res.failure[0]}: {res.failure[1]}"
             return False
+        self.trace.append({"t_s": frame.timestamp_s, "box_center_m": [float(v) for v in box.center_m],
+                           "box_extent_m": [float(v) for v in box.extent_m]})
         self.box = _with_center_error(self.monitor.smoothed_box, self.config.center_error_m)
         self.hand_x_world = frame.T_world_camera.rotation @ res.hand.T_camera_hand.rotation[:, 0]
         self.last_failure = "box found, not yet stable"

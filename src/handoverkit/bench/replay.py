@@ -1,0 +1,51 @@
+"""Re-run a recorded episode's pipeline offline on its recording and compare what it decided."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from handoverkit.control.handover import Phase
+from handoverkit.control.robots.base import HandoverTask
+from handoverkit.control.robots.recorded import RecordedRobot
+from handoverkit.core.errors import SensorError
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReplayResult:
+    recorded: list
+    replayed: list
+    periods: int
+    first_difference: int | None  # index of the first entry that differs, None when equal
+
+    @property
+    def equal(self) -> bool:
+        return self.first_difference is None
+
+
+def replay(folder: str | Path) -> ReplayResult:
+    from handoverkit.bench.policies import POLICIES
+
+    robot = RecordedRobot(folder)
+    meta = robot.meta
+    if "policy" not in meta or "task" not in meta:
+        raise SensorError(f"{folder}: the recording names no policy or task (record it with `handoverkit episode --record`)")
+    entry = POLICIES.get(meta["policy"])
+    if entry.strategy.reads_ground_truth:
+        raise SensorError(f"{meta['policy']} reads the simulator's ground truth: it cannot be replayed from a recording")
+    policy = entry.build(overrides=tuple(meta.get("overrides", ())))
+    task = HandoverTask(**{k: tuple(v) if isinstance(v, list) else v for k, v in meta["task"].items()})
+    try:
+        policy.reset(robot, task)
+        while not robot.finished and policy.phase is not Phase.ENDED and policy.report.failure is None:
+            policy.act(robot)
+            robot.tick()
+    finally:
+        policy.close()
+    recorded, replayed = meta.get("trace", []), list(policy.strategy.trace)
+    diff = next((i for i, (a, b) in enumerate(zip(recorded, replayed)) if a != b), None)
+    if diff is None and len(recorded) != len(replayed):
+        diff = min(len(recorded), len(replayed))
+    return ReplayResult(recorded=recorded, replayed=replayed, periods=robot.periods, first_difference=diff)
+
+
+__all__ = ["ReplayResult", "replay"]
