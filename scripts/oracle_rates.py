@@ -26,14 +26,14 @@ import argparse
 import statistics
 import sys
 from collections import Counter, defaultdict
-from multiprocessing import Pool
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
+from handoverkit.bench.batch import run_batch  # noqa: E402
 from handoverkit.bench.episode import EpisodeSpec, run_episode  # noqa: E402
 from handoverkit.bench.oracle import OracleParallelJaw  # noqa: E402
-from handoverkit.core.errors import SceneError  # noqa: E402
+from handoverkit.core.errors import HandoverkitError, SceneError  # noqa: E402
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, append_outcome  # noqa: E402
 from handoverkit.sim.config import GiverConfig, HoldType, SceneConfig  # noqa: E402
 from handoverkit.sim.objects import OBJECTS  # noqa: E402
@@ -105,35 +105,23 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=Path("runs/oracle_rates"), help="folder for the JSONL outcomes")
     p.add_argument("--jobs", type=int, default=1, help="episodes run in parallel processes")
     args = p.parse_args(argv)
-    from tqdm import tqdm
-
     path = args.out / "oracle_rates.jsonl"
     outcomes: list[EpisodeOutcome] = []
     errors: list[str] = []
-    seeds = range(args.episodes)
-    with Pool(args.jobs) if args.jobs > 1 else _Serial() as pool:
-        for result in tqdm(pool.imap(run_one, seeds), total=args.episodes, desc="oracle episodes", unit="ep"):
+    try:
+        # The one batch runner: a worker that dies is reported, not waited for.
+        for result in run_batch(run_one, range(args.episodes), workers=args.jobs, desc="oracle episodes"):
             if isinstance(result, str):
                 errors.append(result)
             else:
                 append_outcome(path, result)
                 outcomes.append(result)
+    except HandoverkitError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     print(summarize(outcomes, errors))
     print(f"\noutcomes appended to {path}")
     return 0
-
-
-class _Serial:
-    """Stands in for a process pool when running in this process."""
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc) -> None:
-        return None
-
-    def imap(self, fn, items):
-        return map(fn, items)
 
 
 if __name__ == "__main__":
