@@ -105,7 +105,7 @@ def run_demo(out: Path, scene_name: str = "open-palm-golf-ball", policy: str = "
     (out / "outcome.json").write_text(json.dumps(json.loads(outcome.to_json()), indent=2))
     recorder.write_video(out / "episode.mp4")
     recorder.plot_timeline(out / "timeline.png", outcome, spec.scene.contact_force_limit_n)
-    perception = getattr(holder.get("policy"), "last_perception", None)
+    perception = holder["policy"].last_perception
     if perception is not None:  # a perception-based pipeline: what it saw when it planned
         from handoverkit.perception.overlay import draw_overlay
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 from collections import defaultdict
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -89,11 +89,66 @@ def _givers(trials: int) -> Iterator[Trial]:
                     yield Trial(f"{policy}/{obj}/{condition}/{seed}", policy, obj, seed, changes, condition=condition)
 
 
-EXPERIMENTS: Registry = Registry("experiment")
-EXPERIMENTS.add("soft-1", _exp1)
-EXPERIMENTS.add("soft-2", _exp2)
-EXPERIMENTS.add("soft-givers", _givers)
-DEFAULT_TRIALS = {"soft-1": 10, "soft-2": 2, "soft-givers": 3}
+def _by(outcomes: list[EpisodeOutcome], key) -> dict:
+    out = defaultdict(list)
+    for o in outcomes:
+        out[key(o)].append(o)
+    return out
+
+
+def _table_exp1(outcomes: list[EpisodeOutcome]) -> list[str]:
+    by = _by(outcomes, lambda o: (o.metrics.get("object"), o.policy))
+    lines = ["| object | soft-open-palm | soft-baseline-pinch |", "|---|---|---|"]
+    for obj in EXP1_OBJECTS:
+        lines.append(f"| {obj} | {_rate(by[(obj, STRATEGIES[0])])} | {_rate(by[(obj, STRATEGIES[1])])} |")
+    overall = {p: [o for o in outcomes if o.policy == p] for p in STRATEGIES}
+    lines.append(f"| **overall** | {_rate(overall[STRATEGIES[0]])} | {_rate(overall[STRATEGIES[1]])} |")
+    lines.append(f"| seed (published) | {100 * SEED_EXP1[STRATEGIES[0]]:.1f} % | {100 * SEED_EXP1[STRATEGIES[1]]:.1f} % |")
+    return lines
+
+
+def _table_exp2(outcomes: list[EpisodeOutcome]) -> list[str]:
+    by = _by(outcomes, lambda o: (o.metrics.get("object"), o.policy))
+    lines = ["| object | strategy | measured | seed (published) |", "|---|---|---|---|"]
+    for obj in EXP2_OBJECTS:
+        for p in STRATEGIES:
+            lines.append(f"| {obj} | {p} | {_rate(by[(obj, p)])} | {100 * SEED_EXP2[(obj, p)]:.0f} % |")
+    return lines
+
+
+def _table_givers(outcomes: list[EpisodeOutcome]) -> list[str]:
+    cond = _by(outcomes, lambda o: (o.metrics.get("condition"), o.policy))
+    lines = ["| giver | soft-open-palm | soft-baseline-pinch |", "|---|---|---|"]
+    for c in GIVERS:
+        lines.append(f"| {c} | {_rate(cond[(c, STRATEGIES[0])])} | {_rate(cond[(c, STRATEGIES[1])])} |")
+    return lines
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One of a seed's experiments: its trials, how many by default, its report table and figure."""
+
+    name: str
+    summary: str
+    trials: Callable[[int], Iterator[Trial]]
+    default_trials: int
+    table: Callable[[list[EpisodeOutcome]], list[str]]
+    figure: Callable[[str, list[EpisodeOutcome], Path], Path | None]
+
+
+EXPERIMENTS: Registry[Experiment] = Registry("experiment")
+
+
+def register_experiment(experiment: Experiment) -> Experiment:
+    return EXPERIMENTS.add(experiment.name, experiment)
+
+
+register_experiment(Experiment("soft-1", "soft seed, Experiment 1: 15 objects, both strategies", _exp1, 10,
+                               _table_exp1, lambda n, o, out: _figure(n, o, out)))
+register_experiment(Experiment("soft-2", "soft seed, Experiment 2: box-centre error grid on 3 objects", _exp2, 2,
+                               _table_exp2, lambda n, o, out: _figure(n, o, out)))
+register_experiment(Experiment("soft-givers", "in place of the soft seed's user study: givers who tilt, roll, drift, move",
+                               _givers, 3, _table_givers, lambda n, o, out: _figure(n, o, out)))
 
 
 def _policy(trial: Trial):
@@ -105,12 +160,12 @@ def _policy(trial: Trial):
 def plan(name: str, trials: int | None = None, segmenter: str = "model-free") -> list[Trial]:
     from handoverkit.perception.segmenter import SEGMENTERS
 
-    make = EXPERIMENTS.get(name)  # an unknown name fails here, listing the accepted ones
+    experiment = EXPERIMENTS.get(name)  # an unknown name fails here, listing the accepted ones
     SEGMENTERS.get(segmenter)  # so does an unknown segmenter
-    n = DEFAULT_TRIALS[name] if trials is None else trials
+    n = experiment.default_trials if trials is None else trials
     if n < 1:
         raise ConfigError(f"trials must be at least 1, got {n}")
-    return [replace(t, segmenter=segmenter) for t in make(n)]
+    return [replace(t, segmenter=segmenter) for t in experiment.trials(n)]
 
 
 def run_trial(trial: Trial, max_sim_s: float = 25.0) -> EpisodeOutcome:
@@ -143,35 +198,15 @@ def _rate(outcomes: list[EpisodeOutcome]) -> str:
 
 def write_report(name: str, results: Path, out: Path) -> Path:
     """Markdown tables and a figure from the results file (never re-runs episodes)."""
+    experiment = EXPERIMENTS.get(name)
     outcomes = read_outcomes(results) if results.exists() else []
-    by = defaultdict(list)
-    for o in outcomes:
-        by[(o.metrics.get("object"), o.policy)].append(o)
     lines = [f"# Experiment {name}", "", f"{len(outcomes)} episodes, from `{results}`.", ""]
-    if name == "soft-1":
-        lines += ["| object | soft-open-palm | soft-baseline-pinch |", "|---|---|---|"]
-        for obj in EXP1_OBJECTS:
-            lines.append(f"| {obj} | {_rate(by[(obj, STRATEGIES[0])])} | {_rate(by[(obj, STRATEGIES[1])])} |")
-        overall = {p: [o for o in outcomes if o.policy == p] for p in STRATEGIES}
-        lines.append(f"| **overall** | {_rate(overall[STRATEGIES[0]])} | {_rate(overall[STRATEGIES[1]])} |")
-        lines.append(f"| seed (published) | {100 * SEED_EXP1[STRATEGIES[0]]:.1f} % | {100 * SEED_EXP1[STRATEGIES[1]]:.1f} % |")
-    elif name == "soft-2":
-        lines += ["| object | strategy | measured | seed (published) |", "|---|---|---|---|"]
-        for obj in EXP2_OBJECTS:
-            for p in STRATEGIES:
-                lines.append(f"| {obj} | {p} | {_rate(by[(obj, p)])} | {100 * SEED_EXP2[(obj, p)]:.0f} % |")
-    else:
-        cond = defaultdict(list)
-        for o in outcomes:
-            cond[(o.metrics.get("condition"), o.policy)].append(o)
-        lines += ["| giver | soft-open-palm | soft-baseline-pinch |", "|---|---|---|"]
-        for c in GIVERS:
-            lines.append(f"| {c} | {_rate(cond[(c, STRATEGIES[0])])} | {_rate(cond[(c, STRATEGIES[1])])} |")
+    lines += experiment.table(outcomes)
     statuses = defaultdict(int)
     for o in outcomes:
         statuses[(o.policy, o.status.value)] += 1
     lines += ["", "Statuses: " + ", ".join(f"{p} {s} {n}" for (p, s), n in sorted(statuses.items())), ""]
-    figure = _figure(name, outcomes, out)
+    figure = experiment.figure(name, outcomes, out)
     if figure is not None:
         lines += [f"![{name}]({figure.name})", ""]
     out.mkdir(parents=True, exist_ok=True)

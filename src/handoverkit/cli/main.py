@@ -236,6 +236,12 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _experiments():
+    from handoverkit.bench.experiments import EXPERIMENTS
+
+    return EXPERIMENTS
+
+
 def _policy_names() -> list[str]:
     from handoverkit.bench.policies import POLICIES
 
@@ -310,8 +316,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_pipeline_list)
 
     p = sub.add_parser("experiment", help="the seeds' experiments: runs them (resumable) and writes a report")
-    p.add_argument("name", help="soft-1 (Experiment 1), soft-2 (box-centre error grid), soft-givers (giver variety)")
-    p.add_argument("--trials", type=int, help="trials per cell (defaults: soft-1 10, soft-2 2, soft-givers 3)")
+    p.add_argument("name", help="; ".join(f"{e}: {_experiments().get(e).summary}" for e in _experiments()))
+    p.add_argument("--trials", type=int, help="trials per cell (defaults: " + ", ".join(
+        f"{e} {_experiments().get(e).default_trials}" for e in _experiments()) + ")")
     p.add_argument("--out", help="output folder (default runs/experiments/NAME)")
     p.add_argument("--max-sim-s", type=float, default=25.0, help="simulated seconds per episode (default 25)")
     p.add_argument("--jobs", type=int, default=1, help="episodes run in parallel processes (default 1)")

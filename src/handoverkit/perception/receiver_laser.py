@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from handoverkit.core.errors import ConfigError, PerceptionError
 from handoverkit.core.geometry import Pose, axis_angle_to_quat
-from handoverkit.sim.laser import LaserScan
+from handoverkit.core.scan import LaserScan
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.core.errors import ConfigError
+from handoverkit.core.scan import LaserScan
 from handoverkit.core.geometry import Pose, axis_angle_to_quat
 
 
@@ -69,19 +70,6 @@ class LaserScannerConfig:
     def T_world_scanner(self) -> Pose:
         q = axis_angle_to_quat([0, 0, 1], self.yaw_rad)
         return Pose(position_m=(*self.position_m, self.height_m), quat_wxyz=tuple(q))
-
-
-@dataclass(frozen=True, kw_only=True)
-class LaserScan:
-    """One sweep. `ranges_m[i]` lies along `angles_rad[i]` in the scanner frame; +inf means no return."""
-
-    angles_rad: NDArray[np.float64]
-    ranges_m: NDArray[np.float64]
-    T_world_scanner: Pose
-    timestamp_s: float = 0.0
-    range_min_m: float = 0.0
-    range_max_m: float = math.inf
-    scanner_name: str = "laser"
 
 
 class SimLaserScanner:

@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control import effector_commands as ec
+from handoverkit.control.robots import sim_effectors as ec
 from handoverkit.control.ik import SiteIK
 from handoverkit.control.impedance import CartesianImpedance
 from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Indicator, Robot, Wrench

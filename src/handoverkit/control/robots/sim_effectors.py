@@ -1,4 +1,4 @@
-"""End-effector commands for the three hands, executed on the simulated effectors.
+"""End-effector commands for the three simulated hands: what SimRobot executes for a hand command.
 
 - Parallel jaw: a width and a grip force, as a real gripper's `grasp(width, force)` takes them
   (the Franka Hand: 8 cm stroke, up to 70 N).

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from handoverkit.control.effector_commands import (ClosingMotion, grip, jaw_width_m, set_hand_configuration,
+from handoverkit.control.robots.sim_effectors import (ClosingMotion, grip, jaw_width_m, set_hand_configuration,
                                                    set_synergy)
 from handoverkit.core.errors import ConfigError
 from handoverkit.sim.config import SceneConfig
