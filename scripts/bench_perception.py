@@ -17,6 +17,8 @@ import sys
 
 import handoverkit  # noqa: F401
 
+# isort: split
+
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -24,8 +26,8 @@ from perception_accuracy import _world  # noqa: E402  (the same seeded frames)
 
 from handoverkit.core.errors import HandoverkitError
 from handoverkit.perception.chain import run_chain
-from handoverkit.perception.segmenter import make_segmenter
 from handoverkit.perception.hands_mediapipe import MediaPipeHands
+from handoverkit.perception.segmenter import make_segmenter
 
 TARGET_MS = 50.0
 STAGES = ("keypoints", "hand_pose", "object_mask", "object_points", "box", "total")

@@ -22,6 +22,8 @@ import time
 
 import handoverkit  # noqa: F401
 
+# isort: split
+
 import numpy as np
 from tqdm import tqdm
 

@@ -21,6 +21,8 @@ import time
 
 import handoverkit  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 
+# isort: split
+
 import mujoco
 import numpy as np
 

@@ -12,7 +12,6 @@ import argparse
 import sys
 
 import handoverkit  # noqa: F401
-
 from handoverkit.bench.stiffness import measure_tool_stiffness
 
 STIFFNESS = (800.0, 1200.0, 300.0, 60.0, 60.0, 60.0)

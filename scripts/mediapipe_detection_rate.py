@@ -40,6 +40,8 @@ from pathlib import Path
 
 import handoverkit  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 
+# isort: split
+
 import mujoco
 import numpy as np
 from tqdm import tqdm

@@ -31,17 +31,18 @@ from pathlib import Path
 
 import handoverkit  # noqa: F401
 
+# isort: split
+
 import numpy as np
 from tqdm import tqdm
 
 from handoverkit.core.errors import HandoverkitError, PerceptionError, SceneError
 from handoverkit.perception.box import MIN_BOX_POINTS, box_on_hand_plane
 from handoverkit.perception.chain import ChainConfig, run_chain
+from handoverkit.perception.hands_mediapipe import MediaPipeHands
 from handoverkit.perception.object_mask import object_cloud
 from handoverkit.perception.segmenter import make_segmenter
-from handoverkit.perception.hands_mediapipe import MediaPipeHands
 from handoverkit.sim.config import CameraMount, GiverConfig, HoldType, SceneConfig
-from handoverkit.sim.objects import OBJECTS
 from handoverkit.sim.scene import build_scene, look_at_quat
 from handoverkit.sim.world import ENTITIES, SimWorld, instance_mask
 
@@ -214,7 +215,7 @@ def main(argv: list[str] | None = None) -> int:
             per_view = by_view.setdefault(row["view"], Tally())
             detections = hands.detect(frame.rgb)  # once per frame: every segmenter sees the same hand
             for name, segmenter in masks.items():
-                res = run_chain(frame, lambda _rgb: detections, segmenter, config)
+                res = run_chain(frame, lambda _rgb: detections, segmenter, config)  # noqa: B023  (called in this iteration)
                 first = first or res
                 for t in (tally, per_hold, per_view):
                     evaluate(frame, ideal.depth_m, labels, world, res, t, name)

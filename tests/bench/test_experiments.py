@@ -1,6 +1,5 @@
 """The soft-handover experiments: their plans match the seed's protocol, and reports come from
 results files alone."""
-import numpy as np
 import pytest
 
 from handoverkit.bench.experiments import EXP1_OBJECTS, GRID, plan, write_report
@@ -15,7 +14,7 @@ def test_the_plans_follow_the_seeds_protocol():
     exp2 = plan("soft-2")
     assert len(GRID) == 13 and len(exp2) == 3 * 2 * 13 * 2  # 26 attempts per object and strategy
     for t in exp2:  # at most a third of each side
-        L, l = sorted(OBJECTS.get(t.object).size_m, reverse=True)[:2]
+        L, l = sorted(OBJECTS.get(t.object).size_m, reverse=True)[:2]  # noqa: E741  (the paper's L and l)
         assert abs(t.center_error_m[0]) <= l / 3 + 1e-12 and abs(t.center_error_m[1]) <= L / 3 + 1e-12
     assert len({t.key for t in exp2}) == len(exp2)
     with pytest.raises(UnknownNameError):

@@ -79,7 +79,7 @@ def test_perceive_writes_an_overlay_and_a_json_of_what_it_found(tmp_path, capsys
 
 @pytest.mark.parametrize("args, expected", [
     (["perceive"], "exactly one of --scene NAME or --recorded FOLDER"),
-    (["perceive", "--recorded", "/no/such/folder"], "missing camera file"),
+    (["perceive", "--recorded", "/no/such/folder"], "recorded folder /no/such/folder does not exist"),
     (["perceive", "--scene", "pinch-banana", "--segmenter", "magic"], "unknown segmenter 'magic'"),
 ])
 def test_perceive_bad_input_is_one_line(args, expected, capsys):

@@ -2,8 +2,13 @@
 import numpy as np
 import pytest
 
-from handoverkit.control.planning import (CollisionChecker, PlannerConfig, RRTConnectPlanner, VELOCITY_LIMIT_RPS,
-                                          time_parameterize)
+from handoverkit.control.planning import (
+    VELOCITY_LIMIT_RPS,
+    CollisionChecker,
+    PlannerConfig,
+    RRTConnectPlanner,
+    time_parameterize,
+)
 from handoverkit.core.errors import ConfigError
 from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.scene import build_scene

@@ -1,15 +1,25 @@
 """The segmenter's data set: shapes, labels that agree with the simulator's ground truth, manifest."""
 import handoverkit  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 
+# isort: split
+
 import json
 
 import numpy as np
 import pytest
 
 from handoverkit.core.errors import ConfigError
-from handoverkit.learning.segmentation_data import (CLASSES, SegmentationDataConfig, generate_dataset,
-                                                    ground_truth_hand, labels_from_entities, load_dataset, load_depth,
-                                                    render_sample, resize_crop)
+from handoverkit.learning.segmentation_data import (
+    CLASSES,
+    SegmentationDataConfig,
+    generate_dataset,
+    ground_truth_hand,
+    labels_from_entities,
+    load_dataset,
+    load_depth,
+    render_sample,
+    resize_crop,
+)
 from handoverkit.perception.object_mask import cube_region
 from handoverkit.sim.scene import build_scene
 from handoverkit.sim.scenes import SCENES

@@ -4,9 +4,16 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from handoverkit.learning.segmenter_model import (SegmenterNetConfig, build_segmenter_net, class_weights,  # noqa: E402
-                                                  confusion_matrix, count_parameters, iou_per_class, rgb_to_input,
-                                                  save_segmenter)
+from handoverkit.learning.segmenter_model import (  # noqa: E402
+    SegmenterNetConfig,
+    build_segmenter_net,
+    class_weights,
+    confusion_matrix,
+    count_parameters,
+    iou_per_class,
+    rgb_to_input,
+    save_segmenter,
+)
 from handoverkit.learning.train_segmenter import TrainSegmenterConfig, split_by_scene, train_segmenter  # noqa: E402
 from handoverkit.perception.segmenter import LearnedSegmenter  # noqa: E402
 

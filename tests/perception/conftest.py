@@ -2,6 +2,8 @@
 to pixels standing in for MediaPipe's output."""
 import handoverkit  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 
+# isort: split
+
 from dataclasses import dataclass
 
 import numpy as np

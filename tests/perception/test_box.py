@@ -6,7 +6,7 @@ from handoverkit.core.geometry import Pose, axis_angle_to_quat, euler_xyz_to_qua
 from handoverkit.core.observations import OrientedBox, PointCloud
 from handoverkit.perception.box import BoxStabilityMonitor, StabilityConfig, box_on_hand_plane
 from handoverkit.perception.hand_pose import estimate_hand_pose
-from handoverkit.perception.object_mask import algorithm1_object_mask, cube_region, InstanceMask, object_cloud
+from handoverkit.perception.object_mask import InstanceMask, algorithm1_object_mask, cube_region, object_cloud
 
 
 def _box_surface(extent, n=3000, seed=0):

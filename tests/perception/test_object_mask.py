@@ -3,8 +3,16 @@ import pytest
 
 from handoverkit.core.errors import ConfigError
 from handoverkit.perception.hand_pose import estimate_hand_pose
-from handoverkit.perception.object_mask import (CUBE_SIDE_M, ImageRegion, InstanceMask, algorithm1_object_mask,
-                                                cube_corners_camera, cube_region, model_free_object_mask, object_cloud)
+from handoverkit.perception.object_mask import (
+    CUBE_SIDE_M,
+    ImageRegion,
+    InstanceMask,
+    algorithm1_object_mask,
+    cube_corners_camera,
+    cube_region,
+    model_free_object_mask,
+    object_cloud,
+)
 
 SHAPE = (40, 60)
 REGION = ImageRegion(u0=10, v0=5, u1=50, v1=35)

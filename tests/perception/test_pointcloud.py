@@ -5,8 +5,15 @@ from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.errors import ConfigError, TooFewPointsError
 from handoverkit.core.geometry import Pose, axis_angle_to_quat, rotation_angle_rad
 from handoverkit.core.observations import PointCloud
-from handoverkit.perception.pointcloud import (cloud_from_frame, depth_to_points, extract_object_points,
-                                               farthest_point_sampling, fuse_two_cameras, icp, near_mask)
+from handoverkit.perception.pointcloud import (
+    cloud_from_frame,
+    depth_to_points,
+    extract_object_points,
+    farthest_point_sampling,
+    fuse_two_cameras,
+    icp,
+    near_mask,
+)
 
 K = CameraIntrinsics(width_px=64, height_px=48, fx_px=60.0, fy_px=60.0, cx_px=31.5, cy_px=23.5)
 

@@ -4,8 +4,13 @@ import pytest
 
 from handoverkit.perception.hand_pose import estimate_hand_pose
 from handoverkit.perception.object_mask import algorithm1_object_mask, cube_region
-from handoverkit.perception.segmenter import (DEFAULT_WEIGHTS, SEGMENTERS, LearnedSegmenter, SegmenterWeightsError,
-                                              make_segmenter)
+from handoverkit.perception.segmenter import (
+    DEFAULT_WEIGHTS,
+    SEGMENTERS,
+    LearnedSegmenter,
+    SegmenterWeightsError,
+    make_segmenter,
+)
 
 
 def _iou(a, b):

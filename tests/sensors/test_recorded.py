@@ -83,3 +83,38 @@ def test_missing_or_empty_folder(tmp_path):
         RecordedFolderSource(tmp_path / "nope")
     with pytest.raises(SensorError, match="no recorded frames"):
         RecordedFolderSource(tmp_path)
+
+
+def _set_scale(tmp_path, index, scale):
+    path = frame_paths(tmp_path, index)[2]
+    meta = json.loads(path.read_text())
+    meta["depth_scale_m"] = scale
+    path.write_text(json.dumps(meta))
+
+
+@pytest.mark.parametrize("scale, fits", [(1.0, "0.001"), (0.0000001, "0.001")])
+def test_a_depth_scale_that_puts_the_scene_kilometres_away_is_refused_with_the_scale_that_fits(tmp_path, scale, fits):
+    write_recorded_frame(tmp_path, _frame(), 0)
+    _set_scale(tmp_path, 0, scale)
+    with pytest.raises(SensorError, match=rf"depth_scale_m {scale}.*median depth.*depth_scale_m {fits} would put it"):
+        read_recorded_frame(tmp_path, 0)
+
+
+def test_a_frame_without_depth_is_read_and_left_to_perception(tmp_path):
+    f = _frame()
+    write_recorded_frame(tmp_path, RGBDFrame(rgb=f.rgb, depth_m=np.zeros_like(f.depth_m), intrinsics=K,
+                                             T_world_camera=f.T_world_camera), 0)
+    assert not read_recorded_frame(tmp_path, 0).depth_m.any()
+
+
+def test_each_kind_of_missing_frame_says_which_it_is(tmp_path):
+    with pytest.raises(SensorError, match="does not exist"):
+        read_recorded_frame(tmp_path / "nowhere", 0)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(SensorError, match="holds no recorded frames"):
+        read_recorded_frame(tmp_path / "empty", 0)
+    for i in (5, 6):
+        write_recorded_frame(tmp_path / "gaps", _frame(i), i)
+    with pytest.raises(SensorError, match=r"frame 3 is not in .*holds frames 5, 6 \(2 frames\)"):
+        read_recorded_frame(tmp_path / "gaps", 3)
+    assert read_recorded_frame(tmp_path / "gaps").metadata["index"] == 5  # no index: the first frame present

@@ -1,5 +1,7 @@
 import handoverkit  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 
+# isort: split
+
 import numpy as np
 import pytest
 

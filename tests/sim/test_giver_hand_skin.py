@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import handoverkit  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 
+# isort: split
+
 from collections import Counter
 
 import mujoco

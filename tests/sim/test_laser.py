@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 
 from handoverkit.core.errors import ConfigError
-from handoverkit.sim.laser import (LaserScan, LaserScannerConfig, SimLaserScanner, points_to_world,
-                                       scan_to_points)
+from handoverkit.sim.laser import LaserScan, LaserScannerConfig, SimLaserScanner, points_to_world, scan_to_points
 from handoverkit.sim.receiver import ReceiverConfig, add_receiver
 
 LEG_R = 0.06

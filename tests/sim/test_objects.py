@@ -9,8 +9,14 @@ import pytest
 
 from handoverkit.core.errors import ConfigError, UnknownNameError
 from handoverkit.core.geometry import euler_xyz_to_quat, quat_to_matrix
-from handoverkit.sim.objects import (OBJECTS, Affordance, ObjectModel, ObjectPart, add_object_body,
-                                     primitive_half_extents)
+from handoverkit.sim.objects import (
+    OBJECTS,
+    Affordance,
+    ObjectModel,
+    ObjectPart,
+    add_object_body,
+    primitive_half_extents,
+)
 
 # Table I of the soft-handover paper: sizes in cm (compared as sorted extents) and masses in g.
 # None: the paper's size is not the resting bounding box (a curved banana, a heaped chain).

@@ -11,7 +11,15 @@ import numpy as np
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.policies import POLICIES
 from handoverkit.bench.report import format_markdown, summarize
-from handoverkit.bench.visuals import colorize_depth, colorize_entities, save_png, side_by_side
+from handoverkit.bench.visuals import (
+    colorize_depth,
+    colorize_entities,
+    depth_colorbar,
+    depth_range,
+    save_png,
+    side_by_side,
+    titled,
+)
 from handoverkit.core.outcomes import EpisodeOutcome, append_outcome
 from handoverkit.sim.scenes import SCENES
 from handoverkit.sim.world import SimWorld, instance_mask
@@ -53,15 +61,19 @@ class Recorder:
     def snapshot(self, world: SimWorld, tag: str) -> None:
         frame, seg = world.render(self.snapshot_camera, noise=True, segmentation=True)
         mask = instance_mask(world, seg)
-        save_png(self.out / "images" / f"{tag}.png",
-                 side_by_side(frame.rgb, colorize_depth(frame.depth_m), colorize_entities(mask)))
+        near, far = depth_range(frame.depth_m)
+        w = frame.rgb.shape[1]
+        save_png(self.out / "images" / f"{tag}.png", side_by_side(
+            titled(frame.rgb, f"{self.snapshot_camera} camera, colour ({tag[3:]})"),
+            titled(colorize_depth(frame.depth_m, near, far), "simulated depth with sensor noise", depth_colorbar(w, near, far)),
+            titled(colorize_entities(mask), "ground-truth segmentation (for the report only)")))
 
     def write_video(self, path: Path) -> None:
         import imageio.v2 as imageio
 
         with imageio.get_writer(path, fps=VIDEO_FPS, codec="libx264", quality=7, macro_block_size=8) as w:
             for f in self.frames:
-                w.append_data(f)
+                w.append_data(f)  # type: ignore[attr-defined]  # a v2 Writer
 
     def plot_timeline(self, path: Path, outcome: EpisodeOutcome, limit_n: float) -> None:
         import matplotlib
@@ -69,16 +81,29 @@ class Recorder:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(figsize=(9, 3.6))
+        fig, ax = plt.subplots(figsize=(10, 4.2))
         ax.plot(self.times_s, self.human_force_n, label="contact force on the human", color="#c62828")
         ax.plot(self.times_s, self.grip_force_n, label="grip force on the object", color="#2e7d32")
         ax.plot(self.times_s, self.wrist_force_n, label="wrist F/T |force|", color="#555", lw=0.8)
-        ax.axhline(limit_n, ls="--", color="#c62828", lw=0.8, label=f"limit {limit_n:.0f} N")
+        # Scaled to the data, so that forces of a few newtons are not flattened by a 140 N limit.
+        peak = max([1.0, *self.human_force_n, *self.grip_force_n, *self.wrist_force_n])
+        top = 1.35 * peak
+        ax.set_ylim(0, top)
+        if limit_n <= top:
+            ax.axhline(limit_n, ls="--", color="#c62828", lw=0.8, label=f"limit {limit_n:.0f} N")
+        else:
+            ax.text(0.995, 0.97, f"force limit on the human: {limit_n:.0f} N (above this scale)",
+                    transform=ax.transAxes, ha="right", va="top", fontsize=7, color="#c62828")
+        # Events closer than 0.2 s share a label; labels step down in three rows so they do not overlap.
+        merged: list[tuple[float, list[str]]] = []
         for t, name in outcome.events:
+            if merged and t - merged[-1][0] < 0.2:
+                merged[-1][1].append(name)
+            else:
+                merged.append((t, [name]))
+        for k, (t, names) in enumerate(merged):
             ax.axvline(t, color="#888", lw=0.6)
-            ax.text(t, ax.get_ylim()[1] * 0.95, f" {name}", rotation=90, va="top", fontsize=7)
-        if outcome.release_time_s is not None:
-            ax.axvline(outcome.release_time_s, color="#1565c0", lw=1.2, label="giver lets go")
+            ax.text(t, top * (0.97 - 0.2 * (k % 3)), " " + " / ".join(names)[:48], rotation=90, va="top", fontsize=6.5)
         ax.set_xlabel("simulated time (s)")
         ax.set_ylabel("force (N)")
         ax.set_title(f"{outcome.scene}: {outcome.status.value}")
@@ -114,7 +139,9 @@ def run_demo(out: Path, scene_name: str = "open-palm-golf-ball", policy: str = "
     lines = [f"# Handover report: {scene_name}", "",
              f"Policy `{policy}`, seed {seed}: **{outcome.status.value}** ({outcome.reason}).", "",
              format_markdown(summarize([outcome])), "",
-             f"Simulated {outcome.timings.sim_time_s:.1f} s in {outcome.timings.total_s:.1f} s of wall time; "
+             f"Simulated {outcome.timings.sim_time_s:.1f} s in {outcome.timings.total_s:.1f} s of wall time (the "
+             "video and the per-phase images are rendered on the way; `handoverkit episode` runs the same "
+             "episode without them in about a fifth of that); "
              f"largest contact force on the human {outcome.max_human_force_n:.1f} N "
              f"(limit {spec.scene.contact_force_limit_n:.0f} N).", "",
              "Video: [episode.mp4](episode.mp4)", "", "![timeline](timeline.png)", "",

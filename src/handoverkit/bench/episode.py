@@ -1,11 +1,12 @@
 """Run one episode: a scene, a policy and a seed, ending in exactly one status."""
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
-import dataclasses
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -14,6 +15,7 @@ from handoverkit.control.handover import HandoverSpine, HandoverStrategy
 from handoverkit.control.robots.base import HandoverTask
 from handoverkit.control.robots.sim import SimRobot
 from handoverkit.core.errors import SimulationError
+from handoverkit.core.geometry import Vec3
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
 from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.scene import build_scene
@@ -47,7 +49,7 @@ def jitter_giver(config: SceneConfig, seed: int) -> SceneConfig:
 
 
 def task_of(config: SceneConfig) -> HandoverTask:
-    return HandoverTask(goal_position_m=tuple(config.goal_position_m), goal_radius_m=config.goal_radius_m,
+    return HandoverTask(goal_position_m=cast(Vec3, tuple(config.goal_position_m)), goal_radius_m=config.goal_radius_m,
                         contact_force_limit_n=config.contact_force_limit_n)
 
 
@@ -70,12 +72,12 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
     if record_dir is not None:
         from handoverkit.control.robots.recorded import RobotRecorder
 
-        robot = recorder = RobotRecorder(robot, record_dir)
+        robot = recorder = RobotRecorder(robot, record_dir)  # type: ignore[assignment]  # a Robot from here on
     policy = make_policy()
     if isinstance(policy, HandoverStrategy):  # a bare strategy runs on the default spine
         policy = HandoverSpine(policy)
     if policy.strategy.reads_ground_truth:  # a bench baseline (the oracle), never a pipeline
-        policy.strategy.world = world
+        policy.strategy.world = world  # type: ignore[attr-defined]  # the oracle's `world`
     judge = SensingJudge(world)
     status, reason = None, ""
     t_exec = time.perf_counter()
@@ -143,12 +145,18 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
 
 
 def _scene_label(spec: EpisodeSpec) -> str:
-    """The scene's name, with `+object` when the object differs from the registered scene's (a
-    swapped object), so that episodes of different objects on one scene have different ids."""
+    """The scene's name with `+part` for every part swapped from the registered scene (object,
+    arm, effector, hold), so that episodes of different set-ups on one scene have different ids."""
     from handoverkit.sim.scenes import SCENES
 
-    registered = SCENES.get(spec.scene_name).object if spec.scene_name in SCENES else None
-    return spec.scene_name if registered in (None, spec.scene.object) else f"{spec.scene_name}+{spec.scene.object}"
+    if spec.scene_name not in SCENES:
+        return spec.scene_name
+    reg, cfg = SCENES.get(spec.scene_name), spec.scene
+    swapped = [cfg.object] if cfg.object != reg.object else []
+    swapped += [getattr(cfg, k) for k in ("arm", "effector") if getattr(cfg, k) != getattr(reg, k)]
+    if cfg.giver is not None and reg.giver is not None and cfg.giver.hold is not reg.giver.hold:
+        swapped.append(cfg.giver.hold.value)
+    return "+".join([spec.scene_name, *swapped])
 
 
 def _in_goal(world: SimWorld) -> bool:

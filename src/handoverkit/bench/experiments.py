@@ -19,13 +19,14 @@ from collections import defaultdict
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any, cast
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.policies import POLICIES
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, append_outcome, read_outcomes
 from handoverkit.core.registry import Registry
-from handoverkit.sim.config import MotionConfig, MotionKind
+from handoverkit.sim.config import GiverConfig, MotionConfig, MotionKind
 from handoverkit.sim.objects import OBJECTS
 from handoverkit.sim.scenes import compose
 
@@ -41,7 +42,7 @@ SEED_EXP2 = {("golf-ball", "soft-open-palm"): 0.81, ("golf-ball", "soft-baseline
              ("pink-lego", "soft-open-palm"): 0.96, ("pink-lego", "soft-baseline-pinch"): 0.73,
              ("green-cup", "soft-open-palm"): 19 / 26, ("green-cup", "soft-baseline-pinch"): 20 / 26}
 GRID = [(i, j) for i in range(-2, 3) for j in range(-2, 3) if abs(i) + abs(j) <= 2]
-GIVERS = {
+GIVERS: dict[str, dict[str, Any]] = {
     "still": {},
     "pitched +15 deg": {"pitch_deg": 15.0},
     "rolled -20 deg": {"roll_deg": -20.0},
@@ -73,7 +74,7 @@ def _exp1(trials: int) -> Iterator[Trial]:
 def _exp2(trials: int) -> Iterator[Trial]:
     for obj in EXP2_OBJECTS:
         size = sorted(OBJECTS.get(obj).size_m, reverse=True)  # L, then l (the box's in-plane sides)
-        L, l = size[0], size[1]
+        L, l = size[0], size[1]  # noqa: E741  (the paper's L and l)
         for policy in STRATEGIES:
             for i, j in GRID:
                 for seed in range(trials):
@@ -171,7 +172,7 @@ def plan(name: str, trials: int | None = None, segmenter: str = "model-free") ->
 def run_trial(trial: Trial, max_sim_s: float = 25.0) -> EpisodeOutcome:
     config = compose(SCENE, object=trial.object)
     if trial.giver_changes:
-        config = replace(config, giver=replace(config.giver, **trial.giver_changes))
+        config = replace(config, giver=replace(cast(GiverConfig, config.giver), **trial.giver_changes))  # the scene has a giver
     outcome = run_episode(EpisodeSpec(scene_name=SCENE, scene=config, seed=trial.seed, max_sim_s=max_sim_s),
                           _policy(trial))
     metrics = {**outcome.metrics, "trial": trial.key, "center_error_m": list(trial.center_error_m),
@@ -181,7 +182,14 @@ def run_trial(trial: Trial, max_sim_s: float = 25.0) -> EpisodeOutcome:
 
 
 def done_keys(results: Path) -> set[str]:
-    return {o.metrics.get("trial") for o in read_outcomes(results)} if results.exists() else set()
+    keys = {o.metrics.get("trial") for o in read_outcomes(results, skip_bad=True, warn=_warn)} if results.exists() else set()
+    return cast(set[str], keys)  # every trial's outcome has its key
+
+
+def _warn(message: str) -> None:
+    import sys
+
+    print(f"warning: {message}; skipped", file=sys.stderr)
 
 
 def record(results: Path, outcome: EpisodeOutcome) -> None:
@@ -199,10 +207,10 @@ def _rate(outcomes: list[EpisodeOutcome]) -> str:
 def write_report(name: str, results: Path, out: Path) -> Path:
     """Markdown tables and a figure from the results file (never re-runs episodes)."""
     experiment = EXPERIMENTS.get(name)
-    outcomes = read_outcomes(results) if results.exists() else []
+    outcomes = read_outcomes(results, skip_bad=True, warn=_warn) if results.exists() else []
     lines = [f"# Experiment {name}", "", f"{len(outcomes)} episodes, from `{results}`.", ""]
     lines += experiment.table(outcomes)
-    statuses = defaultdict(int)
+    statuses: defaultdict[tuple[str, str], int] = defaultdict(int)
     for o in outcomes:
         statuses[(o.policy, o.status.value)] += 1
     lines += ["", "Statuses: " + ", ".join(f"{p} {s} {n}" for (p, s), n in sorted(statuses.items())), ""]
@@ -231,6 +239,8 @@ def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None
         for r, p in enumerate(STRATEGIES):
             for c, obj in enumerate(EXP2_OBJECTS):
                 ax = axes[r][c]
+                wins: defaultdict[tuple[int, ...], int]
+                tries: defaultdict[tuple[int, ...], int]
                 wins, tries = defaultdict(int), defaultdict(int)
                 for o in outcomes:
                     if o.policy == p and o.metrics.get("object") == obj and o.metrics.get("cell"):

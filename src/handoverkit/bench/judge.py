@@ -13,6 +13,13 @@ from handoverkit.sim.world import SimWorld
 
 
 class SensingJudge:
+    hold_first_true_s: float | None
+    hold_first_believed_s: float | None
+    release_true_s: float | None
+    release_believed_s: float | None
+    release_wait_s: float | None
+    release_decision_correct: bool | None
+
     def __init__(self, world: SimWorld) -> None:
         self.world = world
         self.hold_periods = self.hold_agree = 0

@@ -8,12 +8,15 @@ until the giver lets go, back out along the approach and carry the object to the
 """
 from __future__ import annotations
 
+from typing import cast
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.bench.oracle_grasp import GraspCandidate, grasp_candidates
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
+from handoverkit.control.motion import CartesianMove
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorKind, SetClosure
 from handoverkit.core.errors import ConfigError, PlanningError
@@ -56,7 +59,7 @@ class OracleParallelJaw(HandoverStrategy):
         return True  # the truth is known at once
 
     def plan(self, robot: Robot) -> GraspPlan:
-        world = self.world
+        world = cast(SimWorld, self.world)  # checked in start()
         candidates = grasp_candidates(world)
         chosen = next((c for c in candidates[:MAX_TRIED] if self._reachable(robot, c)), None)
         if chosen is None:
@@ -83,14 +86,14 @@ class OracleParallelJaw(HandoverStrategy):
             if not res_pre.converged:
                 continue
             res = robot.solve_ik(cand.grasp, res_pre.q_rad)
-            if res.converged and np.abs(res.q_rad - res_pre.q_rad).max() < 0.8 and _arm_clear(self.world, res.q_rad):
+            if res.converged and np.abs(res.q_rad - res_pre.q_rad).max() < 0.8 and _arm_clear(cast(SimWorld, self.world), res.q_rad):
                 return True
         return False
 
     def _tracked_grasp(self) -> Pose:
         if self.frozen is not None:
             return self.frozen
-        return Pose.from_matrix(self.world.ground_truth().object_pose.matrix @ self.offset_obj)
+        return Pose.from_matrix(cast(SimWorld, self.world).ground_truth().object_pose.matrix @ self.offset_obj)
 
     def begin_approach(self, robot: Robot, motion: Motion) -> None:
         motion.move = None
@@ -103,26 +106,27 @@ class OracleParallelJaw(HandoverStrategy):
         pre = _backed_off(goal, PREGRASP_BACKOFF_M)
         if motion.move is None:
             motion.start(goal, APPROACH_SPEED_MPS, start=pre)
-        motion.move.start, motion.move.goal = pre, goal
-        pose = motion.move.pose_at(t)
-        touching = bool(self.world.grasp_contacts()[0])
+        move = cast(CartesianMove, motion.move)
+        move.start, move.goal = pre, goal
+        pose = move.pose_at(t)
+        touching = bool(cast(SimWorld, self.world).grasp_contacts()[0])
         if self.frozen is None and (np.linalg.norm(np.subtract(pose.position_m, goal.position_m)) < FREEZE_WITHIN_M
                                     or touching):
             self.frozen = goal
         robot.track_tool(pose)
-        if motion.move.done(t) and t - motion.move.t0_s > motion.move.duration_s + SETTLE_S:
+        if move.done(t) and t - move.t0_s > move.duration_s + SETTLE_S:
             self.frozen = self.frozen or goal
             return True
         return False
 
     def close_hand(self, robot: Robot, motion: Motion) -> bool:
         robot.command_effector(SetClosure(closure=1.0))
-        robot.track_tool(self.frozen)
+        robot.track_tool(cast(Pose, self.frozen))  # frozen at the end of the approach
         return True
 
     def object_in_tool_m(self, robot: Robot, estimate_m: NDArray[np.float64]) -> NDArray[np.float64]:
         tcp = robot.tool_pose()
-        obj = np.asarray(self.world.ground_truth().object_pose.position_m)
+        obj = np.asarray(cast(SimWorld, self.world).ground_truth().object_pose.position_m)
         return tcp.rotation.T @ (obj - np.asarray(tcp.position_m))
 
 

@@ -11,13 +11,14 @@ makes this an oracle.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.core.geometry import Pose, matrix_to_quat
-from handoverkit.sim.config import HoldType
+from handoverkit.sim.config import GiverConfig, HoldType
 from handoverkit.sim.world import SimWorld
 
 PAD_CLEARANCE_M = 0.008  # each jaw clears the object by this much while it slides over it
@@ -183,7 +184,7 @@ def _unit(v: NDArray) -> NDArray:
 
 def approach_directions(world: SimWorld, center: NDArray) -> list[NDArray]:
     """From the robot's side of the object: straight at the palm, from above, and in between."""
-    if world.scene.config.giver.hold is HoldType.OPEN_PALM:
+    if cast(GiverConfig, world.scene.config.giver).hold is HoldType.OPEN_PALM:  # a human-to-robot scene
         return [np.array([0.0, 0.0, -1.0])]
     z0 = _unit(np.array(world.ground_truth().palm_pose.position_m) - center)
     down = np.array([0.0, 0.0, -1.0])
@@ -228,7 +229,7 @@ def _half_extents(m: mujoco.MjModel, g: int) -> NDArray:
 def _closing_axes(world: SimWorld, z: NDArray, u: NDArray, v: NDArray) -> list[NDArray]:
     """The main parts' own axes across the approach (flat faces squeeze square), then a fan of others."""
     d = world.data
-    axes = []
+    axes: list[NDArray] = []
     for g in sorted(world.object_geoms):
         for a in d.geom_xmat[g].reshape(3, 3).T:
             a = a - (a @ z) * z

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from handoverkit.control.handover import Phase
 from handoverkit.control.robots.base import HandoverTask
@@ -33,7 +34,8 @@ def replay(folder: str | Path) -> ReplayResult:
     if entry.strategy.reads_ground_truth:
         raise SensorError(f"{meta['policy']} reads the simulator's ground truth: it cannot be replayed from a recording")
     policy = entry.build(overrides=tuple(meta.get("overrides", ())))
-    task = HandoverTask(**{k: tuple(v) if isinstance(v, list) else v for k, v in meta["task"].items()})
+    task_fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in meta["task"].items()}
+    task = HandoverTask(**task_fields)
     try:
         policy.reset(robot, task)
         while not robot.finished and policy.phase is not Phase.ENDED and policy.report.failure is None:

@@ -9,14 +9,24 @@ import numpy as np
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 
 STATUS_ORDER = [s.value for s in EpisodeStatus]
+KEYS = ("setup", "scene", "policy", "object", "hold", "arm", "effector")
 
 
-def summarize(outcomes: list[EpisodeOutcome], key: str = "scene") -> list[dict]:
-    """One row per group (by scene, policy, object or hold): counts of each status and timings."""
+def _value(o: EpisodeOutcome, key: str) -> str:
+    if key == "setup":  # the scene's name with what was swapped (`pinch-banana+lime`), from the episode id
+        return o.episode_id.split("/")[0]
+    if key in ("scene", "policy"):
+        return str(getattr(o, key))
+    return str(o.metrics.get(key))
+
+
+def summarize(outcomes: list[EpisodeOutcome], key: str = "setup") -> list[dict]:
+    """One row per group: counts of each status, timings and the commonest failure reason. `key`
+    is one of KEYS or several joined by commas (`object,policy`)."""
+    keys = key.split(",")
     groups: dict[str, list[EpisodeOutcome]] = defaultdict(list)
     for o in outcomes:
-        k = getattr(o, key, None) if key in ("scene", "policy") else o.metrics.get(key)
-        groups[str(k)].append(o)
+        groups[" / ".join(_value(o, k) for k in keys)].append(o)
     rows = []
     for name, items in sorted(groups.items()):
         counts = Counter(o.status.value for o in items)
@@ -26,13 +36,24 @@ def summarize(outcomes: list[EpisodeOutcome], key: str = "scene") -> list[dict]:
             "median_total_s": float(np.median([o.timings.total_s for o in items])),
             "median_sim_s": float(np.median([o.timings.sim_time_s for o in items])),
             "max_human_force_n": float(max(o.max_human_force_n for o in items)),
+            "reasons": _reasons(items),
         })
     return rows
 
 
-def _cells(rows: list[dict], key: str) -> tuple[list[str], list[list[str]]]:
+def _reasons(items: list[EpisodeOutcome]) -> str:
+    """The commonest failure reason and how often it occurred, e.g. '4x the hand closed but ...'."""
+    reasons = Counter(o.reason for o in items if o.status is not EpisodeStatus.SUCCESS and o.reason)
+    if not reasons:
+        return ""
+    reason, n = reasons.most_common(1)[0]
+    more = f" (+{len(reasons) - 1} other)" if len(reasons) > 1 else ""
+    return f"{n}x {reason[:70]}{more}"
+
+
+def _cells(rows: list[dict], key: str, reasons: bool = False) -> tuple[list[str], list[list[str]]]:
     used = [s for s in STATUS_ORDER if s != "success" and any(r[s] for r in rows)]
-    head = [key, "n", "success", *used, "max F human (N)", "median wall (s)"]
+    head = [key.replace(",", " / "), "n", "success", *used, "max F human (N)", "median wall (s)"]
     body = [[r[key], str(r["episodes"]), f"{100 * r['success_rate']:.0f}%", *(str(r[s]) for s in used),
              f"{r['max_human_force_n']:.0f}", f"{r['median_total_s']:.1f}"] for r in rows]
     if len(rows) > 1:
@@ -40,13 +61,19 @@ def _cells(rows: list[dict], key: str) -> tuple[list[str], list[list[str]]]:
         succ = sum(r["success"] for r in rows)
         body.append(["ALL", str(total), f"{100 * succ / total:.0f}%", *(str(sum(r[s] for r in rows)) for s in used),
                      f"{max(r['max_human_force_n'] for r in rows):.0f}", ""])
+    if reasons:
+        head.append("commonest failure reason")
+        for r, b in zip(rows, body):
+            b.append(r["reasons"])
+        if len(body) > len(rows):
+            body[-1].append("")
     return head, body
 
 
-def format_table(rows: list[dict], key: str = "scene") -> str:
+def format_table(rows: list[dict], key: str = "setup", reasons: bool = False) -> str:
     if not rows:
         return "(no episodes)"
-    head, body = _cells(rows, key)
+    head, body = _cells(rows, key, reasons)
     widths = [max(len(x) for x in col) for col in zip(head, *body)]
 
     def line(cells: list[str]) -> str:
@@ -55,7 +82,7 @@ def format_table(rows: list[dict], key: str = "scene") -> str:
     return "\n".join([line(head), line(["-" * w for w in widths]), *map(line, body)])
 
 
-def format_markdown(rows: list[dict], key: str = "scene") -> str:
+def format_markdown(rows: list[dict], key: str = "setup") -> str:
     if not rows:
         return "(no episodes)"
     head, body = _cells(rows, key)
@@ -63,7 +90,7 @@ def format_markdown(rows: list[dict], key: str = "scene") -> str:
     return "\n".join(out + ["| " + " | ".join(r) + " |" for r in body])
 
 
-def plot_outcomes(rows: list[dict], path: Path, key: str = "scene", title: str = "Episode outcomes") -> None:
+def plot_outcomes(rows: list[dict], path: Path, key: str = "setup", title: str = "Episode outcomes") -> None:
     import matplotlib
 
     matplotlib.use("Agg")

@@ -34,7 +34,7 @@ def sensing_table(outcomes: Iterable[EpisodeOutcome]) -> str:
     rows = ["| policy | hold | episodes | with a hold belief | hold agreement (periods) | hold latency ms "
             "(median / p95 / max) | release decisions right | release latency ms (median / p95 / max) |",
             "|---|---|---|---|---|---|---|---|"]
-    total = defaultdict(list)
+    total: defaultdict[str, list[dict]] = defaultdict(list)
     for (policy, hold), items in sorted(groups.items()):
         rows.append(_row(policy, hold, items))
         total["all"] += items

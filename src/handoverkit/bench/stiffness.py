@@ -7,7 +7,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from handoverkit.control.impedance import CartesianImpedance, ImpedanceGains
+from handoverkit.control.impedance import CartesianImpedance
+from handoverkit.control.robots.base import ImpedanceGains
 from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.scene import build_scene
 from handoverkit.sim.world import SimWorld
@@ -25,7 +26,7 @@ def _settle(world: SimWorld, ctl: CartesianImpedance, target, force_world, secon
     return d.site_xpos[world.tcp_site].copy()
 
 
-def measure_tool_stiffness(arm: str, stiffness: tuple[float, ...], force_n: float = 10.0) -> list[float]:
+def measure_tool_stiffness(arm: str, stiffness: tuple[float, float, float, float, float, float], force_n: float = 10.0) -> list[float]:
     """Measured translational stiffness (N/m) along tool x, y, z of `arm` under `stiffness`."""
     world = SimWorld(build_scene(SceneConfig(arm=arm, object="golf-ball", cameras=())), seed=0)
     ctl = CartesianImpedance(world.model, world.tcp_site, world.arm_dofs, world.arm_actuators,

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import cast
 
 from handoverkit.core.errors import ConfigError, HandoverkitError
 
@@ -39,11 +40,13 @@ def cmd_scene_list(args: argparse.Namespace) -> int:
     for name in SCENES:
         c = SCENES.get(name)
         who = f"giver {c.giver.hold.value}, {c.giver.presentation.value}" if c.giver else "receiver"
-        print(f"  {name:28s} {c.arm} + {c.effector}, {c.object}, {who}")
-    print("arms:        " + ", ".join(ARMS.names()))
-    print("effectors:   " + ", ".join(EFFECTORS.names()))
-    print("holds:       " + ", ".join(h.value for h in HoldType))
-    print("cameras:     " + ", ".join(CAMERA_MODELS.names()))
+        cams = ", ".join(f"{m.name} ({m.model})" for m in c.cameras)
+        print(f"  {name:28s} {c.arm} + {c.effector}, {c.object}, {who}; cameras: {cams or 'none'}")
+    print("arms:          " + ", ".join(ARMS.names()))
+    print("effectors:     " + ", ".join(EFFECTORS.names()))
+    print("holds:         " + ", ".join(h.value for h in HoldType))
+    print("camera models: " + ", ".join(CAMERA_MODELS.names()) + "  (sensor types; --camera takes a camera NAME "
+          "of the scene, listed per scene above as name (model))")
     print(f"objects ({len(OBJECTS)}):")
     for name in OBJECTS:
         o = OBJECTS.get(name)
@@ -99,7 +102,7 @@ def cmd_episode(args: argparse.Namespace) -> int:
     entry.build(overrides=tuple(args.set)).close()  # --set values are checked before a run starts
     results = Path(args.out) / "episodes.jsonl"
     policy_name = entry.name
-    done = ({(o.scene, o.metrics.get("object"), o.policy, o.seed) for o in read_outcomes(results)}
+    done = ({(o.scene, o.metrics.get("object"), o.policy, o.seed) for o in read_outcomes(results, skip_bad=True, warn=_warn)}
             if results.exists() and args.resume else set())
     jobs = [EpisodeJob(spec=EpisodeSpec(scene_name=name, scene=configs[name], seed=seed, max_sim_s=args.max_sim_s),
                        policy=args.policy, overrides=tuple(args.set),
@@ -111,9 +114,9 @@ def cmd_episode(args: argparse.Namespace) -> int:
         note(f"{outcome.episode_id}: {outcome.status.value} ({outcome.reason})")
     if args.record:
         print(f"recordings: {args.record} (replay one with `handoverkit replay DIR`)")
-    outcomes = [o for o in read_outcomes(results) if o.scene in configs and o.policy == args.policy
+    outcomes = [o for o in read_outcomes(results, skip_bad=True, warn=_warn) if o.scene in configs and o.policy == args.policy
                 and o.metrics.get("object") == configs[o.scene].object]
-    print(format_table(summarize(outcomes)))
+    print(format_table(summarize(outcomes), reasons=True))
     print(f"results: {results}")
     return 0
 
@@ -127,7 +130,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     if res.equal:
         print("every decision (perception box) is equal to the last digit")
         return 0
-    k = res.first_difference
+    k = cast(int, res.first_difference)  # set when not equal
     print(f"decision {k} differs: recorded {res.recorded[k] if k < len(res.recorded) else '(none)'}, "
           f"replayed {res.replayed[k] if k < len(res.replayed) else '(none)'}", file=sys.stderr)
     return 1
@@ -142,17 +145,41 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warn(message: str) -> None:
+    print(f"warning: {message}; skipped", file=sys.stderr)
+
+
+def _results_files(paths: list[str]) -> list[Path]:
+    files: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            found = sorted(p.rglob("*.jsonl"))
+            if not found:
+                raise HandoverkitError(f"{p}: a folder without results files (*.jsonl)")
+            files += found
+        elif p.is_file():
+            files.append(p)
+        else:
+            raise HandoverkitError(f"no results file or folder at {p}")
+    return files
+
+
 def cmd_report(args: argparse.Namespace) -> int:
-    from handoverkit.bench.report import format_table, plot_outcomes, summarize
+    from handoverkit.bench.report import KEYS, format_table, plot_outcomes, summarize
     from handoverkit.core.outcomes import read_outcomes
 
-    path = Path(args.results)
-    if not path.exists():
-        raise HandoverkitError(f"no results file at {path}")
-    rows = summarize(read_outcomes(path), key=args.by)
-    print(format_table(rows, key=args.by))
+    keys = [k.strip() for k in args.by.split(",") if k.strip()]
+    bad = [k for k in keys if k not in KEYS]
+    if bad or not keys:
+        raise ConfigError(f"--by takes comma-separated keys from {', '.join(KEYS)}; got {args.by!r}")
+    outcomes = []
+    for path in _results_files(args.results):
+        outcomes += read_outcomes(path, skip_bad=args.skip_bad, warn=_warn)
+    key = ",".join(keys)
+    rows = summarize(outcomes, key=key)
+    print(format_table(rows, key=key, reasons=True))
     if args.plot:
-        plot_outcomes(rows, Path(args.plot), key=args.by)
+        plot_outcomes(rows, Path(args.plot), key=key)
         print(f"figure: {args.plot}")
     return 0
 
@@ -162,9 +189,9 @@ def cmd_perceive(args: argparse.Namespace) -> int:
 
     from handoverkit.bench.visuals import save_png
     from handoverkit.perception.chain import ChainConfig, run_chain
-    from handoverkit.perception.segmenter import make_segmenter
     from handoverkit.perception.hands_mediapipe import MediaPipeHands
     from handoverkit.perception.overlay import draw_overlay
+    from handoverkit.perception.segmenter import make_segmenter
 
     if (args.scene is None) == (args.recorded is None):
         raise HandoverkitError("give exactly one of --scene NAME or --recorded FOLDER")
@@ -172,7 +199,8 @@ def cmd_perceive(args: argparse.Namespace) -> int:
     if args.recorded is not None:
         from handoverkit.sensors.recorded import read_recorded_frame
 
-        frame, name = read_recorded_frame(args.recorded, args.index), f"{Path(args.recorded).name}_{args.index:04d}"
+        frame = read_recorded_frame(args.recorded, args.index)
+        name = f"{Path(args.recorded).name}_{frame.metadata['index']:04d}"
     else:
         frame, name = _settled_frame(args), f"{args.scene}_{args.camera}"
     with MediaPipeHands(max_num_hands=2) as hands:
@@ -182,7 +210,8 @@ def cmd_perceive(args: argparse.Namespace) -> int:
     summary = {"source": args.recorded or args.scene, "camera": frame.camera_name, "segmenter": args.segmenter,
                "box_hidden_side_completed": args.complete_box, **result.summary()}
     (out / f"{name}_perception.json").write_text(json.dumps(summary, indent=2))
-    found = "found hand and object box" if result.ok else f"stopped at {result.failure[0]}: {result.failure[1]}"
+    failure = cast(tuple[str, str], result.failure)  # None exactly when ok
+    found = "found hand and object box" if result.ok else f"stopped at {failure[0]}: {failure[1]}"
     print(f"{name}: {found} ({result.timings_ms['total']:.0f} ms) -> {out}/{name}_overlay.png, {name}_perception.json")
     return 0
 
@@ -300,7 +329,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("perceive", help="hand, object mask, points and box from one RGB-D frame, with overlays")
     p.add_argument("--scene", help="a registered scene to render (see `handoverkit scene list`)")
     p.add_argument("--recorded", help="a recorded folder (see docs/recorded_format.md)")
-    p.add_argument("--index", type=int, default=0, help="frame index in the recorded folder (default 0)")
+    p.add_argument("--index", type=int, help="frame index in the recorded folder (default: the first frame present)")
     p.add_argument("--camera", default="front", help="the scene camera to use (default front)")
     for flag in ("--arm", "--effector", "--object", "--hold", "--presentation"):
         p.add_argument(flag, help=f"swap the scene's {flag[2:]}")
@@ -326,9 +355,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the pipelines' object mask: model-free (default, as measured in docs/soft_handover.md) or learned")
     p.set_defaults(func=cmd_experiment)
 
-    p = sub.add_parser("report", help="tables and a figure from a results file (never re-runs episodes)")
-    p.add_argument("results", help="a JSON-lines results file")
-    p.add_argument("--by", default="scene", choices=["scene", "policy", "object", "hold"], help="group rows by")
+    p = sub.add_parser("report", help="tables and a figure from results files (never re-runs episodes)")
+    p.add_argument("results", nargs="+", help="JSON-lines results files, or folders holding them")
+    p.add_argument("--by", default="setup",
+                   help="group rows by one or more comma-separated keys: setup (the scene with its swapped parts; "
+                        "default), scene, policy, object, hold, arm, effector, e.g. --by object,policy")
+    p.add_argument("--skip-bad", action="store_true", help="skip lines that are not episode results, with a warning")
     p.add_argument("--plot", help="write a stacked-bar PNG of the outcomes here")
     p.set_defaults(func=cmd_report)
     return parser

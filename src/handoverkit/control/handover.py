@@ -25,6 +25,7 @@ import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -158,8 +159,9 @@ class Motion:
 
     def follow(self) -> bool:
         """Track the move at the motion clock; True once it has arrived."""
-        self.robot.track_tool(self.move.pose_at(self.clock_s))
-        return self.move.done(self.clock_s)
+        move = cast(CartesianMove, self.move)  # set by start()
+        self.robot.track_tool(move.pose_at(self.clock_s))
+        return move.done(self.clock_s)
 
     def note(self, text: str) -> None:
         """An event in the episode's log, at the robot's time."""
@@ -177,15 +179,15 @@ class HandoverStrategy(ABC):
     effector_kind: EffectorKind | None = None
     spine: SpineConfig = SpineConfig()
     approach_label = "approach"  # the seed's name for its approach, for the event log
-    last_perception: tuple | None = None  # (frame, chain result) the plan came from, for reports
+    last_perception: tuple[Any, ...] | None = None  # (frame, chain result) the plan came from, for reports
     last_failure: str = "no frame yet"  # why the last observation gave nothing to plan from
     reads_ground_truth = False  # True only for bench baselines (the oracle), never for a pipeline
     # What the strategy decided, one JSON-able entry per decision (e.g. each box it saw): written
     # into recordings and compared on replay. Reset it in `start`.
-    trace: list
+    trace: list[Any]
 
 
-    def start(self, robot: Robot, task: HandoverTask) -> None:
+    def start(self, robot: Robot, task: HandoverTask) -> None:  # noqa: B027  (optional hook)
         """Called once per episode before the first period (build detectors here)."""
 
     @abstractmethod
@@ -212,7 +214,7 @@ class HandoverStrategy(ABC):
         the estimate made at the closure, from the plan's object centre."""
         return estimate_m
 
-    def shutdown(self) -> None:
+    def shutdown(self) -> None:  # noqa: B027  (optional hook)
         """Free detectors and models; called once at the end of an episode."""
 
 
@@ -226,7 +228,7 @@ class HandoverSpine:
         self.report = PolicyReport()
 
     @property
-    def last_perception(self) -> tuple | None:
+    def last_perception(self) -> tuple[Any, ...] | None:
         return self.strategy.last_perception
 
     # ---- the Policy protocol ------------------------------------------------------------------
@@ -244,7 +246,7 @@ class HandoverSpine:
         self.plan: GraspPlan | None = None
         self.object_in_tool = np.zeros(3)
         self._next_frame_s = 0.0
-        self._tare_samples: list[NDArray] = []
+        self._tare_samples: list[NDArray[np.float64]] = []
         self._back_off_to: Pose | None = None
         self.believed_held: bool | None = None  # what the robot believes, for the judge to compare
         self.believed_released: bool | None = None
@@ -331,9 +333,10 @@ class HandoverSpine:
             self.report.planning_s += time.perf_counter() - t0
             if self.config.hand_in and exc.closest is not None:
                 self._enter(Phase.HAND_IN)
-                robot.command_effector(exc.preshape)
+                preshape = cast(EffectorCommand, exc.preshape)  # given with `closest`
+                robot.command_effector(preshape)
                 self.motion.start(exc.closest, self.config.transit_speed_mps)
-                self.plan = GraspPlan(pregrasp=exc.closest, preshape=exc.preshape, object_center_m=exc.closest.position_m)
+                self.plan = GraspPlan(pregrasp=exc.closest, preshape=preshape, object_center_m=exc.closest.position_m)
             else:
                 self._fail(EpisodeStatus.PLANNING_FAILURE, str(exc))
             return
@@ -352,8 +355,8 @@ class HandoverSpine:
             self._enter(Phase.SETTLE)
 
     def _on_settle(self, robot: Robot) -> None:
-        cfg = self.config
-        robot.track_tool(self.plan.pregrasp)
+        cfg, plan = self.config, cast(GraspPlan, self.plan)  # planned before the reach
+        robot.track_tool(plan.pregrasp)
         if self.motion.elapsed_s > cfg.settle_s - 0.1:
             self._tare_samples.append(robot.raw_wrist_force_n())
         if self.motion.elapsed_s >= cfg.settle_s:
@@ -367,11 +370,11 @@ class HandoverSpine:
 
     def _on_close(self, robot: Robot) -> None:
         if self.strategy.close_hand(robot, self.motion):
-            tcp = robot.tool_pose()
-            self.object_in_tool = tcp.rotation.T @ (np.asarray(self.plan.object_center_m) - np.asarray(tcp.position_m))
+            tcp, plan = robot.tool_pose(), cast(GraspPlan, self.plan)  # planned before the reach
+            self.object_in_tool = tcp.rotation.T @ (np.asarray(plan.object_center_m) - np.asarray(tcp.position_m))
             if self.config.lift_m > 0:
                 self._enter(Phase.LIFT)
-                p = np.asarray(tcp.position_m) + self.config.lift_m * np.asarray(self.plan.lift_direction)
+                p = np.asarray(tcp.position_m) + self.config.lift_m * np.asarray(plan.lift_direction)
                 self.motion.start(Pose(position_m=tuple(p), quat_wxyz=tcp.quat_wxyz), self.config.lift_speed_mps)
             else:
                 self._enter(Phase.CONFIRM_HOLD)
@@ -416,7 +419,7 @@ class HandoverSpine:
 
     def _on_retreat(self, robot: Robot) -> None:
         if self.motion.follow():
-            goal = self.motion.move.goal
+            goal = cast(CartesianMove, self.motion.move).goal
             self._enter(Phase.HOLD_HOME)
             self.motion.move = CartesianMove(start=goal, goal=goal, t0_s=self.motion.clock_s, duration_s=0.0)
 
@@ -468,7 +471,7 @@ class HandoverSpine:
             self.motion.move = None
             return
         if self.motion.move is None:
-            self.motion.start(self._back_off_to, self.config.back_off_speed_mps)
+            self.motion.start(cast(Pose, self._back_off_to), self.config.back_off_speed_mps)  # set with BACK_OFF
         if self.motion.follow():
             self._event("backed off after excessive contact force on the human")
             self.phase = Phase.ENDED

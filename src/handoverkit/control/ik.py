@@ -18,7 +18,7 @@ class IKResult:
     converged: bool
 
 
-def _rotation_error(q_target: NDArray, q: NDArray) -> NDArray:
+def _rotation_error(q_target: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
     e = quat_multiply(q_target, np.array([q[0], -q[1], -q[2], -q[3]]))
     if e[0] < 0:
         e = -e
@@ -36,7 +36,7 @@ class SiteIK:
         self.lo, self.hi = model.jnt_range[joint_ids].T
         self._d = mujoco.MjData(model)
 
-    def solve(self, target: Pose, q_init: NDArray, qpos_full: NDArray | None = None, *,
+    def solve(self, target: Pose, q_init: NDArray[np.float64], qpos_full: NDArray[np.float64] | None = None, *,
               max_iters: int = 150, tol_pos_m: float = 1e-3, tol_rot_rad: float = 1e-2,
               damping: float = 1e-2, position_only: bool = False) -> IKResult:
         m, d = self.model, self._d

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
+from typing import cast
 
 import mujoco
 import numpy as np
@@ -28,7 +29,7 @@ def compliant_z(z_stiffness_n_per_m: float = 200.0, stiff_n_per_m: float = 2000.
     return ImpedanceGains(stiffness=(stiff_n_per_m, stiff_n_per_m, z_stiffness_n_per_m, 150.0, 150.0, 150.0))
 
 
-def _rotation_vector(q_target: NDArray, q: NDArray) -> NDArray:
+def _rotation_vector(q_target: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
     e = quat_multiply(q_target, np.array([q[0], -q[1], -q[2], -q[3]]))
     if e[0] < 0:
         e = -e
@@ -39,12 +40,12 @@ def _rotation_vector(q_target: NDArray, q: NDArray) -> NDArray:
 class CartesianImpedance:
     """Computes and applies the arm torques for a tool-pose target, one physics step at a time."""
 
-    def __init__(self, model: mujoco.MjModel, site_id: int, arm_dofs: NDArray, arm_actuators: NDArray,
+    def __init__(self, model: mujoco.MjModel, site_id: int, arm_dofs: NDArray[np.intp], arm_actuators: NDArray[np.intp],
                  config: ImpedanceGains = ImpedanceGains()) -> None:
         self.model, self.site, self.dofs, self.actuators = model, site_id, np.asarray(arm_dofs), np.asarray(arm_actuators)
         self.config = config
         self.K = np.array(config.stiffness, float)
-        self.posture_rad: NDArray | None = None
+        self.posture_rad: NDArray[np.float64] | None = None
         self.last_wrench_tool = np.zeros(6)
 
     def set_config(self, config: ImpedanceGains) -> None:
@@ -87,7 +88,8 @@ class CartesianImpedance:
             J_dyn_inv = Minv @ J.T @ Lam_world
             N = np.eye(len(dofs)) - J.T @ J_dyn_inv.T
             tau = tau + N @ tau_0
-        return tau
+        torques: NDArray[np.float64] = tau
+        return torques
 
     def apply(self, data: mujoco.MjData, target: Pose) -> None:
         tau = self.torques(data, target)
@@ -136,6 +138,6 @@ class GuardedMove:
             elif s >= self.distance_m:
                 self.status, self.stopped_at_m = GuardStatus.TARGET_REACHED, s
         else:
-            s = self.stopped_at_m
+            s = cast(float, self.stopped_at_m)  # set when the guard fired
         p = np.asarray(self.start.position_m) + self.direction * s
         return Pose(position_m=tuple(p), quat_wxyz=self.start.quat_wxyz)

@@ -16,7 +16,7 @@ def min_jerk(s: float) -> float:
     return 10 * s**3 - 15 * s**4 + 6 * s**5
 
 
-def slerp_matrix(Ra: NDArray, Rb: NDArray, s: float) -> NDArray:
+def slerp_matrix(Ra: NDArray[np.float64], Rb: NDArray[np.float64], s: float) -> NDArray[np.float64]:
     qa, qb = matrix_to_quat(Ra), matrix_to_quat(Rb)
     if np.dot(qa, qb) < 0:
         qb = -qb
@@ -58,11 +58,11 @@ def duration_for(a: Pose, b: Pose, speed_mps: float, angular_speed_rps: float = 
 class ToolTracker:
     """Turns tool poses into joint targets step by step, seeding IK with the last solution."""
 
-    def __init__(self, ik: SiteIK, q0: NDArray) -> None:
+    def __init__(self, ik: SiteIK, q0: NDArray[np.float64]) -> None:
         self.ik = ik
         self.q = np.array(q0, float)
 
-    def target(self, pose: Pose, qpos_full: NDArray) -> tuple[NDArray, bool]:
+    def target(self, pose: Pose, qpos_full: NDArray[np.float64]) -> tuple[NDArray[np.float64], bool]:
         res = self.ik.solve(pose, self.q, qpos_full, max_iters=20, tol_pos_m=5e-4, tol_rot_rad=5e-3)
         # Keep the best effort even when not converged: the next step starts closer.
         self.q = res.q_rad

@@ -11,6 +11,7 @@ The robot's own links do not collide (see sim/scene.py); joint limits keep them 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -54,7 +55,8 @@ class CollisionChecker:
     """Is a joint configuration of the arm clear of the world and (with the margin) of the human?"""
 
     def __init__(self, model: mujoco.MjModel, arm_joints: list[int], *, human_margin_m: float = HUMAN_MARGIN_M,
-                 robot_prefixes=("arm/", "ee/"), human_prefixes=("giver/", "receiver/")) -> None:
+                 robot_prefixes: tuple[str, ...] = ("arm/", "ee/"),
+                 human_prefixes: tuple[str, ...] = ("giver/", "receiver/")) -> None:
         self.model = m = _copy_model(model)
         body = [m.body(m.geom_bodyid[g]).name for g in range(m.ngeom)]
         self.robot = np.array([n.startswith(robot_prefixes) for n in body])
@@ -65,11 +67,11 @@ class CollisionChecker:
         self.data = mujoco.MjData(m)
         self.checks = 0
 
-    def set_scene_state(self, qpos_full: NDArray) -> None:
+    def set_scene_state(self, qpos_full: NDArray[np.float64]) -> None:
         """Everything but the arm (human, object, hand) is checked where it is in this state."""
         self.data.qpos[:] = qpos_full
 
-    def is_valid(self, q: NDArray) -> bool:
+    def is_valid(self, q: NDArray[np.float64]) -> bool:
         if np.any(q < self.lower) or np.any(q > self.upper):
             return False
         m, d = self.model, self.data
@@ -88,7 +90,7 @@ class CollisionChecker:
                 return False
         return True
 
-    def colliding_geoms(self, q: NDArray) -> list[tuple[str, str]]:
+    def colliding_geoms(self, q: NDArray[np.float64]) -> list[tuple[str, str]]:
         """For error messages: which robot geoms touch what at q."""
         self.is_valid(q)
         m, d = self.model, self.data
@@ -118,10 +120,8 @@ class RRTConnectPlanner:
         self._space.setBounds(bounds)
         self._n = n
 
-    def plan(self, q_start: NDArray, q_goal: NDArray, seed: int = 0) -> PlanResult:
-        from ompl import base as ob
+    def plan(self, q_start: NDArray[np.float64], q_goal: NDArray[np.float64], seed: int = 0) -> PlanResult:
         from ompl import geometric as og
-        from ompl import util as ou
 
         t0 = time.perf_counter()
         n, chk = self._n, self.checker
@@ -160,7 +160,7 @@ class RRTConnectPlanner:
         waypoints = shortcut(waypoints, self._edge_valid, np.random.default_rng(seed))
         return PlanResult(solved=True, path_rad=waypoints, planning_time_s=time.perf_counter() - t0)
 
-    def _edge_valid(self, a: NDArray, b: NDArray) -> bool:
+    def _edge_valid(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
         steps = max(2, int(np.ceil(np.abs(b - a).max() / self.config.check_resolution_rad)) + 1)
         return all(self.checker.is_valid(a + (b - a) * s) for s in np.linspace(0, 1, steps)[1:])
 
@@ -180,18 +180,19 @@ def _seed_ompl_once(seed: int) -> None:
         _OMPL_SEEDED = True
 
 
-def shortcut(path: NDArray, edge_valid, rng: np.random.Generator, tries: int = 30) -> NDArray:
+def shortcut(path: NDArray[np.float64], edge_valid: Callable[[NDArray[np.float64], NDArray[np.float64]], bool],
+             rng: np.random.Generator, tries: int = 30) -> NDArray[np.float64]:
     """Random shortcutting: replace a stretch of the path by a straight edge wherever it is free."""
-    path = [p for p in path]
+    points = [p for p in path]
     for _ in range(tries):
-        if len(path) < 3:
+        if len(points) < 3:
             break
-        i, j = sorted(rng.choice(len(path), 2, replace=False))
+        i, j = sorted(rng.choice(len(points), 2, replace=False))
         if j - i < 2:
             continue
-        if edge_valid(path[i], path[j]):
-            path = path[:i + 1] + path[j:]
-    return np.array(path)
+        if edge_valid(points[i], points[j]):
+            points = points[:i + 1] + points[j:]
+    return np.array(points)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -234,7 +235,7 @@ def _trapezoid(t: float, duration: float) -> tuple[float, float]:
     return 1.0 - 0.5 * acc * r * r, acc * r
 
 
-def time_parameterize(path_rad: NDArray, velocity_limit_rps: NDArray | float | None = None,
+def time_parameterize(path_rad: NDArray[np.float64], velocity_limit_rps: NDArray[np.float64] | float | None = None,
                       acceleration_limit_rps2: float = ACCELERATION_LIMIT_RPS2) -> JointTrajectory:
     """Segment durations so that no joint exceeds its velocity or acceleration limit.
 

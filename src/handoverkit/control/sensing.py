@@ -66,6 +66,9 @@ class ReleaseSensingConfig:
 class _Debounced:
     """A boolean that changes only after its raw value has differed for `hold_s`."""
 
+    value: bool | None
+    _since: float | None
+
     def __init__(self, hold_s: float) -> None:
         self.hold_s, self.value, self._since = hold_s, None, None
 
@@ -117,13 +120,13 @@ class ReleaseDetector:
 
     def reset(self) -> None:
         self._t0: float | None = None
-        self._history: list[tuple[float, NDArray]] = []
+        self._history: list[tuple[float, NDArray[np.float64]]] = []
         self._changed_since: float | None = None
-        self._steady_ref: NDArray | None = None
+        self._steady_ref: NDArray[np.float64] | None = None
         self._steady_since = 0.0
         self.released = False
 
-    def update(self, force_n: NDArray, t_s: float) -> bool:
+    def update(self, force_n: NDArray[np.float64], t_s: float) -> bool:
         """Feed the tared wrist force (world frame, N); True once the release is sensed."""
         cfg, f = self.config, np.asarray(force_n, float)
         if self.released:

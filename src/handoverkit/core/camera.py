@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,7 +57,7 @@ class RGBDFrame:
     T_world_camera: Pose
     timestamp_s: float = 0.0
     camera_name: str = "camera"
-    metadata: dict = field(default_factory=dict)
+    metadata: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         h, w = self.intrinsics.height_px, self.intrinsics.width_px

@@ -5,6 +5,11 @@ Messages say what was wrong and what is accepted, so the command line can print 
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from handoverkit.core.effector import EffectorCommand
+    from handoverkit.core.geometry import Pose
 
 
 class HandoverkitError(Exception):
@@ -36,6 +41,10 @@ class SimulationError(HandoverkitError):
 
 class SensorError(HandoverkitError):
     """A sensor frame is missing, corrupt or inconsistent with its intrinsics."""
+
+
+class ResultsError(HandoverkitError):
+    """A results file (JSON lines of episode outcomes) holds something that is not an outcome."""
 
 
 class ObservationError(HandoverkitError, ValueError):
@@ -70,7 +79,7 @@ class UnreachableError(PlanningError):
     """The planned grasp is beyond the arm's reach. `closest` is the nearest reachable tool pose
     toward it (or None), where hand-in mode waits; `preshape` the hand's shape while waiting."""
 
-    def __init__(self, message: str, closest=None, preshape=None) -> None:
+    def __init__(self, message: str, closest: Pose | None = None, preshape: EffectorCommand | None = None) -> None:
         super().__init__(message)
         self.closest, self.preshape = closest, preshape
 

@@ -8,18 +8,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 Vec3 = tuple[float, float, float]
 QuatWXYZ = tuple[float, float, float, float]
 
 
-def quat_normalize(q: NDArray[np.float64]) -> NDArray[np.float64]:
+def quat_normalize(q: ArrayLike) -> NDArray[np.float64]:
     q = np.asarray(q, dtype=float)
     n = np.linalg.norm(q)
     if not np.isfinite(n) or n < 1e-12:
         raise ValueError(f"quaternion {q} has no direction")
-    return q / n
+    unit: NDArray[np.float64] = q / n
+    return unit
 
 
 def quat_to_matrix(q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -46,8 +47,8 @@ def matrix_to_quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
     else:
         s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
         q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s]
-    q = np.array(q)
-    return quat_normalize(q if q[0] >= 0 else -q)
+    qa = np.array(q)
+    return quat_normalize(qa if qa[0] >= 0 else -qa)
 
 
 def quat_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -61,7 +62,7 @@ def quat_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.
     ])
 
 
-def axis_angle_to_quat(axis: NDArray[np.float64], angle_rad: float) -> NDArray[np.float64]:
+def axis_angle_to_quat(axis: ArrayLike, angle_rad: float) -> NDArray[np.float64]:
     axis = np.asarray(axis, dtype=float)
     axis = axis / np.linalg.norm(axis)
     return np.concatenate([[np.cos(angle_rad / 2)], np.sin(angle_rad / 2) * axis])
@@ -99,7 +100,7 @@ class Pose:
         object.__setattr__(self, "quat_wxyz", tuple(float(v) for v in quat_normalize(q)))
 
     @staticmethod
-    def from_matrix(T: NDArray[np.float64]) -> "Pose":
+    def from_matrix(T: NDArray[np.float64]) -> Pose:
         return Pose(position_m=tuple(T[:3, 3]), quat_wxyz=tuple(matrix_to_quat(T[:3, :3])))
 
     @property
@@ -113,9 +114,18 @@ class Pose:
         T[:3, 3] = self.position_m
         return T
 
-    def compose(self, other: "Pose") -> "Pose":
+    def compose(self, other: Pose) -> Pose:
         """self * other: `other` expressed in the frame of `self`."""
         return Pose.from_matrix(self.matrix @ other.matrix)
 
-    def inverse(self) -> "Pose":
+    def inverse(self) -> Pose:
         return Pose.from_matrix(np.linalg.inv(self.matrix))
+
+    def transform_points(self, points_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Points (N x 3, or one point of 3) given in this pose's frame, expressed in the frame the
+        pose is given in: `T_world_camera.transform_points(p_camera)` is the points in the world."""
+        p = np.asarray(points_m, dtype=float)
+        if p.shape[-1:] != (3,) or p.ndim > 2:
+            raise ValueError(f"points must be N x 3 or 3 values, got shape {p.shape}")
+        out: NDArray[np.float64] = p @ self.rotation.T + np.asarray(self.position_m)
+        return out

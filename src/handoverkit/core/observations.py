@@ -8,9 +8,10 @@ float64 arrays, so an observation cannot change after it is made. Frames are nam
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from handoverkit.core.errors import ObservationError
 from handoverkit.core.geometry import Pose
@@ -19,7 +20,7 @@ NUM_HAND_KEYPOINTS = 21  # MediaPipe's order: wrist, thumb 1-4, index 5-8, middl
 FINGERTIPS = (4, 8, 12, 16, 20)
 
 
-def _array(name: str, value, shape: tuple[int | None, ...], dtype=np.float64) -> NDArray:
+def _array(name: str, value: ArrayLike, shape: tuple[int | None, ...], dtype: DTypeLike = np.float64) -> NDArray[Any]:
     """`value` as a read-only array of `shape` (None = any length), finite if it is a float array."""
     try:
         a = np.array(value, dtype=dtype)
@@ -34,7 +35,7 @@ def _array(name: str, value, shape: tuple[int | None, ...], dtype=np.float64) ->
     return a
 
 
-def _rotation(name: str, R) -> NDArray[np.float64]:
+def _rotation(name: str, R: ArrayLike) -> NDArray[np.float64]:
     R = _array(name, R, (3, 3))
     if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
         raise ObservationError(f"{name} must be a proper rotation matrix (orthonormal, det +1)")
@@ -65,18 +66,18 @@ class PointCloud:
     def __len__(self) -> int:
         return len(self.points_m)
 
-    def select(self, index) -> "PointCloud":
+    def select(self, index: NDArray[np.bool_] | NDArray[np.integer[Any]]) -> PointCloud:
         """The points picked by a boolean mask or an index array, colours kept."""
         c = None if self.colors_rgb is None else self.colors_rgb[index]
         return PointCloud(points_m=self.points_m[index], frame=self.frame, colors_rgb=c)
 
-    def transformed(self, T_target_frame: Pose, target_frame: str) -> "PointCloud":
+    def transformed(self, T_target_frame: Pose, target_frame: str) -> PointCloud:
         """The same points expressed in `target_frame`; `T_target_frame` maps this cloud's frame there."""
         R, t = T_target_frame.rotation, np.asarray(T_target_frame.position_m)
         return PointCloud(points_m=self.points_m @ R.T + t, frame=target_frame, colors_rgb=self.colors_rgb)
 
     @staticmethod
-    def concatenate(clouds: "list[PointCloud]") -> "PointCloud":
+    def concatenate(clouds: list[PointCloud]) -> PointCloud:
         """One cloud from several in the same frame; colours kept only if every cloud has them."""
         if not clouds:
             raise ObservationError("concatenate needs at least one point cloud")
@@ -183,9 +184,12 @@ class OrientedBox:
     def contains(self, points_m: NDArray[np.float64], margin_m: float = 0.0) -> NDArray[np.bool_]:
         """Which of N x 3 points (in `frame`) lie inside the box grown by `margin_m` on every side."""
         local = (np.atleast_2d(points_m) - self.center_m) @ self.R_frame_box
-        return np.all(np.abs(local) <= self.extent_m / 2 + margin_m, axis=1)
+        inside: NDArray[np.bool_] = np.all(np.abs(local) <= self.extent_m / 2 + margin_m, axis=1)
+        return inside
 
-    def transformed(self, T_target_frame: Pose, target_frame: str) -> "OrientedBox":
+    def transformed(self, T_target_frame: Pose, target_frame: str) -> OrientedBox:
+        """The same box expressed in `target_frame`; `T_target_frame` maps this box's frame there
+        (`box.transformed(frame.T_world_camera, "world")`)."""
         R, t = T_target_frame.rotation, np.asarray(T_target_frame.position_m)
         return OrientedBox(center_m=R @ self.center_m + t, R_frame_box=R @ self.R_frame_box,
                            extent_m=self.extent_m, frame=target_frame)

@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from enum import Enum
 from pathlib import Path
+from typing import Any
 
 
 class EpisodeStatus(str, Enum):
@@ -40,8 +42,8 @@ class EpisodeOutcome:
     timings: Timings
     max_human_force_n: float
     release_time_s: float | None = None
-    metrics: dict = field(default_factory=dict)
-    events: list = field(default_factory=list)  # (sim time s, event name) pairs
+    metrics: dict[str, Any] = field(default_factory=dict)
+    events: list[Any] = field(default_factory=list)  # (sim time s, event name) pairs
 
     def to_json(self) -> str:
         d = asdict(self)
@@ -49,7 +51,7 @@ class EpisodeOutcome:
         return json.dumps(d, sort_keys=True)
 
     @staticmethod
-    def from_json(line: str) -> "EpisodeOutcome":
+    def from_json(line: str) -> EpisodeOutcome:
         d = json.loads(line)
         d["status"] = EpisodeStatus(d["status"])
         d["timings"] = Timings(**d["timings"])
@@ -59,24 +61,44 @@ class EpisodeOutcome:
 def append_outcome(path: Path, outcome: EpisodeOutcome) -> None:
     """Append one JSON line and flush it, so that an interrupted run keeps every finished episode."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    # After a crash mid-write the file ends in a partial line; start a fresh line so that the
-    # next outcome is not glued to the fragment and lost with it.
-    torn = False
+    # After a crash mid-write the file ends in a partial line, which no reader can use: cut it off,
+    # so that the file is whole JSON lines again and the next outcome is not glued to it.
     if path.exists() and path.stat().st_size > 0:
-        with path.open("rb") as f:
-            f.seek(-1, 2)
-            torn = f.read(1) != b"\n"
+        data = path.read_bytes()
+        if not data.endswith(b"\n"):
+            with path.open("r+b") as f:
+                f.truncate(data.rfind(b"\n") + 1)
     with path.open("a", encoding="utf-8") as f:
-        f.write(("\n" if torn else "") + outcome.to_json() + "\n")
+        f.write(outcome.to_json() + "\n")
         f.flush()
 
 
-def read_outcomes(path: Path) -> list[EpisodeOutcome]:
-    """Read a results file; a truncated last line (a crash mid-write) is skipped."""
+def read_outcomes(path: Path, *, skip_bad: bool = False,
+                  warn: Callable[[str], object] | None = None) -> list[EpisodeOutcome]:
+    """Read a results file. A torn last line (a crash mid-write: no newline at the end) is
+    skipped; any other line that is not an episode raises ResultsError naming the file and the
+    line, unless `skip_bad`, which skips it and calls `warn(message)`."""
+    from handoverkit.core.errors import ResultsError
+
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ResultsError(f"{path}: cannot be read as a results file ({exc})") from None
+    lines = text.splitlines()
     outcomes = []
-    for line in path.read_text(encoding="utf-8").splitlines():
+    for k, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
         try:
             outcomes.append(EpisodeOutcome.from_json(line))
-        except (json.JSONDecodeError, TypeError, KeyError, ValueError):
-            continue
+        except (json.JSONDecodeError, TypeError, KeyError, ValueError, AttributeError) as exc:
+            torn = k == len(lines) and not text.endswith("\n")
+            if torn:
+                continue
+            message = f"{path}:{k}: not an episode result ({type(exc).__name__}: {exc}); " \
+                      "each line must be one JSON object written by handoverkit"
+            if not skip_bad:
+                raise ResultsError(message + " (pass --skip-bad to skip such lines)") from None
+            if warn is not None:
+                warn(message)
     return outcomes

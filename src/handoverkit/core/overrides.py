@@ -3,9 +3,10 @@ type, nested fields by dots (`stability.median_of=7`), unknown fields named with
 from __future__ import annotations
 
 import dataclasses
+import enum
 import math
 import typing
-from typing import Any
+from typing import Any, cast
 
 from handoverkit.core.errors import ConfigError
 
@@ -46,7 +47,7 @@ def _parse(text: str, tp: Any, name: str) -> Any:
         return value
     if tp is str:
         return text
-    if isinstance(tp, type) and issubclass(tp, __import__("enum").Enum):
+    if isinstance(tp, type) and issubclass(tp, enum.Enum):
         try:
             return tp(text)
         except ValueError:
@@ -75,7 +76,7 @@ def _set(config: Any, path: list[str], text: str, full: str) -> Any:
         value = _set(getattr(config, path[0]), path[1:], text, full)
     else:
         value = _parse(text, hints[path[0]], full)
-    return dataclasses.replace(config, **{path[0]: value})
+    return dataclasses.replace(cast(Any, config), **{path[0]: value})
 
 
 __all__ = ["apply_overrides"]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -45,7 +46,7 @@ def compare_segmenters(scenes: Sequence[str] | None = None, segmenters: Sequence
                 kp = (world.ground_truth().hand_keypoints_m - T[:3, 3]) @ T[:3, :3]
                 det = HandDetection(keypoints_px=frame.intrinsics.project(kp), keypoints_norm_z=np.zeros(21),
                                     handedness="Right", score=1.0)
-                row = {"scene": scene_name, "camera": cam}
+                row: dict[str, Any] = {"scene": scene_name, "camera": cam}
                 try:
                     hand = estimate_hand_pose(det, frame)
                     region = cube_region(hand, frame.intrinsics)

@@ -30,13 +30,14 @@ import json
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.core.camera import RGBDFrame
 from handoverkit.core.errors import ConfigError, HandoverkitError, PerceptionError
-from handoverkit.core.geometry import Pose, matrix_to_quat
+from handoverkit.core.geometry import Pose, Vec3, matrix_to_quat
 from handoverkit.core.observations import FINGERTIPS, HandObservation
 from handoverkit.perception.object_mask import CUBE_SIDE_M, ImageRegion, cube_region
 from handoverkit.sim.arms import ARMS
@@ -101,17 +102,18 @@ def _random_giver(rng: np.random.Generator) -> GiverConfig:
         p = (rng.uniform(0.35, 0.55), rng.uniform(0.15, 0.35), rng.uniform(0.9, 1.25))
     else:
         p = (rng.uniform(0.40, 0.70), rng.uniform(-0.20, 0.20), rng.uniform(0.9, 1.3))
-    return GiverConfig(hold=hold, presentation=presentation, object_position_m=tuple(float(v) for v in p),
+    return GiverConfig(hold=hold, presentation=presentation, object_position_m=cast(Vec3, tuple(float(v) for v in p)),
                        roll_deg=float(rng.uniform(-35, 35)), pitch_deg=float(rng.uniform(-25, 25)))
 
 
 def _random_cameras(config: SceneConfig, data: SegmentationDataConfig, rng: np.random.Generator) -> tuple[CameraMount, ...]:
     """Cameras 0.4-1.0 m from the offered object, not behind the giver's forearm, above the table."""
     obj = OBJECTS.get(config.object)
-    placement = place_giver(config.giver, obj.size_m, obj.bottom_offset_m)
+    placement = place_giver(cast(GiverConfig, config.giver), obj.size_m, obj.bottom_offset_m)  # scenes with a giver
     target = np.asarray(placement.object_position_m, float)
     forearm = np.asarray(placement.root_position_m, float) - target
     forearm /= np.linalg.norm(forearm)
+    mounts: list[CameraMount]
     mounts, width = [], int(data.render_widths_px[rng.integers(len(data.render_widths_px))])
     while len(mounts) < data.views_per_scene:
         v = rng.normal(size=3)
@@ -121,7 +123,8 @@ def _random_cameras(config: SceneConfig, data: SegmentationDataConfig, rng: np.r
             continue
         look_at = target + rng.uniform(-0.05, 0.05, 3)
         mounts.append(CameraMount(name=f"seg{len(mounts)}", model=data.camera_models[rng.integers(len(data.camera_models))],
-                                  position_m=tuple(float(x) for x in position), look_at_m=tuple(float(x) for x in look_at),
+                                  position_m=cast(Vec3, tuple(float(x) for x in position)),
+                                  look_at_m=cast(Vec3, tuple(float(x) for x in look_at)),
                                   width_px=width))
     return tuple(mounts)
 
@@ -177,7 +180,7 @@ def labels_from_entities(entities: NDArray[np.int32]) -> NDArray[np.uint8]:
 
 
 def render_sample(world: SimWorld, camera: str, data: SegmentationDataConfig, rng: np.random.Generator
-                  ) -> dict[str, NDArray] | None:
+                  ) -> dict[str, Any] | None:
     """One crop (rgb, labels, optionally depth) from `camera`, or None when the crop misses the
     hand (the cube projects outside the image, or the hand is hidden)."""
     frame, seg = world.render(camera, noise=data.store_depth, segmentation=True)
@@ -192,7 +195,7 @@ def render_sample(world: SimWorld, camera: str, data: SegmentationDataConfig, rn
     crop_labels = labels[region.slices]
     if (crop_labels == CLASSES.index("hand")).mean() < data.min_hand_fraction:
         return None  # (a view whose object the hand hides is kept: the segmenter must then find none)
-    sample = {"rgb": resize_crop(frame.rgb, region, data.size_px),
+    sample: dict[str, Any] = {"rgb": resize_crop(frame.rgb, region, data.size_px),
               "labels": resize_crop(labels, region, data.size_px, nearest=True)}
     if data.store_depth:
         sample["depth_m"] = resize_crop(frame.depth_m, region, data.size_px, nearest=True).astype(np.float16)
@@ -211,7 +214,7 @@ def _randomize(model, rng: np.random.Generator, *, natural_skin: bool) -> None:
         model.tex_data[a:a + n] = data
 
 
-def scene_samples(data: SegmentationDataConfig, rng: np.random.Generator) -> list[dict[str, NDArray]]:
+def scene_samples(data: SegmentationDataConfig, rng: np.random.Generator) -> list[dict[str, Any]]:
     """All accepted views of one random scene (empty if the scene cannot be built)."""
     config = random_scene(data, rng)
     try:
@@ -246,6 +249,7 @@ def _generate_part(folder: Path, data: SegmentationDataConfig, samples: int, par
     rng = np.random.default_rng(data.seed if part is None else [data.seed, part])
     prefix = "shard_" if part is None else f"shard_p{part}_"
     scene_base = 0 if part is None else part * 1_000_000  # scene ids stay unique across parts
+    shards: list[str]
     shards, pending, count, scenes = [], [], 0, 0
     desc = "segmentation data" if part is None else f"segmentation data, part {part}"
     with tqdm(total=samples, desc=desc, unit="sample", disable=not progress, position=part or 0) as bar:

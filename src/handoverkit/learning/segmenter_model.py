@@ -15,8 +15,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.perception.segmenter import (SEGMENTER_CLASSES, SegmenterNetConfig, build_segmenter_net,
-                                              rgb_to_input)
+from handoverkit.perception.segmenter import SEGMENTER_CLASSES, SegmenterNetConfig, build_segmenter_net, rgb_to_input
 
 
 def count_parameters(net) -> int:

@@ -24,9 +24,16 @@ from numpy.typing import NDArray
 
 from handoverkit.core.errors import ConfigError
 from handoverkit.learning.segmentation_data import SegmentationDataConfig, generate_dataset, load_dataset, load_depth
-from handoverkit.learning.segmenter_model import (SegmenterNetConfig, build_segmenter_net, class_weights,
-                                                  confusion_matrix, count_parameters, iou_per_class, rgb_to_input,
-                                                  save_segmenter)
+from handoverkit.learning.segmenter_model import (
+    SegmenterNetConfig,
+    build_segmenter_net,
+    class_weights,
+    confusion_matrix,
+    count_parameters,
+    iou_per_class,
+    rgb_to_input,
+    save_segmenter,
+)
 from handoverkit.perception.segmenter import DEFAULT_WEIGHTS, SEGMENTER_CLASSES, TRAIN_COMMAND, depth_feature
 
 DEFAULT_DATA_DIR = Path("runs/segmenter_data")

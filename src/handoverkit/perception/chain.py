@@ -12,18 +12,21 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.core.camera import RGBDFrame
 from handoverkit.core.errors import ConfigError, PerceptionError
+from handoverkit.core.geometry import Pose
 from handoverkit.core.observations import HandObservation, OrientedBox, PointCloud
 from handoverkit.perception.box import box_on_hand_plane
 from handoverkit.perception.hand_pose import HandPoseConfig, estimate_hand_pose
 from handoverkit.perception.hands_mediapipe import HandDetection
 from handoverkit.perception.object_mask import CUBE_SIDE_M, ImageRegion, cube_region, object_cloud
 from handoverkit.perception.segmenter import ModelFreeSegmenter, ObjectSegmenter
+
 
 @dataclass(frozen=True, kw_only=True)
 class ChainConfig:
@@ -54,13 +57,25 @@ class ChainResult:
     failure: tuple[str, str] | None = None  # (stage, reason)
     timings_ms: dict[str, float] = field(default_factory=dict)
 
+    # ---- the results in the world frame, given the camera's pose (frame.T_world_camera) --------
+    def box_world(self, T_world_camera: Pose) -> OrientedBox | None:
+        return None if self.box is None else self.box.transformed(T_world_camera, "world")
+
+    def hand_world(self, T_world_camera: Pose) -> Pose | None:
+        """The hand frame (z: the hand-plane normal) in the world."""
+        return None if self.hand is None else T_world_camera.compose(self.hand.T_camera_hand)
+
+    def object_points_world(self, T_world_camera: Pose) -> NDArray[np.float64] | None:
+        return None if self.object_points is None else T_world_camera.transform_points(self.object_points.points_m)
+
     @property
     def ok(self) -> bool:
         return self.failure is None
 
     def summary(self) -> dict:
         """JSON-friendly: what was found, in the camera frame, and the time per stage."""
-        out: dict = {"ok": self.ok, "failure": None if self.ok else {"stage": self.failure[0], "reason": self.failure[1]},
+        failure = cast(tuple[str, str], self.failure)  # None exactly when ok
+        out: dict = {"ok": self.ok, "failure": None if self.ok else {"stage": failure[0], "reason": failure[1]},
                      "timings_ms": {k: round(v, 2) for k, v in self.timings_ms.items()}}
         if self.hand is not None:
             h = self.hand
@@ -85,7 +100,7 @@ def _refined_hand(res: ChainResult, frame: RGBDFrame, config: ChainConfig) -> Ha
     try:
         return estimate_hand_pose(res.detection, frame, config.hand, not_hand=res.object_mask)
     except PerceptionError:
-        return res.hand
+        return cast(HandObservation, res.hand)  # refined only once a hand was found
 
 
 def pick_hand(detections: list[HandDetection]) -> HandDetection | None:
@@ -111,8 +126,9 @@ def run_chain(frame: RGBDFrame, detect: Callable[[NDArray[np.uint8]], list[HandD
             res.timings_ms[name] = 1000 * (time.perf_counter() - t)
 
     def mask() -> NDArray[np.bool_]:
-        res.region = cube_region(res.hand, frame.intrinsics, config.cube_side_m)
-        m = segmenter.object_mask(frame, res.hand)
+        hand = cast(HandObservation, res.hand)  # the stages before found one
+        res.region = cube_region(hand, frame.intrinsics, config.cube_side_m)
+        m = segmenter.object_mask(frame, hand)
         if not m.any():
             raise PerceptionError("no object pixels in the region around the hand")
         return m

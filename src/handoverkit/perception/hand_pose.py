@@ -205,8 +205,8 @@ def estimate_hand_pose(detection: HandDetection | None, frame: RGBDFrame,
     # In-plane x: wrist to middle knuckle, where their rays meet the plane (3D keypoints if edge-on).
     ends = []
     for i in (WRIST, MIDDLE_MCP):
-        d = _ray_plane(rays[i], c, n)
-        ends.append(d * rays[i] if d is not None else (kp_cam[i] if valid[i] else None))
+        t = _ray_plane(rays[i], c, n)
+        ends.append(t * rays[i] if t is not None else (kp_cam[i] if valid[i] else None))
     x = ends[1] - ends[0] if ends[0] is not None and ends[1] is not None else np.linalg.svd(
         kp_cam[plane_inlier] - c, full_matrices=False)[2][0]
     x = x - (x @ n) * n

@@ -45,13 +45,13 @@ class Box2D:
     def center_px(self) -> NDArray[np.float64]:
         return np.array([(self.u0 + self.u1) / 2, (self.v0 + self.v1) / 2])
 
-    def mask(self, shape: tuple[int, int]) -> NDArray[np.bool_]:
+    def mask(self, shape: tuple[int, ...]) -> NDArray[np.bool_]:
         m = np.zeros(shape, dtype=bool)
         m[max(0, self.v0):self.v1, max(0, self.u0):self.u1] = True
         return m
 
     @staticmethod
-    def around(points_px: NDArray, shape: tuple[int, int], margin: float = 0.0) -> "Box2D":
+    def around(points_px: NDArray, shape: tuple[int, int], margin: float = 0.0) -> Box2D:
         p = np.asarray(points_px, dtype=float)
         lo, hi = p.min(axis=0), p.max(axis=0)
         grow = margin * (hi - lo)

@@ -91,11 +91,18 @@ class MediaPipeHands:
             import mediapipe as mp
         except ImportError as exc:  # pragma: no cover - mediapipe is a core dependency
             raise SensorError(f"mediapipe is not installed: {exc}") from None
-        self._hands = mp.solutions.hands.Hands(static_image_mode=static_image_mode, max_num_hands=max_num_hands,
-                                               model_complexity=model_complexity,
-                                               min_detection_confidence=min_detection_confidence,
-                                               min_tracking_confidence=min_tracking_confidence)
+        # The graph loads its models on threads of its own right after construction, and TensorFlow
+        # Lite and absl announce that on stderr: stay quiet until one (blank) image has gone through,
+        # which waits for the graph to be up.
+        with _quiet_native_stderr(True):
+            self._hands = mp.solutions.hands.Hands(static_image_mode=static_image_mode, max_num_hands=max_num_hands,
+                                                   model_complexity=model_complexity,
+                                                   min_detection_confidence=min_detection_confidence,
+                                                   min_tracking_confidence=min_tracking_confidence)
+            self._hands.process(np.zeros((64, 64, 3), dtype=np.uint8))
 
+    # The landmark model starts (and warns) only on the first image with a palm in it: stay quiet
+    # until a call has run both models.
     _first_call = True
 
     def detect(self, rgb: NDArray[np.uint8]) -> list[HandDetection]:
@@ -106,9 +113,9 @@ class MediaPipeHands:
         h, w = img.shape[:2]
         with _quiet_native_stderr(self._first_call):
             result = self._hands.process(img)
-        self._first_call = False
         if not result.multi_hand_landmarks:
             return []
+        self._first_call = False
         out = []
         for landmarks, handed in zip(result.multi_hand_landmarks, result.multi_handedness):
             lm = np.array([(p.x, p.y, p.z) for p in landmarks.landmark], dtype=np.float64)
@@ -123,7 +130,7 @@ class MediaPipeHands:
             self._hands.close()
             self._hands = None
 
-    def __enter__(self) -> "MediaPipeHands":
+    def __enter__(self) -> MediaPipeHands:
         return self
 
     def __exit__(self, *exc) -> None:

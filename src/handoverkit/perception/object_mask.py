@@ -71,7 +71,7 @@ class ImageRegion:
         """Index an image with these: `image[region.slices]` is the crop."""
         return slice(self.v0, self.v1), slice(self.u0, self.u1)
 
-    def to_mask(self, shape: tuple[int, int]) -> NDArray[np.bool_]:
+    def to_mask(self, shape: tuple[int, ...]) -> NDArray[np.bool_]:
         m = np.zeros(shape, dtype=bool)
         m[self.slices] = True
         return m
@@ -109,7 +109,7 @@ def cube_region(hand: HandObservation, intrinsics: CameraIntrinsics, side_m: flo
     return region
 
 
-def _full_mask(inst: InstanceMask, region: ImageRegion, shape: tuple[int, int]) -> NDArray[np.bool_]:
+def _full_mask(inst: InstanceMask, region: ImageRegion, shape: tuple[int, ...]) -> NDArray[np.bool_]:
     if inst.mask.shape == shape:
         return inst.mask & region.to_mask(shape)
     if inst.mask.shape == region.shape:
@@ -129,7 +129,7 @@ def keypoints_in_mask(mask: NDArray[np.bool_], keypoints_px: NDArray) -> int:
 
 
 def algorithm1_object_mask(instances: list[InstanceMask], keypoints_px: NDArray, region: ImageRegion,
-                           image_shape: tuple[int, int], *, min_hand_keypoints: int = MIN_HAND_KEYPOINTS,
+                           image_shape: tuple[int, ...], *, min_hand_keypoints: int = MIN_HAND_KEYPOINTS,
                            hand_labels: tuple[str, ...] = HAND_LABELS) -> NDArray[np.bool_]:
     """Seed 004, Algorithm 1, over the instances inside the cube's region (output full-image, zero
     outside the region). Labels in `hand_labels` are hand masks; every other label is an object."""

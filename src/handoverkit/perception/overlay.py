@@ -2,6 +2,8 @@
 hand frame (x red, y green, z blue, 5 cm), the cube region, the object mask, its points and box."""
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -52,6 +54,31 @@ def draw_overlay(frame: RGBDFrame, result: ChainResult) -> NDArray[np.uint8]:
         if np.all(np.isfinite(px)):
             for a, b in BOX_EDGES:
                 cv2.line(img, _pt(px[a]), _pt(px[b]), (255, 200, 0), 1, cv2.LINE_AA)
-    label = "ok" if result.ok else f"{result.failure[0]}: {result.failure[1]}"
+    failure = cast(tuple[str, str], result.failure)  # None exactly when ok
+    label = "ok" if result.ok else f"{failure[0]}: {failure[1]}"
     cv2.putText(img, label[:90], (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+    _legend(img)
     return img
+
+
+LEGEND = (((255, 60, 60), "hand keypoints (MediaPipe)"), ((0, 255, 0), "hand skeleton"),
+          ((255, 0, 0), "hand frame x"), ((0, 255, 0), "hand frame y"), ((0, 0, 255), "hand frame z (palm normal)"),
+          ((255, 255, 255), "cube region"), ((255, 0, 255), "object mask"), ((255, 255, 0), "object points"),
+          ((255, 200, 0), "box on the hand plane"))
+
+
+def _legend(img: NDArray[np.uint8]) -> None:
+    """A key to the colours, bottom left, on a dark panel."""
+    import cv2
+
+    h = img.shape[0]
+    rows = len(LEGEND)
+    y0 = h - 14 * rows - 8
+    if y0 < 30:
+        return  # too small an image for a legend
+    panel = img[y0 - 4:h - 2, 4:200]
+    panel[:] = (0.35 * panel).astype(np.uint8)
+    for k, (colour, text) in enumerate(LEGEND):
+        y = y0 + 14 * k + 8
+        cv2.rectangle(img, (8, y - 6), (16, y + 2), colour, -1)
+        cv2.putText(img, text, (22, y + 2), cv2.FONT_HERSHEY_SIMPLEX, 0.36, (255, 255, 255), 1, cv2.LINE_AA)

@@ -27,7 +27,7 @@ import json
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,8 +36,14 @@ from handoverkit.core.camera import RGBDFrame
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.observations import HandObservation
 from handoverkit.core.registry import Registry
-from handoverkit.perception.object_mask import (CUBE_SIDE_M, InstanceMask, ModelFreeConfig, algorithm1_object_mask,
-                                                cube_region, model_free_object_mask)
+from handoverkit.perception.object_mask import (
+    CUBE_SIDE_M,
+    InstanceMask,
+    ModelFreeConfig,
+    algorithm1_object_mask,
+    cube_region,
+    model_free_object_mask,
+)
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
 DEFAULT_WEIGHTS = WEIGHTS_DIR / "segmenter.pt"
@@ -220,7 +226,7 @@ class LearnedSegmenter:
             d = cv2.resize(np.ascontiguousarray(depth_crop_m, np.float32), (s, s), interpolation=cv2.INTER_NEAREST)
             depth = depth_feature(d, hand_depth_m)
         with torch.inference_mode():
-            out = self.net(rgb_to_input(small, depth).contiguous(memory_format=torch.channels_last))
+            out = self.net(rgb_to_input(cast(NDArray[np.uint8], small), depth).contiguous(memory_format=torch.channels_last))
             out = torch.nn.functional.interpolate(out, size=crop.shape[:2], mode="bilinear", align_corners=False)
             return np.ascontiguousarray(out[0].numpy())
 
@@ -281,7 +287,8 @@ class ModelFreeSegmenter:
 
 
 class ObjectSegmenter(Protocol):
-    name: str
+    @property
+    def name(self) -> str: ...  # read-only: the segmenters are frozen dataclasses
 
     def object_mask(self, frame: RGBDFrame, hand: HandObservation) -> NDArray[np.bool_]: ...
 

@@ -38,7 +38,7 @@ class PipelineEntry:
                 raise ConfigError(f"{self.name} has no configuration to --set")
             return HandoverSpine(self.strategy())
         cfg = apply_overrides(config if config is not None else self.config(), overrides)
-        return HandoverSpine(self.strategy(cfg))
+        return HandoverSpine(self.strategy(cfg))  # type: ignore[call-arg]  # a configured strategy takes its config
 
     def __call__(self) -> HandoverSpine:
         return self.build()

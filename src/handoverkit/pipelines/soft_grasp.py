@@ -35,9 +35,7 @@ class SoftGraspPlan:
 
 def box_to_world(box: OrientedBox, T_world_camera: Pose) -> OrientedBox:
     """The box expressed in the world, from the camera-frame box the perception chain returns."""
-    R, t = T_world_camera.rotation, np.asarray(T_world_camera.position_m)
-    return OrientedBox(center_m=R @ box.center_m + t, R_frame_box=R @ box.R_frame_box, extent_m=box.extent_m,
-                       frame="world")
+    return box.transformed(T_world_camera, "world")
 
 
 def grasp_rotation(world_box: OrientedBox, preferred_x: NDArray | None = None) -> NDArray[np.float64]:

@@ -38,22 +38,33 @@ sensed by the spine (control/sensing.py), as on a real robot.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
 from handoverkit.control.impedance import GuardedMove, GuardStatus, compliant_z
+from handoverkit.control.motion import CartesianMove
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorKind, SetClosure
 from handoverkit.core.errors import ConfigError, HandoverkitError, PlanningError
-from handoverkit.core.geometry import Pose
-from handoverkit.core.observations import OrientedBox
+from handoverkit.core.geometry import Pose, Vec3
+from handoverkit.core.observations import HandObservation, OrientedBox
 from handoverkit.perception.box import BoxStabilityMonitor, StabilityConfig
 from handoverkit.perception.chain import ChainConfig, run_chain
 from handoverkit.perception.segmenter import SEGMENTERS, make_segmenter
 from handoverkit.pipelines.registry import register_pipeline
-from handoverkit.pipelines.soft_grasp import (SoftGraspPlan, box_to_world, grasp_rotation, plan_soft_grasp,
-                                              rotation_with_fingers_along)
+from handoverkit.pipelines.soft_grasp import (
+    SoftGraspPlan,
+    box_to_world,
+    grasp_rotation,
+    plan_soft_grasp,
+    rotation_with_fingers_along,
+)
+
+if TYPE_CHECKING:
+    from handoverkit.perception.hands_mediapipe import MediaPipeHands
 
 IK_SEEDS = 4
 PREFERRED_CAMERAS = ("palm-kinect", "side")  # the seed's Kinect v1 above the palm; else the side Kinect
@@ -132,7 +143,7 @@ class _SoftHandover(HandoverStrategy):
     def __init__(self, config: SoftHandoverConfig | None = None) -> None:
         self.config = config or SoftHandoverConfig()
         self.spine = self.config.spine_config()
-        self.detector = None
+        self.detector: MediaPipeHands | None = None
 
     # ---- perception ------------------------------------------------------------------------
     def start(self, robot: Robot, task: HandoverTask) -> None:
@@ -151,9 +162,9 @@ class _SoftHandover(HandoverStrategy):
         self.last_failure = "no frame yet"
         self.last_perception = None
         self.box: OrientedBox | None = None
-        self.hand_x_world = None
+        self.hand_x_world: NDArray[np.float64] | None = None
         self.soft_plan: SoftGraspPlan | None = None
-        self.trace = []
+        self.trace: list[Any] = []
 
     def shutdown(self) -> None:
         # MediaPipe's graph keeps threads and ~100 MB alive until closed; an experiment runs
@@ -163,19 +174,22 @@ class _SoftHandover(HandoverStrategy):
             detector.close()
 
     def observe(self, robot: Robot) -> bool:
-        frame = robot.camera(self.camera).read()
-        res = run_chain(frame, self.detector.detect, self.segmenter, ChainConfig())
+        # both set by start()
+        frame = robot.camera(cast(str, self.camera)).read()
+        res = run_chain(frame, cast("MediaPipeHands", self.detector).detect, self.segmenter, ChainConfig())
         if res.box is not None:
             self.last_perception = (frame, res)  # what the grasp was planned from, for reports
         box = None if res.box is None else box_to_world(res.box, frame.T_world_camera)
         stable = self.monitor.update(box)
         if box is None:
-            self.last_failure = f"{res.failure[0]}: {res.failure[1]}"
+            failure = cast(tuple[str, str], res.failure)  # set when there is no box
+            self.last_failure = f"{failure[0]}: {failure[1]}"
             return False
         self.trace.append({"t_s": frame.timestamp_s, "box_center_m": [float(v) for v in box.center_m],
                            "box_extent_m": [float(v) for v in box.extent_m]})
-        self.box = _with_center_error(self.monitor.smoothed_box, self.config.center_error_m)
-        self.hand_x_world = frame.T_world_camera.rotation @ res.hand.T_camera_hand.rotation[:, 0]
+        # a box found: the monitor has one to smooth, and the chain a hand
+        self.box = _with_center_error(cast(OrientedBox, self.monitor.smoothed_box), self.config.center_error_m)
+        self.hand_x_world = frame.T_world_camera.rotation @ cast(HandObservation, res.hand).T_camera_hand.rotation[:, 0]
         self.last_failure = "box found, not yet stable"
         return stable
 
@@ -184,18 +198,18 @@ class _SoftHandover(HandoverStrategy):
         self.soft_plan = self._plan_grasp(robot)
         p = self.soft_plan
         return GraspPlan(pregrasp=p.above, preshape=SetClosure(closure=self.preshape_closure),
-                         object_center_m=tuple(float(v) for v in p.box_center_m),
-                         lift_direction=tuple(float(v) for v in p.hand_normal))
+                         object_center_m=cast(Vec3, tuple(float(v) for v in p.box_center_m)),
+                         lift_direction=cast(Vec3, tuple(float(v) for v in p.hand_normal)))
 
     def _grasp_rotations(self) -> list[np.ndarray]:
         """Tool orientations to try, best first (see SoftHandoverConfig.round_ratio)."""
-        box = self.box
+        box = cast(OrientedBox, self.box)  # planned from a box
         major, minor = float(box.extent_m[0]), float(box.extent_m[1])
         seed_rule = [grasp_rotation(box, np.array([sign, 0.0, 0.0])) for sign in (1.0, -1.0)]
         swapped_box = OrientedBox(center_m=box.center_m, R_frame_box=box.R_frame_box[:, [1, 0, 2]] * [1, -1, 1],
                                   extent_m=box.extent_m[[1, 0, 2]], frame=box.frame)
         swapped = [grasp_rotation(swapped_box, np.array([sign, 0.0, 0.0])) for sign in (1.0, -1.0)]
-        along_hand = []
+        along_hand: list[NDArray[np.float64]] = []
         if self.hand_x_world is not None:
             for sign in (-1.0, 1.0):  # fingers toward the giver's wrist first, then toward its fingers
                 try:
@@ -210,8 +224,8 @@ class _SoftHandover(HandoverStrategy):
         """The first of `_grasp_rotations` the arm reaches (above the box and at the descent's
         end), each tried from several IK seeds (each of the seed's two signs is the other turned
         a half turn about the normal)."""
-        cfg = self.config
-        plans = [plan_soft_grasp(self.box, offset_m=cfg.offset_m, below_plane_m=cfg.below_plane_m, rotation=R)
+        cfg, box = self.config, cast(OrientedBox, self.box)  # planned from a box
+        plans = [plan_soft_grasp(box, offset_m=cfg.offset_m, below_plane_m=cfg.below_plane_m, rotation=R)
                  for R in self._grasp_rotations()]
         q_home = robot.home_joints_rad
         lo, hi = robot.joint_limits_rad
@@ -227,10 +241,11 @@ class _SoftHandover(HandoverStrategy):
                     return plan
             tried.append("above" if not above.converged else "at the grasp")
         raise PlanningError(f"the arm reaches none of {len(plans)} grasp orientations over the box at "
-                            f"{np.round(self.box.center_m, 3).tolist()} (IK failed: {', '.join(tried)})")
+                            f"{np.round(box.center_m, 3).tolist()} (IK failed: {', '.join(tried)})")
 
     # ---- to override -------------------------------------------------------------------------
     preshape_closure = 0.0
+    _close_from: float | None
 
     def descent_end(self, robot: Robot, plan: SoftGraspPlan) -> Pose:
         raise NotImplementedError
@@ -256,14 +271,14 @@ class SoftOpenPalm(_SoftHandover):
     approach_label = "descend"
 
     @property
-    def preshape_closure(self) -> float:
+    def preshape_closure(self) -> float:  # type: ignore[override]  # overrides the base's default value
         return self.config.preshape
 
     def descent_end(self, robot: Robot, plan: SoftGraspPlan) -> Pose:
         return plan.deepest
 
     def begin_approach(self, robot: Robot, motion: Motion) -> None:
-        cfg, plan = self.config, self.soft_plan
+        cfg, plan = self.config, cast(SoftGraspPlan, self.soft_plan)  # planned before the approach
         self.gains = compliant_z(cfg.z_stiffness_n_per_m, cfg.stiff_n_per_m)
         self.posture = robot.joint_positions_rad()
         self.guard = GuardedMove(start=plan.above, direction=plan.above.rotation[:, 2], distance_m=plan.descent_m,
@@ -299,7 +314,7 @@ class SoftBaselinePinch(_SoftHandover):
         """The tool stops where the hand's whole closing motion stays `palm_clearance_m` above the
         estimated hand plane (the box's bottom face)."""
         n = np.asarray(plan.hand_normal)
-        plane = np.asarray(plan.box_center_m) - 0.5 * float(self.box.extent_m[2]) * n
+        plane = np.asarray(plan.box_center_m) - 0.5 * float(cast(OrientedBox, self.box).extent_m[2]) * n
         p = plane + (robot.effector.closing_reach_m + self.config.palm_clearance_m) * n
         above = np.asarray(plan.above.position_m)
         if (p - above) @ n > 0:  # the pinch point must not be above the start of the approach
@@ -307,12 +322,12 @@ class SoftBaselinePinch(_SoftHandover):
         return Pose(position_m=tuple(p), quat_wxyz=plan.above.quat_wxyz)
 
     def begin_approach(self, robot: Robot, motion: Motion) -> None:
-        self.pinch_pose = self.descent_end(robot, self.soft_plan)
+        self.pinch_pose = self.descent_end(robot, cast(SoftGraspPlan, self.soft_plan))
         self._close_from = None
         motion.start(self.pinch_pose, self.config.descent_speed_mps)
 
     def approach(self, robot: Robot, motion: Motion) -> bool:
-        return motion.follow() and motion.elapsed_s > motion.move.duration_s + self.config.settle_s
+        return motion.follow() and motion.elapsed_s > cast(CartesianMove, motion.move).duration_s + self.config.settle_s
 
     def hold_during_close(self, robot: Robot) -> None:
         robot.track_tool(self.pinch_pose)

@@ -67,7 +67,7 @@ class RealSenseSource:
             self._pipeline.stop()
             self._running = False
 
-    def __enter__(self) -> "RealSenseSource":
+    def __enter__(self) -> RealSenseSource:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -5,7 +5,7 @@ six-digit index:
 
     frame_000000_color.png   8-bit RGB PNG, H x W
     frame_000000_depth.png   16-bit single-channel PNG, H x W, depth along the optical axis in
-                             millimetres (multiply by `depth_scale_m`); 0 = no reading
+                             units of `depth_scale_m` metres (default 0.001: millimetres); 0 = no reading
     frame_000000_camera.json {"format": "handoverkit-recorded-frame", "version": 1,
                               "camera_name": "front", "timestamp_s": 0.0, "depth_scale_m": 0.001,
                               "intrinsics": {"width_px", "height_px", "fx_px", "fy_px", "cx_px", "cy_px"},
@@ -115,8 +115,54 @@ def _read_image(path: Path, *, depth: bool) -> np.ndarray:
     return np.ascontiguousarray(img[..., ::-1])  # OpenCV reads BGR
 
 
-def read_recorded_frame(folder: Path | str, index: int) -> RGBDFrame:
-    """Frame `index` of a recorded folder; SensorError if a file is missing, corrupt or inconsistent."""
+def recorded_indices(folder: Path | str) -> list[int]:
+    """The frame indices present in a recorded folder, in order; SensorError if there are none."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise SensorError(f"recorded folder {folder} does not exist")
+    indices = sorted(int(m.group(1)) for p in folder.iterdir() if (m := _JSON_RE.match(p.name)))
+    if not indices:
+        raise SensorError(f"{folder} holds no recorded frames: a frame is frame_NNNNNN_color.png, "
+                          "frame_NNNNNN_depth.png and frame_NNNNNN_camera.json (docs/recorded_format.md)")
+    return indices
+
+
+def _listing(indices: list[int]) -> str:
+    shown = ", ".join(map(str, indices[:8]))
+    return f"{shown}{', ...' if len(indices) > 8 else ''} ({len(indices)} frame{'s' if len(indices) != 1 else ''})"
+
+
+# Depth units of common RGB-D cameras: millimetres (RealSense D4xx, Kinect, Azure Kinect, the
+# default), tenths of a millimetre, quarter millimetres (RealSense L515), metres (float exports).
+_SCALES = (0.001, 0.0001, 0.00025, 0.000125, 0.01, 1.0)
+
+
+def _check_depth_scale(depth_raw: np.ndarray, scale: float, json_path: Path) -> None:
+    """A depth image whose median reading is not 0.1-10 m away was read with the wrong unit."""
+    valid = depth_raw[depth_raw > 0]
+    if valid.size < max(50, depth_raw.size // 100):
+        return  # (almost) no depth: nothing to judge by; perception reports the missing depth itself
+    units = float(np.median(valid))
+    median = units * scale
+    if 0.1 <= median <= 10.0:
+        return
+    fits = [c for c in _SCALES if 0.1 <= units * c <= 10.0]
+    best = min(fits, key=lambda c: abs(np.log(units * c))) if fits else None  # nearest to 1 m
+    hint = f"; depth_scale_m {best} would put it at {units * best:.2f} m" if best is not None else ""
+    raise SensorError(f"{json_path}: with depth_scale_m {scale} the median depth is {median:.3g} m, outside the "
+                      f"0.1-10 m an RGB-D camera sees{hint} (depth_scale_m is metres per depth unit; "
+                      f"left out it is {DEPTH_SCALE_M}, millimetres)")
+
+
+def read_recorded_frame(folder: Path | str, index: int | None = None) -> RGBDFrame:
+    """Frame `index` (default: the first present) of a recorded folder; SensorError if the folder
+    is missing or empty, the frame is not there (the error lists the frames present), or a file is
+    missing, corrupt or inconsistent."""
+    indices = recorded_indices(folder)
+    if index is None:
+        index = indices[0]
+    if index not in indices:
+        raise SensorError(f"frame {index} is not in {folder}; it holds frames {_listing(indices)}")
     color_path, depth_path, json_path = frame_paths(folder, index)
     meta = _load_json(json_path)
     intr, pose, scale = _parse_camera(meta, json_path)
@@ -128,6 +174,7 @@ def read_recorded_frame(folder: Path | str, index: int) -> RGBDFrame:
     if rgb.shape[:2] != (intr.height_px, intr.width_px):
         raise SensorError(f"frame {index}: images are {rgb.shape[1]}x{rgb.shape[0]} but the intrinsics in "
                           f"{json_path.name} are for {intr.width_px}x{intr.height_px}")
+    _check_depth_scale(depth, scale, json_path)
     return RGBDFrame(rgb=rgb, depth_m=depth.astype(np.float32) * np.float32(scale), intrinsics=intr,
                      T_world_camera=pose, timestamp_s=float(meta.get("timestamp_s", 0.0)),
                      camera_name=str(meta.get("camera_name", "camera")),
@@ -140,11 +187,7 @@ class RecordedFolderSource:
 
     def __init__(self, folder: Path | str, *, loop: bool = False) -> None:
         self.folder = Path(folder)
-        if not self.folder.is_dir():
-            raise SensorError(f"recorded folder {self.folder} does not exist")
-        self.indices = sorted(int(m.group(1)) for p in self.folder.iterdir() if (m := _JSON_RE.match(p.name)))
-        if not self.indices:
-            raise SensorError(f"{self.folder} holds no recorded frames (frame_NNNNNN_camera.json)")
+        self.indices = recorded_indices(self.folder)
         self.loop, self._next, self._closed = loop, 0, False
         self.name = self.folder.name
 
@@ -165,11 +208,12 @@ class RecordedFolderSource:
     def close(self) -> None:
         self._closed = True
 
-    def __enter__(self) -> "RecordedFolderSource":
+    def __enter__(self) -> RecordedFolderSource:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
 
 
-__all__ = ["DEPTH_SCALE_M", "RecordedFolderSource", "frame_paths", "read_recorded_frame", "write_recorded_frame"]
+__all__ = ["DEPTH_SCALE_M", "RecordedFolderSource", "frame_paths", "read_recorded_frame", "recorded_indices",
+           "write_recorded_frame"]

@@ -25,7 +25,7 @@ class SimCameraSource:
     def close(self) -> None:
         self._closed = True
 
-    def __enter__(self) -> "SimCameraSource":
+    def __enter__(self) -> SimCameraSource:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -3,11 +3,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import Vec3
+
+if TYPE_CHECKING:
+    from handoverkit.sim.receiver import ReceiverConfig
 
 
 class HoldType(str, Enum):
@@ -27,7 +31,7 @@ class MotionKind(str, Enum):
     TRAJECTORY = "trajectory"  # a slow figure-eight around the presentation point
 
 
-def _check(cond: bool, message: str) -> None:
+def _check(cond: bool | np.bool_, message: str) -> None:
     if not cond:
         raise ConfigError(message)
 
@@ -111,7 +115,7 @@ class SceneConfig:
     effector: str = "parallel-jaw"
     object: str = "banana"
     giver: GiverConfig | None = field(default_factory=GiverConfig)
-    receiver: object | None = None  # handoverkit.sim.receiver.ReceiverConfig for robot-to-human scenes
+    receiver: ReceiverConfig | None = None  # handoverkit.sim.receiver.ReceiverConfig for robot-to-human scenes
     cameras: tuple[CameraMount, ...] = DEFAULT_CAMERAS
     timestep_s: float = 0.002
     contact_force_limit_n: float = 140.0  # ISO/TS 15066 quasi-static limit for the hand and fingers

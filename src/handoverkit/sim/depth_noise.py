@@ -273,7 +273,7 @@ def _lateral_jitter(z: NDArray[np.float32], sigma_px: float, rng: np.random.Gene
     return padded[_padded_base_index(h, w) + table[bits]].reshape(h, w)
 
 
-def _clustered_holes(shape: tuple[int, int], p: float, rng: np.random.Generator) -> NDArray[np.bool_]:
+def _clustered_holes(shape: tuple[int, ...], p: float, rng: np.random.Generator) -> NDArray[np.bool_]:
     """A mask covering ~p of the image in blobs: threshold the lower tail of blurred uniform noise."""
     h, w = shape
     f, r = _HOLE_DOWNSAMPLE, _HOLE_BLUR_RADIUS

@@ -3,12 +3,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import cast
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.core.geometry import euler_xyz_to_quat, matrix_to_quat, quat_to_matrix
+from handoverkit.core.geometry import Vec3, euler_xyz_to_quat, matrix_to_quat, quat_to_matrix
 from handoverkit.sim.config import GiverConfig, HoldType, Presentation
 from handoverkit.sim.giver_hand import build_giver_hand
 
@@ -64,7 +65,7 @@ def grip_point_palm_m(hold: HoldType) -> tuple[float, float, float]:
         g = np.mean([site(4), site(8), site(12)], axis=0)
     else:
         g = np.array([0.011, -0.0111, 0.055])  # palm centre, on the palm surface
-    return tuple(float(v) for v in g)
+    return cast(Vec3, tuple(float(v) for v in g))
 
 
 def hand_rotation(config: GiverConfig) -> NDArray[np.float64]:

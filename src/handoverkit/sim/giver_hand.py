@@ -55,7 +55,7 @@ def _finger_chain(parent: mujoco.MjsBody, prefix: str, first_kp: int) -> None:
     prox = parent.add_body(name=f"{prefix}proximal")
     prox.add_joint(name=f"{prefix.upper()}J3", axis=[0, 1, 0], range=[-0.436, 0.436], damping=0.1, armature=0.001)
     body, kp = prox, first_kp
-    for i, (part, length, radius, half) in enumerate(PHALANGES):
+    for i, (part, _length, radius, half) in enumerate(PHALANGES):
         if i > 0:
             body = body.add_body(name=f"{prefix}{part}", pos=[0, 0, PHALANGES[i - 1][1] if i == 1 else 0.025])
         body.add_joint(name=f"{prefix.upper()}J{2 - i}", axis=[1, 0, 0], range=list(FLEX_RANGE),

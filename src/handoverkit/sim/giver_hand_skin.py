@@ -73,9 +73,9 @@ def palm_slab(n_around: int = 64, n_along: int = 40) -> tuple[NDArray[np.float64
     X = ring * _spow(np.cos(V), 0.45)  # rounded-rectangle cross-section
     Y = ring * _spow(np.sin(V), 0.6)
     Z = (_spow(np.sin(U), 0.35) + 1) / 2  # 0 at the heel, 1 at the knuckles
-    half_w = np.interp(Z, *zip(*_PALM_HALF_WIDTH))
+    half_w = np.interp(Z, *zip(*_PALM_HALF_WIDTH))  # type: ignore[call-overload]  # mypy cannot type *zip
     x = X * half_w
-    top = np.interp(x, *zip(*_KNUCKLE_EDGE))
+    top = np.interp(x, *zip(*_KNUCKLE_EDGE))  # type: ignore[call-overload]
     z = _PALM_HEEL_Z + Z * (top - _PALM_HEEL_Z)
     front = _PALM_FRONT + sum(h * np.exp(-((x - cx) ** 2 + (z - cz) ** 2) / (2 * sig ** 2))
                               for cx, cz, sig, h in _PALM_PADS)
@@ -83,7 +83,7 @@ def palm_slab(n_around: int = 64, n_along: int = 40) -> tuple[NDArray[np.float64
     y = np.where(Y > 0, Y * back, Y * front)  # +y is the back of the hand
     verts = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
     heel = (0.0, 0.0, _PALM_HEEL_Z - 0.0005)
-    tip = (0.0, 0.0, float(np.interp(0.0, *zip(*_KNUCKLE_EDGE))) + 0.0005)
+    tip = (0.0, 0.0, float(np.interp(0.0, *zip(*_KNUCKLE_EDGE))) + 0.0005)  # type: ignore[call-overload]
     verts = np.vstack([heel, verts, tip])
     return verts, _grid_faces(n_along - 1, n_around)
 

@@ -14,8 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.core.errors import ConfigError
-from handoverkit.core.scan import LaserScan
 from handoverkit.core.geometry import Pose, axis_angle_to_quat
+from handoverkit.core.scan import LaserScan
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -1,7 +1,9 @@
 """Graspable objects built only from MuJoCo primitives, each part labelled with a UMD affordance.
 
 Primitives keep contacts exact and cheap (no convex hulls of concave meshes), so a cup is a base
-disc and a ring of wall slabs, a chain a rigid coil of capsules. Conventions: sizes in the data
+disc and a ring of wall slabs, a chain a rigid coil of capsules. A user's own mesh enters as "mesh"
+parts (`sim/mesh_objects.py`: convex pieces that collide, the original mesh that is seen).
+Conventions: sizes in the data
 are measured full dimensions in cm, converted once to MuJoCo half-sizes in metres; boxes listed
 as "a x b x c" keep that order as x, y, z; long objects ("Ø d x L") and tools lie along x with
 the handle at negative x; open vessels stand upright with their opening at +z.
@@ -11,9 +13,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import Enum
+from typing import Any
 
 import mujoco
 import numpy as np
+from numpy.typing import NDArray
 
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import QuatWXYZ as Quat
@@ -38,32 +42,64 @@ class Affordance(str, Enum):
 _SIZE_LEN = {"box": 3, "sphere": 1, "capsule": 2, "cylinder": 2, "ellipsoid": 3}
 
 
+@dataclass(frozen=True, eq=False)
+class MeshGeometry:
+    """The triangles of a "mesh" part, in the part frame (metres). Compared by identity."""
+
+    vertices: NDArray[np.float64]  # N x 3
+    faces: NDArray[np.int32]  # M x 3 vertex indices
+
+    def __post_init__(self) -> None:
+        v, f = np.asarray(self.vertices), np.asarray(self.faces)
+        if v.ndim != 2 or v.shape[1] != 3 or len(v) < 4 or not np.all(np.isfinite(v)):
+            raise ConfigError(f"a mesh needs at least 4 finite 3-D vertices, got an array of shape {v.shape}")
+        if f.ndim != 2 or f.shape[1] != 3 or len(f) == 0 or f.min() < 0 or f.max() >= len(v):
+            raise ConfigError(f"a mesh needs triangles indexing its {len(v)} vertices, got an array of shape {f.shape}")
+
+    @property
+    def volume_m3(self) -> float:
+        """Enclosed volume (meaningful for closed meshes such as convex pieces)."""
+        a, b, c = (self.vertices[self.faces[:, k]] for k in range(3))
+        return float(abs(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
+
+
 @dataclass(frozen=True, kw_only=True)
 class ObjectPart:
-    """One primitive of an object, placed in the object frame."""
+    """One primitive (or mesh) of an object, placed in the object frame."""
 
     name: str
-    geom_type: str  # MuJoCo geom type name: "box", "sphere", "capsule", "cylinder", "ellipsoid"
-    size_m: tuple[float, ...]  # MuJoCo half-size convention
+    geom_type: str  # MuJoCo geom type name: "box", "sphere", "capsule", "cylinder", "ellipsoid", "mesh"
+    size_m: tuple[float, ...] = ()  # MuJoCo half-size convention; none for a mesh
     pos_m: Vec3 = (0.0, 0.0, 0.0)  # in the object frame
     quat_wxyz: Quat = (1.0, 0.0, 0.0, 0.0)
     affordance: Affordance = Affordance.GRASP
     rgba: RGBA | None = None  # None: the object's colour
     density_ratio: float = 1.0  # relative to the object's other parts: a steel head on a wooden handle
+    mesh: MeshGeometry | None = None  # the triangles of a "mesh" part
+    collides: bool = True  # False: seen only (no contacts, no mass), e.g. a concave mesh shown as it is
+    visible: bool = True  # False: collides only (hidden in geom group 3), e.g. a convex piece of that mesh
 
     def __post_init__(self) -> None:
-        if self.geom_type not in _SIZE_LEN:
+        if not (self.collides or self.visible):
+            raise ConfigError(f"part {self.name!r} neither collides nor is visible")
+        if self.geom_type == "mesh" or self.mesh is not None:
+            if self.geom_type != "mesh" or self.mesh is None:
+                raise ConfigError(f"part {self.name!r}: a mesh part needs geom_type 'mesh' and its mesh")
+        elif self.geom_type not in _SIZE_LEN:
             raise ConfigError(f"part {self.name!r}: geom type {self.geom_type!r}; "
-                              f"accepted: {', '.join(_SIZE_LEN)}")
-        n = _SIZE_LEN[self.geom_type]
-        if len(self.size_m) != n or min(self.size_m) <= 0:
-            raise ConfigError(f"part {self.name!r}: a {self.geom_type} needs {n} positive sizes, "
-                              f"got {self.size_m}")
+                              f"accepted: {', '.join(_SIZE_LEN)}, mesh")
+        else:
+            n = _SIZE_LEN[self.geom_type]
+            if len(self.size_m) != n or min(self.size_m) <= 0:
+                raise ConfigError(f"part {self.name!r}: a {self.geom_type} needs {n} positive sizes, "
+                                  f"got {self.size_m}")
         if self.density_ratio <= 0:
             raise ConfigError(f"part {self.name!r}: density_ratio must be positive")
 
     @property
     def volume_m3(self) -> float:
+        if self.mesh is not None:
+            return self.mesh.volume_m3
         s = self.size_m
         if self.geom_type == "box":
             return 8.0 * s[0] * s[1] * s[2]
@@ -111,11 +147,18 @@ class ObjectModel:
             raise ConfigError(f"object {self.name!r} needs parts with unique names, got {names}")
         if self.mass_kg <= 0:
             raise ConfigError(f"object {self.name!r}: mass must be positive")
+        if not any(p.collides for p in self.parts):
+            raise ConfigError(f"object {self.name!r} needs at least one part that collides (and carries the mass)")
 
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
         for p in self.parts:
-            ext = primitive_half_extents(p.geom_type, p.size_m, quat_to_matrix(np.array(p.quat_wxyz)))
+            R = quat_to_matrix(np.array(p.quat_wxyz))
+            if p.mesh is not None:
+                pts = p.mesh.vertices @ R.T + np.array(p.pos_m)
+                lo, hi = np.minimum(lo, pts.min(axis=0)), np.maximum(hi, pts.max(axis=0))
+                continue
+            ext = primitive_half_extents(p.geom_type, p.size_m, R)
             lo, hi = np.minimum(lo, np.array(p.pos_m) - ext), np.maximum(hi, np.array(p.pos_m) + ext)
         return lo, hi
 
@@ -145,12 +188,34 @@ _FRICTION = (1.0, 0.01, 0.001)
 
 def add_object_body(parent: mujoco.MjsBody, model: ObjectModel, *, name: str = "object",
                     pos_m=(0.0, 0.0, 0.0), quat_wxyz=(1.0, 0.0, 0.0, 0.0), rgba=None) -> mujoco.MjsBody:
-    """Add `model` as a free body; `rgba` recolours every part (e.g. for segmentation masks)."""
-    body = parent.add_body(name=name, pos=list(pos_m), quat=list(quat_wxyz))
+    """Add `model` as a free body; `rgba` recolours every visible part (e.g. for segmentation masks)."""
+    meshes = [p for p in model.parts if p.mesh is not None]
+    if not meshes:
+        return _fill_body(parent.add_body(name=name, pos=list(pos_m), quat=list(quat_wxyz)), model, name, rgba)
+    # Mesh assets belong to a spec, and a body has no handle on its spec: the object is built in a
+    # spec of its own and attached, which copies its meshes over. The prefix keeps the copied names
+    # apart; the body and what it holds get their plain names back (the meshes keep the prefix).
+    child = mujoco.MjSpec()
+    for p in meshes:
+        assert p.mesh is not None
+        mesh = child.add_mesh(name=f"{name}/{p.name}", uservert=p.mesh.vertices.ravel().tolist(),
+                              userface=p.mesh.faces.ravel().tolist())
+        if not p.collides:  # an open (non-watertight) mesh has no volume: its inertia from its surface
+            mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL
+    _fill_body(child.worldbody.add_body(name=name, pos=list(pos_m), quat=list(quat_wxyz)), model, name, rgba)
+    prefix = f"{name}-meshes:"
+    body = parent.add_frame().attach_body(child.body(name), prefix=prefix)
+    for element in [body, *(e for kind in (mujoco.mjtObj.mjOBJ_GEOM, mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_SITE)
+                            for e in body.find_all(kind))]:
+        element.name = element.name.removeprefix(prefix)
+    return body
+
+
+def _fill_body(body: mujoco.MjsBody, model: ObjectModel, name: str, rgba) -> mujoco.MjsBody:
     body.add_freejoint(name=f"{name}_free")
     # One density for the whole object (scaled per part) makes the compiled mass exactly mass_kg
-    # while the inertia still follows the real shape.
-    density = model.mass_kg / sum(p.volume_m3 * p.density_ratio for p in model.parts)
+    # while the inertia still follows the real shape. Parts that only show carry no mass.
+    density = model.mass_kg / sum(p.volume_m3 * p.density_ratio for p in model.parts if p.collides)
     for p in model.parts:
         if rgba is not None:
             color = list(rgba)
@@ -159,10 +224,17 @@ def add_object_body(parent: mujoco.MjsBody, model: ObjectModel, *, name: str = "
         else:
             k = _SHADE.get(p.affordance, 0.8)
             color = [model.rgba[0] * k, model.rgba[1] * k, model.rgba[2] * k, model.rgba[3]]
+        kw: dict[str, Any] = {}
+        if not p.collides:
+            kw.update(contype=0, conaffinity=0)
+        if not p.visible:  # hidden like the giver hand's collision geoms
+            kw["group"], color = 3, color[:3] + [0.0]
+        if p.mesh is not None:
+            kw["meshname"] = f"{name}/{p.name}"
         size = list(p.size_m) + [0.0] * (3 - len(p.size_m))
         body.add_geom(name=f"{name}/{p.name}", type=getattr(mujoco.mjtGeom, "mjGEOM_" + p.geom_type.upper()),
                       size=size, pos=list(p.pos_m), quat=list(p.quat_wxyz), rgba=color, condim=4,
-                      friction=list(_FRICTION), density=density * p.density_ratio)
+                      friction=list(_FRICTION), density=density * p.density_ratio if p.collides else 0.0, **kw)
     body.add_site(name=f"{name}/center", pos=list(model.center_m), size=[0.004, 0, 0], group=3)
     return body
 

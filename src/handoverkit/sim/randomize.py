@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import colorsys
 from dataclasses import dataclass, replace
+from typing import cast
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.core.errors import ConfigError
+from handoverkit.core.geometry import Vec3
 from handoverkit.sim.config import SceneConfig
 
 # Adult skin tones from very light to very dark (sRGB, 0-1); the giver is drawn from all of them,
@@ -59,7 +61,7 @@ class RandomizationConfig:
 
 
 def _jitter(v, amplitude: float, rng: np.random.Generator) -> tuple[float, float, float]:
-    return tuple(float(x) for x in np.asarray(v, float) + rng.uniform(-amplitude, amplitude, 3))
+    return cast(Vec3, tuple(float(x) for x in np.asarray(v, float) + rng.uniform(-amplitude, amplitude, 3)))
 
 
 def randomize_config(config: SceneConfig, rng: np.random.Generator,
@@ -78,7 +80,7 @@ def randomize_config(config: SceneConfig, rng: np.random.Generator,
         p[2] = np.clip(p[2], 0.82, 1.45)
         r = np.hypot(p[0], p[1])
         p[:2] *= np.clip(r, 0.27, 0.83) / r
-        giver = replace(giver, object_position_m=tuple(float(x) for x in p),
+        giver = replace(giver, object_position_m=cast(Vec3, tuple(float(x) for x in p)),
                         roll_deg=float(np.clip(giver.roll_deg + rng.uniform(-rc.hand_roll_deg, rc.hand_roll_deg), -60, 60)),
                         pitch_deg=float(np.clip(giver.pitch_deg + rng.uniform(-rc.hand_pitch_deg, rc.hand_pitch_deg), -45, 45)))
     return replace(config, cameras=cameras, giver=giver)

@@ -10,8 +10,8 @@ from numpy.typing import NDArray
 from handoverkit.core.camera import CameraIntrinsics
 from handoverkit.core.errors import HandoverkitError, SceneError
 from handoverkit.core.geometry import matrix_to_quat
-from handoverkit.sim.camera_models import CAMERA_MODELS, CameraModel
 from handoverkit.sim.arms import ARMS, ArmModel
+from handoverkit.sim.camera_models import CAMERA_MODELS, CameraModel
 from handoverkit.sim.config import CameraMount, SceneConfig
 from handoverkit.sim.effectors import EFFECTORS, EffectorModel
 from handoverkit.sim.giver import GiverPlacement, place_giver, posture_vector

@@ -6,14 +6,23 @@ of arm, end-effector, object and hold is one command away.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.registry import Registry
 from handoverkit.sim.arms import ARMS
+from handoverkit.sim.config import (
+    DEFAULT_CAMERAS,
+    CameraMount,
+    GiverConfig,
+    HoldType,
+    MotionConfig,
+    MotionKind,
+    Presentation,
+    SceneConfig,
+)
 from handoverkit.sim.effectors import EFFECTORS
 from handoverkit.sim.objects import OBJECTS
-from handoverkit.sim.config import (DEFAULT_CAMERAS, CameraMount, GiverConfig, HoldType, MotionConfig, MotionKind,
-                                    Presentation, SceneConfig)
 from handoverkit.sim.receiver import ReceiverConfig
 
 SCENES: Registry[SceneConfig] = Registry("scene")
@@ -44,8 +53,12 @@ SCENES.add("robot-to-human-hammer", SceneConfig(object="hammer", giver=None,
 def compose(base: str, *, arm: str | None = None, effector: str | None = None, object: str | None = None,
             hold: str | None = None, presentation: str | None = None) -> SceneConfig:
     """A registered scene with some parts swapped by name; raises for unknown names."""
+    if not isinstance(base, str):  # a config's repr is pages long: name only its type
+        got = ("a SceneConfig: use dataclasses.replace(config, ...) to change a config" if isinstance(base, SceneConfig)
+               else f"a value of type {type(base).__name__}")
+        raise ConfigError(f"compose() takes a registered scene name (see SCENES.names()); got {got}")
     config = SCENES.get(base)
-    changes = {k: v for k, v in (("arm", arm), ("effector", effector), ("object", object)) if v is not None}
+    changes: dict[str, Any] = {k: v for k, v in (("arm", arm), ("effector", effector), ("object", object)) if v is not None}
     if hold is not None or presentation is not None:
         if config.giver is None:
             raise ConfigError(f"scene {base!r} has no giver; --hold and --presentation apply to human-to-robot scenes")

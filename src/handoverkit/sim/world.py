@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
+from typing import Literal, cast, overload
 
 import mujoco
 import numpy as np
@@ -11,9 +12,9 @@ from numpy.typing import NDArray
 from handoverkit.core.camera import RGBDFrame
 from handoverkit.core.errors import SceneError, SimulationError, UnknownNameError
 from handoverkit.core.geometry import Pose, quat_multiply
-from handoverkit.sim.config import HoldType
+from handoverkit.sim.config import GiverConfig, HoldType
 from handoverkit.sim.depth_noise import apply_depth_noise
-from handoverkit.sim.giver import posture_vector
+from handoverkit.sim.giver import GiverPlacement, posture_vector
 from handoverkit.sim.laser import LaserScan, LaserScannerConfig, SimLaserScanner
 from handoverkit.sim.receiver import Receiver
 from handoverkit.sim.scene import TABLE_TOP_M, BuiltScene, CameraHandle
@@ -78,14 +79,14 @@ class SimWorld:
                                     if m.actuator(a).name.startswith("giver/")}
             eq = [e for e in range(m.neq) if m.equality(e).name == "giver_grip"]
             self.grip_eq = eq[0] if eq else None
-            posture = posture_vector(scene.config.giver.hold, m, prefix="giver/")
+            posture = posture_vector(cast(GiverConfig, scene.config.giver).hold, m, prefix="giver/")
             for jid, a in self.giver_actuators.items():
                 self.data.ctrl[a] = posture.get(jid, 0.0)
-        self.receiver = None
+        self.receiver: Receiver | None = None
         if scene.config.receiver is not None:
             self.receiver = Receiver(m, self.data, scene.config.receiver)
             # A safety lidar at shin height at the table's front edge, looking at the person.
-            self.laser = SimLaserScanner(m, LaserScannerConfig(position_m=LASER_POSITION_M), exclude_body=-1)
+            self.laser: SimLaserScanner = SimLaserScanner(m, LaserScannerConfig(position_m=LASER_POSITION_M), exclude_body=-1)
         self._ft_force = m.sensor("wrist_force").id
         self._ft_torque = m.sensor("wrist_torque").id
         self.reset()
@@ -149,7 +150,8 @@ class SimWorld:
 
     # ---- giver ------------------------------------------------------------------------------
     def _update_giver(self) -> None:
-        cfg, placement, d = self.scene.config.giver, self.scene.placement, self.data
+        # only called for a scene with a giver
+        cfg, placement, d = cast(GiverConfig, self.scene.config.giver), cast(GiverPlacement, self.scene.placement), self.data
         pos = placement.root_position_m + cfg.motion.offset_m(self.time_s)
         if self.giver_state is GiverState.HOLDING:
             if self.robot_holds_object():
@@ -161,7 +163,7 @@ class SimWorld:
         else:
             # After letting go the hand opens, then withdraws along the forearm: a hand that pulled
             # away with its fingers still closed would drag the object out of the robot's grasp.
-            frac = float(np.clip((self.time_s - self._release_time_s - RELEASE_OPEN_S) / RELEASE_RETREAT_S, 0.0, 1.0))
+            frac = float(np.clip((self.time_s - cast(float, self._release_time_s) - RELEASE_OPEN_S) / RELEASE_RETREAT_S, 0.0, 1.0))
             R = Pose(position_m=(0, 0, 0), quat_wxyz=tuple(placement.root_quat_wxyz)).rotation
             away = -R[:, 2] if cfg.hold is not HoldType.OPEN_PALM else np.array([0.0, 0.0, -1.0])
             pos = self._release_pos + frac * RELEASE_RETREAT_M * away
@@ -180,7 +182,7 @@ class SimWorld:
     # ---- receiver ---------------------------------------------------------------------------
     def _update_receiver(self) -> None:
         """The person reaches for an object the robot presents within reach, and takes it on touch."""
-        rec, d = self.receiver, self.data
+        rec, d = cast(Receiver, self.receiver), self.data  # only called with a receiver
         obj = d.xpos[self.object_body]
         presented = self.robot_holds_object() and obj[2] > TABLE_TOP_M + PRESENTED_ABOVE_TABLE_M
         rec.update(d, obj.copy() if presented else None, self.dt)
@@ -305,6 +307,15 @@ class SimWorld:
         T[:3, 3] = self.data.cam_xpos[cid]
         return Pose.from_matrix(T)
 
+    @overload
+    def render(self, name: str, *, noise: bool = ..., segmentation: Literal[True]) -> tuple[RGBDFrame, NDArray[np.int32]]:
+        ...
+
+    @overload
+    def render(self, name: str, *, noise: bool = ..., segmentation: bool = ...
+               ) -> tuple[RGBDFrame, NDArray[np.int32] | None]:
+        ...
+
     def render(self, name: str, *, noise: bool = True, segmentation: bool = False
                ) -> tuple[RGBDFrame, NDArray[np.int32] | None]:
         """Colour and depth from a camera (depth with the camera model's noise), and optionally
@@ -329,7 +340,7 @@ class SimWorld:
             seg = np.where(raw[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), raw[..., 0], -1).astype(np.int32)
         depth[depth > cam.model.depth_max_m * 2] = 0.0  # the far plane is no reading
         if noise:
-            dark = np.isin(seg, [g for g in self.object_geoms]) if self.scene.obj.dark_or_shiny else None
+            dark = np.isin(cast(NDArray[np.int32], seg), [g for g in self.object_geoms]) if self.scene.obj.dark_or_shiny else None
             depth = apply_depth_noise(depth, cam.model.noise, self.rng, dark_or_shiny_mask=dark,
                                       depth_min_m=cam.model.depth_min_m, depth_max_m=cam.model.depth_max_m)
         frame = RGBDFrame(rgb=rgb, depth_m=depth, intrinsics=intr, T_world_camera=self.camera_pose(name),

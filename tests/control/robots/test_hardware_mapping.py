@@ -22,8 +22,14 @@ from handoverkit.control.robots import ur as ur_module
 from handoverkit.control.robots.base import ImpedanceGains, Robot
 from handoverkit.control.robots.config import connect, parse_robot_file
 from handoverkit.control.robots.franka import FRANKY_API, FrankaRobot, PandaKinematics, tool_to_base_gains
-from handoverkit.control.robots.ur import (UR_RTDE_API, URRobot, limit_tool_step, pose_from_ur, spring_wrench,
-                                           ur_from_pose)
+from handoverkit.control.robots.ur import (
+    UR_RTDE_API,
+    URRobot,
+    limit_tool_step,
+    pose_from_ur,
+    spring_wrench,
+    ur_from_pose,
+)
 from handoverkit.core.errors import ConfigError, RobotConnectionError
 from handoverkit.core.geometry import Pose, euler_xyz_to_quat, rotation_angle_rad
 

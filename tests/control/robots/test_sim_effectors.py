@@ -2,8 +2,13 @@
 import numpy as np
 import pytest
 
-from handoverkit.control.robots.sim_effectors import (ClosingMotion, grip, jaw_width_m, set_hand_configuration,
-                                                   set_synergy)
+from handoverkit.control.robots.sim_effectors import (
+    ClosingMotion,
+    grip,
+    jaw_width_m,
+    set_hand_configuration,
+    set_synergy,
+)
 from handoverkit.core.errors import ConfigError
 from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.effectors.dexterous import CTRL_CLOSE

@@ -145,7 +145,7 @@ class Robot(ABC):
     def joint_limits_rad(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 
     @abstractmethod
-    def solve_ik(self, pose: Pose, q_seed_rad: NDArray, *, max_iters: int = 300,
+    def solve_ik(self, pose: Pose, q_seed_rad: NDArray[np.float64], *, max_iters: int = 300,
                  tol_pos_m: float = 1e-3) -> IKSolution:
         """Joints that put the tool at `pose`, from the robot's kinematic model, near the seed."""
 
@@ -154,7 +154,7 @@ class Robot(ABC):
     def command_effector(self, command: EffectorCommand) -> None: ...
 
     @abstractmethod
-    def servo_joints(self, q_rad: NDArray) -> None:
+    def servo_joints(self, q_rad: NDArray[np.float64]) -> None:
         """Hold or move to these joint positions (position control)."""
 
     @abstractmethod
@@ -163,7 +163,7 @@ class Robot(ABC):
         False when the pose could not be tracked closely (beyond reach, a joint limit)."""
 
     @abstractmethod
-    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray | None = None) -> None:
+    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray[np.float64] | None = None) -> None:
         """Cartesian impedance toward `target` (torque control), stiffness per tool axis."""
 
     @abstractmethod
@@ -174,10 +174,10 @@ class Robot(ABC):
     def stop(self) -> None:
         """Stop now where the arm is and hold there."""
 
-    def show(self, indicator: Indicator) -> None:
+    def show(self, indicator: Indicator) -> None:  # noqa: B027  (optional: a robot may have no indicator)
         """Show the person the robot's state; a robot without an indicator ignores it."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027  (optional hook)
         """Release the connection and the cameras; safe to call twice."""
 
 

@@ -20,12 +20,12 @@ import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorInfo, EffectorKind
 from handoverkit.core.errors import ConfigError, UnknownNameError
-from handoverkit.core.geometry import Pose
+from handoverkit.core.geometry import Pose, QuatWXYZ, Vec3
 from handoverkit.core.registry import Registry
 from handoverkit.sensors.base import CameraSource
 
@@ -122,6 +122,8 @@ def _show(value: Any) -> str:
 class _Table:
     """One TOML table being read: every value taken is checked, and leftover keys are errors."""
 
+    _taken: list[str]
+
     def __init__(self, source: str, path: str, data: Any) -> None:
         self.source, self.path = source, path
         if not isinstance(data, dict):
@@ -196,7 +198,7 @@ def _pose(t: _Table) -> Pose:
     if abs(norm - 1.0) > 1e-3:
         raise t.error(f"expected a unit quaternion (w, x, y, z), got norm {norm:.4f}", t.field("quat_wxyz"))
     t.done()
-    return Pose(position_m=position, quat_wxyz=quat)
+    return Pose(position_m=cast(Vec3, position), quat_wxyz=cast(QuatWXYZ, quat))  # vector() checked the lengths
 
 
 def _effector(t: _Table) -> EffectorConfig:

@@ -19,6 +19,7 @@ kinematic model against the Panda's published geometry.
 from __future__ import annotations
 
 import time
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -91,7 +92,7 @@ class PandaKinematics:
         self.lower_rad, self.upper_rad = (np.array(v) for v in self.model.jnt_range[joints].T)
         self.home_rad = np.array(arm.home_qpos_rad)
 
-    def forward(self, q_rad: NDArray) -> Pose:
+    def forward(self, q_rad: NDArray[np.float64]) -> Pose:
         import mujoco
 
         self._data.qpos[self._qadr] = q_rad
@@ -101,13 +102,13 @@ class PandaKinematics:
         T[:3, 3] = self._data.site_xpos[self._site]
         return Pose.from_matrix(T)
 
-    def solve(self, pose: Pose, q_seed_rad: NDArray, *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
+    def solve(self, pose: Pose, q_seed_rad: NDArray[np.float64], *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
         r = self._ik.solve(pose, np.asarray(q_seed_rad, dtype=float), max_iters=max_iters, tol_pos_m=tol_pos_m)
         return IKSolution(q_rad=r.q_rad, position_error_m=r.position_error_m, rotation_error_rad=r.rotation_error_rad,
                           converged=r.converged)
 
 
-def tool_to_base_gains(R_base_tool: NDArray, gains: ImpedanceGains) -> tuple[NDArray, NDArray]:
+def tool_to_base_gains(R_base_tool: NDArray[np.float64], gains: ImpedanceGains) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """6x6 base-frame stiffness and damping from per-tool-axis stiffness (franky's controller works
     in the base frame); damping is `damping_ratio` times critical (2 sqrt(k)) per tool axis."""
     k = np.asarray(gains.stiffness, dtype=float)
@@ -145,8 +146,8 @@ class FrankaRobot(Robot):
         self._cameras = RobotFileCameras(config.cameras)
         self._tare = np.zeros(3)
         self._mode: str | None = None  # the running signal type: "joint", "cartesian" or "torque"
-        self._impedance = None  # the running CartesianImpedanceTrackingMotion
-        self._posture: NDArray | None = None
+        self._impedance: Any = None  # the running CartesianImpedanceTrackingMotion
+        self._posture: NDArray[np.float64] | None = None
         self._yielding = False
         self._last_command: EffectorCommand | None = None
         self._command_closure = 0.0
@@ -221,7 +222,7 @@ class FrankaRobot(Robot):
     def joint_limits_rad(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return self._kin.lower_rad.copy(), self._kin.upper_rad.copy()
 
-    def solve_ik(self, pose: Pose, q_seed_rad: NDArray, *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
+    def solve_ik(self, pose: Pose, q_seed_rad: NDArray[np.float64], *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
         return self._kin.solve(pose, q_seed_rad, max_iters=max_iters, tol_pos_m=tol_pos_m)
 
     # ---- commands -------------------------------------------------------------------------------
@@ -244,7 +245,7 @@ class FrankaRobot(Robot):
             self.stop()
         self._mode = mode
 
-    def servo_joints(self, q_rad: NDArray) -> None:
+    def servo_joints(self, q_rad: NDArray[np.float64]) -> None:
         q = np.asarray(q_rad, dtype=float)
         if q.shape != (7,) or not np.all(np.isfinite(q)):
             raise ConfigError(f"a Franka joint target is 7 finite angles, got {q.tolist()}")
@@ -263,11 +264,12 @@ class FrankaRobot(Robot):
         self._robot.move(self._fr.CartesianMotion(target, return_when_finished=False), asynchronous=True)
         return close
 
-    def _tracking_motion(self, posture: NDArray | None):
+    def _tracking_motion(self, posture: NDArray[np.float64] | None) -> Any:
         """The running impedance controller. It is started (from zero stiffness, rising with the
         gains' time constant) when none runs or when a new posture is asked for: a new motion of
         the same signal type takes over from the old one without a stop."""
-        if self._impedance is not None and (posture is None or np.allclose(posture, self._posture, atol=0.05)):
+        running = cast(NDArray[np.float64], self._posture)  # set with the running motion
+        if self._impedance is not None and (posture is None or np.allclose(posture, running, atol=0.05)):
             return self._impedance
         fr = self._fr
         posture = self.joint_positions_rad() if posture is None else np.array(posture, dtype=float)
@@ -280,12 +282,12 @@ class FrankaRobot(Robot):
         self._impedance, self._posture, self._yielding = motion, posture, False
         return motion
 
-    def _set_posture_stiffness(self, motion, stiffness: float) -> None:
+    def _set_posture_stiffness(self, motion: Any, stiffness: float) -> None:
         nullspace = motion.get_nullspace_gains()
         nullspace.posture_stiffness = np.full(7, stiffness)
         motion.set_nullspace_gains(nullspace)
 
-    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray | None = None) -> None:
+    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray[np.float64] | None = None) -> None:
         self._enter("torque")
         motion = self._tracking_motion(posture_rad)
         if self._yielding:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +29,7 @@ from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorKind, EffectorState
 from handoverkit.core.errors import HandoverkitError, SensorError, UnknownNameError
 from handoverkit.core.geometry import Pose
+from handoverkit.sensors.base import CameraSource
 
 FORMAT = "handoverkit-robot-recording/1"
 
@@ -36,7 +38,7 @@ class ReplayDivergedError(HandoverkitError):
     """The replayed pipeline asked for something the recorded one did not."""
 
 
-def _state_row(robot: Robot) -> dict[str, NDArray]:
+def _state_row(robot: Robot) -> dict[str, NDArray[np.float64]]:
     pose = robot.tool_pose()
     st = robot.effector_state()
     return {"t": np.array(robot.time_s), "q": robot.joint_positions_rad(),
@@ -47,7 +49,7 @@ def _state_row(robot: Robot) -> dict[str, NDArray]:
 
 
 class _RecordingCamera:
-    def __init__(self, inner, folder: Path, log: list) -> None:
+    def __init__(self, inner: CameraSource, folder: Path, log: list[dict[str, Any]]) -> None:
         self.inner, self.name, self.folder, self.log = inner, inner.name, folder, log
 
     def read(self) -> RGBDFrame:
@@ -72,12 +74,12 @@ class RobotRecorder(Robot):
         self.inner, self.folder = inner, Path(folder)
         (self.folder / "frames").mkdir(parents=True, exist_ok=True)
         self.name, self.effector = inner.name, inner.effector
-        self._frames: list[dict] = []
-        self._ik: list[dict] = []
+        self._frames: list[dict[str, Any]] = []
+        self._ik: list[dict[str, Any]] = []
         self._rows = [_state_row(inner)]
         self._cameras: dict[str, _RecordingCamera] = {}
-        self.trace: list = []  # what the pipeline decided, set by the caller before close()
-        self.extra: dict = {}  # what the caller wants kept with the recording (policy, task)
+        self.trace: list[Any] = []  # what the pipeline decided, set by the caller before close()
+        self.extra: dict[str, Any] = {}  # what the caller wants kept with the recording (policy, task)
         self._closed = False
 
     time_s = property(lambda self: self.inner.time_s)
@@ -92,7 +94,7 @@ class RobotRecorder(Robot):
     def camera_names(self) -> tuple[str, ...]:
         return self.inner.camera_names()
 
-    def camera(self, name: str):
+    def camera(self, name: str) -> CameraSource:
         if name not in self._cameras:
             self._cameras[name] = _RecordingCamera(self.inner.camera(name), self.folder / "frames", self._frames)
         return self._cameras[name]
@@ -118,7 +120,7 @@ class RobotRecorder(Robot):
     def effector_state(self) -> EffectorState:
         return self.inner.effector_state()
 
-    def solve_ik(self, pose: Pose, q_seed_rad: NDArray, *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
+    def solve_ik(self, pose: Pose, q_seed_rad: NDArray[np.float64], *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
         res = self.inner.solve_ik(pose, q_seed_rad, max_iters=max_iters, tol_pos_m=tol_pos_m)
         self._ik.append({"pose": [*pose.position_m, *pose.quat_wxyz], "seed": np.asarray(q_seed_rad).tolist(),
                          "q": res.q_rad.tolist(), "pos_err": res.position_error_m, "rot_err": res.rotation_error_rad,
@@ -128,13 +130,13 @@ class RobotRecorder(Robot):
     def command_effector(self, command: EffectorCommand) -> None:
         self.inner.command_effector(command)
 
-    def servo_joints(self, q_rad: NDArray) -> None:
+    def servo_joints(self, q_rad: NDArray[np.float64]) -> None:
         self.inner.servo_joints(q_rad)
 
     def track_tool(self, pose: Pose) -> bool:
         return self.inner.track_tool(pose)
 
-    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray | None = None) -> None:
+    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray[np.float64] | None = None) -> None:
         self.inner.set_impedance(target, gains, posture_rad)
 
     def yield_to_contact(self) -> None:
@@ -166,7 +168,7 @@ class RobotRecorder(Robot):
 
 
 class _ReplayCamera:
-    def __init__(self, robot: "RecordedRobot", name: str) -> None:
+    def __init__(self, robot: RecordedRobot, name: str) -> None:
         self.robot, self.name = robot, name
 
     def read(self) -> RGBDFrame:
@@ -228,7 +230,7 @@ class RecordedRobot(Robot):
     def camera_names(self) -> tuple[str, ...]:
         return tuple(self.meta["cameras"])
 
-    def camera(self, name: str):
+    def camera(self, name: str) -> CameraSource:
         if name not in self.meta["cameras"]:
             raise UnknownNameError("camera", name, self.meta["cameras"])
         return _ReplayCamera(self, name)
@@ -249,14 +251,14 @@ class RecordedRobot(Robot):
         return frame
 
     def joint_positions_rad(self) -> NDArray[np.float64]:
-        return self._p["q"][self._k].copy()
+        return cast(NDArray[np.float64], self._p["q"][self._k].copy())
 
     def tool_pose(self) -> Pose:
         v = self._p["tool"][self._k]
         return Pose(position_m=tuple(v[:3]), quat_wxyz=tuple(v[3:]))
 
     def raw_wrist_force_n(self) -> NDArray[np.float64]:
-        return self._p["force_raw"][self._k].copy()
+        return cast(NDArray[np.float64], self._p["force_raw"][self._k].copy())
 
     def set_wrist_tare(self, force_n: NDArray[np.float64]) -> None:
         self._tare = np.asarray(force_n, float).copy()
@@ -283,7 +285,7 @@ class RecordedRobot(Robot):
         lo, hi = self.meta["joint_limits_rad"]
         return np.array(lo), np.array(hi)
 
-    def solve_ik(self, pose: Pose, q_seed_rad: NDArray, *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
+    def solve_ik(self, pose: Pose, q_seed_rad: NDArray[np.float64], *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
         calls = self.meta["ik"]
         if self._ik_k >= len(calls):
             raise ReplayDivergedError(f"IK question {self._ik_k} was not asked when recording")
@@ -300,13 +302,13 @@ class RecordedRobot(Robot):
     def command_effector(self, command: EffectorCommand) -> None:
         pass
 
-    def servo_joints(self, q_rad: NDArray) -> None:
+    def servo_joints(self, q_rad: NDArray[np.float64]) -> None:
         pass
 
     def track_tool(self, pose: Pose) -> bool:
         return True
 
-    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray | None = None) -> None:
+    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray[np.float64] | None = None) -> None:
         pass
 
     def yield_to_contact(self) -> None:

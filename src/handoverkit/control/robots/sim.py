@@ -10,15 +10,24 @@ here: the judge in bench reads it from the world it built.
 """
 from __future__ import annotations
 
-import mujoco
+from typing import cast
+
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.robots import sim_effectors as ec
 from handoverkit.control.ik import SiteIK
 from handoverkit.control.impedance import CartesianImpedance
+from handoverkit.control.robots import sim_effectors as ec
 from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Indicator, Robot, Wrench
-from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorKind, EffectorState, Grip, SetClosure, SetJoints
+from handoverkit.core.effector import (
+    EffectorCommand,
+    EffectorInfo,
+    EffectorKind,
+    EffectorState,
+    Grip,
+    SetClosure,
+    SetJoints,
+)
 from handoverkit.core.errors import ConfigError, UnknownNameError
 from handoverkit.core.geometry import Pose
 from handoverkit.sensors.base import CameraSource
@@ -61,7 +70,8 @@ class SimRobot(Robot):
     def tick(self) -> None:
         w = self._world
         if self._mode == "impedance":
-            self._impedance.apply(w.data, self._impedance_target)
+            # both set by set_impedance(), which enters this mode
+            cast(CartesianImpedance, self._impedance).apply(w.data, cast(Pose, self._impedance_target))
         elif self._mode == "yield":
             d = w.data
             tau = d.qfrc_bias[w.arm_dofs] - YIELD_DAMPING * d.qvel[w.arm_dofs]
@@ -82,7 +92,7 @@ class SimRobot(Robot):
 
     def joint_positions_rad(self) -> NDArray[np.float64]:
         w = self._world
-        return w.data.qpos[w.arm_qpos].copy()
+        return cast(NDArray[np.float64], w.data.qpos[w.arm_qpos].copy())
 
     def tool_pose(self) -> Pose:
         return self._world.tcp_pose()
@@ -116,13 +126,13 @@ class SimRobot(Robot):
     # ---- kinematics --------------------------------------------------------------------------------
     @property
     def home_joints_rad(self) -> NDArray[np.float64]:
-        return self._home.copy()
+        return cast(NDArray[np.float64], self._home.copy())
 
     @property
     def joint_limits_rad(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return self._ik.lo.copy(), self._ik.hi.copy()
 
-    def solve_ik(self, pose: Pose, q_seed_rad: NDArray, *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
+    def solve_ik(self, pose: Pose, q_seed_rad: NDArray[np.float64], *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
         r = self._ik.solve(pose, q_seed_rad, self._world.data.qpos.copy(), max_iters=max_iters, tol_pos_m=tol_pos_m)
         return IKSolution(q_rad=r.q_rad, position_error_m=r.position_error_m, rotation_error_rad=r.rotation_error_rad,
                           converged=r.converged)
@@ -142,7 +152,7 @@ class SimRobot(Robot):
         else:
             raise ConfigError(f"unknown effector command {command!r}; accepted: SetClosure, Grip, SetJoints")
 
-    def servo_joints(self, q_rad: NDArray) -> None:
+    def servo_joints(self, q_rad: NDArray[np.float64]) -> None:
         self._mode, self._q_target = "servo", np.asarray(q_rad, float).copy()
         self._tracker_q = self._q_target.copy()
 
@@ -155,7 +165,7 @@ class SimRobot(Robot):
         self._mode, self._q_target = "servo", r.q_rad.copy()
         return r.position_error_m < 0.01 and r.rotation_error_rad < 0.1
 
-    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray | None = None) -> None:
+    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray[np.float64] | None = None) -> None:
         w = self._world
         if self._impedance is None or self._impedance.config != gains or self._mode != "impedance":
             self._impedance = CartesianImpedance(w.model, w.tcp_site, w.arm_dofs, w.arm_actuators, gains)

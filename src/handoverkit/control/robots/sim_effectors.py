@@ -59,7 +59,7 @@ def set_synergy(world: SimWorld, closure: float) -> None:
     world.set_effector(closure)
 
 
-def set_hand_configuration(world: SimWorld, q_rad: NDArray) -> None:
+def set_hand_configuration(world: SimWorld, q_rad: NDArray[np.float64]) -> None:
     """Dexterous hand: position targets for the 20 joints, in the order of `joint_names()`."""
     _require(world, EffectorKind.DEXTEROUS)
     q = np.asarray(q_rad, float)

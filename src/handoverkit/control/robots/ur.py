@@ -23,9 +23,10 @@ import sys
 import time
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
+from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Robot, Wrench
 from handoverkit.control.robots.config import RobotFileCameras, RobotFileConfig
@@ -72,13 +73,13 @@ def _native_stderr_quieted() -> Iterator[None]:
 
 
 # ---- UR pose vectors: (x, y, z, rx, ry, rz) with an axis-angle rotation ---------------------------
-def rotvec_from_matrix(R: NDArray) -> NDArray[np.float64]:
+def rotvec_from_matrix(R: NDArray[np.float64]) -> NDArray[np.float64]:
     q = matrix_to_quat(R)  # w >= 0: the rotation vector of the shorter way round
     s = np.linalg.norm(q[1:])
     return np.zeros(3) if s < 1e-12 else q[1:] / s * 2.0 * np.arctan2(s, q[0])
 
 
-def matrix_from_rotvec(rv: Sequence[float]) -> NDArray[np.float64]:
+def matrix_from_rotvec(rv: ArrayLike) -> NDArray[np.float64]:
     rv = np.asarray(rv, dtype=float)
     angle = float(np.linalg.norm(rv))
     if angle < 1e-12:
@@ -132,7 +133,8 @@ class URRobot(Robot):
         except ImportError:
             raise ConfigError("the UR backend needs ur-rtde; install the extra: pip install 'handoverkit[ur]'") from None
         self._config, self.name, self.effector = config, f"ur@{config.address}", config.effector.info()
-        self._receive = self._control = None
+        self._receive: Any = None  # ur-rtde's interfaces (untyped)
+        self._control: Any = None
         try:
             with _native_stderr_quieted():
                 self._receive = rtde_receive.RTDEReceiveInterface(config.address)
@@ -214,7 +216,7 @@ class URRobot(Robot):
     def joint_limits_rad(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return np.full(6, -_JOINT_LIMIT_RAD), np.full(6, _JOINT_LIMIT_RAD)
 
-    def solve_ik(self, pose: Pose, q_seed_rad: NDArray, *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
+    def solve_ik(self, pose: Pose, q_seed_rad: NDArray[np.float64], *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
         """The controller's closed-form IK, nearest the seed (`max_iters` does not apply)."""
         x, seed = ur_from_pose(pose), [float(v) for v in q_seed_rad]
         solvable = self._control.getInverseKinematicsHasSolution(x, seed)
@@ -234,7 +236,7 @@ class URRobot(Robot):
             self.stop()
         self._mode = mode
 
-    def servo_joints(self, q_rad: NDArray) -> None:
+    def servo_joints(self, q_rad: NDArray[np.float64]) -> None:
         q = np.asarray(q_rad, dtype=float)
         if q.shape != (6,) or not np.all(np.isfinite(q)):
             raise ConfigError(f"a UR joint target is 6 finite angles, got {q.tolist()}")
@@ -261,7 +263,7 @@ class URRobot(Robot):
         v = self._config.limits.max_speed_mps
         self._control.forceMode(ur_from_pose(task_frame), [1] * 6, wrench, 2, [v, v, v, 1.0, 1.0, 1.0])
 
-    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray | None = None) -> None:
+    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray[np.float64] | None = None) -> None:
         """Force mode with a spring wrench (see the module docstring); `posture_rad` is ignored:
         a 6-joint arm has no redundancy to shape."""
         self._force_mode(target, spring_wrench(self.tool_pose(), target, gains, self._config.limits.contact_force_limit_n))
