@@ -7,7 +7,22 @@ import pytest
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
-@pytest.mark.parametrize("page", ["python.md"])
+@pytest.fixture(autouse=True)
+def _registries_restored(monkeypatch):
+    """The examples register objects and pipelines: give them copies of the registries, so that
+    nothing they add outlives the test."""
+    import handoverkit.plugins as plugins
+    from handoverkit.bench.policies import POLICIES
+    from handoverkit.pipelines import PIPELINES
+    from handoverkit.sim.objects import OBJECTS
+    from handoverkit.sim.scenes import SCENES
+
+    for registry in (OBJECTS, SCENES, PIPELINES, POLICIES):
+        monkeypatch.setattr(registry, "_entries", dict(registry._entries))
+    monkeypatch.setattr(plugins, "_LOADED", dict(plugins._LOADED))
+
+
+@pytest.mark.parametrize("page", ["python.md", "extending.md"])
 def test_every_python_block_of_the_page_runs(page, tmp_path, monkeypatch):
     blocks = re.findall(r"```python\n(.*?)```", (DOCS / page).read_text(), flags=re.S)
     assert blocks, f"{page} has no python blocks"

@@ -19,3 +19,18 @@ def test_an_episode_prints_its_reason_and_no_native_library_chatter(tmp_path):
     assert "timeout (no outcome after 0 simulated seconds" in res.stderr + res.stdout
     for chatter in ("W0000", "INFO: Created TensorFlow Lite", "absl::InitializeLog"):
         assert chatter not in res.stderr, res.stderr
+
+
+def test_a_plugin_file_registers_a_pipeline_the_cli_then_lists(tmp_path, capsys):
+    plugin = tmp_path / "my_pipelines.py"
+    plugin.write_text(
+        "from handoverkit.pipelines.registry import register_pipeline\n"
+        "from handoverkit.pipelines.soft_open_palm import SoftHandoverConfig, SoftOpenPalm\n"
+        "class Gentle(SoftOpenPalm):\n"
+        "    name = 'gentle-soft-palm'\n"
+        "register_pipeline(Gentle, SoftHandoverConfig, 'the soft pipeline, registered by a plugin')\n")
+    assert main(["--plugin", str(plugin), "pipeline", "list"]) == 0
+    assert "gentle-soft-palm" in capsys.readouterr().out
+    assert main(["--plugin", str(tmp_path / "missing.py"), "pipeline", "list"]) == 2
+    err = capsys.readouterr().err
+    assert "missing.py" in err and err.count("\n") == 1

@@ -45,7 +45,11 @@ def run_batch(fn: Callable[..., R], jobs: Iterable[J], *, workers: int = 1, desc
     # An executor, not multiprocessing.Pool: when a worker dies the Pool waits forever for its
     # job, the executor raises BrokenProcessPool. Spawned workers: MuJoCo's renderers and
     # MediaPipe's threads do not survive a fork.
-    pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"))
+    from handoverkit.plugins import load_plugins, loaded_plugins
+
+    # Spawned workers start with the built-in registries: they load the same user plugins first.
+    pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=load_plugins,
+                               initargs=(list(loaded_plugins()),))
     try:
         for future in as_completed([pool.submit(fn, job, **kwargs) for job in jobs]):
             yield future.result()

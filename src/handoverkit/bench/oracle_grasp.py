@@ -99,19 +99,24 @@ class _ObjectRays:
 
     def __init__(self, world: SimWorld) -> None:
         m, d = world.model, world.data
-        self.geoms = [(d.geom_xpos[g].copy(), d.geom_xmat[g].copy(), m.geom_size[g].copy(), int(m.geom_type[g]),
+        self.m, self.d = m, d
+        self.geoms = [(g, d.geom_xpos[g].copy(), d.geom_xmat[g].copy(), m.geom_size[g].copy(), int(m.geom_type[g]),
                        float(m.geom_rbound[g])) for g in sorted(world.object_geoms)]
 
     def cast(self, pnt: NDArray, vec: NDArray) -> tuple[float, NDArray] | None:
         """Distance to the first hit along the unit vector vec, and the surface normal there."""
         best, normal = np.inf, np.zeros(3)
         n = np.zeros(3)
-        for pos, mat, size, gtype, rbound in self.geoms:
+        for g, pos, mat, size, gtype, rbound in self.geoms:
             rel = pos - pnt
             along = rel @ vec
             if along < -rbound or np.linalg.norm(rel - along * vec) > rbound:
                 continue
-            t = mujoco.mju_rayGeom(pos, mat, size, pnt, vec, gtype, n)
+            # mju_rayGeom knows primitives only (a mesh aborts the process): meshes go through mj_rayMesh.
+            if gtype == mujoco.mjtGeom.mjGEOM_MESH:
+                t = mujoco.mj_rayMesh(self.m, self.d, g, pnt, vec, n)
+            else:
+                t = mujoco.mju_rayGeom(pos, mat, size, pnt, vec, gtype, n)
             if 0 <= t < best:
                 best, normal = t, n.copy()
         return None if not np.isfinite(best) else (best, normal)

@@ -279,6 +279,9 @@ def _policy_names() -> list[str]:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="handoverkit", description=__doc__.splitlines()[0])
+    parser.add_argument("--plugin", action="append", default=[], metavar="MODULE",
+                        help="import a module (dotted name or .py file, repeatable) for the objects, scenes and "
+                             "pipelines it registers; installed packages can also declare handoverkit.plugins entry points")
     sub = parser.add_subparsers(dest="command", required=True)
     from handoverkit.cli.robot_cmd import add_robot_parser
 
@@ -366,7 +369,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _plugins_in(argv: list[str]) -> list[str]:
+    """The `--plugin MODULE` values, found before the parser is built: what plugins register
+    (objects, scenes, pipelines) must be in the registries the parser's help is made from."""
+    out = []
+    for k, a in enumerate(argv):
+        if a == "--plugin" and k + 1 < len(argv):
+            out.append(argv[k + 1])
+        elif a.startswith("--plugin="):
+            out.append(a.split("=", 1)[1])
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        from handoverkit.plugins import load_entry_point_plugins, load_plugins
+
+        load_entry_point_plugins()
+        load_plugins(_plugins_in(argv))
+    except HandoverkitError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     args = build_parser().parse_args(argv)
     if getattr(args, "episodes", 1) is not None and getattr(args, "episodes", 1) < 1:
         print("error: --episodes must be at least 1", file=sys.stderr)

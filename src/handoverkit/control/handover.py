@@ -384,7 +384,8 @@ class HandoverSpine:
             self._enter(Phase.CONFIRM_HOLD)
 
     def _on_confirm_hold(self, robot: Robot) -> None:
-        self.motion.hold() if self.motion.move is not None else None
+        if self.motion.move is not None:
+            self.motion.hold()
         if self.believed_held:
             self.release_sensor.reset()
             self._enter(Phase.WAIT_RELEASE)
@@ -393,7 +394,8 @@ class HandoverSpine:
 
     def _on_wait_release(self, robot: Robot) -> None:
         cfg = self.config
-        self.motion.hold() if self.motion.move is not None else None
+        if self.motion.move is not None:
+            self.motion.hold()
         if self.believed_held is False:
             self._fail(EpisodeStatus.GRASP_FAILURE, "the grasp was lost before the giver let go")
         elif self.believed_released:
@@ -404,7 +406,8 @@ class HandoverSpine:
                        f"the giver did not let go within {cfg.release_timeout_s:.0f} s: the grasp did not feel firm")
 
     def _on_let_go(self, robot: Robot) -> None:
-        self.motion.hold() if self.motion.move is not None else None
+        if self.motion.move is not None:
+            self.motion.hold()
         if self.motion.elapsed_s >= self.config.let_go_wait_s:
             self._enter(Phase.RETREAT, "home" if self.config.retreat == "home" else "back_out")
             tcp = robot.tool_pose()

@@ -299,7 +299,10 @@ def generate_dataset(folder: str | Path, data: SegmentationDataConfig = Segmenta
         import multiprocessing as mp
 
         sizes = [data.samples // jobs + (k < data.samples % jobs) for k in range(jobs)]
-        with mp.get_context("spawn").Pool(jobs) as pool:
+        from handoverkit.plugins import load_plugins, loaded_plugins
+
+        # Spawned workers start with the built-in registries: they load the same user plugins first.
+        with mp.get_context("spawn").Pool(jobs, initializer=load_plugins, initargs=(list(loaded_plugins()),)) as pool:
             parts = pool.map(_part_worker, [(folder, data, n, k, progress) for k, n in enumerate(sizes)])
         shards, scenes = [s for p in parts for s in p[0]], sum(p[1] for p in parts)
     labels = np.concatenate([np.load(folder / s)["labels"].reshape(-1) for s in shards])

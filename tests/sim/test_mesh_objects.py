@@ -1,0 +1,209 @@
+"""Objects from a user's mesh file: loading, scaling, the convex pieces, scenes that hold them, bad input."""
+from __future__ import annotations
+
+import handoverkit  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
+
+# isort: split
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.spatial import ConvexHull
+
+from handoverkit.core.errors import ConfigError
+from handoverkit.sim.mesh_objects import mesh_object
+from handoverkit.sim.objects import OBJECTS, Affordance, MeshGeometry, ObjectModel, ObjectPart, add_object_body
+from handoverkit.sim.scene import TABLE_TOP_M, build_scene
+from handoverkit.sim.scenes import compose
+from handoverkit.sim.world import SimWorld
+
+
+def write_obj(path: Path, vertices, faces) -> Path:
+    lines = ["# written by the test"] + [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in vertices]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def box_mesh(sx: float, sy: float, sz: float, offset=(0.0, 0.0, 0.0)):
+    v = np.array([[x, y, z] for x in (0, sx) for y in (0, sy) for z in (0, sz)], float) + offset
+    f = [[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+         [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]]
+    return v, f
+
+
+def open_cup_mesh(r_top=40.0, r_bottom=30.0, height=90.0, n=24):
+    """A flared cup in millimetres: a bottom disc and a single-sided wall, open at the top (not watertight)."""
+    th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    v = np.vstack([np.c_[r_bottom * np.cos(th), r_bottom * np.sin(th), np.zeros(n)],
+                   np.c_[r_top * np.cos(th), r_top * np.sin(th), np.full(n, height)], [[0.0, 0.0, 0.0]]])
+    f = []
+    for i in range(n):
+        j = (i + 1) % n
+        f += [[i, j, n + j], [i, n + j, n + i], [2 * n, j, i]]
+    return v, f
+
+
+@pytest.fixture(autouse=True)
+def _isolated(monkeypatch, tmp_path):
+    """Objects registered here stay here, and decompositions are cached in the test's folder."""
+    monkeypatch.setattr(OBJECTS, "_entries", dict(OBJECTS._entries))
+    monkeypatch.setenv("HANDOVERKIT_CACHE_DIR", str(tmp_path / "cache"))
+
+
+@pytest.fixture(scope="module")
+def cup(tmp_path_factory) -> ObjectModel:
+    path = write_obj(tmp_path_factory.mktemp("cup") / "Open Cup.obj", *open_cup_mesh())
+    return mesh_object(path, size_m=0.09, mass_kg=0.12, affordance=Affordance.WRAP_GRASP, max_pieces=12, cache=False)
+
+
+def _pieces(obj: ObjectModel) -> list[ObjectPart]:
+    return [p for p in obj.parts if p.collides]
+
+
+def _compiled(obj: ObjectModel) -> mujoco.MjModel:
+    spec = mujoco.MjSpec()
+    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.01])
+    add_object_body(spec.worldbody, obj, pos_m=(0.0, 0.0, obj.bottom_offset_m))
+    return spec.compile()
+
+
+def test_box_is_centred_at_its_size_with_one_convex_piece(tmp_path):
+    path = write_obj(tmp_path / "crate.obj", *box_mesh(0.05, 0.07, 0.1, offset=(0.3, -0.2, 1.0)))
+    obj = mesh_object(path, mass_kg=0.2)
+    assert obj.name == "crate" and obj.source == "mesh file"
+    assert obj.size_m == pytest.approx((0.05, 0.07, 0.1))
+    assert obj.center_m == pytest.approx((0, 0, 0), abs=1e-9)
+    assert obj.bottom_offset_m == pytest.approx(0.05)
+    visual = [p for p in obj.parts if p.visible]
+    assert len(visual) == 1 and not visual[0].collides and visual[0].geom_type == "mesh"
+    assert len(visual[0].mesh.faces) == 12  # closed: drawn one-sided, as in the file
+    assert len(_pieces(obj)) == 1  # convex already: V-HACD keeps it whole
+    model = _compiled(obj)
+    assert model.body("object").mass[0] == pytest.approx(0.2, rel=1e-4)
+    assert model.nmesh == 2
+    piece = model.geom("object/piece-0")
+    assert piece.type == mujoco.mjtGeom.mjGEOM_MESH and piece.group == 3 and piece.rgba[3] == 0
+    assert model.geom("object/visual").contype == 0 and model.geom("object/visual").conaffinity == 0
+
+
+def test_scaled_to_size_m_keeps_proportions(tmp_path):
+    path = write_obj(tmp_path / "brick.obj", *box_mesh(20.0, 40.0, 80.0))  # millimetres
+    obj = mesh_object(path, size_m=0.16, decomposition="hull")
+    assert obj.size_m == pytest.approx((0.04, 0.08, 0.16))
+
+
+def test_stl_file_loads(tmp_path):
+    import trimesh
+
+    path = tmp_path / "block.stl"
+    v, f = box_mesh(0.04, 0.04, 0.06)
+    trimesh.Trimesh(v, f).export(path)  # binary STL
+    assert mesh_object(path, decomposition="hull").size_m == pytest.approx((0.04, 0.04, 0.06))
+
+
+def test_open_cup_decomposes_into_pieces_that_leave_its_inside_free(cup):
+    assert cup.name == "open-cup"
+    assert cup.size_m == pytest.approx((0.08, 0.08, 0.09), abs=1e-6)  # scaled from millimetres
+    pieces = _pieces(cup)
+    assert 2 <= len(pieces) <= 12
+    assert all(p.affordance is Affordance.WRAP_GRASP for p in cup.parts)
+    (visual,) = [p for p in cup.parts if p.visible]
+    assert len(visual.mesh.faces) == 2 * 72  # open: a back side too, so its inside is drawn
+    # One convex hull would fill the cup; the pieces hold its walls and bottom only.
+    hull_volume = ConvexHull(np.vstack([p.mesh.vertices for p in pieces])).volume
+    assert sum(p.volume_m3 for p in pieces) < 0.6 * hull_volume
+    inside = np.array([0.0, 0.0, 0.0])  # the middle of the cup, 4.5 cm above its bottom
+    for p in pieces:
+        eq = ConvexHull(p.mesh.vertices).equations
+        assert (eq[:, :3] @ inside + eq[:, 3]).max() > 0, f"{p.name} fills the inside of the cup"
+    assert _compiled(cup).body("object").mass[0] == pytest.approx(0.12, rel=1e-4)
+
+
+def test_decomposition_is_cached(tmp_path):
+    path = write_obj(tmp_path / "cup.obj", *open_cup_mesh())
+    first = mesh_object(path, size_m=0.09, max_pieces=4)
+    assert list((tmp_path / "cache" / "mesh-pieces").glob("*.npz"))
+    again = mesh_object(path, size_m=0.09, max_pieces=4)
+    assert [p.mesh.vertices.tolist() for p in _pieces(again)] == [p.mesh.vertices.tolist() for p in _pieces(first)]
+
+
+def _settle(world: SimWorld, seconds: float = 1.0) -> np.ndarray:
+    start = world.data.xpos[world.object_body].copy()
+    q_home = world.data.qpos[world.arm_qpos].copy()
+    for _ in range(int(seconds / world.dt)):
+        world.apply_joint_servo(q_home)
+        world.step()  # raises SimulationError on NaN or exploding velocities
+    assert np.all(np.isfinite(world.data.qpos))
+    assert np.abs(world.data.qvel).max() < 1.0
+    assert max((-world.data.contact[i].dist for i in range(world.data.ncon)), default=0.0) < 0.01
+    return world.data.xpos[world.object_body] - start
+
+
+def test_registered_mesh_cup_rests_in_the_givers_hand(cup):
+    OBJECTS.add("test-mesh-cup", cup)
+    world = SimWorld(build_scene(compose("pinch-banana", object="test-mesh-cup")), seed=0)
+    moved = _settle(world)
+    assert np.linalg.norm(moved) < 0.01, f"the cup slipped {moved}"
+    assert world.data.xpos[world.object_body][2] > TABLE_TOP_M + 0.1
+    frame, seg = world.render("front", segmentation=True)
+    visual = world.model.geom("object/visual").id
+    assert (seg == visual).sum() > 50, "the cup's mesh is not seen"
+    assert not np.isin(seg, [world.model.geom(f"object/{p.name}").id for p in _pieces(cup)]).any()
+    world.close()
+
+
+def test_registered_mesh_box_rests_on_the_table(tmp_path):
+    OBJECTS.add("test-mesh-box", mesh_object(write_obj(tmp_path / "b.obj", *box_mesh(0.04, 0.06, 0.09)), mass_kg=0.1))
+    world = SimWorld(build_scene(compose("robot-to-human-hammer", object="test-mesh-box")), seed=0)
+    moved = _settle(world)
+    assert np.linalg.norm(moved) < 0.005
+    z = world.data.xpos[world.object_body][2]
+    assert z == pytest.approx(TABLE_TOP_M + 0.045, abs=0.003)  # on the table, not in it
+    world.close()
+
+
+@pytest.mark.parametrize("name, content, kwargs, match", [
+    ("missing.obj", None, {}, "not found"),
+    ("mesh.ply", "ply\n", {}, r"unsupported extension '\.ply'; accepted: \.obj, \.stl"),
+    ("empty.obj", "# nothing here\n", {}, "holds no triangles"),
+    ("lines.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\n", {}, "holds no triangles"),
+    ("nan.obj", "v 0 0 0\nv .1 0 0\nv 0 .1 0\nv nan 0 .1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n", {}, "not finite"),
+    ("flat.obj", "v 0 0 0\nv .1 0 0\nv 0 .1 0\nv .1 .1 0\nf 1 2 3\nf 2 4 3\n", {}, "degenerate"),
+    ("zero-area.obj", "v 0 0 0\nv .1 0 0\nv 0 .1 0\nv 0 0 .1\nf 1 1 2\nf 3 3 3\n", {}, "degenerate"),
+    ("box.obj", "BOX", {"size_m": 0.0}, "size_m must be a positive length"),
+    ("box.obj", "BOX", {"size_m": -0.1}, "size_m must be a positive length"),
+    ("box.obj", "BOX", {"size_m": math.nan}, "size_m must be a positive length"),
+    ("box.obj", "BOX", {"mass_kg": 0.0}, "mass_kg must be positive"),
+    ("box.obj", "BOX", {"decomposition": "coacd"}, "accepted: vhacd, hull"),
+    ("big.obj", "MM", {}, "pass size_m="),
+])
+def test_bad_input_is_one_clear_error_naming_the_file(tmp_path, name, content, kwargs, match):
+    path = tmp_path / name
+    if content == "BOX":
+        write_obj(path, *box_mesh(0.05, 0.05, 0.05))
+    elif content == "MM":
+        write_obj(path, *box_mesh(50.0, 50.0, 80.0))  # millimetres, no size_m
+    elif content is not None:
+        path.write_text(content)
+    with pytest.raises(ConfigError, match=match) as info:
+        mesh_object(path, **kwargs)
+    assert name in str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_mesh_parts_are_validated():
+    v, f = box_mesh(0.01, 0.01, 0.01)
+    mesh = MeshGeometry(np.array(v), np.array(f, dtype=np.int32))
+    with pytest.raises(ConfigError, match="mesh part needs"):
+        ObjectPart(name="m", geom_type="mesh")
+    with pytest.raises(ConfigError, match="neither collides nor is visible"):
+        ObjectPart(name="m", geom_type="mesh", mesh=mesh, collides=False, visible=False)
+    with pytest.raises(ConfigError, match="at least one part that collides"):
+        ObjectModel(name="ghost", category="x", source="x", mass_kg=0.1, rgba=(1, 1, 1, 1),
+                    parts=(ObjectPart(name="m", geom_type="mesh", mesh=mesh, collides=False),))
+    with pytest.raises(ConfigError, match="triangles indexing"):
+        MeshGeometry(np.array(v), np.array([[0, 1, 99]]))
