@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from handoverkit.core.errors import SensorError
 from handoverkit.core.geometry import Pose
@@ -65,3 +65,22 @@ class RGBDFrame:
             raise SensorError(f"rgb must be a {h}x{w}x3 uint8 image, got {self.rgb.shape} {self.rgb.dtype}")
         if self.depth_m.shape != (h, w):
             raise SensorError(f"depth must be {h}x{w}, got {self.depth_m.shape}")
+
+
+def points_in_camera(T_world_camera: Pose, points_world_m: ArrayLike) -> NDArray[np.float64]:
+    """World points (N x 3, or one point of 3) expressed in the camera's optical frame: N x 3.
+
+    The inverse of `T_world_camera.transform_points`: `T_world_camera.inverse().transform_points(p)`,
+    computed as (p - t) R with the pose's own rotation and position, so no matrix is inverted."""
+    p = np.atleast_2d(np.asarray(points_world_m, dtype=float))
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"points must be N x 3 or 3 values, got shape {np.shape(points_world_m)}")
+    out: NDArray[np.float64] = (p - np.asarray(T_world_camera.position_m)) @ T_world_camera.rotation
+    return out
+
+
+def project_world_points(intrinsics: CameraIntrinsics, T_world_camera: Pose,
+                         points_world_m: ArrayLike) -> NDArray[np.float64]:
+    """Pixel coordinates (N x 2, u right, v down) of world points seen by a camera at `T_world_camera`
+    (optical frame); NaN for points at or behind the camera plane."""
+    return intrinsics.project(points_in_camera(T_world_camera, points_world_m))
