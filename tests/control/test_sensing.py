@@ -76,3 +76,8 @@ def test_sensing_configs_refuse_impossible_values():
         HoldSensingConfig(blocked_below=1.5)
     with pytest.raises(ConfigError):
         ReleaseSensingConfig(threshold_n=0.0)
+
+
+def test_without_a_lift_a_steady_load_is_no_release():
+    det = ReleaseDetector(lifted=False)
+    assert not any(det.update(np.array([0.02, -0.01, 0.5]), k * DT) for k in range(300))

@@ -241,7 +241,7 @@ class HandoverSpine:
         self.report = PolicyReport()
         self.motion = Motion(robot, self.config, self.report)
         self.hold_sensor = HoldEstimator(robot.effector.kind, self.config.hold)
-        self.release_sensor = ReleaseDetector(self.config.release)
+        self.release_sensor = ReleaseDetector(self.config.release, lifted=self.config.lift_m > 0)
         self.home_pose = robot.tool_pose()
         self.plan: GraspPlan | None = None
         self.object_in_tool = np.zeros(3)

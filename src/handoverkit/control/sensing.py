@@ -10,9 +10,11 @@ Release: while the giver holds on, the object is shared between two hands; when 
 go, the wrist takes the object's whole weight and the giver's pull goes away at once, so the tared
 wrist force jumps: more than `threshold_n` within `window_s` (a pull that drifts is slower). A
 giver who no longer touches the object at all (an object the robot has already lifted off an open
-palm) changes nothing: that case is recognised by a force that stays put (within `steady_n` for
-`steady_s`) with no lateral pull (below `lateral_n`): nothing but gravity acts on the object.
-Known limit: a giver who holds on perfectly still, pulling only vertically, reads as released.
+palm) changes nothing: after such a lift, that case is recognised by a force that stays put
+(within `steady_n` for `steady_s`) with no lateral pull (below `lateral_n`): nothing but gravity
+acts on the object. Without a lift this rule is off (a giver who holds on still looks the same).
+Known limit: after a lift, a giver who follows the object and holds it perfectly still, pulling
+only vertically, reads as released.
 """
 from __future__ import annotations
 
@@ -114,8 +116,12 @@ class HoldEstimator:
 
 
 class ReleaseDetector:
-    def __init__(self, config: ReleaseSensingConfig = ReleaseSensingConfig()) -> None:
-        self.config = config
+    """`lifted`: the robot has lifted the object away from where the giver offered it (the soft
+    seed lifts it off the open palm), so a steady load means nobody else holds it. Without a lift
+    a giver who holds on still looks the same, and only the jump of the load counts."""
+
+    def __init__(self, config: ReleaseSensingConfig = ReleaseSensingConfig(), *, lifted: bool = True) -> None:
+        self.config, self.lifted = config, lifted
         self.reset()
 
     def reset(self) -> None:
@@ -146,7 +152,7 @@ class ReleaseDetector:
             self._changed_since = None
         if self._steady_ref is None or float(np.linalg.norm(f - self._steady_ref)) > cfg.steady_n:
             self._steady_ref, self._steady_since = f, t_s
-        elif float(np.linalg.norm(f[:2])) < cfg.lateral_n and t_s - self._steady_since >= cfg.steady_s:
+        elif self.lifted and float(np.linalg.norm(f[:2])) < cfg.lateral_n and t_s - self._steady_since >= cfg.steady_s:
             self.released = True
         return self.released
 
