@@ -18,6 +18,8 @@ command -v "$PY" >/dev/null 2>&1 || PY=python3
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 .venv/bin/pip install -q --upgrade pip
 # torch==2.13.0 is pinned in pyproject.toml; pip takes the local CPU wheel. The franka and ur extras
-# (franky-control, ur-rtde; 8.5 MB) let the tests check the hardware drivers against the real libraries.
-.venv/bin/pip install -q -e '.[test,franka,ur]'
+# (franky-control, ur-rtde; 8.5 MB) let the tests check the hardware drivers against the real libraries;
+# the ray extra (ray 2.31.0, about 8 s to install) lets them check the Ray batch back end, the viewer
+# extra (rerun-sdk 0.23.1 with pyarrow 20, which still works with numpy 1) the 3D recordings.
+.venv/bin/pip install -q -e '.[test,franka,ur,ray,viewer]'
 echo "handoverkit installed in .venv"

@@ -64,6 +64,10 @@ def test_the_weight_moving_to_the_wrist_is_a_release_and_a_slow_drift_is_not():
     after = [(0.1, 0.0, 0.6)] * 100
     t = _feed_release(pull + after)
     assert t is not None and 0.4 <= t <= 0.4 + 0.05
+    squeeze = [(1.5 + (k >= 100) * 1.9, 0.6, -0.4 - (k >= 100) * 0.3) for k in range(200)]  # no weight arrives
+    assert ReleaseDetector(lifted=False).update(np.zeros(3), 0.0) is False
+    det = ReleaseDetector(lifted=False)
+    assert not any(det.update(np.asarray(f), k * DT) for k, f in enumerate(squeeze))
 
 
 def test_a_steady_load_with_no_lateral_pull_means_nobody_else_holds_it():

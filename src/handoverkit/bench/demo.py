@@ -113,8 +113,10 @@ class Recorder:
         plt.close(fig)
 
 
-def run_demo(out: Path, scene_name: str = "open-palm-golf-ball", policy: str = "soft-open-palm", seed: int = 0) -> EpisodeOutcome:
-    """Run one episode with recording and write its report folder."""
+def run_demo(out: Path, scene_name: str = "open-palm-golf-ball", policy: str = "soft-open-palm", seed: int = 0,
+             rerun_path: Path | str | None = None) -> EpisodeOutcome:
+    """Run one episode with recording and write its report folder; with `rerun_path`, also a rerun
+    recording of it (bench/rerun_log.py, the viewer extra)."""
     out.mkdir(parents=True, exist_ok=True)
     make_policy = POLICIES.get(policy)
     spec = EpisodeSpec(scene_name=scene_name, scene=SCENES.get(scene_name), seed=seed)
@@ -125,7 +127,20 @@ def run_demo(out: Path, scene_name: str = "open-palm-golf-ball", policy: str = "
         return holder["policy"]
 
     recorder = Recorder(out=out, phase_source=lambda: holder["policy"].report.phase)
-    outcome = run_episode(spec, make_and_keep, on_step=recorder)
+    if rerun_path is None:
+        outcome = run_episode(spec, make_and_keep, on_step=recorder)
+    else:
+        from handoverkit.bench.rerun_log import EpisodeRerun, RerunLogger
+
+        with RerunLogger(rerun_path, name=f"demo {scene_name}/{policy}/{seed}") as rerun:
+            hook = EpisodeRerun(rerun, lambda: holder.get("policy"))
+
+            def both(world: SimWorld) -> None:
+                recorder(world)
+                hook(world)
+
+            outcome = run_episode(spec, make_and_keep, on_step=both)
+            rerun.log_outcome(outcome)
     append_outcome(out / "episodes.jsonl", outcome)
     (out / "outcome.json").write_text(json.dumps(json.loads(outcome.to_json()), indent=2))
     recorder.write_video(out / "episode.mp4")

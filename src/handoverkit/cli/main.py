@@ -109,11 +109,19 @@ def cmd_episode(args: argparse.Namespace) -> int:
                        record_dir=str(Path(args.record) / f"{name}_{configs[name].object}_{seed}") if args.record else None)
             for name in configs for seed in range(args.seed, args.seed + args.episodes)
             if (name, configs[name].object, policy_name, seed) not in done]
-    for outcome in run_batch(run_job, jobs, workers=args.jobs, desc=args.policy):
+    if args.rerun:  # one rerun recording per episode, run in this process
+        from handoverkit.bench.rerun_log import rerun_paths, run_jobs_recorded
+
+        runs = run_jobs_recorded(jobs, args.rerun, workers=args.jobs)
+    else:
+        runs = run_batch(run_job, jobs, workers=args.jobs, desc=args.policy, backend=args.backend, address=args.address)
+    for outcome in runs:
         append_outcome(results, outcome)
         note(f"{outcome.episode_id}: {outcome.status.value} ({outcome.reason})")
     if args.record:
         print(f"recordings: {args.record} (replay one with `handoverkit replay DIR`)")
+    if args.rerun and jobs:
+        print(f"rerun recordings: {', '.join(map(str, rerun_paths(args.rerun, jobs)))} (open with `rerun FILE.rrd`)")
     outcomes = [o for o in read_outcomes(results, skip_bad=True, warn=_warn) if o.scene in configs and o.policy == args.policy
                 and o.metrics.get("object") == configs[o.scene].object]
     print(format_table(summarize(outcomes), reasons=True))
@@ -139,9 +147,11 @@ def cmd_replay(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from handoverkit.bench.demo import run_demo
 
-    outcome = run_demo(Path(args.out), scene_name=args.scene, policy=args.policy, seed=args.seed)
+    outcome = run_demo(Path(args.out), scene_name=args.scene, policy=args.policy, seed=args.seed, rerun_path=args.rerun)
     print(f"{outcome.episode_id}: {outcome.status.value} ({outcome.reason})")
     print(f"report: {Path(args.out) / 'report.md'}")
+    if args.rerun:
+        print(f"rerun recording: {args.rerun} (open with `rerun {args.rerun}`)")
     return 0
 
 
@@ -210,6 +220,11 @@ def cmd_perceive(args: argparse.Namespace) -> int:
     summary = {"source": args.recorded or args.scene, "camera": frame.camera_name, "segmenter": args.segmenter,
                "box_hidden_side_completed": args.complete_box, **result.summary()}
     (out / f"{name}_perception.json").write_text(json.dumps(summary, indent=2))
+    if args.rerun:
+        from handoverkit.bench.rerun_log import record_perception
+
+        record_perception(args.rerun, frame, result, name=name)
+        print(f"rerun recording: {args.rerun} (open with `rerun {args.rerun}`)")
     failure = cast(tuple[str, str], result.failure)  # None exactly when ok
     found = "found hand and object box" if result.ok else f"stopped at {failure[0]}: {failure[1]}"
     print(f"{name}: {found} ({result.timings_ms['total']:.0f} ms) -> {out}/{name}_overlay.png, {name}_perception.json")
@@ -257,7 +272,8 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     print(f"experiment {args.name}: {len(trials)} episodes, {len(trials) - len(todo)} already in {results}")
     from handoverkit.bench.batch import note, run_batch
 
-    for outcome in run_batch(run_trial, todo, workers=args.jobs, desc=args.name, kwargs={"max_sim_s": args.max_sim_s}):
+    for outcome in run_batch(run_trial, todo, workers=args.jobs, desc=args.name, kwargs={"max_sim_s": args.max_sim_s},
+                             backend=args.backend, address=args.address):
         record(results, outcome)
         note(f"{outcome.metrics.get('trial')}: {outcome.status.value}")
     report = write_report(args.name, results, out)
@@ -275,6 +291,13 @@ def _policy_names() -> list[str]:
     from handoverkit.bench.policies import POLICIES
 
     return POLICIES.names()
+
+
+def _add_backend_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="where the episodes run: local processes (default) or Ray (--jobs CPUs of a local Ray, "
+                        "or a cluster's with --address; needs the ray extra)")
+    p.add_argument("--address", metavar="ADDR", help="a running Ray cluster's address HOST:PORT (with --backend ray)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -313,8 +336,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-sim-s", type=float, default=25.0,
                    help="simulated seconds before an episode ends as a timeout (default 25)")
     p.add_argument("--jobs", type=int, default=1, help="episodes run in parallel processes (default 1)")
+    _add_backend_args(p)
     p.add_argument("--record", metavar="DIR",
                    help="record each episode's robot side (frames, joint states, wrench) under DIR for `replay`")
+    p.add_argument("--rerun", metavar="FILE.rrd",
+                   help="write a rerun recording of the episode (several episodes: FILE_SCENE_OBJECT_SEED.rrd each; "
+                        "runs them in this process; needs the viewer extra)")
     p.set_defaults(func=cmd_episode)
 
     p = sub.add_parser("replay", help="re-run a recorded episode's pipeline offline and compare its decisions")
@@ -327,6 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a registered policy (default soft-open-palm; oracle-parallel-jaw on pinch-banana is the oracle)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="reports/demo", help="report folder (default reports/demo)")
+    p.add_argument("--rerun", metavar="FILE.rrd", help="also write a rerun recording of the episode (needs the viewer extra)")
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("perceive", help="hand, object mask, points and box from one RGB-D frame, with overlays")
@@ -341,6 +369,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--complete-box", action="store_true",
                    help="deepen the box on the side the camera cannot see (default: the seed's box of the visible points)")
     p.add_argument("--out", default="runs/perceive", help="output folder (default runs/perceive)")
+    p.add_argument("--rerun", metavar="FILE.rrd",
+                   help="also write a rerun recording of the frame and what was found (needs the viewer extra)")
     p.set_defaults(func=cmd_perceive)
 
     pipe = sub.add_parser("pipeline", help="the registered pipelines").add_subparsers(dest="pipeline_cmd", required=True)
@@ -354,6 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default runs/experiments/NAME)")
     p.add_argument("--max-sim-s", type=float, default=25.0, help="simulated seconds per episode (default 25)")
     p.add_argument("--jobs", type=int, default=1, help="episodes run in parallel processes (default 1)")
+    _add_backend_args(p)
     p.add_argument("--segmenter", default="model-free",
                    help="the pipelines' object mask: model-free (default, as measured in docs/soft_handover.md) or learned")
     p.set_defaults(func=cmd_experiment)

@@ -8,7 +8,9 @@ hand close on: the belief turns false. Both decisions are debounced over `deboun
 
 Release: while the giver holds on, the object is shared between two hands; when the giver lets
 go, the wrist takes the object's whole weight and the giver's pull goes away at once, so the tared
-wrist force jumps: more than `threshold_n` within `window_s` (a pull that drifts is slower). A
+wrist force jumps: more than `threshold_n` within `window_s` (a pull that drifts is slower), with
+an upward part of at least `lift_share_n` (the weight arriving; a squeeze still building pulls
+down or sideways). A
 giver who no longer touches the object at all (an object the robot has already lifted off an open
 palm) changes nothing: after such a lift, that case is recognised by a force that stays put
 (within `steady_n` for `steady_s`) with no lateral pull (below `lateral_n`): nothing but gravity
@@ -51,6 +53,9 @@ class HoldSensingConfig:
 class ReleaseSensingConfig:
     window_s: float = 0.05  # a release changes the wrist force this fast; a drifting pull does not
     threshold_n: float = 0.3  # change of the wrist force over `window_s` that says the load moved
+    # ... and its upward part: the arm now carries the object's weight. A squeeze that is still
+    # building after the hold was sensed changes the force too, but pulls down or sideways.
+    lift_share_n: float = 0.05
     debounce_s: float = 0.02
     steady_s: float = 0.08  # unchanged this long, with no lateral pull: nobody else holds the object
     steady_n: float = 0.05
@@ -143,7 +148,8 @@ class ReleaseDetector:
             self._history.pop(0)
         if t_s - self._t0 < cfg.min_wait_s:
             return False
-        jump = float(np.linalg.norm(f - self._history[0][1])) > cfg.threshold_n
+        change = f - self._history[0][1]
+        jump = float(np.linalg.norm(change)) > cfg.threshold_n and float(change[2]) > cfg.lift_share_n
         if jump:
             self._changed_since = t_s if self._changed_since is None else self._changed_since
             if t_s - self._changed_since >= cfg.debounce_s:
