@@ -106,7 +106,9 @@ class HoldEstimator:
 
     def raw(self, state: EffectorState, t_s: float) -> bool:
         cfg = self.config
-        stalled = self._stalled(state.closure, t_s)
+        # To take hold the hand must have stalled; once it holds, only closing on (past the object)
+        # lets go: the jaw shifts a little as the giver lets go, and that is no loss.
+        stalled = self._stalled(state.closure, t_s) or bool(self._belief.value)
         if not state.command >= cfg.commanded_above:  # NaN (joint targets) reads as not closing
             return False
         if self.kind is EffectorKind.PARALLEL_JAW:
