@@ -8,18 +8,8 @@ DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
 @pytest.fixture(autouse=True)
-def _registries_restored(monkeypatch):
-    """The examples register objects and pipelines: give them copies of the registries, so that
-    nothing they add outlives the test."""
-    import handoverkit.plugins as plugins
-    from handoverkit.bench.policies import POLICIES
-    from handoverkit.pipelines import PIPELINES
-    from handoverkit.sim.objects import OBJECTS
-    from handoverkit.sim.scenes import SCENES
-
-    for registry in (OBJECTS, SCENES, PIPELINES, POLICIES):
-        monkeypatch.setattr(registry, "_entries", dict(registry._entries))
-    monkeypatch.setattr(plugins, "_LOADED", dict(plugins._LOADED))
+def _registries_restored(isolated_registries):
+    """The examples register objects and pipelines: nothing they add outlives the test."""
 
 
 @pytest.mark.parametrize("page", ["python.md", "extending.md"])

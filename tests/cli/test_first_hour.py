@@ -21,7 +21,7 @@ def test_an_episode_prints_its_reason_and_no_native_library_chatter(tmp_path):
         assert chatter not in res.stderr, res.stderr
 
 
-def test_a_plugin_file_registers_a_pipeline_the_cli_then_lists(tmp_path, capsys):
+def test_a_plugin_file_registers_a_pipeline_the_cli_then_lists(tmp_path, capsys, isolated_registries):
     plugin = tmp_path / "my_pipelines.py"
     plugin.write_text(
         "from handoverkit.pipelines.registry import register_pipeline\n"
