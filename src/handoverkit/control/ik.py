@@ -1,21 +1,12 @@
 """Damped least-squares inverse kinematics of a site on the MuJoCo model, within joint limits."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from handoverkit.control.robots.base import IKSolution
 from handoverkit.core.geometry import Pose, quat_multiply
-
-
-@dataclass(frozen=True, kw_only=True)
-class IKResult:
-    q_rad: NDArray[np.float64]
-    position_error_m: float
-    rotation_error_rad: float
-    converged: bool
 
 
 def _rotation_error(q_target: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -38,7 +29,7 @@ class SiteIK:
 
     def solve(self, target: Pose, q_init: NDArray[np.float64], qpos_full: NDArray[np.float64] | None = None, *,
               max_iters: int = 150, tol_pos_m: float = 1e-3, tol_rot_rad: float = 1e-2,
-              damping: float = 1e-2, position_only: bool = False) -> IKResult:
+              damping: float = 1e-2, position_only: bool = False) -> IKSolution:
         m, d = self.model, self._d
         if qpos_full is not None:
             d.qpos[:] = qpos_full
@@ -54,7 +45,7 @@ class SiteIK:
             mujoco.mju_mat2Quat(site_q, d.site_xmat[self.site_id])
             er = np.zeros(3) if position_only else _rotation_error(target_q, site_q)
             if np.linalg.norm(ep) < tol_pos_m and np.linalg.norm(er) < tol_rot_rad:
-                return IKResult(q_rad=q, position_error_m=float(np.linalg.norm(ep)),
+                return IKSolution(q_rad=q, position_error_m=float(np.linalg.norm(ep)),
                                 rotation_error_rad=float(np.linalg.norm(er)), converged=True)
             mujoco.mj_jacSite(m, d, jp, jr, self.site_id)
             J = np.vstack([jp[:, self.dofs], jr[:, self.dofs]]) if not position_only else jp[:, self.dofs]
@@ -64,5 +55,5 @@ class SiteIK:
             if step > 0.3:  # keep steps small so the solver follows the nearest branch
                 dq *= 0.3 / step
             q = np.clip(q + dq, self.lo, self.hi)
-        return IKResult(q_rad=q, position_error_m=float(np.linalg.norm(ep)),
+        return IKSolution(q_rad=q, position_error_m=float(np.linalg.norm(ep)),
                         rotation_error_rad=float(np.linalg.norm(er)), converged=False)

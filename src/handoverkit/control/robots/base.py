@@ -15,6 +15,7 @@ control period (the simulator steps its physics; a real driver waits for the nex
 """
 from __future__ import annotations
 
+import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from enum import Enum
@@ -79,6 +80,24 @@ class Indicator(str, Enum):
     MOVING = "moving"
     WAITING_FOR_HUMAN = "waiting_for_human"  # holding on: let go now
     STOPPED = "stopped"
+
+
+class PeriodClock:
+    """Wall-clock time since start and the wait to the next control period, for real-arm drivers.
+    A period that overran starts the next one now instead of trying to catch up."""
+
+    def __init__(self, period_s: float) -> None:
+        self.period_s = period_s
+        self._t0 = self._next = time.monotonic()
+
+    @property
+    def elapsed_s(self) -> float:
+        return time.monotonic() - self._t0
+
+    def wait(self) -> None:
+        now = time.monotonic()
+        self._next = max(self._next + self.period_s, now)
+        time.sleep(self._next - now)
 
 
 class Robot(ABC):
@@ -181,4 +200,4 @@ class Robot(ABC):
         """Release the connection and the cameras; safe to call twice."""
 
 
-__all__ = ["HandoverTask", "IKSolution", "ImpedanceGains", "Indicator", "Robot", "Wrench"]
+__all__ = ["HandoverTask", "IKSolution", "ImpedanceGains", "Indicator", "PeriodClock", "Robot", "Wrench"]

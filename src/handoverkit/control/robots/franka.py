@@ -18,13 +18,12 @@ kinematic model against the Panda's published geometry.
 """
 from __future__ import annotations
 
-import time
 from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Robot, Wrench
+from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, Robot, Wrench
 from handoverkit.control.robots.config import RobotFileCameras, RobotFileConfig
 from handoverkit.core.effector import EffectorCommand, EffectorKind, EffectorState, Grip, SetClosure
 from handoverkit.core.errors import ConfigError, HandoverkitError, RobotConnectionError
@@ -103,9 +102,7 @@ class PandaKinematics:
         return Pose.from_matrix(T)
 
     def solve(self, pose: Pose, q_seed_rad: NDArray[np.float64], *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
-        r = self._ik.solve(pose, np.asarray(q_seed_rad, dtype=float), max_iters=max_iters, tol_pos_m=tol_pos_m)
-        return IKSolution(q_rad=r.q_rad, position_error_m=r.position_error_m, rotation_error_rad=r.rotation_error_rad,
-                          converged=r.converged)
+        return self._ik.solve(pose, np.asarray(q_seed_rad, dtype=float), max_iters=max_iters, tol_pos_m=tol_pos_m)
 
 
 def tool_to_base_gains(R_base_tool: NDArray[np.float64], gains: ImpedanceGains) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -151,13 +148,13 @@ class FrankaRobot(Robot):
         self._yielding = False
         self._last_command: EffectorCommand | None = None
         self._command_closure = 0.0
-        self._t0 = self._next_tick = time.monotonic()
+        self._clock = PeriodClock(config.control_period_s)
         self._closed = False
 
     # ---- clock ----------------------------------------------------------------------------------
     @property
     def time_s(self) -> float:
-        return time.monotonic() - self._t0
+        return self._clock.elapsed_s
 
     @property
     def control_period_s(self) -> float:
@@ -165,9 +162,7 @@ class FrankaRobot(Robot):
 
     def tick(self) -> None:
         """Wait for the next period, then surface any error of the running motion (a reflex)."""
-        now = time.monotonic()
-        self._next_tick = max(self._next_tick + self.control_period_s, now)
-        time.sleep(self._next_tick - now)
+        self._clock.wait()
         try:
             self._robot.poll_motion()
         except self._fr.Exception as exc:

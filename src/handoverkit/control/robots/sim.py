@@ -133,9 +133,7 @@ class SimRobot(Robot):
         return self._ik.lo.copy(), self._ik.hi.copy()
 
     def solve_ik(self, pose: Pose, q_seed_rad: NDArray[np.float64], *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
-        r = self._ik.solve(pose, q_seed_rad, self._world.data.qpos.copy(), max_iters=max_iters, tol_pos_m=tol_pos_m)
-        return IKSolution(q_rad=r.q_rad, position_error_m=r.position_error_m, rotation_error_rad=r.rotation_error_rad,
-                          converged=r.converged)
+        return self._ik.solve(pose, q_seed_rad, self._world.data.qpos.copy(), max_iters=max_iters, tol_pos_m=tol_pos_m)
 
     # ---- commands -----------------------------------------------------------------------------------
     def command_effector(self, command: EffectorCommand) -> None:

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import os
 import sys
-import time
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
@@ -28,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Robot, Wrench
+from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, Robot, Wrench
 from handoverkit.control.robots.config import RobotFileCameras, RobotFileConfig
 from handoverkit.core.effector import EffectorCommand, EffectorState
 from handoverkit.core.errors import ConfigError, HandoverkitError, RobotConnectionError
@@ -146,13 +145,13 @@ class URRobot(Robot):
         self._cameras = RobotFileCameras(config.cameras)
         self._tare = np.zeros(3)
         self._mode: str | None = None  # "servo" (servoJ/servoL) or "force" (forceMode)
-        self._t0 = self._next_tick = time.monotonic()
+        self._clock = PeriodClock(config.control_period_s)
         self._closed = False
 
     # ---- clock ----------------------------------------------------------------------------------
     @property
     def time_s(self) -> float:
-        return time.monotonic() - self._t0
+        return self._clock.elapsed_s
 
     @property
     def control_period_s(self) -> float:
@@ -160,9 +159,7 @@ class URRobot(Robot):
 
     def tick(self) -> None:
         """Wait for the next period, then report a stopped arm or control script."""
-        now = time.monotonic()
-        self._next_tick = max(self._next_tick + self.control_period_s, now)
-        time.sleep(self._next_tick - now)
+        self._clock.wait()
         if (self._receive.isProtectiveStopped() or self._receive.isEmergencyStopped()
                 or not self._control.isProgramRunning()):
             self._mode = None
