@@ -97,11 +97,17 @@ def _by(outcomes: list[EpisodeOutcome], key) -> dict:
     return out
 
 
+def _per_strategy(outcomes: list[EpisodeOutcome], label: str, metric: str, rows) -> list[str]:
+    """A table with one row per value of `metrics[metric]` and one column per strategy."""
+    by = _by(outcomes, lambda o: (o.metrics.get(metric), o.policy))
+    lines = [f"| {label} | {' | '.join(STRATEGIES)} |", "|---" * (len(STRATEGIES) + 1) + "|"]
+    for r in rows:
+        lines.append(f"| {r} | " + " | ".join(_rate(by[(r, p)]) for p in STRATEGIES) + " |")
+    return lines
+
+
 def _table_exp1(outcomes: list[EpisodeOutcome]) -> list[str]:
-    by = _by(outcomes, lambda o: (o.metrics.get("object"), o.policy))
-    lines = ["| object | soft-open-palm | soft-baseline-pinch |", "|---|---|---|"]
-    for obj in EXP1_OBJECTS:
-        lines.append(f"| {obj} | {_rate(by[(obj, STRATEGIES[0])])} | {_rate(by[(obj, STRATEGIES[1])])} |")
+    lines = _per_strategy(outcomes, "object", "object", EXP1_OBJECTS)
     overall = {p: [o for o in outcomes if o.policy == p] for p in STRATEGIES}
     lines.append(f"| **overall** | {_rate(overall[STRATEGIES[0]])} | {_rate(overall[STRATEGIES[1]])} |")
     lines.append(f"| seed (published) | {100 * SEED_EXP1[STRATEGIES[0]]:.1f} % | {100 * SEED_EXP1[STRATEGIES[1]]:.1f} % |")
@@ -118,11 +124,7 @@ def _table_exp2(outcomes: list[EpisodeOutcome]) -> list[str]:
 
 
 def _table_givers(outcomes: list[EpisodeOutcome]) -> list[str]:
-    cond = _by(outcomes, lambda o: (o.metrics.get("condition"), o.policy))
-    lines = ["| giver | soft-open-palm | soft-baseline-pinch |", "|---|---|---|"]
-    for c in GIVERS:
-        lines.append(f"| {c} | {_rate(cond[(c, STRATEGIES[0])])} | {_rate(cond[(c, STRATEGIES[1])])} |")
-    return lines
+    return _per_strategy(outcomes, "giver", "condition", GIVERS)
 
 
 @dataclass(frozen=True)
