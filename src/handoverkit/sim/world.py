@@ -89,6 +89,7 @@ class SimWorld:
             self.laser: SimLaserScanner = SimLaserScanner(m, LaserScannerConfig(position_m=LASER_POSITION_M), exclude_body=-1)
         self._ft_force = m.sensor("wrist_force").id
         self._ft_torque = m.sensor("wrist_torque").id
+        self._ft_site = m.site("ft_sensor").id
         self.reset()
 
     # ---- time and stepping ---------------------------------------------------------------
@@ -205,13 +206,18 @@ class SimWorld:
         t = d.sensordata[m.sensor_adr[self._ft_torque]:m.sensor_adr[self._ft_torque] + 3].copy()
         return f, t
 
+    def wrist_wrench_world(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Force (N) and torque (N m) of the wrist sensor, rotated into the world frame."""
+        R = self.data.site_xmat[self._ft_site].reshape(3, 3)
+        f, t = self.wrist_wrench()
+        return R @ f, R @ t
+
     def wrist_force_world_n(self) -> NDArray[np.float64]:
         """The wrist sensor's force in the world frame: what the arm pushes the effector with.
 
         It includes the effector's weight; tare it (subtract a reading taken in free space)
         before using it to detect contact."""
-        R = self.data.site_xmat[self.model.site("ft_sensor").id].reshape(3, 3)
-        return R @ self.wrist_wrench()[0]
+        return self.wrist_wrench_world()[0]
 
     @property
     def release_time_s(self) -> float | None:

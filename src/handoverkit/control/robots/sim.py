@@ -104,9 +104,8 @@ class SimRobot(Robot):
         self._tare = np.asarray(force_n, float).copy()
 
     def wrist_wrench(self) -> Wrench:
-        w = self._world
-        R = w.data.site_xmat[w.model.site("ft_sensor").id].reshape(3, 3)
-        return Wrench(force_n=w.wrist_force_world_n() - self._tare, torque_nm=R @ w.wrist_wrench()[1])
+        force, torque = self._world.wrist_wrench_world()
+        return Wrench(force_n=force - self._tare, torque_nm=torque)
 
     def contact_force_n(self) -> float:
         return self._world.human_contact_force_n()
