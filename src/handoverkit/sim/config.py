@@ -1,6 +1,7 @@
 """Typed, validated configuration of a simulated handover scene."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import TYPE_CHECKING
@@ -121,6 +122,9 @@ class SceneConfig:
     contact_force_limit_n: float = 140.0  # ISO/TS 15066 quasi-static limit for the hand and fingers
     goal_position_m: Vec3 = (0.30, -0.35, 1.05)  # where a received object is to be brought (world)
     goal_radius_m: float = 0.10
+    # Robot-to-human scenes: where the object lies on the table (world x, y) and its yaw about z.
+    table_object_xy_m: tuple[float, float] = (0.28, -0.22)
+    table_object_yaw_rad: float = math.pi / 2
 
     def __post_init__(self) -> None:
         _check(0.0005 <= self.timestep_s <= 0.005, f"timestep_s must be in [0.0005, 0.005] s, got {self.timestep_s}")
@@ -128,3 +132,8 @@ class SceneConfig:
         names = [c.name for c in self.cameras]
         _check(len(set(names)) == len(names), f"camera names must be unique, got {names}")
         _check(self.giver is not None or self.receiver is not None, "a scene needs a giver or a receiver")
+        xy = np.asarray(self.table_object_xy_m, dtype=float)
+        _check(xy.shape == (2,) and bool(np.all(np.isfinite(xy))) and -0.2 <= xy[0] <= 0.4 and -0.45 <= xy[1] <= 0.45,
+               f"table_object_xy_m must be two finite numbers on the table top (x in [-0.2, 0.4] m, y in "
+               f"[-0.45, 0.45] m), got {self.table_object_xy_m!r}")
+        _check(math.isfinite(self.table_object_yaw_rad), f"table_object_yaw_rad must be finite, got {self.table_object_yaw_rad!r}")

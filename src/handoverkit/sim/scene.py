@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from handoverkit.core.camera import CameraIntrinsics
 from handoverkit.core.errors import HandoverkitError, SceneError
-from handoverkit.core.geometry import matrix_to_quat
+from handoverkit.core.geometry import axis_angle_to_quat, matrix_to_quat
 from handoverkit.sim.arms import ARMS, ArmModel
 from handoverkit.sim.camera_models import CAMERA_MODELS, CameraModel
 from handoverkit.sim.config import CameraMount, SceneConfig
@@ -143,8 +143,9 @@ def build_scene(config: SceneConfig) -> BuiltScene:
         _add_giver(spec, placement, hold_weld=config.giver.hold.value != "open-palm")
     else:
         # Robot-to-human: the object lies on the table beside the robot, long side across the table.
-        add_object_body(spec.worldbody, obj, name="object", pos_m=(0.28, -0.22, TABLE_TOP_M + obj.bottom_offset_m),
-                        quat_wxyz=(0.7071068, 0.0, 0.0, 0.7071068))
+        x, y = config.table_object_xy_m
+        add_object_body(spec.worldbody, obj, name="object", pos_m=(x, y, TABLE_TOP_M + obj.bottom_offset_m),
+                        quat_wxyz=tuple(axis_angle_to_quat([0.0, 0.0, 1.0], config.table_object_yaw_rad)))
     if config.receiver is not None:
         from handoverkit.sim.receiver import add_receiver
 

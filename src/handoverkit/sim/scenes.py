@@ -46,7 +46,10 @@ SCENES.add("moving-giver", SceneConfig(object="foam-brick", giver=GiverConfig(
 SCENES.add("ur5e-pinch-box", SceneConfig(arm="ur5e", object="box", giver=GiverConfig(hold=HoldType.PINCH)))
 SCENES.add("iiwa7-multi-finger-orange", SceneConfig(arm="iiwa7", object="orange",
                                                     giver=GiverConfig(hold=HoldType.MULTI_FINGER)))
-SCENES.add("robot-to-human-hammer", SceneConfig(object="hammer", giver=None,
+# Robot-to-human: a RealSense D435 above the table's robot half sees the object lying there.
+TABLE_CAMERA = CameraMount(name="table", model="realsense-d435", position_m=(0.62, -0.45, 1.35), look_at_m=(0.22, -0.12, 0.75))
+R2H_CAMERAS = DEFAULT_CAMERAS + (TABLE_CAMERA,)
+SCENES.add("robot-to-human-hammer", SceneConfig(object="hammer", giver=None, cameras=R2H_CAMERAS,
                                                 receiver=ReceiverConfig(position_m=(1.05, 0.1))))
 
 
