@@ -11,6 +11,7 @@ from typing import cast
 import numpy as np
 
 from handoverkit.bench.judge import SensingJudge
+from handoverkit.bench.r2h_judge import RobotToHumanJudge
 from handoverkit.control.handover import HandoverSpine, HandoverStrategy
 from handoverkit.control.robots.base import HandoverTask
 from handoverkit.control.robots.sim import SimRobot
@@ -79,6 +80,7 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
     if policy.strategy.reads_ground_truth:  # a bench baseline (the oracle), never a pipeline
         policy.strategy.world = world  # type: ignore[attr-defined]  # the oracle's `world`
     judge = SensingJudge(world)
+    r2h = RobotToHumanJudge(world) if spec.scene.giver is None else None
     status, reason = None, ""
     t_exec = time.perf_counter()
     try:
@@ -102,6 +104,14 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
                 policy.stop(robot)  # the safety stop: no further motion against the human
                 status, reason = EpisodeStatus.HUMAN_CONTACT, f"contact force on the human {force:.0f} N > {limit:.0f} N"
                 break
+            if r2h is not None:
+                ended = r2h.step(report)
+                if ended is not None:
+                    status, reason = ended
+                    break
+                if t > spec.max_sim_s:
+                    status, reason = EpisodeStatus.TIMEOUT, f"no outcome after {spec.max_sim_s:.0f} simulated seconds (phase {report.phase})"
+                continue
             obj_z = float(world.data.xpos[world.object_body][2])
             if obj_z < offered_z - DROP_BELOW_M and not world.robot_holds_object():
                 status, reason = EpisodeStatus.OBJECT_DROP, "the object fell"
@@ -141,7 +151,7 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
         release_time_s=world.release_time_s, events=r.events,
         metrics={"object": spec.scene.object, "hold": spec.scene.giver.hold.value if spec.scene.giver else None,
                  "final_object_position_m": [round(v, 4) for v in gt.object_pose.position_m],
-                 "sensing": judge.summary()})
+                 "sensing": judge.summary(), **({"r2h": r2h.summary()} if r2h is not None else {})})
 
 
 def _scene_label(spec: EpisodeSpec) -> str:

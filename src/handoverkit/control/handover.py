@@ -6,6 +6,11 @@ same for every pipeline and on any `Robot`:
 
     PERCEIVE -> REACH -> SETTLE -> APPROACH -> CLOSE -> [LIFT] -> CONFIRM_HOLD -> WAIT_RELEASE
         -> [LET_GO] -> RETREAT -> [HOLD_HOME] -> CARRY -> DELIVER
+    robot-to-human (a strategy with `robot_to_human = True`): the same pick, then
+        ... -> CONFIRM_HOLD -> PRESENT -> WAIT_TAKE -> OPEN -> RETREAT (back out, home) -> HOLD_HOME
+        PRESENT asks the strategy where to present the object (it finds the receiver and chooses
+        the orientation), WAIT_TAKE waits for the receiver's pull on the wrist (never a timer),
+        OPEN lets go.
     HAND_IN: the grasp is out of reach; wait at the closest reachable pose for the person to put
              the object into the hand, then CLOSE.
     BACK_OFF: the force on the person passed the limit: stop in that very period, yield while it
@@ -33,8 +38,8 @@ from numpy.typing import NDArray
 from handoverkit.control.motion import CartesianMove, duration_for
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
 from handoverkit.control.sensing import HoldEstimator, HoldSensingConfig, ReleaseDetector, ReleaseSensingConfig
-from handoverkit.core.effector import EffectorCommand, EffectorKind
-from handoverkit.core.errors import ConfigError, HandoverkitError, PlanningError, UnreachableError
+from handoverkit.core.effector import EffectorCommand, EffectorKind, SetClosure
+from handoverkit.core.errors import ConfigError, HandoverkitError, PerceptionError, PlanningError, UnreachableError
 from handoverkit.core.geometry import Pose, axis_angle_to_quat, matrix_to_quat, quat_to_matrix
 from handoverkit.core.outcomes import EpisodeStatus
 
@@ -53,12 +58,16 @@ class Phase(str, Enum):
     HOLD_HOME = "hold_home"
     CARRY = "carry"
     DELIVER = "deliver"
+    PRESENT = "present"
+    WAIT_TAKE = "wait_take"
+    OPEN = "open"
     HAND_IN = "hand_in"
     BACK_OFF = "back_off"
     ENDED = "ended"
 
 
 INDICATOR = {Phase.PERCEIVE: Indicator.READY, Phase.WAIT_RELEASE: Indicator.WAITING_FOR_HUMAN,
+             Phase.WAIT_TAKE: Indicator.WAITING_FOR_HUMAN,
              Phase.HAND_IN: Indicator.WAITING_FOR_HUMAN, Phase.BACK_OFF: Indicator.STOPPED,
              Phase.ENDED: Indicator.STOPPED}
 
@@ -88,17 +97,23 @@ class SpineConfig:
     hand_in: bool = False  # an unreachable grasp waits for the object to be handed in
     hand_in_trigger_n: float = 3.0  # tared wrist force that says the object was pushed into the hand
     hand_in_timeout_s: float = 10.0
+    present_speed_mps: float = 0.25  # robot-to-human: carrying the object to the receiver
+    take_trigger_n: float = 2.5  # robot-to-human: tared wrist force that says the receiver pulls
+    take_confirm_s: float = 0.05  # ... held this long (one noisy sample is not a pull)
+    take_timeout_s: float = 10.0
+    open_wait_s: float = 0.4  # after the jaws open, before backing out: the receiver's hand takes the load
     hold: HoldSensingConfig = field(default_factory=HoldSensingConfig)
     release: ReleaseSensingConfig = field(default_factory=ReleaseSensingConfig)
 
     def __post_init__(self) -> None:
         for name in ("perception_period_s", "perception_timeout_s", "transit_speed_mps", "angular_speed_rps",
                      "lift_speed_mps", "confirm_timeout_s", "release_timeout_s", "back_out_m", "back_out_speed_mps",
-                     "carry_speed_mps", "back_off_m", "back_off_speed_mps", "hand_in_trigger_n", "hand_in_timeout_s"):
+                     "carry_speed_mps", "back_off_m", "back_off_speed_mps", "hand_in_trigger_n", "hand_in_timeout_s",
+                     "present_speed_mps", "take_trigger_n", "take_timeout_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"{name} must be a positive number, got {value!r}")
-        for name in ("settle_s", "lift_m", "let_go_wait_s", "home_hold_s"):
+        for name in ("settle_s", "lift_m", "let_go_wait_s", "home_hold_s", "take_confirm_s", "open_wait_s"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"{name} must be at least 0, got {getattr(self, name)!r}")
         if self.retreat not in ("home", "back_out"):
@@ -182,6 +197,7 @@ class HandoverStrategy(ABC):
     last_perception: tuple[Any, ...] | None = None  # (frame, chain result) the plan came from, for reports
     last_failure: str = "no frame yet"  # why the last observation gave nothing to plan from
     reads_ground_truth = False  # True only for bench baselines (the oracle), never for a pipeline
+    robot_to_human = False  # True: the robot picks the object and presents it (`presentation_pose`)
     # What the strategy decided, one JSON-able entry per decision (e.g. each box it saw): written
     # into recordings and compared on replay. Reset it in `start`.
     trace: list[Any]
@@ -213,6 +229,11 @@ class HandoverStrategy(ABC):
         """Where the held object's centre is in the tool frame when carrying starts; by default
         the estimate made at the closure, from the plan's object centre."""
         return estimate_m
+
+    def presentation_pose(self, robot: Robot, object_in_tool_m: NDArray[np.float64]) -> Pose:
+        """Robot-to-human: the tool pose that presents the held object to the receiver. Raise
+        PerceptionError (no receiver found) or PlanningError (no reachable pose) with the reason."""
+        raise PlanningError(f"{self.name} is a human-to-robot strategy: it has no presentation pose")
 
     def shutdown(self) -> None:  # noqa: B027  (optional hook)
         """Free detectors and models; called once at the end of an episode."""
@@ -250,6 +271,8 @@ class HandoverSpine:
         self._back_off_to: Pose | None = None
         self.believed_held: bool | None = None  # what the robot believes, for the judge to compare
         self.believed_released: bool | None = None
+        self._handed_over = False  # robot-to-human: the jaws opened for the receiver
+        self._pull_since: float | None = None
         self.phase = Phase.PERCEIVE
         self.report.enter(robot.time_s, Phase.PERCEIVE.value)
         robot.show(Indicator.READY)
@@ -300,7 +323,7 @@ class HandoverSpine:
     def _sense(self, robot: Robot) -> None:
         """Hold and release beliefs, from the hand's state and the wrist force only."""
         if self.phase in (Phase.CONFIRM_HOLD, Phase.WAIT_RELEASE, Phase.LET_GO, Phase.RETREAT, Phase.HOLD_HOME,
-                          Phase.CARRY, Phase.DELIVER):
+                          Phase.CARRY, Phase.DELIVER, Phase.PRESENT, Phase.WAIT_TAKE) and not self._handed_over:
             self.believed_held = self.hold_sensor.update(robot.effector_state(), robot.time_s)
         if self.phase is Phase.WAIT_RELEASE:
             self.believed_released = self.release_sensor.update(robot.wrist_wrench().force_n, robot.time_s)
@@ -387,6 +410,9 @@ class HandoverSpine:
         if self.motion.move is not None:
             self.motion.hold()
         if self.believed_held:
+            if self.strategy.robot_to_human:
+                self._start_present(robot)
+                return
             self.release_sensor.reset()
             self._enter(Phase.WAIT_RELEASE)
         elif self.motion.elapsed_s > self.config.confirm_timeout_s:
@@ -420,13 +446,77 @@ class HandoverSpine:
                 p = np.asarray(tcp.position_m) - tcp.rotation[:, 2] * self.config.back_out_m
                 self.motion.start(Pose(position_m=tuple(p), quat_wxyz=tcp.quat_wxyz), self.config.back_out_speed_mps)
 
+    # ---- robot-to-human ---------------------------------------------------------------------------
+    def _start_present(self, robot: Robot) -> None:
+        t0 = time.perf_counter()
+        try:
+            pose = self.strategy.presentation_pose(robot, self.object_in_tool)
+        except PerceptionError as exc:
+            self._fail(EpisodeStatus.PERCEPTION_FAILURE, str(exc))
+            return
+        except PlanningError as exc:
+            self._fail(EpisodeStatus.PLANNING_FAILURE, str(exc))
+            return
+        finally:
+            self.report.planning_s += time.perf_counter() - t0
+        self._enter(Phase.PRESENT)
+        self.motion.start(pose, self.config.present_speed_mps)
+
+    def _on_present(self, robot: Robot) -> None:
+        if self.believed_held is False:
+            self._fail(EpisodeStatus.GRASP_FAILURE, "the object slipped out of the hand on the way to the receiver")
+        elif self.motion.follow():
+            self._tare_samples = []
+            self._pull_since = None
+            self._enter(Phase.WAIT_TAKE)
+
+    def _on_wait_take(self, robot: Robot) -> None:
+        cfg = self.config
+        self.motion.hold()
+        if self.believed_held is False:
+            self._fail(EpisodeStatus.GRASP_FAILURE, "the object slipped out of the hand before the receiver took it")
+            return
+        if len(self._tare_samples) < 10:  # tared once still, so only the receiver's pull counts
+            self._tare_samples.append(robot.raw_wrist_force_n())
+            if len(self._tare_samples) == 10:
+                robot.set_wrist_tare(np.mean(self._tare_samples, axis=0))
+            return
+        pulling = float(np.linalg.norm(robot.wrist_wrench().force_n)) > cfg.take_trigger_n
+        self._pull_since = (self._pull_since if self._pull_since is not None else robot.time_s) if pulling else None
+        if self._pull_since is not None and robot.time_s - self._pull_since >= cfg.take_confirm_s:
+            self._event("the receiver pulls")
+            self._enter(Phase.OPEN)
+            self._handed_over = True
+            self.believed_held = False
+            robot.command_effector(SetClosure(closure=0.0))
+        elif self.motion.elapsed_s > cfg.take_timeout_s:
+            self._fail(EpisodeStatus.TIMEOUT, f"the receiver did not take the object within {cfg.take_timeout_s:.0f} s")
+
+    def _on_open(self, robot: Robot) -> None:
+        self.motion.hold()
+        if self.motion.elapsed_s >= self.config.open_wait_s:
+            self._enter(Phase.RETREAT, "back_out")
+            tcp = robot.tool_pose()
+            p = np.asarray(tcp.position_m) - tcp.rotation[:, 2] * self.config.back_out_m
+            self.motion.start(Pose(position_m=tuple(p), quat_wxyz=tcp.quat_wxyz), self.config.back_out_speed_mps)
+
     def _on_retreat(self, robot: Robot) -> None:
+        if self.strategy.robot_to_human:
+            if self.motion.follow():
+                self.report.finished = True
+                self._enter(Phase.HOLD_HOME, "home")
+                goal = Pose(position_m=self.home_pose.position_m, quat_wxyz=self.home_pose.quat_wxyz)
+                self.motion.start(goal, self.config.transit_speed_mps)
+            return
         if self.motion.follow():
             goal = cast(CartesianMove, self.motion.move).goal
             self._enter(Phase.HOLD_HOME)
             self.motion.move = CartesianMove(start=goal, goal=goal, t0_s=self.motion.clock_s, duration_s=0.0)
 
     def _on_hold_home(self, robot: Robot) -> None:
+        if self.strategy.robot_to_human:  # the object is handed over: go home and stay there
+            self.motion.follow()
+            return
         self.motion.hold()
         if self.motion.elapsed_s >= self.config.home_hold_s:
             self.object_in_tool = self.strategy.object_in_tool_m(robot, self.object_in_tool)

@@ -17,6 +17,7 @@ from handoverkit.sim.depth_noise import apply_depth_noise
 from handoverkit.sim.giver import GiverPlacement, posture_vector
 from handoverkit.sim.laser import LaserScan, LaserScannerConfig, SimLaserScanner
 from handoverkit.sim.receiver import Receiver
+from handoverkit.sim.receiver_take import TakePoint, take_point
 from handoverkit.sim.scene import TABLE_TOP_M, BuiltScene, CameraHandle
 
 SETTLE_S = 0.4  # the giver closes its fingers on the object before an episode starts
@@ -26,6 +27,8 @@ RELEASE_RETREAT_S = 0.6
 RELEASE_OPEN_S = 0.25  # the fingers open this long before the hand withdraws
 TAKE_DISTANCE_M = 0.05  # the receiver's palm centre this close to the object closes the hand on it
 PRESENTED_ABOVE_TABLE_M = 0.1  # an object lifted this far off the table counts as presented
+PRESENTED_SPEED_MPS = 0.03  # ... once it moves slower than this (a person waits for the robot to stop)
+PRESENTED_STILL_S = 0.2  # ... for this long
 LASER_POSITION_M = (0.45, 0.0)  # world x, y of the 2D scanner, just in front of the table
 # MuJoCo's camera frame looks along -z with y up; the optical frame looks along +z with y down.
 _R_CAM_OPTICAL = np.diag([1.0, -1.0, -1.0])
@@ -83,6 +86,11 @@ class SimWorld:
             for jid, a in self.giver_actuators.items():
                 self.data.ctrl[a] = posture.get(jid, 0.0)
         self.receiver: Receiver | None = None
+        self.receiver_take: TakePoint | None = None  # where and when the receiver took the object
+        self.receiver_take_time_s: float | None = None
+        self.receiver_take_quat_wxyz: tuple[float, ...] | None = None  # the object's orientation then
+        self._last_object_m: NDArray | None = None
+        self._still_s = 0.0
         if scene.config.receiver is not None:
             self.receiver = Receiver(m, self.data, scene.config.receiver)
             # A safety lidar at shin height at the table's front edge, looking at the person.
@@ -182,13 +190,26 @@ class SimWorld:
 
     # ---- receiver ---------------------------------------------------------------------------
     def _update_receiver(self) -> None:
-        """The person reaches for an object the robot presents within reach, and takes it on touch."""
+        """The person reaches for an object the robot presents within reach and holds still, by the
+        part a person would use (sim/receiver_take.py), and takes it on touch."""
         rec, d = cast(Receiver, self.receiver), self.data  # only called with a receiver
-        obj = d.xpos[self.object_body]
-        presented = self.robot_holds_object() and obj[2] > TABLE_TOP_M + PRESENTED_ABOVE_TABLE_M
-        rec.update(d, obj.copy() if presented else None, self.dt)
-        if presented and not rec.is_holding(d) and np.linalg.norm(rec.hand_position_m(d) - obj) < TAKE_DISTANCE_M:
+        obj = d.xpos[self.object_body].copy()
+        speed = 0.0 if self._last_object_m is None else float(np.linalg.norm(obj - self._last_object_m)) / self.dt
+        self._last_object_m = obj
+        self._still_s = self._still_s + self.dt if speed < PRESENTED_SPEED_MPS else 0.0
+        if rec.is_holding(d):
+            rec.update(d, None, self.dt)  # draws the object in
+            return
+        point = None
+        if obj[2] > TABLE_TOP_M + PRESENTED_ABOVE_TABLE_M and self._still_s >= PRESENTED_STILL_S and self.robot_holds_object():
+            T = Pose(position_m=tuple(obj), quat_wxyz=tuple(d.xquat[self.object_body]))
+            point = take_point(self.scene.obj, T, d.site_xpos[self.tcp_site], rec)
+        rec.update(d, None if point is None else point.position_m, self.dt)
+        if point is not None and np.linalg.norm(rec.hand_position_m(d) - point.position_m) < TAKE_DISTANCE_M:
             rec.grasp(self.model, d, "object")
+            self.receiver_take = point
+            self.receiver_take_time_s = self.time_s
+            self.receiver_take_quat_wxyz = tuple(float(v) for v in d.xquat[self.object_body])
 
     def receiver_holds_object(self) -> bool:
         return self.receiver is not None and self.receiver.is_holding(self.data)

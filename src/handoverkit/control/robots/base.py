@@ -24,8 +24,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorState
-from handoverkit.core.errors import ConfigError
+from handoverkit.core.errors import ConfigError, SensorError
 from handoverkit.core.geometry import Pose
+from handoverkit.core.scan import LaserScan
 from handoverkit.sensors.base import CameraSource
 
 
@@ -128,6 +129,15 @@ class Robot(ABC):
     def camera(self, name: str) -> CameraSource:
         """The named RGB-D source; unknown names raise UnknownNameError listing the others."""
 
+    def has_laser(self) -> bool:
+        """Whether the robot has a 2D laser scanner (robot-to-human pipelines find the receiver with it)."""
+        return False
+
+    def laser_scan(self) -> LaserScan:
+        """One sweep of the robot's 2D laser scanner, in the world frame's horizontal plane."""
+        raise SensorError(f"robot {self.name!r} has no laser scanner; robot-to-human pipelines need one "
+                          "(a scene with a receiver has it in simulation)")
+
     @abstractmethod
     def joint_positions_rad(self) -> NDArray[np.float64]: ...
 
@@ -155,6 +165,10 @@ class Robot(ABC):
     def effector_state(self) -> EffectorState: ...
 
     # ---- kinematics ------------------------------------------------------------------------------
+    def base_pose(self) -> Pose:
+        """The arm's base in the frame tool poses are given in (identity: they are in the base frame)."""
+        return Pose(position_m=(0.0, 0.0, 0.0), quat_wxyz=(1.0, 0.0, 0.0, 0.0))
+
     @property
     @abstractmethod
     def home_joints_rad(self) -> NDArray[np.float64]: ...

@@ -29,6 +29,7 @@ from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorKind, EffectorState
 from handoverkit.core.errors import HandoverkitError, SensorError, UnknownNameError
 from handoverkit.core.geometry import Pose
+from handoverkit.core.scan import LaserScan
 from handoverkit.sensors.base import CameraSource
 
 FORMAT = "handoverkit-robot-recording/1"
@@ -93,6 +94,15 @@ class RobotRecorder(Robot):
 
     def camera_names(self) -> tuple[str, ...]:
         return self.inner.camera_names()
+
+    def base_pose(self) -> Pose:
+        return self.inner.base_pose()
+
+    def has_laser(self) -> bool:
+        return self.inner.has_laser()
+
+    def laser_scan(self) -> LaserScan:
+        return self.inner.laser_scan()
 
     def camera(self, name: str) -> CameraSource:
         if name not in self._cameras:

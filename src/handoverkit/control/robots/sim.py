@@ -30,8 +30,10 @@ from handoverkit.core.effector import (
 )
 from handoverkit.core.errors import ConfigError, UnknownNameError
 from handoverkit.core.geometry import Pose
+from handoverkit.core.scan import LaserScan
 from handoverkit.sensors.base import CameraSource
 from handoverkit.sensors.sim_source import SimCameraSource
+from handoverkit.sim.scene import ROBOT_BASE_M
 from handoverkit.sim.world import SimWorld
 
 YIELD_DAMPING = 20.0  # N m s/rad per joint while yielding: brakes the arm within a control period
@@ -89,6 +91,17 @@ class SimRobot(Robot):
         if name not in self._cameras:
             raise UnknownNameError("camera", name, self._cameras)
         return self._cameras[name]
+
+    def base_pose(self) -> Pose:
+        return Pose(position_m=ROBOT_BASE_M, quat_wxyz=(1.0, 0.0, 0.0, 0.0))  # world-aligned on the table
+
+    def has_laser(self) -> bool:
+        return self._world.receiver is not None
+
+    def laser_scan(self) -> LaserScan:
+        if not self.has_laser():
+            return super().laser_scan()
+        return self._world.laser_scan()
 
     def joint_positions_rad(self) -> NDArray[np.float64]:
         w = self._world

@@ -1,0 +1,134 @@
+"""A top-down parallel-jaw grasp on the part of a lying object that is not meant for the receiver
+(the affordance seed, 000: "grasp the non-handle parts associated with the utility affordance and
+orient the handle towards the receiver"; containers by their side).
+
+Input: the object's labelled points in the world (a model cloud placed by the pose estimate, or the
+observed points), UMD ids. Candidates are jaw centres on the part to hold, each with a closing
+direction in the horizontal plane every 15 degrees; the points within the fingers' width of the
+closing line, at the height the pads close, must fit the opening with a margin on each side, and
+the jaws must not close within `handle_clearance_m` of the handle (the receiver's part). The best
+candidate is the one nearest the middle of the part with the largest margin. When the part itself
+does not fit the jaws (a spatula's wide, flat blade), the nearest fitting point towards it is taken.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from handoverkit.core.affordance import AFFORDANCE_ID
+from handoverkit.core.errors import ConfigError, PlanningError
+from handoverkit.core.geometry import Pose, matrix_to_quat
+
+UTILITY_IDS = tuple(AFFORDANCE_ID[a] for a in ("cut", "scoop", "pound", "support"))
+GRASP_ID, CONTAIN_ID, WRAP_ID = AFFORDANCE_ID["grasp"], AFFORDANCE_ID["contain"], AFFORDANCE_ID["wrap-grasp"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class UtilityGraspConfig:
+    aperture_m: float = 0.08  # widest opening of the jaws
+    margin_m: float = 0.008  # each open jaw clears the object by this much
+    finger_half_width_m: float = 0.011  # half the pads' width along the closing line's normal
+    pad_height_m: float = 0.018  # the pads' vertical extent below the tool centre
+    table_clearance_m: float = 0.012  # the tool centre stays this far above the table
+    grasp_depth_m: float = 0.015  # the tool centre this far below the top of the part (at most)
+    handle_clearance_m: float = 0.04
+    max_centres: int = 48
+
+    def __post_init__(self) -> None:
+        for name in ("aperture_m", "margin_m", "finger_half_width_m", "pad_height_m", "handle_clearance_m"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"{name} must be positive, got {getattr(self, name)!r}")
+        if self.max_centres < 1:
+            raise ConfigError("max_centres must be at least 1")
+
+
+@dataclass(frozen=True, kw_only=True)
+class UtilityGrasp:
+    grasp: Pose  # tool centre point, z down along the approach, y along the closing axis
+    width_m: float  # the object's extent between the jaws
+    part: str  # "utility", "rim", "top" or "nearest" (the fallback)
+
+
+def _part_to_hold(labels: NDArray, points: NDArray) -> tuple[NDArray[np.bool_], str]:
+    present = set(int(v) for v in np.unique(labels))
+    utility = np.isin(labels, UTILITY_IDS)
+    if utility.any():
+        return utility, "utility"
+    if CONTAIN_ID in present:  # an open container: the rim of its wall
+        wall = np.isin(labels, (CONTAIN_ID, WRAP_ID))
+        top = points[wall, 2].max()
+        return wall & (points[:, 2] > top - 0.012), "rim"
+    top = points[:, 2].max()  # closed (a bottle): its top, the cap and neck
+    return points[:, 2] > top - 0.03, "top"
+
+
+def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: UtilityGraspConfig) -> tuple[float, float] | None:
+    """(width, offset of the object's middle along y) between jaws closing along y at `centre`, or None."""
+    d = points[:, :2] - centre[:2]
+    x = np.array([-y[1], y[0]])
+    in_slab = (np.abs(d @ x) < cfg.finger_half_width_m) & (points[:, 2] > z_pad - cfg.pad_height_m / 2)
+    if in_slab.sum() < 3:
+        return None
+    s = d[in_slab] @ y[:2]
+    # Jaws slide down over the part's sides: only the run of points around the centre counts, a gap
+    # wider than a jaw's thickness would let a jaw pass between it and the next part.
+    order = np.sort(s)
+    runs = np.split(order, np.nonzero(np.diff(order) > 0.012)[0] + 1)
+    run = min(runs, key=lambda r: 0.0 if r[0] <= 0.0 <= r[-1] else min(abs(r[0]), abs(r[-1])))
+    lo, hi = float(run[0]), float(run[-1])
+    width = hi - lo
+    if width + 2 * cfg.margin_m > cfg.aperture_m:
+        return None
+    return width, (lo + hi) / 2
+
+
+def plan_utility_grasp(points_m: NDArray, labels: NDArray, *, table_z_m: float,
+                       config: UtilityGraspConfig = UtilityGraspConfig()) -> UtilityGrasp:
+    """The best top-down grasp; PlanningError when no point of the object fits between the jaws."""
+    pts, lab = np.asarray(points_m, dtype=float), np.asarray(labels)
+    if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) != len(lab) or len(pts) < 10:
+        raise PlanningError(f"a grasp needs at least 10 labelled object points (N x 3 with N labels), got {pts.shape}")
+    cfg = config
+    hold, part = _part_to_hold(lab, pts)
+    handle = pts[lab == GRASP_ID] if part == "utility" else np.zeros((0, 3))
+    target = pts[hold].mean(axis=0)
+    rng = np.random.default_rng(0)
+
+    def search(candidates: NDArray, name: str) -> UtilityGrasp | None:
+        best, best_key = None, None
+        for c in candidates:
+            top = pts[np.linalg.norm(pts[:, :2] - c[:2], axis=1) < cfg.finger_half_width_m, 2].max()
+            z_pad = max(top - cfg.grasp_depth_m, table_z_m + cfg.table_clearance_m)
+            for deg in range(0, 180, 15):
+                y = np.array([np.cos(np.radians(deg)), np.sin(np.radians(deg)), 0.0])
+                fit = _fit(pts, c, y, z_pad, cfg)
+                if fit is None:
+                    continue
+                width, offset = fit
+                centre = np.array([c[0], c[1], z_pad]) + offset * y
+                if len(handle) and np.linalg.norm(handle[:, :2] - centre[:2], axis=1).min() < cfg.handle_clearance_m:
+                    continue
+                key = (round(float(np.linalg.norm(centre[:2] - target[:2])), 2), width)
+                if best_key is None or key < best_key:
+                    z = np.array([0.0, 0.0, -1.0])
+                    R = np.column_stack([np.cross(y, z), y, z])
+                    best_key = key
+                    best = UtilityGrasp(grasp=Pose(position_m=tuple(centre), quat_wxyz=tuple(matrix_to_quat(R))),
+                                        width_m=width, part=name)
+        return best
+
+    cand = pts[hold]
+    if len(cand) > cfg.max_centres:
+        cand = cand[rng.choice(len(cand), cfg.max_centres, replace=False)]
+    found = search(np.vstack([target[None], cand]), part)
+    if found is None:  # the part is too wide: the nearest point towards it that fits
+        others = pts[np.argsort(np.linalg.norm(pts - target, axis=1))][: 4 * cfg.max_centres: 4]
+        found = search(others, "nearest")
+    if found is None:
+        raise PlanningError(f"no point of the object fits between the jaws ({cfg.aperture_m * 100:.0f} cm opening)")
+    return found
+
+
+__all__ = ["UtilityGrasp", "UtilityGraspConfig", "plan_utility_grasp"]
