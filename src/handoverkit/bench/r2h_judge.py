@@ -6,7 +6,7 @@ was presented as the seed's rules demand:
 - a tool (a grasp part and a utility part: cut, scoop, pound, support): the handle points at the
   receiver, the utility-to-handle direction within `HANDLE_TOL_DEG` of the horizontal direction
   from the object to the receiver;
-- a container (contain or wrap-grasp parts): upright, its z axis within `UPRIGHT_TOL_DEG` of the
+- a container (contain or wrap-grasp parts, no utility part; a ladle is a tool): upright, its z axis within `UPRIGHT_TOL_DEG` of the
   vertical; a container with a handle (a mug) also has the handle on the receiver's side (within
   90 degrees).
 
@@ -46,7 +46,7 @@ def orientation_check(obj: ObjectModel, R_world_object: NDArray, object_m: NDArr
     handle, utility = _centroid(obj, (Affordance.GRASP,)), _centroid(obj, UTILITY)
     vessel = _centroid(obj, (Affordance.CONTAIN, Affordance.WRAP_GRASP))
     out: dict = {}
-    if vessel is not None:
+    if vessel is not None and utility is None:
         up = float(np.degrees(np.arccos(np.clip(R_world_object[2, 2], -1, 1))))
         out["tilt_deg"] = round(up, 1)
         ok = up <= UPRIGHT_TOL_DEG

@@ -98,6 +98,7 @@ class SpineConfig:
     hand_in_trigger_n: float = 3.0  # tared wrist force that says the object was pushed into the hand
     hand_in_timeout_s: float = 10.0
     present_speed_mps: float = 0.25  # robot-to-human: carrying the object to the receiver
+    present_angular_speed_rps: float = 0.6  # ... turning it gently: a heavy head held at one end creeps in the jaws
     take_trigger_n: float = 2.5  # robot-to-human: tared wrist force that says the receiver pulls
     take_confirm_s: float = 0.05  # ... held this long (one noisy sample is not a pull)
     take_timeout_s: float = 10.0
@@ -109,7 +110,7 @@ class SpineConfig:
         for name in ("perception_period_s", "perception_timeout_s", "transit_speed_mps", "angular_speed_rps",
                      "lift_speed_mps", "confirm_timeout_s", "release_timeout_s", "back_out_m", "back_out_speed_mps",
                      "carry_speed_mps", "back_off_m", "back_off_speed_mps", "hand_in_trigger_n", "hand_in_timeout_s",
-                     "present_speed_mps", "take_trigger_n", "take_timeout_s"):
+                     "present_speed_mps", "present_angular_speed_rps", "take_trigger_n", "take_timeout_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"{name} must be a positive number, got {value!r}")
@@ -167,10 +168,11 @@ class Motion:
         """Motion-clock time in the current phase."""
         return self.clock_s - self.phase_t0_s
 
-    def start(self, goal: Pose, speed_mps: float, start: Pose | None = None) -> None:
+    def start(self, goal: Pose, speed_mps: float, start: Pose | None = None, angular_speed_rps: float | None = None) -> None:
         start = start or self.robot.tool_pose()
+        turn = self.config.angular_speed_rps if angular_speed_rps is None else angular_speed_rps
         self.move = CartesianMove(start=start, goal=goal, t0_s=self.clock_s,
-                                  duration_s=duration_for(start, goal, speed_mps, self.config.angular_speed_rps))
+                                  duration_s=duration_for(start, goal, speed_mps, turn))
 
     def follow(self) -> bool:
         """Track the move at the motion clock; True once it has arrived."""
@@ -460,7 +462,7 @@ class HandoverSpine:
         finally:
             self.report.planning_s += time.perf_counter() - t0
         self._enter(Phase.PRESENT)
-        self.motion.start(pose, self.config.present_speed_mps)
+        self.motion.start(pose, self.config.present_speed_mps, angular_speed_rps=self.config.present_angular_speed_rps)
 
     def _on_present(self, robot: Robot) -> None:
         if self.believed_held is False:
@@ -474,7 +476,10 @@ class HandoverSpine:
         cfg = self.config
         self.motion.hold()
         if self.believed_held is False:
-            self._fail(EpisodeStatus.GRASP_FAILURE, "the object slipped out of the hand before the receiver took it")
+            # Taken with a twist, or slipping: either way the jaws have nothing left to keep, and
+            # opening cannot hurt the receiver. The judge tells a take from a drop.
+            self._event("the hold is no longer sensed: opening")
+            self._open(robot)
             return
         if len(self._tare_samples) < 10:  # tared once still, so only the receiver's pull counts
             self._tare_samples.append(robot.raw_wrist_force_n())
@@ -485,12 +490,15 @@ class HandoverSpine:
         self._pull_since = (self._pull_since if self._pull_since is not None else robot.time_s) if pulling else None
         if self._pull_since is not None and robot.time_s - self._pull_since >= cfg.take_confirm_s:
             self._event("the receiver pulls")
-            self._enter(Phase.OPEN)
-            self._handed_over = True
-            self.believed_held = False
-            robot.command_effector(SetClosure(closure=0.0))
+            self._open(robot)
         elif self.motion.elapsed_s > cfg.take_timeout_s:
             self._fail(EpisodeStatus.TIMEOUT, f"the receiver did not take the object within {cfg.take_timeout_s:.0f} s")
+
+    def _open(self, robot: Robot) -> None:
+        self._enter(Phase.OPEN)
+        self._handed_over = True
+        self.believed_held = False
+        robot.command_effector(SetClosure(closure=0.0))
 
     def _on_open(self, robot: Robot) -> None:
         self.motion.hold()

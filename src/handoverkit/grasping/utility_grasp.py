@@ -7,7 +7,7 @@ observed points), UMD ids. Candidates are jaw centres on the part to hold, each 
 direction in the horizontal plane every 15 degrees; the points within the fingers' width of the
 closing line, at the height the pads close, must fit the opening with a margin on each side, and
 the jaws must not close within `handle_clearance_m` of the handle (the receiver's part). The best
-candidate is the one nearest the middle of the part with the largest margin. When the part itself
+candidate is the one nearest the middle of the part with the narrowest grip. When the part itself
 does not fit the jaws (a spatula's wide, flat blade), the nearest fitting point towards it is taken.
 """
 from __future__ import annotations
@@ -22,6 +22,7 @@ from handoverkit.core.errors import ConfigError, PlanningError
 from handoverkit.core.geometry import Pose, matrix_to_quat
 
 UTILITY_IDS = tuple(AFFORDANCE_ID[a] for a in ("cut", "scoop", "pound", "support"))
+WIDTH_WEIGHT = 1.5  # metres of distance from the part's middle worth one metre of grip width
 GRASP_ID, CONTAIN_ID, WRAP_ID = AFFORDANCE_ID["grasp"], AFFORDANCE_ID["contain"], AFFORDANCE_ID["wrap-grasp"]
 
 
@@ -33,7 +34,8 @@ class UtilityGraspConfig:
     pad_height_m: float = 0.018  # the pads' vertical extent below the tool centre
     table_clearance_m: float = 0.012  # the tool centre stays this far above the table
     grasp_depth_m: float = 0.015  # the tool centre this far below the top of the part (at most)
-    handle_clearance_m: float = 0.04
+    finger_gap_m: float = 0.025  # a finger fits into a gap this wide between parts
+    handle_clearance_m: float = 0.02  # the jaws leave the handle (the receiver's part) alone
     max_centres: int = 48
 
     def __post_init__(self) -> None:
@@ -72,10 +74,10 @@ def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: Utilit
     if in_slab.sum() < 3:
         return None
     s = d[in_slab] @ y[:2]
-    # Jaws slide down over the part's sides: only the run of points around the centre counts, a gap
-    # wider than a jaw's thickness would let a jaw pass between it and the next part.
+    # Jaws slide down over the part's sides: only the run of points around the centre counts; a gap
+    # of a finger's thickness and the margins lets a jaw pass between it and the next part.
     order = np.sort(s)
-    runs = np.split(order, np.nonzero(np.diff(order) > 0.012)[0] + 1)
+    runs = np.split(order, np.nonzero(np.diff(order) > cfg.finger_gap_m)[0] + 1)
     run = min(runs, key=lambda r: 0.0 if r[0] <= 0.0 <= r[-1] else min(abs(r[0]), abs(r[-1])))
     lo, hi = float(run[0]), float(run[-1])
     width = hi - lo
@@ -96,7 +98,7 @@ def plan_utility_grasp(points_m: NDArray, labels: NDArray, *, table_z_m: float,
     target = pts[hold].mean(axis=0)
     rng = np.random.default_rng(0)
 
-    def search(candidates: NDArray, name: str) -> UtilityGrasp | None:
+    def search(candidates: NDArray, name: str, keep_off_handle: bool = True) -> UtilityGrasp | None:
         best, best_key = None, None
         for c in candidates:
             top = pts[np.linalg.norm(pts[:, :2] - c[:2], axis=1) < cfg.finger_half_width_m, 2].max()
@@ -108,9 +110,11 @@ def plan_utility_grasp(points_m: NDArray, labels: NDArray, *, table_z_m: float,
                     continue
                 width, offset = fit
                 centre = np.array([c[0], c[1], z_pad]) + offset * y
-                if len(handle) and np.linalg.norm(handle[:, :2] - centre[:2], axis=1).min() < cfg.handle_clearance_m:
+                if keep_off_handle and len(handle) and \
+                        np.linalg.norm(handle[:, :2] - centre[:2], axis=1).min() < cfg.handle_clearance_m:
                     continue
-                key = (round(float(np.linalg.norm(centre[:2] - target[:2])), 2), width)
+                # Near the part's middle, and narrow: a wide grip on a heavy head twists out of the jaws.
+                key = float(np.linalg.norm(centre[:2] - target[:2])) + WIDTH_WEIGHT * width
                 if best_key is None or key < best_key:
                     z = np.array([0.0, 0.0, -1.0])
                     R = np.column_stack([np.cross(y, z), y, z])
@@ -123,9 +127,10 @@ def plan_utility_grasp(points_m: NDArray, labels: NDArray, *, table_z_m: float,
     if len(cand) > cfg.max_centres:
         cand = cand[rng.choice(len(cand), cfg.max_centres, replace=False)]
     found = search(np.vstack([target[None], cand]), part)
-    if found is None:  # the part is too wide: the nearest point towards it that fits
+    if found is None:  # too wide or too flat to pinch off the table: the nearest point to it that
+        # fits, the handle's end at the utility part included (the rest of the handle stays free)
         others = pts[np.argsort(np.linalg.norm(pts - target, axis=1))][: 4 * cfg.max_centres: 4]
-        found = search(others, "nearest")
+        found = search(others, "nearest", keep_off_handle=False)
     if found is None:
         raise PlanningError(f"no point of the object fits between the jaws ({cfg.aperture_m * 100:.0f} cm opening)")
     return found

@@ -6,7 +6,10 @@ A pipeline never imports the simulator: it sees only the Robot interface (contro
 """
 from __future__ import annotations
 
-from handoverkit.pipelines import soft_open_palm  # noqa: F401  (registers soft-open-palm, soft-baseline-pinch)
+from handoverkit.pipelines import (
+    robot_to_human,  # noqa: F401  (registers r2h-rule, r2h-observation, r2h-random)
+    soft_open_palm,  # noqa: F401  (registers soft-open-palm, soft-baseline-pinch)
+)
 from handoverkit.pipelines.registry import PIPELINES, PipelineEntry, register_pipeline
 
 __all__ = ["PIPELINES", "PipelineEntry", "register_pipeline"]

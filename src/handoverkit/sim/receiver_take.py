@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.core.geometry import Pose
+from handoverkit.core.geometry import Pose, quat_to_matrix
 from handoverkit.sim.objects import Affordance, ObjectModel
 from handoverkit.sim.receiver import Receiver
 
@@ -36,14 +36,30 @@ def take_point(obj: ObjectModel, T_world_object: Pose, tcp_m: NDArray, receiver:
     for part in obj.parts:
         if not part.collides or part.affordance is Affordance.CUT:
             continue
-        p = R @ np.asarray(part.pos_m) + t
-        if np.linalg.norm(p - np.asarray(tcp_m)) < JAW_CLEARANCE_M or not receiver.is_within_reach(p):
-            continue
         holding = part.affordance in HOLDING_PARTS
-        key = (0 if holding else 1, float(np.linalg.norm(p - shoulder)))
-        if best is None or key < best[:2]:
-            best = (*key, TakePoint(position_m=p, part=part.name, by_holding_part=holding))
+        for p in _grip_points(part) @ R.T + t:
+            if np.linalg.norm(p - np.asarray(tcp_m)) < JAW_CLEARANCE_M or not receiver.is_within_reach(p):
+                continue
+            key = (0 if holding else 1, float(np.linalg.norm(p - shoulder)))
+            if best is None or key < best[:2]:
+                best = (*key, TakePoint(position_m=p, part=part.name, by_holding_part=holding))
     return None if best is None else best[2]
+
+
+def _grip_points(part) -> NDArray[np.float64]:
+    """Where along a part a hand may close, in the object frame: its centre and, along its long
+    axis, two points towards its ends (a handle is taken at the end nearest the person)."""
+    centre = np.asarray(part.pos_m, dtype=float)
+    size = np.asarray(part.size_m, dtype=float)
+    if part.geom_type in ("cylinder", "capsule") and len(size) >= 2:
+        half, axis = float(size[1]), np.array([0.0, 0.0, 1.0])
+    elif part.geom_type in ("box", "ellipsoid") and len(size) == 3:
+        k = int(np.argmax(size))
+        half, axis = float(size[k]), np.eye(3)[k]
+    else:
+        return centre[None]
+    axis = quat_to_matrix(np.asarray(part.quat_wxyz)) @ axis
+    return np.array([centre, centre + 0.7 * half * axis, centre - 0.7 * half * axis])
 
 
 __all__ = ["TakePoint", "take_point"]

@@ -50,7 +50,7 @@ SCENES.add("iiwa7-multi-finger-orange", SceneConfig(arm="iiwa7", object="orange"
 TABLE_CAMERA = CameraMount(name="table", model="realsense-d435", position_m=(0.62, -0.45, 1.35), look_at_m=(0.22, -0.12, 0.75))
 R2H_CAMERAS = DEFAULT_CAMERAS + (TABLE_CAMERA,)
 SCENES.add("robot-to-human-hammer", SceneConfig(object="hammer", giver=None, cameras=R2H_CAMERAS,
-                                                receiver=ReceiverConfig(position_m=(1.05, 0.1))))
+                                                receiver=ReceiverConfig(position_m=(0.9, 0.1))))
 
 
 def compose(base: str, *, arm: str | None = None, effector: str | None = None, object: str | None = None,

@@ -1,0 +1,52 @@
+"""The robot-to-human oracle: the `r2h-rule` pipeline with perception replaced by the truth.
+
+It reads the object's pose from the simulator and its labelled model cloud from the shipped
+models (one per registered object), so its results bound what better perception could give the
+pipelines; the grasp, the receiver from the laser and the presentation are the pipeline's own.
+Not a pipeline: it reads ground truth.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from handoverkit.control.robots.base import HandoverTask, Robot
+from handoverkit.core.errors import ConfigError
+from handoverkit.core.geometry import Pose
+from handoverkit.pipelines.robot_to_human import ObjectEstimate, RobotToHuman
+from handoverkit.sim.world import SimWorld
+
+
+class OracleRobotToHuman(RobotToHuman):
+    name = "oracle-r2h"
+    reads_ground_truth = True
+    world: SimWorld | None = None  # set by the episode runner
+
+    def start(self, robot: Robot, task: HandoverTask) -> None:
+        from handoverkit.perception.affordance_models import load_affordance_models
+
+        if self.world is None:
+            raise ConfigError("the oracle reads ground truth: it runs only in the simulated benchmark")
+        if not robot.has_laser():
+            raise ConfigError("the robot-to-human oracle needs the scene's laser scanner")
+        self.sources = load_affordance_models()
+        self.rng = np.random.default_rng(17)
+        self.estimate = None
+        self.grasp = None
+        self.T_tool_object = None
+        self.trace = []
+        self.last_failure = "no frame yet"
+
+    def locate(self, robot: Robot) -> ObjectEstimate:
+        w = self.world
+        assert w is not None  # checked in start()
+        name = w.scene.config.object
+        if name not in self.sources:
+            raise ConfigError(f"no labelled model of {name!r} in the shipped models; accepted: {sorted(self.sources)}")
+        model = self.sources[name]
+        T = Pose(position_m=tuple(w.data.xpos[w.object_body]), quat_wxyz=tuple(w.data.xquat[w.object_body]))
+        pts = model.points_m @ T.rotation.T + np.asarray(T.position_m)
+        return ObjectEstimate(points_m=pts, labels=model.labels, labels_present=model.label_set, T_world_object=T,
+                              source=name)
+
+
+__all__ = ["OracleRobotToHuman"]

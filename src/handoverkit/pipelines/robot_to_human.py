@@ -1,0 +1,298 @@
+"""The robot-to-human handover oriented by object affordances (seed 000), three ways to orient:
+`r2h-rule`, `r2h-observation` and `r2h-random`, as strategies of the handover spine.
+
+  perceive  the table camera's RGB-D frame -> the affordance segmenter (UMD ids per pixel) -> the
+            labelled object points in the world -> a source cloud chosen by the affordances seen
+            (two sources for the rule method, seven for the observation method) -> affordance-aware
+            ICP -> the object's pose (perception/affordance_icp.py)
+  plan      a top-down parallel-jaw grasp on the part not meant for the receiver (the utility part:
+            blade, head, bowl; a container's rim; a bottle's top), on the observed labelled points
+            (grasping/utility_grasp.py), reachable by IK
+  pick      reach above it, descend, close, lift (the spine)
+  present   the receiver from the 2D laser scan, the giver's frame at the robot base facing it,
+            the handover location at the midpoint at `handover_height_m`; the object's orientation
+            in that frame by the method; the tool pose that puts the object there, reachable by IK
+  hand over wait for the receiver's pull on the wrist, open, back out, home (the spine)
+
+Orientation methods (grasping/orientation.py):
+- rule: a tool's handle towards the receiver, a container upright. The rule fixes only what it
+  demands (the seed: "the rule-based method offers flexibility in orientation as long as the given
+  rule is met"): a tool may roll about its handle axis and a container turn about the vertical,
+  tried in turn until the arm reaches the pose;
+- observation: the mean handover orientation of the class whose one-hot affordance vector is
+  nearest the one seen (k-NN), exactly; only the location may move a little;
+- random: a uniformly random orientation (the seed's baseline); a draw the arm cannot reach is
+  drawn again, up to `random_draws` times.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any, cast
+
+import numpy as np
+from numpy.typing import NDArray
+
+from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
+from handoverkit.control.motion import CartesianMove
+from handoverkit.control.robots.base import HandoverTask, Robot
+from handoverkit.core.effector import EffectorKind, SetClosure
+from handoverkit.core.errors import ConfigError, PerceptionError, PlanningError
+from handoverkit.core.geometry import Pose, axis_angle_to_quat, matrix_to_quat, quat_to_matrix
+from handoverkit.grasping.utility_grasp import UtilityGrasp, UtilityGraspConfig, plan_utility_grasp
+from handoverkit.pipelines.registry import register_pipeline
+
+METHODS = ("rule", "observation", "random")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobotToHumanConfig:
+    camera: str = "table"
+    min_object_pixels: int = 150
+    max_object_range_m: float = 1.6  # points beyond this from the camera are not on the table
+    handover_height_m: float = 1.05  # world height of the handover location (a standing adult's hand)
+    pregrasp_m: float = 0.10  # the reach ends this far above the grasp
+    approach_speed_mps: float = 0.06
+    lift_m: float = 0.15
+    random_draws: int = 20
+    ik_seeds: int = 3
+
+    def __post_init__(self) -> None:
+        if self.min_object_pixels < 10:
+            raise ConfigError(f"min_object_pixels must be at least 10, got {self.min_object_pixels}")
+        if not 0.6 <= self.handover_height_m <= 1.6:
+            raise ConfigError(f"handover_height_m must be in [0.6, 1.6] m, got {self.handover_height_m}")
+        for name in ("pregrasp_m", "approach_speed_mps", "lift_m", "max_object_range_m"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"{name} must be positive, got {getattr(self, name)!r}")
+        if self.random_draws < 1 or self.ik_seeds < 1:
+            raise ConfigError("random_draws and ik_seeds must be at least 1")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObjectEstimate:
+    """What perception found: the labelled points seen and the pose of the matched source."""
+
+    points_m: NDArray[np.float64]  # N x 3 world, the object's observed points
+    labels: NDArray[np.uint8]  # N UMD ids
+    labels_present: frozenset[int]
+    T_world_object: Pose  # the source cloud's object frame (handle at -x, opening at +z)
+    source: str
+
+
+def _rot_z(deg: float) -> NDArray[np.float64]:
+    return quat_to_matrix(axis_angle_to_quat(np.array([0.0, 0.0, 1.0]), math.radians(deg)))
+
+
+def _rot_x(deg: float) -> NDArray[np.float64]:
+    return quat_to_matrix(axis_angle_to_quat(np.array([1.0, 0.0, 0.0]), math.radians(deg)))
+
+
+class RobotToHuman(HandoverStrategy):
+    """The pick, the receiver and the presentation; subclasses choose the orientation method."""
+
+    name = "r2h-rule"
+    method = "rule"
+    effector_kind = EffectorKind.PARALLEL_JAW
+    robot_to_human = True
+    approach_label = "descend"
+    spine = SpineConfig(perception_timeout_s=3.0, transit_speed_mps=0.35, angular_speed_rps=1.2, settle_s=0.15,
+                        lift_m=0.15, lift_speed_mps=0.12, confirm_timeout_s=1.5, back_out_m=0.10,
+                        back_out_speed_mps=0.12, present_speed_mps=0.25)
+
+    def __init__(self, config: RobotToHumanConfig | None = None) -> None:
+        self.config = config or RobotToHumanConfig()
+        if self.config.lift_m != self.spine.lift_m:
+            self.spine = replace(self.spine, lift_m=self.config.lift_m)
+
+    # ---- perception ------------------------------------------------------------------------------
+    def start(self, robot: Robot, task: HandoverTask) -> None:
+        from handoverkit.perception.affordance_models import load_affordance_models
+        from handoverkit.perception.affordance_segmenter import AffordanceSegmenter
+
+        if self.config.camera not in robot.camera_names():
+            raise PerceptionError(f"the robot has no camera {self.config.camera!r} (it has {', '.join(robot.camera_names())})")
+        if not robot.has_laser():
+            raise PerceptionError("robot-to-human pipelines find the receiver with a 2D laser scanner; the robot has none")
+        self.segmenter = AffordanceSegmenter()
+        self.sources = load_affordance_models()
+        self.rng = np.random.default_rng(int(round(robot.time_s * 1000)) + 17)
+        self.estimate: ObjectEstimate | None = None
+        self.grasp: UtilityGrasp | None = None
+        self.T_tool_object: NDArray[np.float64] | None = None
+        self.trace = []
+        self.last_failure = "no frame yet"
+
+    def locate(self, robot: Robot) -> ObjectEstimate:
+        """The object from one frame of the table camera: segment, back-project, match."""
+        from handoverkit.perception.affordance_icp import affordance_icp, present_labels, select_source
+        from handoverkit.perception.pointcloud import deproject_pixels
+
+        frame = robot.camera(self.config.camera).read()
+        labels = self.segmenter.segment(frame.rgb, frame.depth_m)
+        depth = frame.depth_m
+        valid = (labels > 0) & np.isfinite(depth) & (depth > 0) & (depth < self.config.max_object_range_m)
+        if int(valid.sum()) < self.config.min_object_pixels:
+            raise PerceptionError(f"the segmenter found {int(valid.sum())} object pixels with depth "
+                                  f"(at least {self.config.min_object_pixels} needed)")
+        v, u = np.nonzero(valid)
+        pts_cam = deproject_pixels(u, v, depth[v, u], frame.intrinsics)
+        T = frame.T_world_camera
+        pts = pts_cam @ T.rotation.T + np.asarray(T.position_m)
+        lab = labels[v, u].astype(np.uint8)
+        seen = frozenset(present_labels(lab))
+        method = "observation" if self.method == "observation" else "rule"
+        source = select_source(seen, method, self.sources)
+        est = affordance_icp(pts, lab, source, config=_icp_config())
+        return ObjectEstimate(points_m=pts, labels=lab, labels_present=seen, T_world_object=est.T_frame_object,
+                              source=source.name)
+
+    def observe(self, robot: Robot) -> bool:
+        try:
+            self.estimate = self.locate(robot)
+        except PerceptionError as exc:
+            self.last_failure = str(exc)
+            return False
+        e = self.estimate
+        self.trace.append({"t_s": round(robot.time_s, 3), "labels": sorted(e.labels_present), "source": e.source,
+                           "T_world_object": [round(float(x), 4) for x in (*e.T_world_object.position_m, *e.T_world_object.quat_wxyz)]})
+        return True
+
+    # ---- the pick ----------------------------------------------------------------------------------
+    def plan(self, robot: Robot) -> GraspPlan:
+        e = cast(ObjectEstimate, self.estimate)  # observed before planning
+        table_z = float(robot.base_pose().position_m[2])
+        aperture = robot.effector.max_aperture_m or 0.08
+        grasp = plan_utility_grasp(e.points_m, e.labels, table_z_m=table_z,
+                                   config=UtilityGraspConfig(aperture_m=aperture))
+        g = grasp.grasp
+        for turn in (0.0, 180.0):  # the jaws are symmetric: the wrist may turn half a turn
+            R = g.rotation @ _rot_z(turn)
+            pose = Pose(position_m=g.position_m, quat_wxyz=tuple(matrix_to_quat(R)))
+            if self._reachable(robot, _above(pose, self.config.pregrasp_m)) and self._reachable(robot, pose):
+                self.grasp = UtilityGrasp(grasp=pose, width_m=grasp.width_m, part=grasp.part)
+                break
+        else:
+            raise PlanningError(f"the grasp on the object's {grasp.part} part is out of the arm's reach")
+        centre = e.points_m.mean(axis=0)
+        return GraspPlan(pregrasp=_above(self.grasp.grasp, self.config.pregrasp_m), preshape=SetClosure(closure=0.0),
+                         object_center_m=cast(Any, tuple(float(c) for c in centre)))
+
+    def _reachable(self, robot: Robot, pose: Pose) -> bool:
+        q0 = robot.home_joints_rad
+        lo, hi = robot.joint_limits_rad
+        rng = np.random.default_rng(0)
+        for k in range(self.config.ik_seeds):
+            seed = q0 if k == 0 else np.clip(q0 + rng.normal(0, 0.5, q0.shape), lo, hi)
+            if robot.solve_ik(pose, seed).converged:
+                return True
+        return False
+
+    def begin_approach(self, robot: Robot, motion: Motion) -> None:
+        g = cast(UtilityGrasp, self.grasp).grasp
+        motion.start(g, self.config.approach_speed_mps, start=_above(g, self.config.pregrasp_m))
+
+    def approach(self, robot: Robot, motion: Motion) -> bool:
+        arrived = motion.follow()
+        return arrived and motion.elapsed_s > cast(CartesianMove, motion.move).duration_s + 0.15
+
+    def close_hand(self, robot: Robot, motion: Motion) -> bool:
+        robot.command_effector(SetClosure(closure=1.0))
+        motion.hold()
+        if motion.elapsed_s < 0.6:  # the jaws' travel
+            return False
+        e = cast(ObjectEstimate, self.estimate)
+        self.T_tool_object = np.linalg.inv(robot.tool_pose().matrix) @ e.T_world_object.matrix
+        return True
+
+    # ---- the presentation ----------------------------------------------------------------------
+    def presentation_pose(self, robot: Robot, object_in_tool_m: NDArray[np.float64]) -> Pose:
+        from handoverkit.perception.receiver_laser import estimate_receiver, giver_frame
+
+        receiver = estimate_receiver(robot.laser_scan())
+        frame = giver_frame(receiver.position_m, robot.base_pose())
+        location = frame.handover_location_m(self.config.handover_height_m)
+        R_world_giver = frame.T_world_giver.rotation
+        T_tool_object = cast(NDArray[np.float64], self.T_tool_object)  # set at the closure
+        T_object_tool = np.linalg.inv(T_tool_object)
+        # The held object's centre (in the tool frame) goes to the handover location.
+        centre_tool = np.asarray(object_in_tool_m)
+        q_now = robot.joint_positions_rad()
+        e = cast(ObjectEstimate, self.estimate)
+        tried = 0
+        for R_giver_object in self._orientations(e.labels_present):
+            R_world_object = R_world_giver @ R_giver_object
+            R_world_tool = R_world_object @ T_object_tool[:3, :3]
+            p_tool = location - R_world_tool @ centre_tool
+            pose = Pose(position_m=tuple(p_tool), quat_wxyz=tuple(matrix_to_quat(R_world_tool)))
+            tried += 1
+            if robot.solve_ik(pose, q_now).converged:
+                self.trace.append({"receiver_m": [round(float(x), 3) for x in receiver.position_m],
+                                   "location_m": [round(float(x), 3) for x in location], "orientations_tried": tried,
+                                   "R_giver_object": np.round(R_giver_object, 3).tolist()})
+                return pose
+        raise PlanningError(f"none of the {tried} {self.method} handover orientations is reachable at the handover "
+                            f"location {np.round(location, 2).tolist()} m")
+
+    def _orientations(self, labels_present: frozenset[int]):
+        """Object orientations in the giver's frame, in the order to try them."""
+        from handoverkit.grasping.orientation import rule_orientation
+
+        base = quat_to_matrix(np.asarray(rule_orientation(labels_present)))
+        upright = base[2, 2] > 0.9 and not _is_tool(labels_present)
+        if upright:  # a container: any turn about the vertical keeps it upright
+            for deg in (0, 45, -45, 90, -90, 135, -135, 180):
+                yield _rot_z(deg) @ base
+        else:  # a tool: any roll about its handle axis keeps the handle pointing at the receiver
+            for deg in (0, 30, -30, 60, -60, 90, -90, 180):
+                yield base @ _rot_x(deg)
+
+
+def _is_tool(labels: frozenset[int]) -> bool:
+    return 1 in labels and bool(labels & {2, 3, 5, 6})
+
+
+def _icp_config():
+    from handoverkit.perception.affordance_icp import AffordanceICPConfig
+
+    return AffordanceICPConfig()
+
+
+def _above(pose: Pose, height_m: float) -> Pose:
+    return Pose(position_m=(pose.position_m[0], pose.position_m[1], pose.position_m[2] + height_m), quat_wxyz=pose.quat_wxyz)
+
+
+class RobotToHumanObservation(RobotToHuman):
+    name = "r2h-observation"
+    method = "observation"
+
+    def start(self, robot: Robot, task: HandoverTask) -> None:
+        from handoverkit.grasping.orientation import ObservationOrientation
+
+        super().start(robot, task)
+        self.observed = ObservationOrientation.from_file()
+
+    def _orientations(self, labels_present: frozenset[int]):
+        yield quat_to_matrix(np.asarray(self.observed.orientation(labels_present)))
+
+
+class RobotToHumanRandom(RobotToHuman):
+    name = "r2h-random"
+    method = "random"
+
+    def _orientations(self, labels_present: frozenset[int]):
+        from handoverkit.grasping.orientation import random_orientation
+
+        for _ in range(self.config.random_draws):
+            yield quat_to_matrix(np.asarray(random_orientation(self.rng)))
+
+
+register_pipeline(RobotToHuman, RobotToHumanConfig,
+                  "robot-to-human (affordance seed): handle towards the receiver, containers upright (rule-based)")
+register_pipeline(RobotToHumanObservation, RobotToHumanConfig,
+                  "robot-to-human (affordance seed): mean observed handover orientation per affordance class (k-NN)")
+register_pipeline(RobotToHumanRandom, RobotToHumanConfig,
+                  "robot-to-human (affordance seed): a random orientation, the seed's baseline")
+
+__all__ = ["METHODS", "ObjectEstimate", "RobotToHuman", "RobotToHumanConfig", "RobotToHumanObservation",
+           "RobotToHumanRandom"]
