@@ -34,6 +34,7 @@ class UtilityGraspConfig:
     pad_height_m: float = 0.018  # the pads' vertical extent below the tool centre
     table_clearance_m: float = 0.012  # the tool centre stays this far above the table
     grasp_depth_m: float = 0.015  # the tool centre this far below the top of the part (at most)
+    min_overlap_m: float = 0.006  # the part rises this far into the pads' vertical span
     finger_gap_m: float = 0.025  # a finger fits into a gap this wide between parts
     handle_clearance_m: float = 0.02  # the jaws leave the handle (the receiver's part) alone
     max_centres: int = 48
@@ -50,7 +51,7 @@ class UtilityGraspConfig:
 class UtilityGrasp:
     grasp: Pose  # tool centre point, z down along the approach, y along the closing axis
     width_m: float  # the object's extent between the jaws
-    part: str  # "utility", "rim", "top" or "nearest" (the fallback)
+    part: str  # "utility", "rim", "top"; "handle-end" or "nearest" when the part does not fit
 
 
 def _part_to_hold(labels: NDArray, points: NDArray) -> tuple[NDArray[np.bool_], str]:
@@ -70,7 +71,8 @@ def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: Utilit
     """(width, offset of the object's middle along y) between jaws closing along y at `centre`, or None."""
     d = points[:, :2] - centre[:2]
     x = np.array([-y[1], y[0]])
-    in_slab = (np.abs(d @ x) < cfg.finger_half_width_m) & (points[:, 2] > z_pad - cfg.pad_height_m / 2)
+    # Only what reaches well into the pads' height is squeezed (a blade lying flat below them is not).
+    in_slab = (np.abs(d @ x) < cfg.finger_half_width_m) & (points[:, 2] > z_pad - cfg.pad_height_m / 2 + cfg.min_overlap_m)
     if in_slab.sum() < 3:
         return None
     s = d[in_slab] @ y[:2]
@@ -84,6 +86,18 @@ def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: Utilit
     if width + 2 * cfg.margin_m > cfg.aperture_m:
         return None
     return width, (lo + hi) / 2
+
+
+def _handle_throat(handle: NDArray, utility_centre: NDArray) -> NDArray[np.float64]:
+    """Handle points 1.5-4 cm from the handle's end nearest the utility part, along its axis."""
+    c = handle.mean(axis=0)
+    xy = handle[:, :2] - c[:2]
+    axis = np.linalg.svd(xy, full_matrices=False)[2][0]
+    if axis @ (utility_centre[:2] - c[:2]) < 0:
+        axis = -axis
+    s = xy @ axis
+    near = (s > s.max() - 0.04) & (s < s.max() - 0.015)
+    return handle[near] if near.any() else handle[np.argsort(-s)[:10]]
 
 
 def plan_utility_grasp(points_m: NDArray, labels: NDArray, *, table_z_m: float,
@@ -127,8 +141,11 @@ def plan_utility_grasp(points_m: NDArray, labels: NDArray, *, table_z_m: float,
     if len(cand) > cfg.max_centres:
         cand = cand[rng.choice(len(cand), cfg.max_centres, replace=False)]
     found = search(np.vstack([target[None], cand]), part)
-    if found is None:  # too wide or too flat to pinch off the table: the nearest point to it that
-        # fits, the handle's end at the utility part included (the rest of the handle stays free)
+    if found is None and len(handle) >= 10:
+        # Too wide or too flat to pinch off the table (a spatula's or a knife's blade): the handle's
+        # end at the utility part, the rest of the handle left to the receiver.
+        found = search(_handle_throat(handle, target), "handle-end", keep_off_handle=False)
+    if found is None:
         others = pts[np.argsort(np.linalg.norm(pts - target, axis=1))][: 4 * cfg.max_centres: 4]
         found = search(others, "nearest", keep_off_handle=False)
     if found is None:

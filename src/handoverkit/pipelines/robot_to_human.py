@@ -52,7 +52,7 @@ class RobotToHumanConfig:
     max_object_range_m: float = 1.6  # points beyond this from the camera are not on the table
     handover_height_m: float = 1.05  # world height of the handover location (a standing adult's hand)
     pregrasp_m: float = 0.10  # the reach ends this far above the grasp
-    approach_speed_mps: float = 0.06
+    approach_speed_mps: float = 0.10
     lift_m: float = 0.15
     random_draws: int = 20
     ik_seeds: int = 3

@@ -13,6 +13,7 @@ from handoverkit.core.geometry import Vec3
 
 if TYPE_CHECKING:
     from handoverkit.sim.receiver import ReceiverConfig
+    from handoverkit.sim.rooms import RoomConfig
 
 
 class HoldType(str, Enum):
@@ -125,6 +126,7 @@ class SceneConfig:
     # Robot-to-human scenes: where the object lies on the table (world x, y) and its yaw about z.
     table_object_xy_m: tuple[float, float] = (0.28, -0.22)
     table_object_yaw_rad: float = math.pi / 2
+    room: RoomConfig | None = None  # handoverkit.sim.rooms.RoomConfig: clutter around the receiver (None: an empty lab)
 
     def __post_init__(self) -> None:
         _check(0.0005 <= self.timestep_s <= 0.005, f"timestep_s must be in [0.0005, 0.005] s, got {self.timestep_s}")
@@ -137,3 +139,8 @@ class SceneConfig:
                f"table_object_xy_m must be two finite numbers on the table top (x in [-0.2, 0.4] m, y in "
                f"[-0.45, 0.45] m), got {self.table_object_xy_m!r}")
         _check(math.isfinite(self.table_object_yaw_rad), f"table_object_yaw_rad must be finite, got {self.table_object_yaw_rad!r}")
+        if self.room is not None:
+            from handoverkit.sim.rooms import RoomConfig
+
+            _check(isinstance(self.room, RoomConfig),
+                   f"room must be a handoverkit.sim.rooms.RoomConfig or None, got {type(self.room).__name__}")

@@ -150,6 +150,10 @@ def build_scene(config: SceneConfig) -> BuiltScene:
         from handoverkit.sim.receiver import add_receiver
 
         add_receiver(spec, config.receiver, object_body="object")
+    if config.room is not None:
+        from handoverkit.sim.rooms import add_room
+
+        add_room(spec, config.room)
     cameras = tuple(_add_camera(spec, m) for m in config.cameras)
     _set_collision_classes(spec)
     try:
