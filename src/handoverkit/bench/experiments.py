@@ -62,6 +62,8 @@ class Trial:
     cell: tuple[int, int] | None = None
     condition: str = ""
     segmenter: str = "model-free"  # the pipelines' object mask (perception.segmenter.SEGMENTERS)
+    experiment: str = ""  # set by `plan`: whose `run` runs the trial
+    extra: tuple[tuple[str, Any], ...] = ()  # experiment-specific settings (the robot-to-human scene's layout)
 
 
 def _exp1(trials: int) -> Iterator[Trial]:
@@ -137,6 +139,7 @@ class Experiment:
     default_trials: int
     table: Callable[[list[EpisodeOutcome]], list[str]]
     figure: Callable[[str, list[EpisodeOutcome], Path], Path | None]
+    run: Callable[[Trial, float], EpisodeOutcome] | None = None  # None: the soft seed's scene and strategies
 
 
 EXPERIMENTS: Registry[Experiment] = Registry("experiment")
@@ -168,10 +171,13 @@ def plan(name: str, trials: int | None = None, segmenter: str = "model-free") ->
     n = experiment.default_trials if trials is None else trials
     if n < 1:
         raise ConfigError(f"trials must be at least 1, got {n}")
-    return [replace(t, segmenter=segmenter) for t in experiment.trials(n)]
+    return [replace(t, segmenter=segmenter, experiment=name) for t in experiment.trials(n)]
 
 
 def run_trial(trial: Trial, max_sim_s: float = 25.0) -> EpisodeOutcome:
+    run = EXPERIMENTS.get(trial.experiment).run if trial.experiment else None
+    if run is not None:
+        return run(trial, max_sim_s)
     config = compose(SCENE, object=trial.object)
     if trial.giver_changes:
         config = replace(config, giver=replace(cast(GiverConfig, config.giver), **trial.giver_changes))  # the scene has a giver
@@ -278,3 +284,6 @@ def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+from handoverkit.bench import experiment_r2h  # noqa: E402, F401  (registers r2h, r2h-all; it imports this module)

@@ -35,6 +35,7 @@ class UtilityGraspConfig:
     table_clearance_m: float = 0.012  # the tool centre stays this far above the table
     grasp_depth_m: float = 0.015  # the tool centre this far below the top of the part (at most)
     min_overlap_m: float = 0.006  # the part rises this far into the pads' vertical span
+    finger_thickness_m: float = 0.012  # of one finger along the closing line
     finger_gap_m: float = 0.025  # a finger fits into a gap this wide between parts
     handle_clearance_m: float = 0.02  # the jaws leave the handle (the receiver's part) alone
     max_centres: int = 48
@@ -82,6 +83,12 @@ def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: Utilit
     runs = np.split(order, np.nonzero(np.diff(order) > cfg.finger_gap_m)[0] + 1)
     run = min(runs, key=lambda r: 0.0 if r[0] <= 0.0 <= r[-1] else min(abs(r[0]), abs(r[-1])))
     lo, hi = float(run[0]), float(run[-1])
+    # Where the open fingers come down, just beyond each end of the run, nothing may stand (a
+    # pinch across a corner would land a finger on the object's top).
+    beyond = (s > hi) & (s <= hi + cfg.margin_m + cfg.finger_thickness_m)
+    before = (s < lo) & (s >= lo - cfg.margin_m - cfg.finger_thickness_m)
+    if beyond.sum() > 2 or before.sum() > 2:
+        return None
     width = hi - lo
     if width + 2 * cfg.margin_m > cfg.aperture_m:
         return None
