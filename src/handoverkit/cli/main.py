@@ -309,6 +309,9 @@ def build_parser() -> argparse.ArgumentParser:
     from handoverkit.cli.robot_cmd import add_robot_parser
 
     add_robot_parser(sub)
+    from handoverkit.cli.dataset_cmd import add_dataset_parser
+
+    add_dataset_parser(sub)
 
     scene = sub.add_parser("scene", help="list and render simulated scenes").add_subparsers(dest="scene_cmd", required=True)
     p = scene.add_parser("list", help="registered scenes and parts")

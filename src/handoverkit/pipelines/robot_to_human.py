@@ -217,22 +217,26 @@ class RobotToHuman(HandoverStrategy):
         T_object_tool = np.linalg.inv(T_tool_object)
         # The held object's centre (in the tool frame) goes to the handover location.
         centre_tool = np.asarray(object_in_tool_m)
-        q_now = robot.joint_positions_rad()
+        seeds = (robot.joint_positions_rad(), robot.home_joints_rad)
+        towards_base = -R_world_giver[:, 0]
+        # The seed's midpoint first; then a little higher, lower or nearer the robot (still between
+        # the two, so the receiver's reach decides, not the arm's).
+        locations = [location + d for d in (np.zeros(3), np.array([0, 0, 0.06]), np.array([0, 0, -0.06]),
+                                            0.06 * towards_base, 0.06 * towards_base + np.array([0, 0, 0.06]))]
         e = cast(ObjectEstimate, self.estimate)
         tried = 0
         for R_giver_object in self._orientations(e.labels_present):
-            R_world_object = R_world_giver @ R_giver_object
-            R_world_tool = R_world_object @ T_object_tool[:3, :3]
-            p_tool = location - R_world_tool @ centre_tool
-            pose = Pose(position_m=tuple(p_tool), quat_wxyz=tuple(matrix_to_quat(R_world_tool)))
+            R_world_tool = R_world_giver @ R_giver_object @ T_object_tool[:3, :3]
             tried += 1
-            if robot.solve_ik(pose, q_now).converged:
-                self.trace.append({"receiver_m": [round(float(x), 3) for x in receiver.position_m],
-                                   "location_m": [round(float(x), 3) for x in location], "orientations_tried": tried,
-                                   "R_giver_object": np.round(R_giver_object, 3).tolist()})
-                return pose
-        raise PlanningError(f"none of the {tried} {self.method} handover orientations is reachable at the handover "
-                            f"location {np.round(location, 2).tolist()} m")
+            for where in locations:
+                pose = Pose(position_m=tuple(where - R_world_tool @ centre_tool), quat_wxyz=tuple(matrix_to_quat(R_world_tool)))
+                if any(robot.solve_ik(pose, q).converged for q in seeds):
+                    self.trace.append({"receiver_m": [round(float(x), 3) for x in receiver.position_m],
+                                       "location_m": [round(float(x), 3) for x in where], "orientations_tried": tried,
+                                       "R_giver_object": np.round(R_giver_object, 3).tolist()})
+                    return pose
+        raise PlanningError(f"none of the {tried} {self.method} handover orientations is reachable at or near the "
+                            f"handover location {np.round(location, 2).tolist()} m")
 
     def _orientations(self, labels_present: frozenset[int]):
         """Object orientations in the giver's frame, in the order to try them."""
@@ -245,7 +249,8 @@ class RobotToHuman(HandoverStrategy):
                 yield _rot_z(deg) @ base
         else:  # a tool: any roll about its handle axis keeps the handle pointing at the receiver
             for deg in (0, 30, -30, 60, -60, 90, -90, 180):
-                yield base @ _rot_x(deg)
+                for yaw in (0, 20, -20):  # the handle within the judge's 45 deg of the receiver's direction
+                    yield _rot_z(yaw) @ base @ _rot_x(deg)
 
 
 def _is_tool(labels: frozenset[int]) -> bool:
