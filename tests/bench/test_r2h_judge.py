@@ -24,10 +24,10 @@ def test_a_tool_is_correct_only_with_its_handle_towards_the_receiver():
 
 
 def test_a_ladle_is_a_tool_and_a_bowl_a_container():
-    assert orientation_check(OBJECTS.get("ladle"), _yaw(180), AT, RECEIVER)["rule"] == "handle-to-receiver"
+    assert orientation_check(OBJECTS.get("ladle"), _yaw(180), AT, RECEIVER)["rule"] == "handle-to-receiver+upright"
     bowl = OBJECTS.get("bowl")
     assert orientation_check(bowl, _yaw(37), AT, RECEIVER)["correct"]  # any turn about the vertical
-    tilted = quat_to_matrix(axis_angle_to_quat(np.array([1.0, 0, 0]), np.radians(50)))
+    tilted = quat_to_matrix(axis_angle_to_quat(np.array([1.0, 0, 0]), np.radians(50)))  # beyond 45
     out = orientation_check(bowl, tilted, AT, RECEIVER)
     assert out["rule"] == "upright" and not out["correct"] and abs(out["tilt_deg"] - 50) < 1
 

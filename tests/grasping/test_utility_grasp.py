@@ -15,7 +15,7 @@ def _box(lo, hi, label, n=600, seed=0):
 
 def _cloud(*parts):
     pts = np.vstack([p for p, _ in parts])
-    lab = np.concatenate([l for _, l in parts])
+    lab = np.concatenate([labels for _, labels in parts])
     return pts, lab
 
 

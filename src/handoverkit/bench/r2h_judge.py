@@ -4,11 +4,10 @@ backed away; it is in the correct orientation when, at the moment the receiver t
 was presented as the seed's rules demand:
 
 - a tool (a grasp part and a utility part: cut, scoop, pound, support): the handle points at the
-  receiver, the utility-to-handle direction within `HANDLE_TOL_DEG` of the horizontal direction
-  from the object to the receiver;
-- a container (contain or wrap-grasp parts, no utility part; a ladle is a tool): upright, its z axis within `UPRIGHT_TOL_DEG` of the
-  vertical; a container with a handle (a mug) also has the handle on the receiver's side (within
-  90 degrees).
+  receiver, the direction from the rest of the object to the handle within the rule tolerance
+  (`grasping.orientation.RULE_TOLERANCE_DEG`) of the horizontal direction to the receiver;
+- a container (contain or wrap-grasp): upright, its z axis within the same tolerance of vertical;
+  a mug and a ladle are both (`grasping.orientation.rule_checks` says which rule applies).
 
 Statuses: success (correct orientation), wrong_orientation (taken, but not as the rule demands),
 object_drop (the object fell while nobody held it), and the spine's own failures.
@@ -23,12 +22,11 @@ from numpy.typing import NDArray
 from handoverkit.control.handover import PolicyReport
 from handoverkit.core.geometry import quat_to_matrix
 from handoverkit.core.outcomes import EpisodeStatus
+from handoverkit.grasping.orientation import CATEGORY_AFFORDANCES, RULE_TOLERANCE_DEG, rule_checks
 from handoverkit.sim.objects import Affordance, ObjectModel
 from handoverkit.sim.scene import TABLE_TOP_M
 from handoverkit.sim.world import SimWorld
 
-HANDLE_TOL_DEG = 45.0
-UPRIGHT_TOL_DEG = 30.0
 HELD_S = 0.5  # the receiver holds the object this long, the robot away, for a success
 FELL_M = 0.15  # below its highest point this far, held by nobody: dropped
 UTILITY = (Affordance.CUT, Affordance.SCOOP, Affordance.POUND, Affordance.SUPPORT)
@@ -40,29 +38,26 @@ def _centroid(obj: ObjectModel, affordances) -> NDArray[np.float64] | None:
 
 
 def orientation_check(obj: ObjectModel, R_world_object: NDArray, object_m: NDArray, receiver_xy_m: NDArray) -> dict:
-    """Whether an object in this orientation is presented as the seed's rules demand."""
+    """Whether an object in this orientation is presented as the seed's rules demand: which checks
+    apply to its category and their tolerance come from `grasping.orientation` (the same rules the
+    pipelines follow); the angles are measured here on the object's true parts."""
     to_receiver = np.array([*(np.asarray(receiver_xy_m) - np.asarray(object_m)[:2]), 0.0])
     to_receiver /= max(float(np.linalg.norm(to_receiver)), 1e-9)
-    handle, utility = _centroid(obj, (Affordance.GRASP,)), _centroid(obj, UTILITY)
-    vessel = _centroid(obj, (Affordance.CONTAIN, Affordance.WRAP_GRASP))
-    out: dict = {}
-    if vessel is not None and utility is None:
-        up = float(np.degrees(np.arccos(np.clip(R_world_object[2, 2], -1, 1))))
-        out["tilt_deg"] = round(up, 1)
-        ok = up <= UPRIGHT_TOL_DEG
-        if handle is not None and obj.category == "mug":
-            v = R_world_object @ (handle - vessel)
-            ang = math.degrees(math.acos(float(np.clip(v @ to_receiver / max(np.linalg.norm(v), 1e-9), -1, 1))))
-            out["handle_deg"] = round(ang, 1)
-            ok = ok and ang <= 90.0
-        out["rule"], out["correct"] = "upright", bool(ok)
-    elif handle is not None and utility is not None:
-        v = R_world_object @ (handle - utility)
+    wants_handle, wants_upright = rule_checks(CATEGORY_AFFORDANCES.get(obj.category, ()))
+    handle = _centroid(obj, (Affordance.GRASP,))
+    rest = _centroid(obj, UTILITY + (Affordance.CONTAIN, Affordance.WRAP_GRASP))
+    out: dict = {"rule": "+".join(n for n, on in (("handle-to-receiver", wants_handle), ("upright", wants_upright)) if on)}
+    ok = True
+    if wants_upright:
+        tilt = float(np.degrees(np.arccos(np.clip(R_world_object[2, 2], -1, 1))))
+        out["tilt_deg"] = round(tilt, 1)
+        ok &= tilt <= RULE_TOLERANCE_DEG
+    if wants_handle and handle is not None and rest is not None:
+        v = R_world_object @ (handle - rest)
         ang = math.degrees(math.acos(float(np.clip(v @ to_receiver / max(np.linalg.norm(v), 1e-9), -1, 1))))
         out["handle_deg"] = round(ang, 1)
-        out["rule"], out["correct"] = "handle-to-receiver", bool(ang <= HANDLE_TOL_DEG)
-    else:
-        out["rule"], out["correct"] = "none", True
+        ok &= ang <= RULE_TOLERANCE_DEG
+    out["correct"] = bool(ok)
     return out
 
 
@@ -106,4 +101,4 @@ class RobotToHumanJudge:
                 "time_to_handover_s": None if w.receiver_take_time_s is None else round(w.receiver_take_time_s, 3)}
 
 
-__all__ = ["HANDLE_TOL_DEG", "UPRIGHT_TOL_DEG", "RobotToHumanJudge", "orientation_check"]
+__all__ = ["RobotToHumanJudge", "orientation_check"]

@@ -34,6 +34,9 @@ class UtilityGraspConfig:
     pad_height_m: float = 0.018  # the pads' vertical extent below the tool centre
     table_clearance_m: float = 0.012  # the tool centre stays this far above the table
     grasp_depth_m: float = 0.015  # the tool centre this far below the top of the part (at most)
+    # Narrower than this the closed jaws cannot tell the part from nothing (the spine's hold sensing
+    # needs 4 mm): a thin wall taken alone would read as a missed grasp.
+    min_width_m: float = 0.006
     min_overlap_m: float = 0.006  # the part rises this far into the pads' vertical span
     finger_thickness_m: float = 0.012  # of one finger along the closing line
     finger_gap_m: float = 0.025  # a finger fits into a gap this wide between parts
@@ -90,7 +93,7 @@ def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: Utilit
     if beyond.sum() > 2 or before.sum() > 2:
         return None
     width = hi - lo
-    if width + 2 * cfg.margin_m > cfg.aperture_m:
+    if width + 2 * cfg.margin_m > cfg.aperture_m or width < cfg.min_width_m:
         return None
     return width, (lo + hi) / 2
 

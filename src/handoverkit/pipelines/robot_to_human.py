@@ -140,9 +140,17 @@ class RobotToHuman(HandoverStrategy):
         T = frame.T_world_camera
         pts = pts_cam @ T.rotation.T + np.asarray(T.position_m)
         lab = labels[v, u].astype(np.uint8)
+        # Mislabelled table, floor or robot pixels must not reach the ICP: keep what stands on the
+        # table top (3 mm to 40 cm above it) within 30 cm of the labelled points' median.
+        table_z = float(robot.base_pose().position_m[2])
+        keep = (pts[:, 2] > table_z + 0.003) & (pts[:, 2] < table_z + 0.4)
+        keep &= np.linalg.norm(pts[:, :2] - np.median(pts[keep, :2], axis=0), axis=1) < 0.3 if keep.any() else keep
+        if int(keep.sum()) < self.config.min_object_pixels:
+            raise PerceptionError(f"{int(keep.sum())} labelled points stand on the table (at least "
+                                  f"{self.config.min_object_pixels} needed)")
+        pts, lab = pts[keep], lab[keep]
         seen = frozenset(present_labels(lab))
-        method = "observation" if self.method == "observation" else "rule"
-        source = select_source(seen, method, self.sources)
+        source = select_source(seen, "observation" if self.method == "observation" else "rule", self.sources)
         est = affordance_icp(pts, lab, source, config=_icp_config())
         return ObjectEstimate(points_m=pts, labels=lab, labels_present=seen, T_world_object=est.T_frame_object,
                               source=source.name)
@@ -244,8 +252,10 @@ class RobotToHuman(HandoverStrategy):
 
         base = quat_to_matrix(np.asarray(rule_orientation(labels_present)))
         upright = base[2, 2] > 0.9 and not _is_tool(labels_present)
-        if upright:  # a container: any turn about the vertical keeps it upright
-            for deg in (0, 45, -45, 90, -90, 135, -135, 180):
+        if upright:  # a container: any turn about the vertical keeps it upright; one with a handle (a
+            # mug) keeps the handle on the receiver's side
+            turns = (0, 20, -20, 40, -40) if 1 in labels_present else (0, 45, -45, 90, -90, 135, -135, 180)
+            for deg in turns:
                 yield _rot_z(deg) @ base
         else:  # a tool: any roll about its handle axis keeps the handle pointing at the receiver
             for deg in (0, 30, -30, 60, -60, 90, -90, 180):
@@ -260,7 +270,7 @@ def _is_tool(labels: frozenset[int]) -> bool:
 def _icp_config():
     from handoverkit.perception.affordance_icp import AffordanceICPConfig
 
-    return AffordanceICPConfig()
+    return AffordanceICPConfig(up_m=(0.0, 0.0, 1.0))  # the points are in the world: z is up
 
 
 def _above(pose: Pose, height_m: float) -> Pose:
