@@ -76,7 +76,10 @@ def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: Utilit
     d = points[:, :2] - centre[:2]
     x = np.array([-y[1], y[0]])
     # Only what reaches well into the pads' height is squeezed (a blade lying flat below them is not).
-    in_slab = (np.abs(d @ x) < cfg.finger_half_width_m) & (points[:, 2] > z_pad - cfg.pad_height_m / 2 + cfg.min_overlap_m)
+    # The fingers' width plus the margin: a point cloud samples a surface, and a handle corner the
+    # samples happen to miss must not let a finger land on it.
+    in_slab = (np.abs(d @ x) < cfg.finger_half_width_m + cfg.margin_m) & \
+        (points[:, 2] > z_pad - cfg.pad_height_m / 2 + cfg.min_overlap_m)
     if in_slab.sum() < 3:
         return None
     s = d[in_slab] @ y[:2]
@@ -95,6 +98,16 @@ def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: Utilit
     width = hi - lo
     if width + 2 * cfg.margin_m > cfg.aperture_m or width < cfg.min_width_m:
         return None
+    # Across the pads' width, every strip must hold that much between the jaws: a thin wall lying
+    # oblique to the closing line fills the slab's run from corner to corner but is squeezed flat
+    # to its own thickness, which the closed jaws cannot tell from nothing.
+    off = (d[in_slab] @ x)[(s >= lo) & (s <= hi)]
+    s_run = s[(s >= lo) & (s <= hi)]
+    edges = np.linspace(-cfg.finger_half_width_m, cfg.finger_half_width_m, 4)
+    for a, b in zip(edges[:-1], edges[1:]):
+        strip = s_run[(off >= a) & (off < b)]
+        if len(strip) >= 5 and strip.max() - strip.min() < cfg.min_width_m:
+            return None
     return width, (lo + hi) / 2
 
 
