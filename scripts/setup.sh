@@ -22,4 +22,9 @@ command -v "$PY" >/dev/null 2>&1 || PY=python3
 # the ray extra (ray 2.31.0, about 8 s to install) lets them check the Ray batch back end, the viewer
 # extra (rerun-sdk 0.23.1 with pyarrow 20, which still works with numpy 1) the 3D recordings.
 .venv/bin/pip install -q -e '.[test,franka,ur,ray,viewer]'
+# The federated extra (flwr[simulation]==1.23.0, Flower with Ray 2.31.0) in a second step: flwr pins
+# pathspec<0.13 and mypy 2.4.1 needs pathspec>=1.0, so one resolve of both fails. Flower uses pathspec
+# only to build app bundles, which works with 1.x (a DeprecationWarning); mypy needs 1.x to start.
+.venv/bin/pip install -q -e '.[federated]'
+.venv/bin/pip install -q --no-deps 'pathspec>=1.0'
 echo "handoverkit installed in .venv"

@@ -312,6 +312,12 @@ def build_parser() -> argparse.ArgumentParser:
     from handoverkit.cli.dataset_cmd import add_dataset_parser
 
     add_dataset_parser(sub)
+    from handoverkit.cli.orientation_cmd import add_orientation_parser
+
+    add_orientation_parser(sub)
+    from handoverkit.cli.federated_cmd import add_federated_parser
+
+    add_federated_parser(sub)
 
     scene = sub.add_parser("scene", help="list and render simulated scenes").add_subparsers(dest="scene_cmd", required=True)
     p = scene.add_parser("list", help="registered scenes and parts")

@@ -1,0 +1,181 @@
+"""HANet (seed 001, Sec. III-B, Fig. 2): an RGB and a depth ResNet stream, concatenated, three
+convolutions, bilinear upsampling to the input size, and per grasp orientation theta in
+(0, 45, 90, -45) deg a two-class (not graspable, graspable) per-pixel output.
+
+The ResNet blocks are written here: torchvision is not installed in this environment and no
+pretrained weights can be fetched, so every backbone trains from scratch. Normalisation is
+GroupNorm, not the seed's BatchNorm: batches are 5 images, client data differ by site (FedAvg
+averages BatchNorm's running statistics across sites badly) and DP noise on running variances can
+make them negative. torch is imported here at module level: import this module only to build a net.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from handoverkit.core.errors import ConfigError, UnknownNameError
+
+__all__ = ["BACKBONES", "DEPTH_CLIP_M", "THETAS_DEG", "BackboneSpec", "HANet", "HANetConfig", "build_hanet",
+           "graspable_logits", "load_hanet", "preprocess", "save_hanet"]
+
+THETAS_DEG = (0.0, 45.0, 90.0, -45.0)  # gripper closing orientations of the four affordance maps (deg, image plane)
+DEPTH_CLIP_M = 0.75  # depths beyond this are set to this one value (the seed's flat background)
+_RGB_MEAN = (0.485, 0.456, 0.406)
+_RGB_STD = (0.229, 0.224, 0.225)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BackboneSpec:
+    """A ResNet trunk: stem width, per-stage block count, width and stride, block type."""
+
+    bottleneck: bool  # Bottleneck blocks (ResNet-50/101) or basic blocks (ResNet-18/34)
+    blocks: tuple[int, ...]
+    widths: tuple[int, ...]
+    strides: tuple[int, ...]  # per stage; the stem adds a factor 4
+    stem_width: int
+    head_width: int  # channels of the first of the three merging convolutions
+    summary: str
+
+    @property
+    def out_channels(self) -> int:
+        return self.widths[-1] * (4 if self.bottleneck else 1)
+
+
+BACKBONES: dict[str, BackboneSpec] = {
+    "resnet101": BackboneSpec(bottleneck=True, blocks=(3, 4, 23, 3), widths=(64, 128, 256, 512), strides=(1, 2, 2, 2),
+                              stem_width=64, head_width=512, summary="the seed's ResNet-101 per stream (output stride 32)"),
+    "light": BackboneSpec(bottleneck=False, blocks=(2, 2, 2, 2), widths=(16, 32, 64, 128), strides=(1, 2, 1, 1),
+                          stem_width=16, head_width=64,
+                          summary="ResNet-18 layout at 1/4 width, output stride 8 (the CPU default)"),
+    "micro": BackboneSpec(bottleneck=False, blocks=(1, 1), widths=(8, 16), strides=(1, 1), stem_width=8, head_width=16,
+                          summary="two basic blocks of 8 and 16 channels, output stride 4 (tests)"),
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class HANetConfig:
+    backbone: str = "light"
+    depth_only: bool = False  # the seed's depth-only baseline: the depth stream alone
+    thetas_deg: tuple[float, ...] = field(default=THETAS_DEG)
+
+    def __post_init__(self) -> None:
+        if self.backbone not in BACKBONES:
+            raise UnknownNameError("HANet backbone", self.backbone, BACKBONES)
+        if tuple(self.thetas_deg) != THETAS_DEG:
+            raise ConfigError(f"thetas_deg must be {THETAS_DEG} (the seed's four maps), got {self.thetas_deg}")
+
+    @property
+    def spec(self) -> BackboneSpec:
+        return BACKBONES[self.backbone]
+
+
+def _norm(channels: int) -> nn.GroupNorm:
+    return nn.GroupNorm(min(8, channels // 4) or 1, channels)
+
+
+class _Block(nn.Module):
+    def __init__(self, c_in: int, width: int, stride: int, bottleneck: bool) -> None:
+        super().__init__()
+        c_out = width * (4 if bottleneck else 1)
+        if bottleneck:
+            self.body = nn.Sequential(
+                nn.Conv2d(c_in, width, 1, bias=False), _norm(width), nn.ReLU(inplace=True),
+                nn.Conv2d(width, width, 3, stride, 1, bias=False), _norm(width), nn.ReLU(inplace=True),
+                nn.Conv2d(width, c_out, 1, bias=False), _norm(c_out))
+        else:
+            self.body = nn.Sequential(
+                nn.Conv2d(c_in, width, 3, stride, 1, bias=False), _norm(width), nn.ReLU(inplace=True),
+                nn.Conv2d(width, c_out, 3, 1, 1, bias=False), _norm(c_out))
+        self.skip: nn.Module = nn.Identity()
+        if stride != 1 or c_in != c_out:
+            self.skip = nn.Sequential(nn.Conv2d(c_in, c_out, 1, stride, bias=False), _norm(c_out))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.relu(self.body(x) + self.skip(x))
+
+
+def _trunk(spec: BackboneSpec, c_in: int) -> nn.Sequential:
+    layers: list[nn.Module] = [nn.Conv2d(c_in, spec.stem_width, 7, 2, 3, bias=False), _norm(spec.stem_width),
+                               nn.ReLU(inplace=True), nn.MaxPool2d(3, 2, 1)]
+    c = spec.stem_width
+    for n, width, stride in zip(spec.blocks, spec.widths, spec.strides):
+        for k in range(n):
+            layers.append(_Block(c, width, stride if k == 0 else 1, spec.bottleneck))
+            c = width * (4 if spec.bottleneck else 1)
+    return nn.Sequential(*layers)
+
+
+class HANet(nn.Module):
+    """rgb N x 3 x H x W (float, normalised), depth N x 1 x H x W (preprocessed) -> logits N x T x 2 x H x W."""
+
+    def __init__(self, config: HANetConfig) -> None:
+        super().__init__()
+        self.config = config
+        spec = config.spec
+        self.rgb_trunk = None if config.depth_only else _trunk(spec, 3)
+        self.depth_trunk = _trunk(spec, 1)
+        c = spec.out_channels * (1 if config.depth_only else 2)
+        h = spec.head_width
+        t = len(config.thetas_deg)
+        self.head = nn.Sequential(
+            nn.Conv2d(c, h, 3, 1, 1, bias=False), _norm(h), nn.ReLU(inplace=True),
+            nn.Conv2d(h, h // 2, 3, 1, 1, bias=False), _norm(h // 2), nn.ReLU(inplace=True),
+            nn.Conv2d(h // 2, 2 * t, 1))
+
+    def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+        feats = self.depth_trunk(depth)
+        if self.rgb_trunk is not None:
+            feats = torch.cat([self.rgb_trunk(rgb), feats], dim=1)
+        out = F.interpolate(self.head(feats), size=depth.shape[-2:], mode="bilinear", align_corners=False)
+        n, _, height, width = out.shape
+        return out.view(n, len(self.config.thetas_deg), 2, height, width)
+
+
+def graspable_logits(logits: torch.Tensor) -> torch.Tensor:
+    """N x T x H x W: the logit whose sigmoid is the two-class softmax's graspable probability."""
+    return logits[:, :, 1] - logits[:, :, 0]
+
+
+def preprocess(rgb_u8: torch.Tensor, depth_m: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """rgb N x H x W x 3 uint8, depth N x H x W metres (0 missing) -> network inputs. Depths beyond
+    0.75 m become 0.75 m (the seed's flat surface); missing depth stays 0; depth is scaled to [0, 1]."""
+    rgb = rgb_u8.permute(0, 3, 1, 2).float() / 255.0
+    mean = torch.tensor(_RGB_MEAN, dtype=rgb.dtype).view(1, 3, 1, 1)
+    std = torch.tensor(_RGB_STD, dtype=rgb.dtype).view(1, 3, 1, 1)
+    depth = depth_m.float().clamp(min=0.0, max=DEPTH_CLIP_M) / DEPTH_CLIP_M
+    return (rgb - mean) / std, depth.unsqueeze(1)
+
+
+def build_hanet(config: HANetConfig | None = None) -> HANet:
+    return HANet(config or HANetConfig())
+
+
+def save_hanet(path: str | Path, model: HANet, **extra: object) -> Path:
+    """Weights in PATH (.pt) and a JSON sidecar PATH.json with the config and `extra` (metrics, provenance)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save(model.state_dict(), path)
+    sidecar = {"format": "handoverkit-hanet-weights/1", "config": asdict(model.config), **extra}
+    path.with_suffix(path.suffix + ".json").write_text(json.dumps(sidecar, indent=2))
+    return path
+
+
+def load_hanet(path: str | Path) -> HANet:
+    path = Path(path)
+    sidecar = path.with_suffix(path.suffix + ".json")
+    if not path.is_file() or not sidecar.is_file():
+        raise ConfigError(f"HANet weights need {path} and its sidecar {sidecar}; missing: "
+                          + ", ".join(str(p) for p in (path, sidecar) if not p.is_file()))
+    meta = json.loads(sidecar.read_text())
+    if meta.get("format") != "handoverkit-hanet-weights/1":
+        raise ConfigError(f"{sidecar}: format {meta.get('format')!r}, expected 'handoverkit-hanet-weights/1'")
+    cfg = meta["config"]
+    model = HANet(HANetConfig(backbone=cfg["backbone"], depth_only=cfg["depth_only"],
+                              thetas_deg=tuple(cfg["thetas_deg"])))
+    model.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+    return model

@@ -1,0 +1,58 @@
+"""Federated HANet over a real loopback deployment: SuperLink and three SuperNodes on 127.0.0.1
+with TLS (private CA) and SuperNode authentication; one client dies in the last round."""
+import os
+from pathlib import Path
+
+import pytest
+
+from handoverkit.learning.hanet.federated.deploy import DeployConfig, run_deployment
+from handoverkit.learning.hanet.toy import make_toy_sites
+
+TIMEOUT_S = 30.0  # a normal round takes about 15 s here: three ClientApp processes start (torch, Flower)
+
+
+def _processes_mentioning(text: str) -> list[int]:
+    found = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            if text in Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace"):
+                found.append(int(pid))
+        except OSError:
+            pass
+    return found
+
+
+@pytest.fixture(scope="module")
+def deployment(tmp_path_factory):
+    """About 55-65 s on the shared 2-core VM (start-up, one 15 s round, one round that waits out the
+    30 s timeout for the dead client), shared by both tests below."""
+    root = tmp_path_factory.mktemp("fed deploy".replace(" ", "_"))
+    data = make_toy_sites(root / "data", count=6, test_count=4)
+    out = root / "run"
+    lines: list[str] = []
+    rows = run_deployment(DeployConfig(
+        sites=tuple(map(str, data["train"])), tests=tuple(map(str, data["test"])), out=str(out), rounds=2,
+        extra={"backbone": "micro", "fault-partition": 2, "fault-round": 2, "round-timeout-s": TIMEOUT_S,
+               "min-clients": 2}), progress=lines.append)
+    return rows, out, lines
+
+
+@pytest.mark.slow(reason="a real SuperLink, 3 SuperNodes and 6 ClientApp processes: about 60 s, shared by the next test")
+def test_fedavg_over_tls_with_authenticated_supernodes(deployment):
+    rows, out, lines = deployment
+    assert [r["round"] for r in rows] == [0, 1, 2]
+    assert any("TLS, SuperNode authentication" in ln for ln in lines)
+    assert any("Received 3 results and 0 failures" in ln for ln in lines)  # round 1: all three sites
+    assert (out / "certs" / "ca.crt").is_file() and (out / "hanet.pt").is_file()
+    for i in range(3):
+        assert "SuperNode" in (out / "logs" / f"register_{i}.log").read_text()
+        assert "insecure" not in (out / "logs" / f"supernode_{i}.log").read_text().lower()
+    assert _processes_mentioning(str(out)) == []  # nothing left running
+
+
+def test_a_client_dying_mid_round_does_not_stall_the_server(deployment):
+    rows, out, lines = deployment
+    received = [ln for ln in lines if "aggregate_train: Received" in ln]
+    assert len(received) == 2 and "Received 2 results" in received[1]  # round 2 went on without the dead one
+    assert rows[-1]["round"] == 2
+    assert rows[-1]["elapsed_s"] - rows[-2]["elapsed_s"] < TIMEOUT_S + 20
