@@ -50,11 +50,13 @@ def test_an_object_wider_than_the_jaws_everywhere_is_a_planning_error():
         plan_utility_grasp(pts, np.full(3000, 5, np.uint8), table_z_m=TABLE_Z)
 
 
-def test_a_corner_is_pinched_when_nothing_else_fits():
-    pts, lab = _box((0.0, -0.06, TABLE_Z), (0.12, 0.06, TABLE_Z + 0.05), 5, n=3000, seed=6)
+def test_a_long_box_is_taken_across_its_narrow_side_not_at_a_corner():
+    pts, lab = _box((0.0, -0.025, TABLE_Z), (0.14, 0.025, TABLE_Z + 0.05), 5, n=3000, seed=6)
     g = plan_utility_grasp(pts, lab, table_z_m=TABLE_Z)
-    corners = np.array([[0, -0.06], [0, 0.06], [0.12, -0.06], [0.12, 0.06]])
-    assert np.linalg.norm(corners - np.asarray(g.grasp.position_m[:2]), axis=1).min() < 0.03
+    closing = g.grasp.rotation[:, 1]
+    assert abs(closing[1]) > 0.95  # across the 5 cm side
+    assert 0.02 < g.grasp.position_m[0] < 0.12  # the pads backed by the box, not hanging over an end
+    assert 0.045 <= g.width_m <= 0.052
 
 
 def test_bad_input_is_a_clear_error():

@@ -19,18 +19,20 @@ from handoverkit.sim.world import SimWorld
 PIPELINE_SRC = Path(__file__).resolve().parents[2] / "src" / "handoverkit" / "pipelines"
 
 
-def _scene_for(kind):
+def _scene_for(entry):
+    """A registered scene with the pipeline's hand and direction (a giver, or a receiver)."""
     for name in SCENES:
         cfg = SCENES.get(name)
-        if EFFECTORS.get(cfg.effector).kind is kind and cfg.giver is not None:
+        direction_fits = cfg.giver is None if entry.strategy.robot_to_human else cfg.giver is not None
+        if EFFECTORS.get(cfg.effector).kind is entry.effector_kind and direction_fits:
             return cfg
-    pytest.skip(f"no registered scene has a {kind} hand")
+    pytest.skip(f"no registered scene has a {entry.effector_kind} hand for {entry.name}")
 
 
 @pytest.mark.parametrize("name", PIPELINES.names())
 def test_every_pipeline_builds_resets_and_runs_a_few_periods(name):
     entry = PIPELINES.get(name)
-    cfg = _scene_for(entry.effector_kind)
+    cfg = _scene_for(entry)
     world = SimWorld(build_scene(cfg), seed=0)
     robot = SimRobot(world)
     policy = entry.build()

@@ -3,7 +3,7 @@ categories, as experiments of `handoverkit experiment`:
 
 - r2h: 6 objects (mallet, ladle, spatula, knife, bowl, mug) x N trials (the seed: 10) x the
   rule-based, observation-based and random orientation methods; the receiver stands at a seeded
-  position around the robot (0.85-1.0 m from the base, within 25 degrees of the table's axis,
+  position around the robot (0.8-0.95 m from the base, within 25 degrees of the table's axis,
   inside the laser's pass-through window) and
   the object lies at a seeded place and yaw on the table;
 - r2h-all: the same for one object of each of the twelve categories.
@@ -43,7 +43,7 @@ HANDED = (EpisodeStatus.SUCCESS, EpisodeStatus.WRONG_ORIENTATION)
 def layout(seed: int) -> dict[str, Any]:
     """The seeded receiver position and object placement of one trial."""
     rng = np.random.default_rng([7, seed])
-    dist, bearing = rng.uniform(0.85, 1.0), math.radians(rng.uniform(-25, 25))
+    dist, bearing = rng.uniform(0.8, 0.95), math.radians(rng.uniform(-25, 25))
     return {"receiver_xy_m": (round(dist * math.cos(bearing), 3), round(dist * math.sin(bearing), 3)),
             "object_xy_m": (round(float(rng.uniform(0.2, 0.3)), 3), round(float(rng.uniform(-0.28, -0.16)), 3)),
             "object_yaw_rad": round(float(rng.uniform(-math.pi, math.pi)), 3)}

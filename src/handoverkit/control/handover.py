@@ -35,7 +35,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.motion import CartesianMove, duration_for
+from handoverkit.control.motion import CartesianMove, JointMove, duration_for, joint_duration_for, line_followable
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
 from handoverkit.control.sensing import HoldEstimator, HoldSensingConfig, ReleaseDetector, ReleaseSensingConfig
 from handoverkit.core.effector import EffectorCommand, EffectorKind, SetClosure
@@ -97,8 +97,11 @@ class SpineConfig:
     hand_in: bool = False  # an unreachable grasp waits for the object to be handed in
     hand_in_trigger_n: float = 3.0  # tared wrist force that says the object was pushed into the hand
     hand_in_timeout_s: float = 10.0
-    present_speed_mps: float = 0.25  # robot-to-human: carrying the object to the receiver
-    present_angular_speed_rps: float = 0.6  # ... turning it gently: a heavy head held at one end creeps in the jaws
+    # Robot-to-human: carrying the object to the receiver, gently (a heavy head held at one end
+    # creeps in the jaws): along a straight tool line, or in joint space where it cannot be followed.
+    present_speed_mps: float = 0.25
+    present_angular_speed_rps: float = 0.6
+    present_joint_speed_rps: float = 0.4
     take_trigger_n: float = 2.5  # robot-to-human: tared wrist force that says the receiver pulls
     take_confirm_s: float = 0.05  # ... held this long (one noisy sample is not a pull)
     take_timeout_s: float = 10.0
@@ -110,7 +113,8 @@ class SpineConfig:
         for name in ("perception_period_s", "perception_timeout_s", "transit_speed_mps", "angular_speed_rps",
                      "lift_speed_mps", "confirm_timeout_s", "release_timeout_s", "back_out_m", "back_out_speed_mps",
                      "carry_speed_mps", "back_off_m", "back_off_speed_mps", "hand_in_trigger_n", "hand_in_timeout_s",
-                     "present_speed_mps", "present_angular_speed_rps", "take_trigger_n", "take_timeout_s"):
+                     "present_speed_mps", "present_angular_speed_rps", "present_joint_speed_rps",
+                     "take_trigger_n", "take_timeout_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"{name} must be a positive number, got {value!r}")
@@ -161,7 +165,7 @@ class Motion:
         self.robot, self.config, self.report = robot, config, report
         self.clock_s = 0.0  # stops while the force on the person is above the safety fraction
         self.phase_t0_s = 0.0
-        self.move: CartesianMove | None = None
+        self.move: CartesianMove | JointMove | None = None
 
     @property
     def elapsed_s(self) -> float:
@@ -174,9 +178,18 @@ class Motion:
         self.move = CartesianMove(start=start, goal=goal, t0_s=self.clock_s,
                                   duration_s=duration_for(start, goal, speed_mps, turn))
 
+    def start_joints(self, goal: Pose, q_goal_rad: NDArray[np.float64], speed_rps: float) -> None:
+        q0 = self.robot.joint_positions_rad()
+        self.move = JointMove(start_rad=q0, goal_rad=np.asarray(q_goal_rad, float), t0_s=self.clock_s,
+                              duration_s=joint_duration_for(q0, q_goal_rad, speed_rps), goal=goal)
+
     def follow(self) -> bool:
         """Track the move at the motion clock; True once it has arrived."""
-        move = cast(CartesianMove, self.move)  # set by start()
+        move = self.move
+        if isinstance(move, JointMove):
+            self.robot.servo_joints(move.q_at(self.clock_s))
+            return move.done(self.clock_s)
+        move = cast(CartesianMove, move)  # set by start()
         self.robot.track_tool(move.pose_at(self.clock_s))
         return move.done(self.clock_s)
 
@@ -186,6 +199,9 @@ class Motion:
 
     def hold(self) -> None:
         """Keep the tool at the goal of the last move (or where it is)."""
+        if isinstance(self.move, JointMove):
+            self.robot.servo_joints(self.move.goal_rad)
+            return
         self.robot.track_tool(self.move.goal if self.move is not None else self.robot.tool_pose())
 
 
@@ -462,10 +478,27 @@ class HandoverSpine:
         finally:
             self.report.planning_s += time.perf_counter() - t0
         self._enter(Phase.PRESENT)
-        self.motion.start(pose, self.config.present_speed_mps, angular_speed_rps=self.config.present_angular_speed_rps)
+        # A straight tool line where IK follows it step by step; else in joint space (the object
+        # may turn by half a turn on the way, which a straight line cannot always pass within the
+        # joint limits).
+        q_now = robot.joint_positions_rad()
+        if line_followable(robot, robot.tool_pose(), pose, q_now):
+            self.motion.start(pose, self.config.present_speed_mps, angular_speed_rps=self.config.present_angular_speed_rps)
+            return
+        for seed in (q_now, robot.home_joints_rad):
+            ik = robot.solve_ik(pose, seed)
+            if ik.converged:
+                self.motion.start_joints(pose, ik.q_rad, self.config.present_joint_speed_rps)
+                return
+        self._fail(EpisodeStatus.PLANNING_FAILURE, "the presentation pose is out of the arm's reach")
 
     def _on_present(self, robot: Robot) -> None:
-        if self.believed_held is False:
+        move = cast(CartesianMove | JointMove, self.motion.move)  # started with PRESENT
+        if self.believed_held is False and self.motion.elapsed_s >= 0.9 * move.duration_s:
+            # A receiver who takes the object as the arm slows to its stop: let go, as in WAIT_TAKE.
+            self._event("the hold is no longer sensed at the end of the presentation: opening")
+            self._open(robot)
+        elif self.believed_held is False:
             self._fail(EpisodeStatus.GRASP_FAILURE, "the object slipped out of the hand on the way to the receiver")
         elif self.motion.follow():
             self._tare_samples = []

@@ -2,11 +2,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.control.ik import SiteIK
+from handoverkit.control.robots.base import Robot
 from handoverkit.core.geometry import Pose, matrix_to_quat, quat_to_matrix
 
 
@@ -46,6 +48,42 @@ class CartesianMove:
 
     def done(self, t_s: float) -> bool:
         return t_s - self.t0_s >= self.duration_s
+
+
+@dataclass
+class JointMove:
+    """A joint-space move (min-jerk in every joint at once): for large turns of the tool, which a
+    straight Cartesian line may not pass within the joint limits."""
+
+    start_rad: NDArray[np.float64]
+    goal_rad: NDArray[np.float64]
+    t0_s: float
+    duration_s: float
+    goal: Pose  # the tool pose at `goal_rad`
+
+    def q_at(self, t_s: float) -> NDArray[np.float64]:
+        s = min_jerk((t_s - self.t0_s) / self.duration_s)
+        return cast(NDArray[np.float64], (1 - s) * self.start_rad + s * self.goal_rad)
+
+    def done(self, t_s: float) -> bool:
+        return t_s - self.t0_s >= self.duration_s
+
+
+def joint_duration_for(a_rad: NDArray[np.float64], b_rad: NDArray[np.float64], speed_rps: float,
+                       minimum_s: float = 0.3) -> float:
+    return max(minimum_s, 1.875 * float(np.abs(np.subtract(b_rad, a_rad)).max()) / speed_rps)
+
+
+def line_followable(robot: Robot, start: Pose, goal: Pose, q_rad: NDArray[np.float64], steps: int = 12) -> bool:
+    """Whether IK, seeded step by step as the tool tracker is, follows the straight tool line from
+    `start` to `goal` without a jump (at most 0.6 rad in any joint per step)."""
+    q = q_rad
+    for k in range(1, steps + 1):
+        ik = robot.solve_ik(interpolate_pose(start, goal, k / steps), q)
+        if not ik.converged or float(np.abs(ik.q_rad - q).max()) > 0.6:
+            return False
+        q = ik.q_rad
+    return True
 
 
 def duration_for(a: Pose, b: Pose, speed_mps: float, angular_speed_rps: float = 1.2, minimum_s: float = 0.3) -> float:

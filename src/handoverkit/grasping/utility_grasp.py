@@ -22,6 +22,7 @@ from handoverkit.core.errors import ConfigError, PlanningError
 from handoverkit.core.geometry import Pose, matrix_to_quat
 
 UTILITY_IDS = tuple(AFFORDANCE_ID[a] for a in ("cut", "scoop", "pound", "support"))
+LEVELS_BELOW_TOP_M = (0.015, 0.025, 0.035, 0.045)  # pad heights tried below the part's top
 WIDTH_WEIGHT = 1.5  # metres of distance from the part's middle worth one metre of grip width
 GRASP_ID, CONTAIN_ID, WRAP_ID = AFFORDANCE_ID["grasp"], AFFORDANCE_ID["contain"], AFFORDANCE_ID["wrap-grasp"]
 
@@ -33,10 +34,10 @@ class UtilityGraspConfig:
     finger_half_width_m: float = 0.011  # half the pads' width along the closing line's normal
     pad_height_m: float = 0.018  # the pads' vertical extent below the tool centre
     table_clearance_m: float = 0.012  # the tool centre stays this far above the table
-    grasp_depth_m: float = 0.015  # the tool centre this far below the top of the part (at most)
     # Narrower than this the closed jaws cannot tell the part from nothing (the spine's hold sensing
     # needs 4 mm): a thin wall taken alone would read as a missed grasp.
     min_width_m: float = 0.006
+    parallel_tolerance_m: float = 0.01  # extents under the pads' strips differ at most this much
     min_overlap_m: float = 0.006  # the part rises this far into the pads' vertical span
     finger_thickness_m: float = 0.012  # of one finger along the closing line
     finger_gap_m: float = 0.025  # a finger fits into a gap this wide between parts
@@ -71,8 +72,10 @@ def _part_to_hold(labels: NDArray, points: NDArray) -> tuple[NDArray[np.bool_], 
     return points[:, 2] > top - 0.03, "top"
 
 
-def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: UtilityGraspConfig) -> tuple[float, float] | None:
-    """(width, offset of the object's middle along y) between jaws closing along y at `centre`, or None."""
+def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: UtilityGraspConfig,
+         extent_only: bool = False) -> tuple[float, float] | None:
+    """(width, offset of the object's middle along y) between jaws closing along y at `centre`, or
+    None; `extent_only`: the run's width whether or not the jaws could take it."""
     d = points[:, :2] - centre[:2]
     x = np.array([-y[1], y[0]])
     # Only what reaches well into the pads' height is squeezed (a blade lying flat below them is not).
@@ -89,6 +92,8 @@ def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: Utilit
     runs = np.split(order, np.nonzero(np.diff(order) > cfg.finger_gap_m)[0] + 1)
     run = min(runs, key=lambda r: 0.0 if r[0] <= 0.0 <= r[-1] else min(abs(r[0]), abs(r[-1])))
     lo, hi = float(run[0]), float(run[-1])
+    if extent_only:
+        return hi - lo, (lo + hi) / 2
     # Where the open fingers come down, just beyond each end of the run, nothing may stand (a
     # pinch across a corner would land a finger on the object's top).
     beyond = (s > hi) & (s <= hi + cfg.margin_m + cfg.finger_thickness_m)
@@ -103,11 +108,17 @@ def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: Utilit
     # to its own thickness, which the closed jaws cannot tell from nothing.
     off = (d[in_slab] @ x)[(s >= lo) & (s <= hi)]
     s_run = s[(s >= lo) & (s <= hi)]
+    # Each strip must also be backed by the part (no pad hanging over an end or a corner) with
+    # about the same extent: parallel faces between the pads, not a corner or a rounded end.
     edges = np.linspace(-cfg.finger_half_width_m, cfg.finger_half_width_m, 4)
+    extents = []
     for a, b in zip(edges[:-1], edges[1:]):
         strip = s_run[(off >= a) & (off < b)]
-        if len(strip) >= 5 and strip.max() - strip.min() < cfg.min_width_m:
+        if len(strip) < 3:
             return None
+        extents.append(float(strip.max() - strip.min()))
+    if min(extents) < cfg.min_width_m or max(extents) - min(extents) > cfg.parallel_tolerance_m:
+        return None
     return width, (lo + hi) / 2
 
 
@@ -135,17 +146,27 @@ def plan_utility_grasp(points_m: NDArray, labels: NDArray, *, table_z_m: float,
     target = pts[hold].mean(axis=0)
     rng = np.random.default_rng(0)
 
+    part_pts = pts[hold]
+
     def search(candidates: NDArray, name: str, keep_off_handle: bool = True) -> UtilityGrasp | None:
         best, best_key = None, None
         for c in candidates:
             top = pts[np.linalg.norm(pts[:, :2] - c[:2], axis=1) < cfg.finger_half_width_m, 2].max()
-            z_pad = max(top - cfg.grasp_depth_m, table_z_m + cfg.table_clearance_m)
-            for deg in range(0, 180, 15):
+            levels = sorted({max(top - depth, table_z_m + cfg.table_clearance_m) for depth in LEVELS_BELOW_TOP_M},
+                            reverse=True)
+            for deg in yaws_deg:
                 y = np.array([np.cos(np.radians(deg)), np.sin(np.radians(deg)), 0.0])
-                fit = _fit(pts, c, y, z_pad, cfg)
-                if fit is None:
+                fits = [(z, _fit(pts, c, y, z, cfg)) for z in levels]
+                if fits[0][1] is None:
                     continue
-                width, offset = fit
+                # The pads close where the part is widest (a round head squeezed above its equator
+                # pops out upwards): the highest level that reaches the widest extent seen.
+                widest = max(f[0] for _, f in fits if f is not None)
+                z_pad, (width, offset) = next((z, f) for z, f in fits if f is not None and f[0] >= widest - 0.002)
+                if name != "rim":  # (a thin wall is squeezed itself, whatever its flare below)
+                    probe = _fit(part_pts, c, y, levels[-1], cfg, extent_only=True)  # the part alone
+                    if probe is not None and probe[0] > width + 0.003:
+                        continue  # wider below the pads than the jaws open: squeezed, it would slip out downwards
                 centre = np.array([c[0], c[1], z_pad]) + offset * y
                 if keep_off_handle and len(handle) and \
                         np.linalg.norm(handle[:, :2] - centre[:2], axis=1).min() < cfg.handle_clearance_m:
@@ -160,6 +181,12 @@ def plan_utility_grasp(points_m: NDArray, labels: NDArray, *, table_z_m: float,
                                         width_m=width, part=name)
         return best
 
+    # Closing directions every 15 deg, and along and across the part's own axes (a lying cylinder
+    # fits the jaws across it, but not 7 degrees off).
+    xy = pts[hold][:, :2] - pts[hold][:, :2].mean(axis=0)
+    major = np.linalg.svd(xy, full_matrices=False)[2][0] if len(xy) >= 2 else np.array([1.0, 0.0])
+    own = float(np.degrees(np.arctan2(major[1], major[0])))
+    yaws_deg = sorted({float(d) for d in range(0, 180, 15)} | {own % 180.0, (own + 90.0) % 180.0})
     cand = pts[hold]
     if len(cand) > cfg.max_centres:
         cand = cand[rng.choice(len(cand), cfg.max_centres, replace=False)]

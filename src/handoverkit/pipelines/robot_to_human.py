@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
-from handoverkit.control.motion import CartesianMove
+from handoverkit.control.motion import CartesianMove, line_followable
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorKind, SetClosure
 from handoverkit.core.errors import ConfigError, PerceptionError, PlanningError
@@ -50,7 +50,7 @@ class RobotToHumanConfig:
     camera: str = "table"
     min_object_pixels: int = 150
     max_object_range_m: float = 1.6  # points beyond this from the camera are not on the table
-    handover_height_m: float = 1.05  # world height of the handover location (a standing adult's hand)
+    handover_height_m: float = 1.10  # world height of the handover location: a standing adult's elbow to chest
     pregrasp_m: float = 0.10  # the reach ends this far above the grasp
     approach_speed_mps: float = 0.10
     lift_m: float = 0.15
@@ -98,7 +98,7 @@ class RobotToHuman(HandoverStrategy):
     approach_label = "descend"
     spine = SpineConfig(perception_timeout_s=3.0, transit_speed_mps=0.35, angular_speed_rps=1.2, settle_s=0.15,
                         lift_m=0.15, lift_speed_mps=0.12, confirm_timeout_s=1.5, back_out_m=0.10,
-                        back_out_speed_mps=0.12, present_speed_mps=0.25)
+                        back_out_speed_mps=0.12)
 
     def __init__(self, config: RobotToHumanConfig | None = None) -> None:
         self.config = config or RobotToHumanConfig()
@@ -217,6 +217,7 @@ class RobotToHuman(HandoverStrategy):
     def presentation_pose(self, robot: Robot, object_in_tool_m: NDArray[np.float64]) -> Pose:
         from handoverkit.perception.receiver_laser import estimate_receiver, giver_frame
 
+        self._relocate(robot)
         receiver = estimate_receiver(robot.laser_scan())
         frame = giver_frame(receiver.position_m, robot.base_pose())
         location = frame.handover_location_m(self.config.handover_height_m)
@@ -232,19 +233,39 @@ class RobotToHuman(HandoverStrategy):
         locations = [location + d for d in (np.zeros(3), np.array([0, 0, 0.06]), np.array([0, 0, -0.06]),
                                             0.06 * towards_base, 0.06 * towards_base + np.array([0, 0, 0.06]))]
         e = cast(ObjectEstimate, self.estimate)
-        tried = 0
-        for R_giver_object in self._orientations(e.labels_present):
-            R_world_tool = R_world_giver @ R_giver_object @ T_object_tool[:3, :3]
-            tried += 1
-            for where in locations:
-                pose = Pose(position_m=tuple(where - R_world_tool @ centre_tool), quat_wxyz=tuple(matrix_to_quat(R_world_tool)))
-                if any(robot.solve_ik(pose, q).converged for q in seeds):
-                    self.trace.append({"receiver_m": [round(float(x), 3) for x in receiver.position_m],
-                                       "location_m": [round(float(x), 3) for x in where], "orientations_tried": tried,
-                                       "R_giver_object": np.round(R_giver_object, 3).tolist()})
-                    return pose
+        orientations = list(self._orientations(e.labels_present))
+        poses = []  # the midpoint with every orientation first: the receiver's reach matters more than the turn
+        for where in locations:
+            for R_giver_object in orientations:
+                R_world_tool = R_world_giver @ R_giver_object @ T_object_tool[:3, :3]
+                poses.append((Pose(position_m=tuple(where - R_world_tool @ centre_tool),
+                                   quat_wxyz=tuple(matrix_to_quat(R_world_tool))), where, R_giver_object))
+        tool, q_now = robot.tool_pose(), seeds[0]
+        # Best: reached along a straight tool line (the object carried steadily); else any pose the
+        # arm reaches, in joint space (the spine decides how to move).
+        chosen = next((p for p in poses if robot.solve_ik(p[0], q_now).converged and line_followable(robot, tool, p[0], q_now)),
+                      None) or next((p for p in poses if any(robot.solve_ik(p[0], q).converged for q in seeds)), None)
+        tried = len(orientations)
+        if chosen is not None:
+            pose, where, R_giver_object = chosen
+            self.trace.append({"receiver_m": [round(float(x), 3) for x in receiver.position_m],
+                               "location_m": [round(float(x), 3) for x in where],
+                               "R_giver_object": np.round(R_giver_object, 3).tolist()})
+            return pose
         raise PlanningError(f"none of the {tried} {self.method} handover orientations is reachable at or near the "
                             f"handover location {np.round(location, 2).tolist()} m")
+
+    def _relocate(self, robot: Robot) -> None:
+        """Look again once the object is lifted: closing the jaws may have turned it on the table,
+        and the presentation needs where it sits in the hand. A failed look keeps the first estimate."""
+        try:
+            again = self.locate(robot)
+        except PerceptionError as exc:
+            self.trace.append({"relocate": f"kept the first estimate ({exc})"})
+            return
+        self.estimate = again
+        self.T_tool_object = np.linalg.inv(robot.tool_pose().matrix) @ again.T_world_object.matrix
+        self.trace.append({"relocate": [round(float(x), 4) for x in again.T_world_object.position_m]})
 
     def _orientations(self, labels_present: frozenset[int]):
         """Object orientations in the giver's frame, in the order to try them."""

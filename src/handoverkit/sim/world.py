@@ -28,7 +28,7 @@ RELEASE_OPEN_S = 0.25  # the fingers open this long before the hand withdraws
 TAKE_DISTANCE_M = 0.05  # the receiver's palm centre this close to the object closes the hand on it
 PRESENTED_ABOVE_TABLE_M = 0.1  # an object lifted this far off the table counts as presented
 PRESENTED_SPEED_MPS = 0.03  # ... once it moves slower than this (a person waits for the robot to stop)
-PRESENTED_STILL_S = 0.2  # ... for this long
+PRESENTED_STILL_S = 0.3  # ... for this long
 LASER_POSITION_M = (0.45, 0.0)  # world x, y of the 2D scanner, just in front of the table
 # MuJoCo's camera frame looks along -z with y up; the optical frame looks along +z with y down.
 _R_CAM_OPTICAL = np.diag([1.0, -1.0, -1.0])
