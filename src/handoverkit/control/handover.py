@@ -35,7 +35,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.motion import CartesianMove, JointMove, duration_for, joint_duration_for, line_followable
+from handoverkit.control.motion import CartesianMove, JointMove, duration_for, line_followable
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
 from handoverkit.control.sensing import HoldEstimator, HoldSensingConfig, ReleaseDetector, ReleaseSensingConfig
 from handoverkit.core.effector import EffectorCommand, EffectorKind, SetClosure
@@ -102,6 +102,7 @@ class SpineConfig:
     present_speed_mps: float = 0.25
     present_angular_speed_rps: float = 0.6
     present_joint_speed_rps: float = 0.4
+    planning_budget_s: float = 1.0  # RRT-Connect's time for a joint path (the dexterous seed's 1 s)
     take_trigger_n: float = 2.5  # robot-to-human: tared wrist force that says the receiver pulls
     take_confirm_s: float = 0.05  # ... held this long (one noisy sample is not a pull)
     take_timeout_s: float = 10.0
@@ -113,7 +114,7 @@ class SpineConfig:
         for name in ("perception_period_s", "perception_timeout_s", "transit_speed_mps", "angular_speed_rps",
                      "lift_speed_mps", "confirm_timeout_s", "release_timeout_s", "back_out_m", "back_out_speed_mps",
                      "carry_speed_mps", "back_off_m", "back_off_speed_mps", "hand_in_trigger_n", "hand_in_timeout_s",
-                     "present_speed_mps", "present_angular_speed_rps", "present_joint_speed_rps",
+                     "present_speed_mps", "present_angular_speed_rps", "present_joint_speed_rps", "planning_budget_s",
                      "take_trigger_n", "take_timeout_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
@@ -178,10 +179,12 @@ class Motion:
         self.move = CartesianMove(start=start, goal=goal, t0_s=self.clock_s,
                                   duration_s=duration_for(start, goal, speed_mps, turn))
 
-    def start_joints(self, goal: Pose, q_goal_rad: NDArray[np.float64], speed_rps: float) -> None:
-        q0 = self.robot.joint_positions_rad()
-        self.move = JointMove(start_rad=q0, goal_rad=np.asarray(q_goal_rad, float), t0_s=self.clock_s,
-                              duration_s=joint_duration_for(q0, q_goal_rad, speed_rps), goal=goal)
+    def start_joints(self, goal: Pose, path_rad: NDArray[np.float64], speed_rps: float) -> None:
+        """Along a joint path (first row: where the arm is), no joint faster than `speed_rps`."""
+        from handoverkit.control.planning import time_parameterize
+
+        self.move = JointMove(trajectory=time_parameterize(path_rad, velocity_limit_rps=speed_rps), t0_s=self.clock_s,
+                              goal=goal)
 
     def follow(self) -> bool:
         """Track the move at the motion clock; True once it has arrived."""
@@ -483,14 +486,23 @@ class HandoverSpine:
         # joint limits).
         q_now = robot.joint_positions_rad()
         if line_followable(robot, robot.tool_pose(), pose, q_now):
+            self._event("present along a straight tool line")
             self.motion.start(pose, self.config.present_speed_mps, angular_speed_rps=self.config.present_angular_speed_rps)
             return
         for seed in (q_now, robot.home_joints_rad):
             ik = robot.solve_ik(pose, seed)
-            if ik.converged:
-                self.motion.start_joints(pose, ik.q_rad, self.config.present_joint_speed_rps)
-                return
-        self._fail(EpisodeStatus.PLANNING_FAILURE, "the presentation pose is out of the arm's reach")
+            if not ik.converged:
+                continue
+            try:
+                path = robot.plan_joint_path(ik.q_rad, time_budget_s=self.config.planning_budget_s)
+            except PlanningError as exc:
+                self._event(f"no joint path to the presentation pose from this IK branch: {exc}")
+                continue
+            self._event(f"present along a joint path of {len(path)} waypoints")
+            self.motion.start_joints(pose, path, self.config.present_joint_speed_rps)
+            return
+        self._fail(EpisodeStatus.PLANNING_FAILURE, "the presentation pose is out of the arm's reach along any "
+                                                   "collision-free joint path")
 
     def _on_present(self, robot: Robot) -> None:
         move = cast(CartesianMove | JointMove, self.motion.move)  # started with PRESENT

@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.control.ik import SiteIK
+from handoverkit.control.planning import JointTrajectory
 from handoverkit.control.robots.base import Robot
 from handoverkit.core.geometry import Pose, matrix_to_quat, quat_to_matrix
 
@@ -52,26 +53,27 @@ class CartesianMove:
 
 @dataclass
 class JointMove:
-    """A joint-space move (min-jerk in every joint at once): for large turns of the tool, which a
-    straight Cartesian line may not pass within the joint limits."""
+    """A joint-space move along a time-parameterised path (a planned, collision-checked one where
+    the robot can plan): for large turns of the tool, which a straight Cartesian line may not pass
+    within the joint limits."""
 
-    start_rad: NDArray[np.float64]
-    goal_rad: NDArray[np.float64]
+    trajectory: JointTrajectory
     t0_s: float
-    duration_s: float
-    goal: Pose  # the tool pose at `goal_rad`
+    goal: Pose  # the tool pose at the path's end
+
+    @property
+    def goal_rad(self) -> NDArray[np.float64]:
+        return cast(NDArray[np.float64], self.trajectory.waypoints_rad[-1])
+
+    @property
+    def duration_s(self) -> float:
+        return self.trajectory.duration_s
 
     def q_at(self, t_s: float) -> NDArray[np.float64]:
-        s = min_jerk((t_s - self.t0_s) / self.duration_s)
-        return cast(NDArray[np.float64], (1 - s) * self.start_rad + s * self.goal_rad)
+        return self.trajectory.sample(t_s - self.t0_s)[0]
 
     def done(self, t_s: float) -> bool:
-        return t_s - self.t0_s >= self.duration_s
-
-
-def joint_duration_for(a_rad: NDArray[np.float64], b_rad: NDArray[np.float64], speed_rps: float,
-                       minimum_s: float = 0.3) -> float:
-    return max(minimum_s, 1.875 * float(np.abs(np.subtract(b_rad, a_rad)).max()) / speed_rps)
+        return t_s - self.t0_s >= self.trajectory.duration_s
 
 
 def line_followable(robot: Robot, start: Pose, goal: Pose, q_rad: NDArray[np.float64], steps: int = 12) -> bool:

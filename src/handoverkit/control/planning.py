@@ -56,10 +56,12 @@ class CollisionChecker:
 
     def __init__(self, model: mujoco.MjModel, arm_joints: list[int], *, human_margin_m: float = HUMAN_MARGIN_M,
                  robot_prefixes: tuple[str, ...] = ("arm/", "ee/"),
-                 human_prefixes: tuple[str, ...] = ("giver/", "receiver/")) -> None:
+                 human_prefixes: tuple[str, ...] = ("giver/", "receiver/"), ignore_bodies: tuple[str, ...] = ()) -> None:
         self.model = m = _copy_model(model)
         body = [m.body(m.geom_bodyid[g]).name for g in range(m.ngeom)]
         self.robot = np.array([n.startswith(robot_prefixes) for n in body])
+        # e.g. the object in the hand: it touches the pads in every state of the query
+        self.ignored = np.array([n in ignore_bodies for n in body])
         self.human = np.array([n.startswith(human_prefixes) for n in body])
         m.geom_margin[self.human] = human_margin_m
         self.qadr = np.array([m.jnt_qposadr[j] for j in arm_joints])
@@ -85,6 +87,8 @@ class CollisionChecker:
             if not (self.robot[g1] or self.robot[g2]):
                 continue
             other = g2 if self.robot[g1] else g1
+            if self.ignored[other]:
+                continue
             # Within the margin of the human, or touching anything else.
             if self.human[other] or c.dist < 0:
                 return False

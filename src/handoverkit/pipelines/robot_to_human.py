@@ -50,6 +50,7 @@ class RobotToHumanConfig:
     camera: str = "table"
     min_object_pixels: int = 150
     max_object_range_m: float = 1.6  # points beyond this from the camera are not on the table
+    robot_base_radius_m: float = 0.14  # labelled points this near the base's vertical axis are the arm itself
     handover_height_m: float = 1.10  # world height of the handover location: a standing adult's elbow to chest
     pregrasp_m: float = 0.10  # the reach ends this far above the grasp
     approach_speed_mps: float = 0.10
@@ -142,8 +143,10 @@ class RobotToHuman(HandoverStrategy):
         lab = labels[v, u].astype(np.uint8)
         # Mislabelled table, floor or robot pixels must not reach the ICP: keep what stands on the
         # table top (3 mm to 40 cm above it) within 30 cm of the labelled points' median.
-        table_z = float(robot.base_pose().position_m[2])
+        base = np.asarray(robot.base_pose().position_m)
+        table_z = float(base[2])
         keep = (pts[:, 2] > table_z + 0.003) & (pts[:, 2] < table_z + 0.4)
+        keep &= np.linalg.norm(pts[:, :2] - base[:2], axis=1) > self.config.robot_base_radius_m  # the arm's own column
         keep &= np.linalg.norm(pts[:, :2] - np.median(pts[keep, :2], axis=0), axis=1) < 0.3 if keep.any() else keep
         if int(keep.sum()) < self.config.min_object_pixels:
             raise PerceptionError(f"{int(keep.sum())} labelled points stand on the table (at least "

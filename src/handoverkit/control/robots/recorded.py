@@ -98,6 +98,9 @@ class RobotRecorder(Robot):
     def base_pose(self) -> Pose:
         return self.inner.base_pose()
 
+    def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0) -> NDArray[np.float64]:
+        return self.inner.plan_joint_path(q_goal_rad, time_budget_s=time_budget_s)
+
     def has_laser(self) -> bool:
         return self.inner.has_laser()
 

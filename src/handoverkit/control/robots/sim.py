@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from handoverkit.control.ik import SiteIK
 from handoverkit.control.impedance import CartesianImpedance
+from handoverkit.control.planning import RRTConnectPlanner
 from handoverkit.control.robots import sim_effectors as ec
 from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Indicator, Robot, Wrench
 from handoverkit.core.effector import (
@@ -28,7 +29,7 @@ from handoverkit.core.effector import (
     SetClosure,
     SetJoints,
 )
-from handoverkit.core.errors import ConfigError, UnknownNameError
+from handoverkit.core.errors import ConfigError, PlanningError, UnknownNameError
 from handoverkit.core.geometry import Pose
 from handoverkit.core.scan import LaserScan
 from handoverkit.sensors.base import CameraSource
@@ -52,6 +53,8 @@ class SimRobot(Robot):
                                      closing_reach_m=_closing_reach(w) if e.kind is EffectorKind.SOFT else 0.0)
         self._cameras = {c.mount.name: SimCameraSource(w, c.mount.name, noise=camera_noise) for c in w.scene.cameras}
         self._tare = np.zeros(3)
+        self._planner: RRTConnectPlanner | None = None  # built on the first plan_joint_path
+        self._plans = 0
         self._mode = "servo"
         self._q_target = self._home.copy()
         self._tracker_q = self._home.copy()
@@ -94,6 +97,22 @@ class SimRobot(Robot):
 
     def base_pose(self) -> Pose:
         return Pose(position_m=ROBOT_BASE_M, quat_wxyz=(1.0, 0.0, 0.0, 0.0))  # world-aligned on the table
+
+    def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0) -> NDArray[np.float64]:
+        """RRT-Connect (OMPL) in the arm's joint space on the scene's model, with the safety margin
+        around people; the object in the hand is left out of the checks (it touches the pads)."""
+        from handoverkit.control.planning import CollisionChecker, PlannerConfig
+
+        w = self._world
+        if self._planner is None or self._planner.config.time_budget_s != time_budget_s:
+            checker = CollisionChecker(w.model, w.arm_joints, ignore_bodies=("object",))
+            self._planner = RRTConnectPlanner(checker, PlannerConfig(time_budget_s=time_budget_s))
+        self._planner.checker.set_scene_state(w.data.qpos.copy())
+        res = self._planner.plan(self.joint_positions_rad(), np.asarray(q_goal_rad, dtype=float), seed=self._plans)
+        self._plans += 1
+        if not res.solved:
+            raise PlanningError(res.reason or "RRT-Connect found no path")
+        return res.path_rad
 
     def has_laser(self) -> bool:
         return self._world.receiver is not None
