@@ -50,7 +50,9 @@ class RobotToHumanConfig:
     camera: str = "table"
     min_object_pixels: int = 150
     max_object_range_m: float = 1.6  # points beyond this from the camera are not on the table
-    robot_base_radius_m: float = 0.14  # labelled points this near the base's vertical axis are the arm itself
+    robot_base_radius_m: float = 0.14  # points this near the base's vertical axis are the arm itself
+    table_offset_m: float = 0.0  # the table top's height above the robot base (it stands on the table)
+    crop_margin: float = 0.25  # the segmenter's crop: the object's pixel box grown by this fraction a side
     handover_height_m: float = 1.10  # world height of the handover location: a standing adult's elbow to chest
     pregrasp_m: float = 0.10  # the reach ends this far above the grasp
     approach_speed_mps: float = 0.10
@@ -63,9 +65,12 @@ class RobotToHumanConfig:
             raise ConfigError(f"min_object_pixels must be at least 10, got {self.min_object_pixels}")
         if not 0.6 <= self.handover_height_m <= 1.6:
             raise ConfigError(f"handover_height_m must be in [0.6, 1.6] m, got {self.handover_height_m}")
-        for name in ("pregrasp_m", "approach_speed_mps", "lift_m", "max_object_range_m"):
+        for name in ("pregrasp_m", "approach_speed_mps", "lift_m", "max_object_range_m", "robot_base_radius_m"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be positive, got {getattr(self, name)!r}")
+        if not (-0.5 <= self.table_offset_m <= 0.5 and 0.0 <= self.crop_margin <= 1.0):
+            raise ConfigError(f"table_offset_m must be in [-0.5, 0.5] m and crop_margin in [0, 1], got "
+                              f"{self.table_offset_m}, {self.crop_margin}")
         if self.random_draws < 1 or self.ik_seeds < 1:
             raise ConfigError("random_draws and ik_seeds must be at least 1")
 
@@ -125,38 +130,55 @@ class RobotToHuman(HandoverStrategy):
         self.last_failure = "no frame yet"
 
     def locate(self, robot: Robot) -> ObjectEstimate:
-        """The object from one frame of the table camera: segment, back-project, match."""
+        """The object from one frame of the table camera: what stands on the table (from depth), the
+        affordance segmenter on that region, the labelled points matched by affordance-aware ICP."""
         from handoverkit.perception.affordance_icp import affordance_icp, present_labels, select_source
         from handoverkit.perception.pointcloud import deproject_pixels
 
-        frame = robot.camera(self.config.camera).read()
-        labels = self.segmenter.segment(frame.rgb, frame.depth_m)
-        depth = frame.depth_m
-        valid = (labels > 0) & np.isfinite(depth) & (depth > 0) & (depth < self.config.max_object_range_m)
-        if int(valid.sum()) < self.config.min_object_pixels:
-            raise PerceptionError(f"the segmenter found {int(valid.sum())} object pixels with depth "
-                                  f"(at least {self.config.min_object_pixels} needed)")
-        v, u = np.nonzero(valid)
-        pts_cam = deproject_pixels(u, v, depth[v, u], frame.intrinsics)
+        cfg = self.config
+        frame = robot.camera(cfg.camera).read()
+        depth = np.nan_to_num(np.asarray(frame.depth_m, dtype=np.float32), nan=0.0)
+        v, u = np.nonzero((depth > 0) & (depth < cfg.max_object_range_m))
         T = frame.T_world_camera
-        pts = pts_cam @ T.rotation.T + np.asarray(T.position_m)
-        lab = labels[v, u].astype(np.uint8)
-        # Mislabelled table, floor or robot pixels must not reach the ICP: keep what stands on the
-        # table top (3 mm to 40 cm above it) within 30 cm of the labelled points' median.
+        pts = deproject_pixels(u, v, depth[v, u], frame.intrinsics) @ T.rotation.T + np.asarray(T.position_m)
+        # What stands on the table top (3 mm to 40 cm above it), the arm's own column left out:
+        # the object's support, model-free; the segmenter then only labels its parts.
         base = np.asarray(robot.base_pose().position_m)
-        table_z = float(base[2])
-        keep = (pts[:, 2] > table_z + 0.003) & (pts[:, 2] < table_z + 0.4)
-        keep &= np.linalg.norm(pts[:, :2] - base[:2], axis=1) > self.config.robot_base_radius_m  # the arm's own column
-        keep &= np.linalg.norm(pts[:, :2] - np.median(pts[keep, :2], axis=0), axis=1) < 0.3 if keep.any() else keep
-        if int(keep.sum()) < self.config.min_object_pixels:
-            raise PerceptionError(f"{int(keep.sum())} labelled points stand on the table (at least "
-                                  f"{self.config.min_object_pixels} needed)")
-        pts, lab = pts[keep], lab[keep]
+        table_z = float(base[2]) + cfg.table_offset_m
+        on_table = (pts[:, 2] > table_z + 0.003) & (pts[:, 2] < table_z + 0.4)
+        on_table &= np.linalg.norm(pts[:, :2] - base[:2], axis=1) > cfg.robot_base_radius_m
+        if int(on_table.sum()) < cfg.min_object_pixels:
+            raise PerceptionError(f"{int(on_table.sum())} pixels stand on the table (at least {cfg.min_object_pixels} "
+                                  "needed): no object in view of the table camera")
+        near = np.linalg.norm(pts[:, :2] - np.median(pts[on_table, :2], axis=0), axis=1) < 0.3
+        support = on_table & near
+        u, v, pts = u[support], v[support], pts[support]
+        labels = self._segment_region(frame.rgb, depth, u, v)[v, u]
+        keep = labels > 0
+        if int(keep.sum()) < cfg.min_object_pixels:
+            raise PerceptionError(f"the segmenter labelled {int(keep.sum())} of the object's {len(u)} pixels "
+                                  f"(at least {cfg.min_object_pixels} needed)")
+        pts, lab = pts[keep], labels[keep].astype(np.uint8)
         seen = frozenset(present_labels(lab))
         source = select_source(seen, "observation" if self.method == "observation" else "rule", self.sources)
         est = affordance_icp(pts, lab, source, config=_icp_config())
         return ObjectEstimate(points_m=pts, labels=lab, labels_present=seen, T_world_object=est.T_frame_object,
                               source=source.name)
+
+    def _segment_region(self, rgb: NDArray[np.uint8], depth: NDArray[np.float32], u: NDArray, v: NDArray
+                        ) -> NDArray[np.uint8]:
+        """Affordance ids for the whole frame, segmented on a crop around the pixels (u, v) grown by a
+        margin: the object then fills the net's input instead of a few of its pixels."""
+        h, w = depth.shape
+        u0, u1 = np.percentile(u, [1, 99])
+        v0, v1 = np.percentile(v, [1, 99])
+        half = 0.5 * max(u1 - u0, v1 - v0) * (1 + 2 * self.config.crop_margin) + 8
+        cu, cv = (u0 + u1) / 2, (v0 + v1) / 2
+        a, b = int(max(0, cu - half)), int(min(w, cu + half + 1))
+        c, d = int(max(0, cv - half)), int(min(h, cv + half + 1))
+        out = np.zeros((h, w), np.uint8)
+        out[c:d, a:b] = self.segmenter.segment(np.ascontiguousarray(rgb[c:d, a:b]), np.ascontiguousarray(depth[c:d, a:b]))
+        return out
 
     def observe(self, robot: Robot) -> bool:
         try:
