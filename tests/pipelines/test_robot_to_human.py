@@ -1,0 +1,65 @@
+"""The robot-to-human pipelines (the affordance seed): orientation candidates, configuration, and
+one episode each on the rendered scene through the robot interface."""
+import numpy as np
+import pytest
+
+from handoverkit.bench.episode import EpisodeSpec, run_episode
+from handoverkit.core.errors import ConfigError
+from handoverkit.core.geometry import quat_to_matrix
+from handoverkit.core.outcomes import EpisodeStatus
+from handoverkit.grasping.orientation import ObservationOrientation, orientation_satisfies_rule
+from handoverkit.pipelines import PIPELINES
+from handoverkit.pipelines.robot_to_human import RobotToHuman, RobotToHumanConfig, RobotToHumanRandom
+from handoverkit.sim.scenes import SCENES
+
+HAMMER = frozenset({1, 5})  # grasp + pound
+MUG = frozenset({1, 4})  # grasp + contain
+BOWL = frozenset({4, 7})  # contain + wrap-grasp
+
+
+@pytest.mark.parametrize("labels,category", [(HAMMER, "hammer"), (MUG, "mug"), (BOWL, "bowl")])
+def test_every_rule_candidate_satisfies_the_rule(labels, category):
+    candidates = list(RobotToHuman()._orientations(labels))
+    assert len(candidates) >= 5  # the freedom the rule leaves, for the arm's reach
+    for R in candidates:
+        assert orientation_satisfies_rule(category, R), np.round(R, 2)
+
+
+def test_observation_and_random_methods():
+    obs = ObservationOrientation.from_file()
+    q = obs.orientation(HAMMER)
+    assert np.isclose(np.linalg.norm(q), 1.0)
+    strategy = RobotToHumanRandom(RobotToHumanConfig(random_draws=7))
+    strategy.rng = np.random.default_rng(0)
+    draws = list(strategy._orientations(HAMMER))
+    assert len(draws) == 7
+    assert all(np.allclose(R.T @ R, np.eye(3), atol=1e-9) for R in draws)
+    assert len({tuple(np.round(R.ravel(), 3)) for R in draws}) == 7
+
+
+def test_bad_configuration_is_a_clear_error():
+    with pytest.raises(ConfigError, match="handover_height_m"):
+        RobotToHumanConfig(handover_height_m=3.0)
+    with pytest.raises(ConfigError, match="min_object_pixels"):
+        RobotToHumanConfig(min_object_pixels=1)
+    with pytest.raises(ConfigError, match="crop_margin"):
+        RobotToHumanConfig(crop_margin=5.0)
+
+
+@pytest.mark.parametrize("name", ["r2h-rule", "r2h-observation", "r2h-random"])
+def test_one_episode_on_the_rendered_scene(name):
+    """From the table camera's frame: segment, match, plan; the episode ends in one defined status."""
+    scene = SCENES.get("robot-to-human-hammer")
+    policies = []
+
+    def build():
+        policies.append(PIPELINES.get(name).build())
+        return policies[-1]
+
+    out = run_episode(EpisodeSpec(scene_name="robot-to-human-hammer", scene=scene, seed=0, max_sim_s=12), build)
+    assert out.status in set(EpisodeStatus) and out.reason
+    trace = policies[0].strategy.trace
+    assert trace and set(trace[0]["labels"]) <= set(range(1, 8)) and trace[0]["source"]  # what perception matched
+    phases = [e for _, e in out.events]
+    assert "reach" in phases or out.status in (EpisodeStatus.PERCEPTION_FAILURE, EpisodeStatus.PLANNING_FAILURE)
+    assert out.max_human_force_n <= scene.contact_force_limit_n
