@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Indicator, Robot, Wrench
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorKind, EffectorState
-from handoverkit.core.errors import HandoverkitError, SensorError, UnknownNameError
+from handoverkit.core.errors import HandoverkitError, PlanningError, SensorError, UnknownNameError
 from handoverkit.core.geometry import Pose
 from handoverkit.core.scan import LaserScan
 from handoverkit.sensors.base import CameraSource
@@ -77,6 +77,7 @@ class RobotRecorder(Robot):
         self.name, self.effector = inner.name, inner.effector
         self._frames: list[dict[str, Any]] = []
         self._ik: list[dict[str, Any]] = []
+        self._paths: list[dict[str, Any]] = []  # every planned joint path, in call order
         self._rows = [_state_row(inner)]
         self._cameras: dict[str, _RecordingCamera] = {}
         self.trace: list[Any] = []  # what the pipeline decided, set by the caller before close()
@@ -99,13 +100,27 @@ class RobotRecorder(Robot):
         return self.inner.base_pose()
 
     def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0) -> NDArray[np.float64]:
-        return self.inner.plan_joint_path(q_goal_rad, time_budget_s=time_budget_s)
+        try:
+            path = self.inner.plan_joint_path(q_goal_rad, time_budget_s=time_budget_s)
+        except HandoverkitError as exc:
+            self._paths.append({"goal": np.asarray(q_goal_rad).tolist(), "error": str(exc)})
+            raise
+        self._paths.append({"goal": np.asarray(q_goal_rad).tolist(), "path": np.asarray(path).tolist()})
+        return path
 
     def has_laser(self) -> bool:
         return self.inner.has_laser()
 
     def laser_scan(self) -> LaserScan:
-        return self.inner.laser_scan()
+        scan = self.inner.laser_scan()
+        k = len(self._frames)
+        path = self.folder / "frames" / f"{k:05d}_{scan.scanner_name}.npz"
+        T = scan.T_world_scanner
+        np.savez_compressed(path, angles_rad=scan.angles_rad, ranges_m=scan.ranges_m, timestamp_s=scan.timestamp_s,
+                            range_limits_m=np.array([scan.range_min_m, scan.range_max_m]),
+                            T_world_scanner=np.concatenate([T.position_m, T.quat_wxyz]))
+        self._frames.append({"laser": scan.scanner_name, "file": path.name})
+        return scan
 
     def camera(self, name: str) -> CameraSource:
         if name not in self._cameras:
@@ -173,6 +188,8 @@ class RobotRecorder(Robot):
                              "closing_reach_m": e.closing_reach_m},
                 "cameras": list(self.inner.camera_names()), "home_joints_rad": self.inner.home_joints_rad.tolist(),
                 "joint_limits_rad": [lo.tolist(), hi.tolist()], "frames": self._frames, "ik": self._ik,
+                "paths": self._paths, "has_laser": self.inner.has_laser(),
+                "base_pose": [*self.inner.base_pose().position_m, *self.inner.base_pose().quat_wxyz],
                 "trace": self.trace, **self.extra}
         np.savez_compressed(self.folder / "periods.npz",
                             **{k: np.stack([r[k] for r in self._rows]) for k in self._rows[0]})
@@ -215,6 +232,7 @@ class RecordedRobot(Robot):
         self._k = 0
         self._frame_k = 0
         self._ik_k = 0
+        self._path_k = 0
         self._tare = np.zeros(3)
         self.indicator = Indicator.READY
 
@@ -243,6 +261,36 @@ class RecordedRobot(Robot):
     def camera_names(self) -> tuple[str, ...]:
         return tuple(self.meta["cameras"])
 
+    def base_pose(self) -> Pose:
+        b = self.meta.get("base_pose")
+        return super().base_pose() if b is None else Pose(position_m=tuple(b[:3]), quat_wxyz=tuple(b[3:]))
+
+    def has_laser(self) -> bool:
+        return bool(self.meta.get("has_laser", False))
+
+    def laser_scan(self) -> LaserScan:
+        frames = self.meta["frames"]
+        if self._frame_k >= len(frames) or "laser" not in frames[self._frame_k]:
+            raise ReplayDivergedError(f"frame {self._frame_k}: no laser scan was taken here when recording")
+        with np.load(self.folder / "frames" / frames[self._frame_k]["file"]) as z:
+            T = z["T_world_scanner"]
+            lo, hi = z["range_limits_m"]
+            scan = LaserScan(angles_rad=z["angles_rad"], ranges_m=z["ranges_m"], timestamp_s=float(z["timestamp_s"]),
+                             T_world_scanner=Pose(position_m=tuple(T[:3]), quat_wxyz=tuple(T[3:])),
+                             range_min_m=float(lo), range_max_m=float(hi), scanner_name=frames[self._frame_k]["laser"])
+        self._frame_k += 1
+        return scan
+
+    def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0) -> NDArray[np.float64]:
+        paths = self.meta.get("paths", [])
+        if self._path_k >= len(paths) or not np.allclose(q_goal_rad, paths[self._path_k]["goal"], atol=1e-9):
+            raise ReplayDivergedError(f"joint path {self._path_k} was not asked for when recording (or for another goal)")
+        rec = paths[self._path_k]
+        self._path_k += 1
+        if "error" in rec:
+            raise PlanningError(rec["error"])
+        return np.array(rec["path"])
+
     def camera(self, name: str) -> CameraSource:
         if name not in self.meta["cameras"]:
             raise UnknownNameError("camera", name, self.meta["cameras"])
@@ -250,7 +298,7 @@ class RecordedRobot(Robot):
 
     def _next_frame(self, name: str) -> RGBDFrame:
         frames = self.meta["frames"]
-        if self._frame_k >= len(frames) or frames[self._frame_k]["camera"] != name:
+        if self._frame_k >= len(frames) or frames[self._frame_k].get("camera") != name:
             raise ReplayDivergedError(f"frame {self._frame_k} from camera {name!r} was not read when recording")
         with np.load(self.folder / "frames" / frames[self._frame_k]["file"]) as z:
             w, h, fx, fy, cx, cy = z["intrinsics"]
