@@ -35,7 +35,9 @@ class ReceiverConfig:
     position_m: tuple[float, float] = (1.0, 0.0)
     yaw_rad: float | None = None
     height_m: float = 1.75
-    reach_m: float = 0.6  # shoulder to palm centre, arm outstretched
+    # Shoulder to palm centre, arm outstretched: Drillis & Contini's upper arm (0.186 H), forearm
+    # (0.146 H) and half the hand (0.108 H / 2) make 0.386 H, 0.68 m for a 1.75 m adult.
+    reach_m: float = 0.68
     hand: str = "right"
 
     def __post_init__(self) -> None:
