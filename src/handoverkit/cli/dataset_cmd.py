@@ -43,6 +43,9 @@ def add_dataset_parser(subparsers: argparse._SubParsersAction) -> None:
 
     dataset = subparsers.add_parser("dataset", help="generate training and test data sets in the simulator")
     sub = dataset.add_subparsers(dest="dataset_cmd", required=True)
+    from handoverkit.cli.dex_dataset_cmd import add_dexterous_dataset_parser
+
+    add_dexterous_dataset_parser(sub)
     p = sub.add_parser("hanet", help="HANet grasp-affordance data: a federated client site or a test set (resumable)")
     p.add_argument("--site", required=True, metavar="SITE",
                    help="; ".join(f"{s.name}: {s.description}" for s in SITES.values()).replace("%", "%%"))
