@@ -2,7 +2,8 @@
 categories, as experiments of `handoverkit experiment`:
 
 - r2h: 6 objects (mallet, ladle, spatula, knife, bowl, mug) x N trials (the seed: 10) x the
-  rule-based, observation-based and random orientation methods; the receiver stands at a seeded
+  rule-based, observation-based and random orientation methods, and the oracle (the rule-based
+  pipeline given the object's true pose and model: what perception costs); the receiver stands at a seeded
   position around the robot (0.8-0.95 m from the base, within 25 degrees of the table's axis,
   inside the laser's pass-through window) and
   the object lies at a seeded place and yaw on the table;
@@ -31,7 +32,7 @@ from handoverkit.sim.receiver import ReceiverConfig
 from handoverkit.sim.scenes import compose
 
 SCENE = "robot-to-human-hammer"
-METHODS = ("r2h-rule", "r2h-observation", "r2h-random")
+METHODS = ("r2h-rule", "r2h-observation", "r2h-random", "oracle-r2h")  # the oracle: r2h-rule on the true pose
 SEED_OBJECTS = ("mallet", "ladle", "spatula", "knife", "bowl", "mug")
 ALL_OBJECTS = ("bottle", "bowl", "paper-cup", "hammer", "knife", "ladle", "mallet", "mug", "scissors", "scoop",
                "spatula", "spoon")
