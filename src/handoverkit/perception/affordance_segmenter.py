@@ -1,0 +1,206 @@
+"""Pixel-wise object affordances from one RGB(-D) image: the robot-to-human seed's AffNet-DR step.
+
+The seed segments each image into the 7 UMD affordances (`core.affordance`: 0 background,
+1 grasp, 2 cut, 3 scoop, 4 contain, 5 pound, 6 support, 7 wrap-grasp) with AffNet-DR, a network
+trained on synthetic, domain-randomised images only. Here the network is a compact U-Net
+(`build_affordance_net`, about 0.4 M parameters, 8 output classes), trained by this project on
+its own domain-randomised renders of the 12 categories (`learning.affordance_data`); no
+pretrained backbone can be had. `AffordanceSegmenter.segment` runs it at its input size
+(192 x 144 for the shipped weights) and resizes the labels back to the image (nearest), so any
+image size works; 640 x 480 frames of the table camera are what the robot-to-human pipeline sends.
+
+Weights ship as `perception/weights/affordance.pt` (float16) with `affordance.json` (classes,
+network config, command, data, training time, metrics), remade by TRAIN_COMMAND
+(docs/affordance_segmentation.md). torch is imported only when a segmenter is built.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from handoverkit.core.affordance import UMD_AFFORDANCES
+from handoverkit.core.errors import ConfigError
+
+WEIGHTS_DIR = Path(__file__).parent / "weights"
+DEFAULT_WEIGHTS = WEIGHTS_DIR / "affordance.pt"
+TRAIN_COMMAND = ".venv/bin/python scripts/train_affordance.py"
+DEPTH_SCALE_M = 0.3  # depth feature: metres from the image's median depth per unit
+
+
+class AffordanceWeightsError(ConfigError):
+    """The affordance segmenter's weights (or their JSON) are missing, unreadable or do not fit."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class AffordanceNetConfig:
+    channels: tuple[int, ...] = (16, 32, 64, 96)  # widths at 1/2 (the stem), 1/4, 1/8, 1/16 of the input
+    input_width_px: int = 192
+    input_height_px: int = 144
+    depth_input: bool = False  # a 4th channel: `depth_feature` of the image's depth
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "channels", tuple(int(c) for c in self.channels))
+        k = 2 ** len(self.channels)
+        if self.input_width_px % k or self.input_height_px % k or min(self.input_width_px, self.input_height_px) < k:
+            raise ConfigError(f"input_width_px and input_height_px must be positive multiples of {k}, got "
+                              f"{self.input_width_px} x {self.input_height_px}")
+        if not 2 <= len(self.channels) <= 5 or min(self.channels) < 1:
+            raise ConfigError(f"channels must be 2-5 positive widths, got {self.channels}")
+
+
+@cache
+def _net_class() -> type:
+    import torch
+    from torch import nn
+    from torch.nn import functional as F
+
+    def cbr(i: int, o: int, stride: int = 1) -> list:
+        return [nn.Conv2d(i, o, 3, stride=stride, padding=1, bias=False), nn.BatchNorm2d(o), nn.ReLU(inplace=True)]
+
+    class AffordanceUNet(nn.Module):
+        """A U-Net whose finest level is half the input resolution: a stride-2 stem, encoder and
+        decoder with skips, logits at 1/2 upsampled bilinearly. No full-resolution layer, which on
+        this CPU cost more than the rest of the network together, for borders a pixel sharper."""
+
+        def __init__(self, config: AffordanceNetConfig) -> None:
+            super().__init__()
+            ch = config.channels
+            self.stem = nn.Sequential(*cbr(4 if config.depth_input else 3, ch[0], 2), *cbr(ch[0], ch[0]))
+            self.encoder = nn.ModuleList(nn.Sequential(*cbr(a, b), *cbr(b, b)) for a, b in zip(ch[:-1], ch[1:]))
+            self.decoder = nn.ModuleList(nn.Sequential(*cbr(b + a, a), *cbr(a, a))
+                                         for a, b in zip(reversed(ch[:-1]), reversed(ch[1:])))
+            self.head = nn.Conv2d(ch[0], len(UMD_AFFORDANCES), 1)
+
+        def forward(self, x):  # B x 3|4 x H x W in [-0.5, 0.5] -> B x 8 x H x W logits
+            size = x.shape[-2:]
+            x = self.stem(x)
+            skips = [x]
+            for enc in self.encoder:
+                x = enc(F.max_pool2d(x, 2))
+                skips.append(x)
+            for dec, skip in zip(self.decoder, reversed(skips[:-1])):
+                x = F.interpolate(x, size=skip.shape[-2:], mode="bilinear", align_corners=False)
+                x = dec(torch.cat([x, skip], 1))
+            return F.interpolate(self.head(x), size=size, mode="bilinear", align_corners=False)
+
+    return AffordanceUNet
+
+
+def build_affordance_net(config: AffordanceNetConfig = AffordanceNetConfig()):
+    """A fresh (untrained) affordance network, a torch.nn.Module: B x 3|4 x H x W -> B x 8 x H x W."""
+    return _net_class()(config)
+
+
+def depth_feature(depth_m: NDArray) -> NDArray[np.float32]:
+    """(depth - the image's median valid depth) / 0.3 m, clipped to [-1, 1]; missing (0, NaN) reads
+    1. H x W, or N x H x W with one median per image."""
+    d = np.array(depth_m, np.float32)
+    flat = d.reshape(-1, *d.shape[-2:]) if d.ndim == 3 else d[None]
+    out = np.ones_like(flat)
+    for k, img in enumerate(flat):
+        valid = np.isfinite(img) & (img > 0)
+        if valid.any():
+            out[k][valid] = np.clip((img[valid] - np.median(img[valid])) / DEPTH_SCALE_M, -1.0, 1.0)
+    return out.reshape(d.shape)
+
+
+def to_input(rgb: NDArray[np.uint8], depth_feat: NDArray | None = None):
+    """N x H x W x 3 uint8 (and N x H x W depth feature) -> N x 3|4 x H x W float tensor in [-0.5, 0.5]."""
+    import torch
+
+    x = torch.from_numpy(np.ascontiguousarray(rgb)).permute(0, 3, 1, 2).float().div_(255.0).sub_(0.5)
+    if depth_feat is None:
+        return x
+    return torch.cat([x, torch.from_numpy(0.5 * np.asarray(depth_feat, np.float32)[:, None])], 1)
+
+
+def load_affordance_net(weights: str | Path) -> tuple[Any, AffordanceNetConfig, dict]:
+    """(net in eval mode, config, the JSON sidecar) of saved weights; AffordanceWeightsError if unusable."""
+    import torch
+
+    weights = Path(weights)
+    meta_path = weights.with_suffix(".json")
+    if not weights.is_file() or not meta_path.is_file():
+        raise AffordanceWeightsError(f"affordance weights {weights} (and {meta_path.name}) are missing; make them "
+                                     f"with `{TRAIN_COMMAND}` (see docs/affordance_segmentation.md)")
+    try:
+        meta = json.loads(meta_path.read_text())
+        config = AffordanceNetConfig(**meta["net"])
+        state = torch.load(weights, map_location="cpu", weights_only=True)
+        net = build_affordance_net(config)
+        net.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in state.items()})
+    except Exception as exc:  # corrupt file, wrong keys or shapes: all mean the same to the user
+        raise AffordanceWeightsError(f"affordance weights {weights} cannot be loaded ({type(exc).__name__}: {exc}); "
+                                     f"remake them with `{TRAIN_COMMAND}`") from None
+    if tuple(meta.get("classes", ())) != UMD_AFFORDANCES:
+        raise AffordanceWeightsError(f"affordance weights {weights} predict classes {meta.get('classes')}; "
+                                     f"accepted: {list(UMD_AFFORDANCES)}")
+    return net.eval().to(memory_format=torch.channels_last), config, meta
+
+
+def _check_image(rgb: Any, depth_m: Any) -> tuple[NDArray[np.uint8], NDArray[np.float32] | None]:
+    a = np.asarray(rgb)
+    if a.ndim != 3 or a.shape[2] != 3 or a.dtype != np.uint8 or min(a.shape[:2]) < 2:
+        raise ConfigError(f"rgb must be an H x W x 3 uint8 image with H, W >= 2, got shape {a.shape} dtype {a.dtype}")
+    if depth_m is None:
+        return a, None
+    d = np.asarray(depth_m)
+    if d.ndim == 3 and d.shape[2] == 1:
+        d = d[..., 0]
+    if d.shape != a.shape[:2] or not np.issubdtype(d.dtype, np.floating):
+        raise ConfigError(f"depth_m must be an H x W float array in metres matching the image {a.shape[:2]}, "
+                          f"got shape {d.shape} dtype {d.dtype}")
+    return a, d.astype(np.float32)
+
+
+class AffordanceSegmenter:
+    """The project's trained affordance segmenter: `segment(rgb, depth_m) -> H x W uint8` UMD ids."""
+
+    def __init__(self, weights: str | Path = DEFAULT_WEIGHTS, *, threads: int | None = 1) -> None:
+        self.weights = Path(weights)
+        self.net, self.config, self.meta = load_affordance_net(self.weights)
+        if threads is not None:  # process-wide; one thread is the measured default (see docs)
+            import torch
+
+            torch.set_num_threads(threads)
+
+    @property
+    def classes(self) -> tuple[str, ...]:
+        return UMD_AFFORDANCES
+
+    def logits(self, rgb: NDArray[np.uint8], depth_m: NDArray | None = None) -> NDArray[np.float32]:
+        """8 x h x w scores at the network's input size (h, w = input_height_px, input_width_px)."""
+        import cv2
+        import torch
+
+        a, d = _check_image(rgb, depth_m)
+        w, h = self.config.input_width_px, self.config.input_height_px
+        small = np.asarray(cv2.resize(np.ascontiguousarray(a), (w, h), interpolation=cv2.INTER_AREA), np.uint8)
+        feat = None
+        if self.config.depth_input:
+            if d is None:
+                raise ConfigError(f"the affordance weights {self.weights.name} were trained with depth: pass depth_m")
+            d = np.where(np.isfinite(d), d, 0.0).astype(np.float32)
+            feat = depth_feature(cv2.resize(d, (w, h), interpolation=cv2.INTER_NEAREST))[None]
+        with torch.inference_mode():
+            x = to_input(small[None], feat).contiguous(memory_format=torch.channels_last)
+            return np.ascontiguousarray(self.net(x)[0].numpy())
+
+    def segment(self, rgb: NDArray[np.uint8], depth_m: NDArray | None = None) -> NDArray[np.uint8]:
+        """H x W uint8 affordance ids (UMD order) of an H x W x 3 uint8 RGB image of any size.
+        `depth_m` (H x W metres; 0 or NaN = missing) is read only by weights trained with depth."""
+        import cv2
+
+        a, _ = _check_image(rgb, depth_m)
+        labels = self.logits(a, depth_m).argmax(axis=0).astype(np.uint8)
+        return cv2.resize(labels, (a.shape[1], a.shape[0]), interpolation=cv2.INTER_NEAREST)
+
+
+__all__ = ["DEFAULT_WEIGHTS", "AffordanceNetConfig", "AffordanceSegmenter", "AffordanceWeightsError", "TRAIN_COMMAND",
+           "build_affordance_net", "depth_feature", "load_affordance_net", "to_input"]
