@@ -1,10 +1,13 @@
-"""Median HANet inference time at the seed's 640x480 for the light (CPU default) and the resnet101
-(seed) backbones, one frame and a five-view batch (seed 001: 31 ms a frame and 0.16 s for five
-views on an RTX 2080). Prints the figures and their ratios to the seed's.
+"""Median HANet inference time per 640x480 RGB-D frame, one frame and a five-view batch, for the
+cpu (default: runs at 160x120, maps upsampled), light and resnet101 (the seed's) backbones; seed 001:
+31 ms a frame and 0.16 s for five views on an RTX 2080. Prints the figures and their ratios to the seed's.
 
-    .venv/bin/python scripts/measure_hanet_speed.py [--threads N] [--reps R] [--backbones light,resnet101]
+    .venv/bin/python scripts/measure_hanet_speed.py [--threads N] [--reps R] [--backbones cpu,light,resnet101]
 
-Untrained weights (speed does not depend on them). On a shared CPU the times are upper bounds.
+What is timed is `predict.graspable_maps`: uint8 RGB and metric depth in, the four graspable
+probability maps at the frame's size out (resizing to the net's input, the net under
+torch.inference_mode, upsampling and the sigmoid included). Untrained weights (speed does not
+depend on them). On a shared CPU the times are upper bounds.
 """
 from __future__ import annotations
 
@@ -12,43 +15,50 @@ import argparse
 import statistics
 import time
 
+import numpy as np
 import torch
 
-from handoverkit.learning.hanet.model import HANetConfig, build_hanet, preprocess
+from handoverkit.learning.hanet.model import HANetConfig, build_hanet
+from handoverkit.learning.hanet.predict import graspable_maps
 
 SEED_FRAME_S, SEED_FIVE_VIEW_S = 0.031, 0.16
 
 
 def _median_s(model, batch: int, reps: int, h: int, w: int) -> float:
-    rgb, depth = preprocess(torch.randint(0, 255, (batch, h, w, 3), dtype=torch.uint8), torch.rand(batch, h, w) + 0.3)
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 255, (batch, h, w, 3), dtype=np.uint8)
+    depth = (rng.random((batch, h, w)) + 0.3).astype(np.float32)
+    graspable_maps(model, rgb, depth)  # warm-up: allocations, kernel selection
     times = []
-    with torch.inference_mode():
-        model(rgb, depth)  # warm-up: allocations, kernel selection
-        for _ in range(reps):
-            t0 = time.perf_counter()
-            model(rgb, depth)
-            times.append(time.perf_counter() - t0)
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        graspable_maps(model, rgb, depth)
+        times.append(time.perf_counter() - t0)
     return statistics.median(times)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--threads", type=int, default=2, help="torch threads (default 2: the VM's cores)")
-    ap.add_argument("--reps", type=int, default=5, help="timed repetitions (the first, untimed, warms up)")
-    ap.add_argument("--backbones", default="light,resnet101")
+    ap.add_argument("--reps", type=int, default=21, help="timed repetitions (the first, untimed, warms up)")
+    ap.add_argument("--backbones", default="cpu,light,resnet101")
     ap.add_argument("--size", default="640x480", help="WIDTHxHEIGHT (default 640x480, the seed's)")
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     w, h = (int(v) for v in a.size.split("x"))
-    print(f"torch {torch.__version__}, {a.threads} threads, {w}x{h}, median of {a.reps}")
+    print(f"torch {torch.__version__}, {a.threads} threads, {w}x{h} frames, median of {a.reps} (fewer for the "
+          "big nets)", flush=True)
     for name in a.backbones.split(","):
         model = build_hanet(HANetConfig(backbone=name)).eval()
         params = sum(p.numel() for p in model.parameters()) / 1e6
-        reps = a.reps if name != "resnet101" else max(2, a.reps // 2)
+        size = model.config.spec.input_size_px
+        net_in = f"{size[0]}x{size[1]}" if size else f"{w}x{h}"
+        reps = a.reps if name == "cpu" else max(1, min(a.reps, 5 if name == "light" else 2))
         one = _median_s(model, 1, reps, h, w)
         five = _median_s(model, 5, max(1, reps // 2), h, w)
-        print(f"{name:10s} {params:6.1f} M params  frame {1000 * one:8.1f} ms ({one / SEED_FRAME_S:6.1f} x seed's 31 ms)"
-              f"  five views {five:6.2f} s ({five / SEED_FIVE_VIEW_S:6.1f} x seed's 0.16 s)")
+        print(f"{name:10s} {params:6.2f} M params, net at {net_in:8s} frame {1000 * one:8.1f} ms "
+              f"({one / SEED_FRAME_S:6.2f} x seed's 31 ms)  five views {1000 * five:8.1f} ms "
+              f"({five / SEED_FIVE_VIEW_S:6.2f} x seed's 0.16 s)", flush=True)
 
 
 if __name__ == "__main__":

@@ -102,7 +102,7 @@ def cmd_certs(args: argparse.Namespace) -> int:
 
 
 def _model_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--backbone", default="light", help="resnet101 (the seed's), light (CPU default) or micro (tests)")
+    p.add_argument("--backbone", default="cpu", help="cpu (the CPU default, 160x120 input), light, resnet101 (the seed's) or micro (tests)")
     p.add_argument("--depth-only", action="store_true", help="the seed's depth-only baseline (no RGB stream)")
     p.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (default 1e-3, the seed's)")
     p.add_argument("--batch-size", type=int, default=5, help="batch size (default 5, the seed's)")

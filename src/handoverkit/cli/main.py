@@ -318,6 +318,9 @@ def build_parser() -> argparse.ArgumentParser:
     from handoverkit.cli.federated_cmd import add_federated_parser
 
     add_federated_parser(sub)
+    from handoverkit.cli.grasp_cmd import add_grasp_parser
+
+    add_grasp_parser(sub)
     from handoverkit.cli.affordance_cmd import add_affordance_parser
 
     add_affordance_parser(sub)

@@ -11,6 +11,7 @@ make them negative. torch is imported here at module level: import this module o
 from __future__ import annotations
 
 import json
+import pickle
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -40,6 +41,7 @@ class BackboneSpec:
     stem_width: int
     head_width: int  # channels of the first of the three merging convolutions
     summary: str
+    input_size_px: tuple[int, int] | None = None  # (W, H) the net runs at; frames are resized to it (None: as given)
 
     @property
     def out_channels(self) -> int:
@@ -51,7 +53,12 @@ BACKBONES: dict[str, BackboneSpec] = {
                               stem_width=64, head_width=512, summary="the seed's ResNet-101 per stream (output stride 32)"),
     "light": BackboneSpec(bottleneck=False, blocks=(2, 2, 2, 2), widths=(16, 32, 64, 128), strides=(1, 2, 1, 1),
                           stem_width=16, head_width=64,
-                          summary="ResNet-18 layout at 1/4 width, output stride 8 (the CPU default)"),
+                          summary="ResNet-18 layout at 1/4 width, output stride 8, at the frame's own size"),
+    # The CPU default: the seed's 31 ms a 640x480 frame on a GPU is met on two CPU cores only by running
+    # the net at 160x120 (the generated data's size) and upsampling the maps; three basic blocks per stream.
+    "cpu": BackboneSpec(bottleneck=False, blocks=(1, 1, 1), widths=(16, 32, 64), strides=(1, 2, 1), stem_width=16,
+                        head_width=64, input_size_px=(160, 120),
+                        summary="three basic blocks (16-32-64 channels), output stride 8, run at 160x120 (CPU default)"),
     "micro": BackboneSpec(bottleneck=False, blocks=(1, 1), widths=(8, 16), strides=(1, 1), stem_width=8, head_width=16,
                           summary="two basic blocks of 8 and 16 channels, output stride 4 (tests)"),
 }
@@ -59,7 +66,7 @@ BACKBONES: dict[str, BackboneSpec] = {
 
 @dataclass(frozen=True, kw_only=True)
 class HANetConfig:
-    backbone: str = "light"
+    backbone: str = "cpu"
     depth_only: bool = False  # the seed's depth-only baseline: the depth stream alone
     thetas_deg: tuple[float, ...] = field(default=THETAS_DEG)
 
@@ -127,13 +134,27 @@ class HANet(nn.Module):
             nn.Conv2d(h, h // 2, 3, 1, 1, bias=False), _norm(h // 2), nn.ReLU(inplace=True),
             nn.Conv2d(h // 2, 2 * t, 1))
 
-    def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+    def _head(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
         feats = self.depth_trunk(depth)
         if self.rgb_trunk is not None:
             feats = torch.cat([self.rgb_trunk(rgb), feats], dim=1)
-        out = F.interpolate(self.head(feats), size=depth.shape[-2:], mode="bilinear", align_corners=False)
+        return self.head(feats)
+
+    def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+        out = F.interpolate(self._head(rgb, depth), size=depth.shape[-2:], mode="bilinear", align_corners=False)
         n, _, height, width = out.shape
         return out.view(n, len(self.config.thetas_deg), 2, height, width)
+
+    def graspable_probs(self, rgb: torch.Tensor, depth: torch.Tensor, out_size: tuple[int, int]) -> torch.Tensor:
+        """N x T x H x W graspable probability at `out_size` (H, W). The two-class softmax is taken at
+        the head's resolution and the probabilities upsampled once: at a 640x480 frame this halves
+        the upsampling and skips a full-size sigmoid (the seed's upsample-then-softmax differs only
+        between grid points, by the sigmoid's curvature)."""
+        z = self._head(rgb, depth)
+        n, _, h, w = z.shape
+        z = z.view(n, len(self.config.thetas_deg), 2, h, w)
+        probs = torch.sigmoid(z[:, :, 1] - z[:, :, 0])
+        return F.interpolate(probs, size=out_size, mode="bilinear", align_corners=False)
 
 
 def graspable_logits(logits: torch.Tensor) -> torch.Tensor:
@@ -171,11 +192,22 @@ def load_hanet(path: str | Path) -> HANet:
     if not path.is_file() or not sidecar.is_file():
         raise ConfigError(f"HANet weights need {path} and its sidecar {sidecar}; missing: "
                           + ", ".join(str(p) for p in (path, sidecar) if not p.is_file()))
-    meta = json.loads(sidecar.read_text())
-    if meta.get("format") != "handoverkit-hanet-weights/1":
-        raise ConfigError(f"{sidecar}: format {meta.get('format')!r}, expected 'handoverkit-hanet-weights/1'")
-    cfg = meta["config"]
-    model = HANet(HANetConfig(backbone=cfg["backbone"], depth_only=cfg["depth_only"],
+    try:
+        meta = json.loads(sidecar.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{sidecar} is not valid JSON ({exc})") from None
+    if not isinstance(meta, dict) or meta.get("format") != "handoverkit-hanet-weights/1":
+        got = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
+        raise ConfigError(f"{sidecar}: format {got!r}, expected 'handoverkit-hanet-weights/1'")
+    cfg = meta.get("config")
+    if not isinstance(cfg, dict) or not {"backbone", "depth_only", "thetas_deg"} <= set(cfg):
+        raise ConfigError(f"{sidecar}: 'config' needs backbone, depth_only and thetas_deg")
+    model = HANet(HANetConfig(backbone=str(cfg["backbone"]), depth_only=bool(cfg["depth_only"]),
                               thetas_deg=tuple(cfg["thetas_deg"])))
-    model.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+    try:
+        model.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+    except (RuntimeError, pickle.UnpicklingError, EOFError, ValueError, KeyError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ConfigError(f"{path} does not hold weights of a {cfg['backbone']} HANet "
+                          f"(depth_only={cfg['depth_only']}): {first[:200]}") from None
     return model

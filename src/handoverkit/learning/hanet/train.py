@@ -21,7 +21,8 @@ from handoverkit.core.errors import ConfigError
 from handoverkit.learning.hanet.dataset import IGNORE, SiteData, load_site
 from handoverkit.learning.hanet.model import HANet, HANetConfig, build_hanet, graspable_logits, preprocess, save_hanet
 
-__all__ = ["EvalResult", "TrainConfig", "evaluate", "load_sites", "masked_bce", "train_centralised", "train_epochs"]
+__all__ = ["EvalResult", "TrainConfig", "evaluate", "load_sites", "masked_bce", "train_centralised", "train_epochs",
+           "train_sequential"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -116,7 +117,8 @@ def evaluate(model: HANet, data: SiteData, batch_size: int = 8) -> EvalResult:
 
 
 def train_centralised(train_dirs: Sequence[str | Path], test_dirs: Sequence[str | Path], out: str | Path, *,
-                      model_config: HANetConfig, train_config: TrainConfig, eval_every: int = 1) -> Path:
+                      model_config: HANetConfig, train_config: TrainConfig, eval_every: int = 1,
+                      **extra: object) -> Path:
     """Train on the union of the train folders, evaluate on each test folder every `eval_every` epochs
     (JSON lines in OUT/history.jsonl: epoch, test set, loss, success) and save OUT/hanet.pt (+ .json)."""
     torch.set_num_threads(1)
@@ -140,4 +142,34 @@ def train_centralised(train_dirs: Sequence[str | Path], test_dirs: Sequence[str 
                                         "success": r.success, "count": r.count, "train_loss": train_loss,
                                         "elapsed_s": round(time.perf_counter() - t0, 2)}) + "\n")
     return save_hanet(out / "hanet.pt", model, trained_on=[str(d) for d in train_dirs], epochs=train_config.epochs,
-                      lr=train_config.lr, batch_size=train_config.batch_size)
+                      lr=train_config.lr, batch_size=train_config.batch_size,
+                      train_seconds=round(time.perf_counter() - t0, 1), **extra)
+
+
+def train_sequential(site_dirs: Sequence[str | Path], test_dirs: Sequence[str | Path], out: str | Path, *,
+                     model_config: HANetConfig, train_config: TrainConfig, label: str = "finetune") -> Path:
+    """The seed's fine-tuning baseline: the first site from scratch, each next one starting from the
+    previous weights (`train_config.epochs` per site). Evaluated after each site (history `stage` 1..n)."""
+    torch.set_num_threads(1)
+    torch.manual_seed(train_config.seed)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    sites = [load_site(d) for d in site_dirs]
+    tests = {str(d): load_site(d) for d in test_dirs}
+    model = build_hanet(model_config)
+    history = out / "history.jsonl"
+    history.write_text("")
+    t0 = time.perf_counter()
+    for stage, data in enumerate(sites, start=1):
+        cfg = TrainConfig(lr=train_config.lr, batch_size=train_config.batch_size, epochs=train_config.epochs,
+                          seed=train_config.seed + 100 * stage)
+        train_loss = train_epochs(model, data, cfg)
+        with history.open("a") as f:
+            for name, test in tests.items():
+                r = evaluate(model, test)
+                f.write(json.dumps({"mode": label, "stage": stage, "site": data.site, "test_set": name, "loss": r.loss,
+                                    "success": r.success, "count": r.count, "train_loss": train_loss,
+                                    "elapsed_s": round(time.perf_counter() - t0, 2)}) + "\n")
+    return save_hanet(out / "hanet.pt", model, trained_on=[str(d) for d in site_dirs], sequential=True,
+                      epochs_per_site=train_config.epochs, lr=train_config.lr, batch_size=train_config.batch_size,
+                      train_seconds=round(time.perf_counter() - t0, 1))
