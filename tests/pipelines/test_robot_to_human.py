@@ -5,7 +5,6 @@ import pytest
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.core.errors import ConfigError
-from handoverkit.core.geometry import quat_to_matrix
 from handoverkit.core.outcomes import EpisodeStatus
 from handoverkit.grasping.orientation import ObservationOrientation, orientation_satisfies_rule
 from handoverkit.pipelines import PIPELINES

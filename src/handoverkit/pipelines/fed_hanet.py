@@ -1,0 +1,486 @@
+"""The Fed-HANet parallel-jaw handover (seed 001, Sec. IV), two ways to look: `fed-hanet-fpp`
+(the wrist camera visits the five approach directions) and `fed-hanet-mv` (the scene cameras'
+fused cloud re-projected to the five directions, the arm still), as strategies of the handover
+spine (control/handover.py), which runs every shared phase and senses hold and release.
+
+  perceive  views at psi in (0, 22.5, 45, 67.5, 90) deg around the object (90: facing the user);
+            HANet's four orientation maps per view; the target is the highest-scoring pixel over
+            all views whose depth is valid and whose jaw width (from the points) fits the jaws:
+            large objects are taken by their narrow side. Missing depth at the best pixel (FPP):
+            the camera moves 2 cm toward it and looks again.
+  plan      the 6-DoF grasp from the pixel, its depth and theta (approach along the camera ray);
+            the pre-grasp 4 cm before it; out of reach (IK, or beyond the seed's 60 cm from home):
+            UnreachableError with the closest reachable pose, so the spine's HAND_IN waits there,
+            jaws open, indicator orange, for the person to put the object in
+  approach  slowly the last 4 cm along the tool axis; FPP closed loop: the wrist camera re-predicts
+            at `closed_loop_hz` and the target follows the hand until the jaws are near
+  close     the jaws close; the spine confirms the hold, waits for the release and goes home
+
+Indicators (robots/base.py Indicator): READY green while looking still, MOVING red while the
+arm moves, WAITING_FOR_HUMAN orange in hand-in mode and while the giver lets go (the spine).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Any, cast
+
+import numpy as np
+from numpy.typing import NDArray
+
+from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
+from handoverkit.control.motion import CartesianMove, min_jerk
+from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
+from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
+from handoverkit.core.effector import EffectorKind, SetClosure
+from handoverkit.core.errors import ConfigError, PerceptionError, UnreachableError
+from handoverkit.core.geometry import Pose
+from handoverkit.core.outcomes import EpisodeOutcome
+from handoverkit.pipelines.fed_hanet_views import (
+    ViewCandidate,
+    depth_at,
+    foreground_center,
+    fuse_frames,
+    grasp_from_pixel,
+    jaw_width_m,
+    predict_view,
+    render_view,
+    view_pose,
+)
+from handoverkit.pipelines.registry import register_pipeline
+
+DEPTH_SEARCH_PX = 4  # as learning/hanet/predict.py: a pixel takes valid depth from this near
+
+__all__ = ["PINCH_FORCE_N", "WEIGHTS", "FedHANetConfig", "FedHANetFPP", "FedHANetMV", "GraspChoice",
+           "finger_pinch_report"]
+
+WEIGHTS = ("fed-hanet", "fed-hanet-depth", "central-hanet")  # shipped in learning/hanet/weights/
+# A jaw squeezing a finger presses with the grip force (tens of N); a brush by the slowly moving
+# hand stays well under this. Our threshold: the seed reports only that no finger was pinched.
+PINCH_FORCE_N = 10.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class FedHANetConfig:
+    weights: str = "fed-hanet"  # a name in WEIGHTS or a path to a .pt with its .pt.json sidecar
+    psi_deg: tuple[float, ...] = (0.0, 22.5, 45.0, 67.5, 90.0)  # the seed's five approach directions
+    pregrasp_m: float = 0.04  # the seed: pre-grasp 4 cm before the target, from the finger length
+    approach_speed_mps: float = 0.02  # the seed's slowed final approach (no number given)
+    grasp_depth_m: float = 0.015  # the pads' centre this far past the seen surface (the pads are 2 cm long)
+    view_distance_m: float = 0.30  # camera to the object in each view (HA-Rotated: 10-40 cm ranges)
+    view_elevation_deg: float = 45.0  # views look down on the object by this much (the wrist stays near home)
+    view_settle_s: float = 0.2  # still this long at a view pose before the frame is taken
+    view_joint_speed_rps: float = 1.5  # the tour moves in joint space, fastest joint at most this fast
+    search_point_m: tuple[float, float, float] = (0.55, 0.0, 0.25)  # robot base frame: where offers are looked for
+    missing_depth_step_m: float = 0.02  # the seed: no depth at the target, move 2 cm toward it, retry
+    missing_depth_retries: int = 2
+    depth_clip_m: float = 0.75  # the seed's clip: farther is background
+    closed_loop: bool = True  # FPP: re-predict while approaching (the seed's closed-loop design)
+    closed_loop_hz: float = 10.0  # the seed: 0.031 s per frame, 10 fps
+    freeze_within_m: float = 0.015  # the target stops following once the jaws are this near
+    track_gate_m: float = 0.03  # a re-predicted target farther than this from the last one is another grasp
+    jaw_clearance_m: float = 0.005  # each jaw clears the object by this much when it closes over it
+    max_reach_from_home_m: float = 0.60  # the seed: reachable within 50-60 cm of the home position
+    top_k: int = 10
+    min_separation_px: int = 8
+    scene_cameras: tuple[str, ...] = ("front", "side")  # MV: the two calibrated scene cameras
+    view_width_px: int = 320  # MV virtual views (the wrist camera's width here)
+    hand_in: bool = True  # the seed's hand-in mode for out-of-reach targets
+    hand_in_trigger_n: float = 3.0  # the seed's F/T threshold (no number given)
+    hand_in_timeout_s: float = 10.0
+    perception_timeout_s: float = 12.0  # FPP tours five views (a few seconds of arm motion)
+    release_timeout_s: float = 3.0
+    safety_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.weights not in WEIGHTS and not self.weights.endswith(".pt"):
+            raise ConfigError(f"weights must be one of {', '.join(WEIGHTS)} or a path ending in .pt, got {self.weights!r}")
+        if not self.psi_deg or any(not 0.0 <= p <= 90.0 for p in self.psi_deg):
+            raise ConfigError(f"psi_deg must be directions in [0, 90] deg (the seed: 0, 22.5, 45, 67.5, 90), got {self.psi_deg}")
+        for name in ("pregrasp_m", "approach_speed_mps", "view_distance_m", "view_joint_speed_rps", "missing_depth_step_m",
+                     "depth_clip_m", "closed_loop_hz", "track_gate_m", "max_reach_from_home_m", "hand_in_trigger_n",
+                     "hand_in_timeout_s", "perception_timeout_s", "release_timeout_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise ConfigError(f"{name} must be a positive number, got {value!r}")
+        for name in ("grasp_depth_m", "view_settle_s", "freeze_within_m", "jaw_clearance_m"):
+            if not getattr(self, name) >= 0:
+                raise ConfigError(f"{name} must be at least 0, got {getattr(self, name)!r}")
+        if not 0.0 <= self.view_elevation_deg <= 60.0:
+            raise ConfigError(f"view_elevation_deg must be in [0, 60] deg, got {self.view_elevation_deg}")
+        if self.freeze_within_m >= self.pregrasp_m:
+            raise ConfigError(f"freeze_within_m ({self.freeze_within_m}) must be below pregrasp_m ({self.pregrasp_m})")
+        if self.missing_depth_retries < 0 or self.top_k < 1 or self.min_separation_px < 0:
+            raise ConfigError("missing_depth_retries and min_separation_px must be >= 0 and top_k >= 1")
+        if not 64 <= self.view_width_px <= 1280:
+            raise ConfigError(f"view_width_px must be in [64, 1280], got {self.view_width_px}")
+        if not 0.0 < self.safety_fraction <= 1.0:
+            raise ConfigError(f"safety_fraction must be in (0, 1], got {self.safety_fraction}")
+
+    def spine_config(self, *, perception_period_s: float) -> SpineConfig:
+        return SpineConfig(perception_period_s=perception_period_s, perception_timeout_s=self.perception_timeout_s,
+                           transit_speed_mps=0.35, angular_speed_rps=1.2, settle_s=0.15, confirm_timeout_s=1.5,
+                           release_timeout_s=self.release_timeout_s, let_go_wait_s=0.3, retreat="home",
+                           carry_speed_mps=0.25, safety_fraction=self.safety_fraction, hand_in=self.hand_in,
+                           hand_in_trigger_n=self.hand_in_trigger_n, hand_in_timeout_s=self.hand_in_timeout_s)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GraspChoice:
+    """The chosen target: the pixel of a view and the 6-DoF grasp made from it (world frame)."""
+
+    view: int  # index into the strategy's views
+    candidate: ViewCandidate
+    grasp: Pose
+    surface_m: NDArray[np.float64]  # the seen surface point at the pixel
+    jaw_width_m: float | None
+
+
+def finger_pinch_report(outcome: EpisodeOutcome, pinch_force_n: float = PINCH_FORCE_N) -> dict[str, Any]:
+    """The seed's "no finger pinched", per episode, from the judge's peak contact force on the giver."""
+    return {"max_human_force_n": round(outcome.max_human_force_n, 2), "pinch_force_n": pinch_force_n,
+            "no_finger_pinched": outcome.max_human_force_n < pinch_force_n}
+
+
+def _backed_off(pose: Pose, distance_m: float) -> Pose:
+    return Pose(position_m=tuple(np.asarray(pose.position_m) - pose.rotation[:, 2] * distance_m), quat_wxyz=pose.quat_wxyz)
+
+
+class _FedHANet(HandoverStrategy):
+    """Inference, the grasp choice, planning, approach and closure; subclasses look."""
+
+    effector_kind = EffectorKind.PARALLEL_JAW
+    perception_period_s = 0.05
+
+    def __init__(self, config: FedHANetConfig | None = None, *, model: Any = None) -> None:
+        self.config = config or FedHANetConfig()
+        self.spine = self.config.spine_config(perception_period_s=self.perception_period_s)
+        self._given_model = model  # tests inject an untrained net; else the shipped weights load at start
+        self.model: Any = model
+
+    def start(self, robot: Robot, task: HandoverTask) -> None:
+        if self.model is None:
+            import torch
+
+            from handoverkit.learning.hanet.predict import load_model
+
+            torch.set_num_threads(1)  # the control loop shares the CPU
+            self.model = load_model(self.config.weights)
+        self.task = task
+        self.trace: list[Any] = []
+        self.last_failure = "no view yet"
+        self.last_perception = None
+        self.views: list[dict[str, Any]] = []  # per view: psi, camera pose, candidates, timing
+        self.choice: GraspChoice | None = None
+        self.frozen: Pose | None = None
+        self.base = np.asarray(robot.base_pose().position_m)
+        self.home_tcp = np.asarray(robot.tool_pose().position_m)
+        self.home_quat = robot.tool_pose().quat_wxyz
+
+    def predict(self, rgb: NDArray[np.uint8], depth: NDArray[Any], k: CameraIntrinsics,
+                psi: float | None) -> tuple[list[ViewCandidate], ViewCandidate]:
+        """Candidates with depth, best first, and the best pixel of all (see predict_view)."""
+        t0 = time.perf_counter()
+        out = predict_view(self.model, rgb, depth, k, top_k=self.config.top_k,
+                           min_separation_px=self.config.min_separation_px, psi_deg=psi)
+        self.infer_s.append(time.perf_counter() - t0)
+        return out
+
+    infer_s: list[float]
+
+    def choose(self, robot: Robot, view: int, cands: list[ViewCandidate], T_world_camera: Pose, k: CameraIntrinsics,
+               depth: NDArray[Any], points_m: NDArray[np.float64]) -> GraspChoice | None:
+        """The best candidate of a view that has depth and fits between the jaws."""
+        cfg, aperture = self.config, robot.effector.max_aperture_m
+        for c in cands:
+            d = depth_at(depth, *c.pixel)
+            if d is None:
+                continue
+            grasp, surface = grasp_from_pixel(T_world_camera, k, c.pixel, d, c.theta_deg, grasp_depth_m=cfg.grasp_depth_m)
+            width = jaw_width_m(points_m, grasp, reach_m=aperture / 2 + 0.03)
+            if width is not None and width + 2 * cfg.jaw_clearance_m > aperture:
+                continue  # the wide side: the seed grips large objects by their narrowest side
+            return GraspChoice(view=view, candidate=c, grasp=grasp, surface_m=surface, jaw_width_m=width)
+        return None
+
+    def toward_user(self, object_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(object_m) - self.base
+
+    # ---- planning ---------------------------------------------------------------------------
+    def plan(self, robot: Robot) -> GraspPlan:
+        choice = cast(GraspChoice, self.choice)  # observe() returned True only with a choice
+        cfg = self.config
+        q_home = robot.home_joints_rad
+        open_jaws = SetClosure(closure=0.0)
+        for grasp in (choice.grasp, _flipped(choice.grasp)):  # the jaws are symmetric: half a turn about z is the same grasp
+            pre = _backed_off(grasp, cfg.pregrasp_m)
+            far = float(np.linalg.norm(np.asarray(grasp.position_m) - self.home_tcp)) > cfg.max_reach_from_home_m
+            r_pre = robot.solve_ik(pre, q_home)
+            if far or not r_pre.converged or not robot.solve_ik(grasp, r_pre.q_rad).converged:
+                continue
+            self.grasp = grasp
+            self.trace.append({"grasp_m": list(grasp.position_m), "pregrasp_m": list(pre.position_m),
+                               "psi_deg": choice.candidate.psi_deg, "theta_deg": choice.candidate.theta_deg,
+                               "score": choice.candidate.score, "jaw_width_m": choice.jaw_width_m})
+            return GraspPlan(pregrasp=pre, preshape=open_jaws, object_center_m=cast(Any, tuple(choice.surface_m)))
+        closest = self._closest_reachable(robot, choice.grasp)
+        self.grasp = closest or choice.grasp
+        where = np.round(choice.grasp.position_m, 3).tolist()
+        raise UnreachableError(f"the target at {where} is out of reach (IK, or over {cfg.max_reach_from_home_m:.2f} m "
+                               "from home)", closest=closest, preshape=open_jaws if closest else None)
+
+    def _closest_reachable(self, robot: Robot, grasp: Pose) -> Pose | None:
+        """The seed's hand-in pose: the nearest reachable pose on the line from the target back to
+        the home position, with the grasp's orientation (else the home orientation)."""
+        target = np.asarray(grasp.position_m)
+        steps = np.arange(0.0, float(np.linalg.norm(target - self.home_tcp)) + 1e-9, 0.02)
+        for quat in (grasp.quat_wxyz, self.home_quat):
+            for s in steps:
+                p = target + (self.home_tcp - target) * s / max(steps[-1], 1e-9)
+                pose = Pose(position_m=tuple(p), quat_wxyz=quat)
+                if (np.linalg.norm(p - self.home_tcp) <= self.config.max_reach_from_home_m
+                        and robot.solve_ik(pose, robot.home_joints_rad).converged):
+                    return pose
+        return None
+
+    home_quat: tuple[float, float, float, float]
+    grasp: Pose
+
+    # ---- approach and closure -----------------------------------------------------------------
+    def begin_approach(self, robot: Robot, motion: Motion) -> None:
+        motion.move = None
+        self.frozen = None
+        self._next_frame_s = 0.0
+        self.updates: list[float] = []  # motion-clock times of closed-loop re-predictions
+
+    def approach(self, robot: Robot, motion: Motion) -> bool:
+        """Along the tool axis at the slow speed to the grasp; `track` may move the target."""
+        cfg = self.config
+        if motion.move is None:
+            motion.start(self.grasp, cfg.approach_speed_mps, start=_backed_off(self.grasp, cfg.pregrasp_m))
+        move = cast(CartesianMove, motion.move)
+        left = float(np.linalg.norm(np.subtract(move.pose_at(motion.clock_s).position_m, self.grasp.position_m)))
+        if self.frozen is None and left < cfg.freeze_within_m:
+            self.frozen = self.grasp
+            motion.note(f"target frozen {left * 100:.1f} cm before the grasp")
+        if self.frozen is None:
+            self.track(robot, motion)
+        robot.track_tool(move.pose_at(motion.clock_s))
+        if move.done(motion.clock_s) and motion.clock_s - move.t0_s > move.duration_s + 0.1:
+            self.frozen = self.frozen or self.grasp
+            return True
+        return False
+
+    def track(self, robot: Robot, motion: Motion) -> None:
+        """Open loop by default: the target stays where it was planned."""
+
+    def close_hand(self, robot: Robot, motion: Motion) -> bool:
+        if self.frozen is None:  # hand-in: close where the arm waits
+            self.frozen = robot.tool_pose()
+        robot.command_effector(SetClosure(closure=1.0))
+        robot.track_tool(self.frozen)
+        return True
+
+
+def _flipped(pose: Pose) -> Pose:
+    R = pose.rotation @ np.diag([-1.0, -1.0, 1.0])
+    return Pose.from_matrix(np.block([[R, np.asarray(pose.position_m)[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]]))
+
+
+class FedHANetFPP(_FedHANet):
+    """First-person perspective: the wrist camera visits the five directions, then a closed-loop approach."""
+
+    name = "fed-hanet-fpp"
+    perception_period_s = 1e-4  # observe() every control period: it drives the wrist camera's tour itself
+
+    def start(self, robot: Robot, task: HandoverTask) -> None:
+        super().start(robot, task)
+        if "wrist" not in robot.camera_names():
+            raise PerceptionError(f"fed-hanet-fpp needs the wrist camera 'wrist'; the robot has {', '.join(robot.camera_names())}")
+        frame = robot.camera("wrist").read()
+        # The camera's mounting on the tool, from the robot's own pose and the camera's calibration.
+        self.T_tool_camera = robot.tool_pose().inverse().compose(frame.T_world_camera)
+        self.infer_s = []
+        self.object_m = self.base + np.asarray(self.config.search_point_m)
+        # (psi, camera pose), facing the user first: that view also finds where the offer is
+        self.queue: list[tuple[float, Pose]] = [(p, self._camera_at(p)) for p in sorted(self.config.psi_deg, reverse=True)]
+        self.located = False
+        self.best: GraspChoice | None = None
+        self.retries = 0
+        self.tour: tuple[NDArray[np.float64], NDArray[np.float64], float, float] | None = None  # q0, q1, t0, duration
+        self.clock_s = 0.0
+        self.visited: list[dict[str, Any]] = []
+        self.q_last = robot.joint_positions_rad()
+
+    def _camera_at(self, psi: float) -> Pose:
+        cfg = self.config
+        return view_pose(self.object_m, psi, self.toward_user(self.object_m), distance_m=cfg.view_distance_m,
+                         elevation_deg=cfg.view_elevation_deg)
+
+    def _joints_for(self, robot: Robot, cam: Pose) -> NDArray[np.float64] | None:
+        """Joints that put the wrist camera at `cam`, rolled about its line of sight (quarter
+        turns) as the arm gets there with the least joint motion; None when no roll is reachable."""
+        best: NDArray[np.float64] | None = None
+        for roll_deg in (0.0, 90.0, -90.0, 180.0):
+            c, s_ = np.cos(np.radians(roll_deg)), np.sin(np.radians(roll_deg))
+            R = cam.rotation @ np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+            rolled = Pose.from_matrix(np.block([[R, np.asarray(cam.position_m)[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]]))
+            res = robot.solve_ik(rolled.compose(self.T_tool_camera.inverse()), self.q_last)
+            if res.converged and (best is None or np.abs(res.q_rad - self.q_last).max() < np.abs(best - self.q_last).max()):
+                best = res.q_rad
+        return best
+
+    def observe(self, robot: Robot) -> bool:
+        cfg = self.config
+        if robot.contact_force_n() <= cfg.safety_fraction * self.task.contact_force_limit_n:
+            self.clock_s += robot.control_period_s  # the tour's clock stops while the person is pressed
+        if self.tour is None:
+            q_goal: NDArray[np.float64] | None = None
+            while self.queue:
+                q_goal = self._joints_for(robot, self.queue[0][1])
+                if q_goal is not None:
+                    break
+                self.visited.append({"psi_deg": self.queue.pop(0)[0], "skipped": "view pose out of reach"})
+            if not self.queue:
+                robot.servo_joints(self.q_last)
+                if self.best is None:
+                    self.last_failure = f"no view of {len(self.visited)} gave a target with depth that fits the jaws"
+                return self.best is not None
+            q_goal = cast(NDArray[np.float64], q_goal)  # found before the loop ended
+            dist = float(np.abs(q_goal - self.q_last).max())
+            self.tour = (self.q_last, q_goal, self.clock_s, max(0.3, 1.875 * dist / cfg.view_joint_speed_rps))
+            robot.show(Indicator.MOVING)
+        q0, q1, t0, duration = self.tour
+        q = q0 + (q1 - q0) * min_jerk((self.clock_s - t0) / duration)
+        robot.servo_joints(q)  # the spine servos home while perceiving: this period's command is the tour's
+        if self.clock_s - t0 < duration + cfg.view_settle_s:
+            return False
+        self.q_last = q1
+        robot.show(Indicator.READY)
+        self.tour = None
+        self._look(robot, self.queue[0][0])
+        return False
+
+    def _look(self, robot: Robot, psi: float) -> None:
+        cfg = self.config
+        frame = robot.camera("wrist").read()
+        if not self.located:  # the first view was placed at the search point: where is the offer?
+            self.located = True
+            found = foreground_center(frame, table_z_m=float(self.base[2]), clip_m=cfg.depth_clip_m)
+            self.object_m = found if found is not None else self.object_m
+            self.queue[1:] = [(p, self._camera_at(p)) for p, _ in self.queue[1:]]
+            self.visited.append({"located_m": [float(v) for v in self.object_m], "found": found is not None})
+        cands, best = self.predict(frame.rgb, frame.depth_m, frame.intrinsics, psi)
+        if depth_at(frame.depth_m, *best.pixel, window_px=DEPTH_SEARCH_PX) is None and self.retries < cfg.missing_depth_retries:
+            # The seed: no depth at the target (reflective, dark), move 2 cm toward it and look again.
+            self.retries += 1
+            self.queue[0] = (psi, closer_camera(frame, best.pixel, cfg.missing_depth_step_m))
+            self.visited.append({"psi_deg": psi, "retry": "missing depth", "pixel": list(best.pixel)})
+            return
+        self.retries = 0
+        self.queue.pop(0)
+        pts = _frame_points(frame, cfg.depth_clip_m)
+        choice = self.choose(robot, len(self.visited), cands, frame.T_world_camera, frame.intrinsics, frame.depth_m, pts)
+        self.visited.append({"psi_deg": psi, "camera_m": [float(v) for v in frame.T_world_camera.position_m],
+                             "candidates": len(cands), "best_score": cands[0].score if cands else None,
+                             "chosen": choice is not None})
+        self.trace.append(self.visited[-1])
+        if choice is not None and (self.best is None or choice.candidate.score > self.best.candidate.score):
+            self.best = self.choice = choice
+            self.last_perception = (frame, choice)
+
+    def track(self, robot: Robot, motion: Motion) -> None:
+        """Closed loop: re-predict from the wrist camera at `closed_loop_hz` (motion time) and let
+        the target follow the nearest good pixel within `track_gate_m`, orientation kept."""
+        cfg = self.config
+        if not cfg.closed_loop or motion.clock_s + 1e-9 < self._next_frame_s:
+            return
+        self._next_frame_s = motion.clock_s + 1.0 / cfg.closed_loop_hz
+        frame = robot.camera("wrist").read()
+        cands, _ = self.predict(frame.rgb, frame.depth_m, frame.intrinsics, None)
+        self.updates.append(motion.clock_s)
+        choice = cast(GraspChoice, self.choice)
+        for c in cands:
+            d = depth_at(frame.depth_m, *c.pixel)
+            if d is None:
+                continue
+            _, surface = grasp_from_pixel(frame.T_world_camera, frame.intrinsics, c.pixel, d, c.theta_deg, grasp_depth_m=0.0)
+            if float(np.linalg.norm(surface - choice.surface_m)) < cfg.track_gate_m:
+                shift = surface - choice.surface_m
+                self.grasp = Pose(position_m=tuple(np.asarray(self.grasp.position_m) + shift), quat_wxyz=self.grasp.quat_wxyz)
+                self.choice = replace(choice, surface_m=surface)
+                move = cast(CartesianMove, motion.move)
+                move.start, move.goal = _backed_off(self.grasp, cfg.pregrasp_m), self.grasp
+                return
+
+
+def closer_camera(frame: RGBDFrame, pixel: tuple[int, int], step_m: float) -> Pose:
+    """The camera pose `step_m` nearer along the ray through `pixel`, same orientation."""
+    k, T = frame.intrinsics, frame.T_world_camera
+    ray = np.array([(pixel[0] - k.cx_px) / k.fx_px, (pixel[1] - k.cy_px) / k.fy_px, 1.0])
+    ray = T.rotation @ (ray / np.linalg.norm(ray))
+    return Pose(position_m=tuple(np.asarray(T.position_m) + step_m * ray), quat_wxyz=T.quat_wxyz)
+
+
+def _frame_points(frame: RGBDFrame, clip_m: float) -> NDArray[np.float64]:
+    return fuse_frames([frame], max_range_m=clip_m)[0]
+
+
+class FedHANetMV(_FedHANet):
+    """Multi-view: the scene cameras' fused cloud re-projected to the five directions, arm still."""
+
+    name = "fed-hanet-mv"
+
+    def start(self, robot: Robot, task: HandoverTask) -> None:
+        super().start(robot, task)
+        missing = [c for c in self.config.scene_cameras if c not in robot.camera_names()]
+        if missing:
+            raise PerceptionError(f"fed-hanet-mv needs the scene cameras {', '.join(self.config.scene_cameras)}; missing "
+                                  f"{', '.join(missing)} (the robot has {', '.join(robot.camera_names())})")
+        self.infer_s = []
+        self.view_width = self.config.view_width_px
+        w = self.view_width
+        h = round(w * 0.75)
+        f = 615.0 * w / 640  # the D435's colour focal length, scaled
+        self.view_k = CameraIntrinsics(width_px=w, height_px=h, fx_px=f, fy_px=f, cx_px=(w - 1) / 2, cy_px=(h - 1) / 2)
+
+    def observe(self, robot: Robot) -> bool:
+        cfg = self.config
+        frames = [robot.camera(c).read() for c in cfg.scene_cameras]
+        pts, cols = fuse_frames(frames)
+        search = self.base + np.asarray(cfg.search_point_m)
+        near = (np.linalg.norm(pts - search, axis=1) < 0.3) & (pts[:, 2] > self.base[2] + 0.05)
+        if int(near.sum()) < 50:
+            self.last_failure = f"only {int(near.sum())} points within 0.3 m of the search point {search.round(2).tolist()}"
+            return False
+        obj = np.median(pts[near], axis=0)
+        keep = np.linalg.norm(pts - obj, axis=1) < cfg.depth_clip_m / 2  # the rest is background beyond the clip
+        pts, cols = pts[keep], cols[keep]
+        best: GraspChoice | None = None
+        self.views = []
+        for i, psi in enumerate(cfg.psi_deg):
+            cam = view_pose(obj, psi, self.toward_user(obj), distance_m=cfg.view_distance_m, elevation_deg=cfg.view_elevation_deg)
+            t0 = time.perf_counter()
+            rgb, depth = render_view(pts, cols, cam, self.view_k)
+            render_s = time.perf_counter() - t0
+            cands, _ = self.predict(rgb, depth, self.view_k, psi)
+            # Missing depth cannot be fixed by moving a scene camera: the next-best pixel is taken.
+            choice = self.choose(robot, i, cands, cam, self.view_k, depth, pts)
+            self.views.append({"psi_deg": psi, "camera_m": [float(v) for v in cam.position_m], "candidates": len(cands),
+                               "best_score": cands[0].score if cands else None, "chosen": choice is not None,
+                               "render_s": round(render_s, 4), "valid_px": int((depth > 0).sum())})
+            if choice is not None and (best is None or choice.candidate.score > best.candidate.score):
+                best = choice
+                self.last_perception = (frames, rgb, depth, choice)
+        self.trace.extend(self.views)
+        if best is None:
+            self.last_failure = f"no virtual view of {len(cfg.psi_deg)} gave a target with depth that fits the jaws"
+            return False
+        self.choice = best
+        return True
+
+
+register_pipeline(FedHANetFPP, FedHANetConfig,
+                  "Fed-HANet (seed 001), first-person: the wrist camera visits 5 directions, closed-loop approach")
+register_pipeline(FedHANetMV, FedHANetConfig,
+                  "Fed-HANet (seed 001), multi-view: 2 scene cameras fused, 5 re-projected views, narrow side")
