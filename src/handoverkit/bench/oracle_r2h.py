@@ -33,6 +33,7 @@ class OracleRobotToHuman(RobotToHuman):
         self.estimate = None
         self.grasp = None
         self.T_tool_object = None
+        self.towards_receiver = None
         self.trace = []
         self.last_failure = "no frame yet"
 

@@ -256,6 +256,11 @@ class HandoverStrategy(ABC):
         PerceptionError (no receiver found) or PlanningError (no reachable pose) with the reason."""
         raise PlanningError(f"{self.name} is a human-to-robot strategy: it has no presentation pose")
 
+    def back_out_direction(self, robot: Robot) -> NDArray[np.float64]:
+        """Robot-to-human: where the open hand moves after letting go (unit vector, world); by
+        default out of the grasp, along the tool axis reversed."""
+        return -robot.tool_pose().rotation[:, 2]
+
     def shutdown(self) -> None:  # noqa: B027  (optional hook)
         """Free detectors and models; called once at the end of an episode."""
 
@@ -550,7 +555,8 @@ class HandoverSpine:
         if self.motion.elapsed_s >= self.config.open_wait_s:
             self._enter(Phase.RETREAT, "back_out")
             tcp = robot.tool_pose()
-            p = np.asarray(tcp.position_m) - tcp.rotation[:, 2] * self.config.back_out_m
+            away = np.asarray(self.strategy.back_out_direction(robot), dtype=float)
+            p = np.asarray(tcp.position_m) + away / np.linalg.norm(away) * self.config.back_out_m
             self.motion.start(Pose(position_m=tuple(p), quat_wxyz=tcp.quat_wxyz), self.config.back_out_speed_mps)
 
     def _on_retreat(self, robot: Robot) -> None:

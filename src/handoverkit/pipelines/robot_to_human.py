@@ -126,6 +126,7 @@ class RobotToHuman(HandoverStrategy):
         self.estimate: ObjectEstimate | None = None
         self.grasp: UtilityGrasp | None = None
         self.T_tool_object: NDArray[np.float64] | None = None
+        self.towards_receiver: NDArray[np.float64] | None = None
         self.trace = []
         self.last_failure = "no frame yet"
 
@@ -247,6 +248,7 @@ class RobotToHuman(HandoverStrategy):
         frame = giver_frame(receiver.position_m, robot.base_pose())
         location = frame.handover_location_m(self.config.handover_height_m)
         R_world_giver = frame.T_world_giver.rotation
+        self.towards_receiver = R_world_giver[:, 0].copy()  # horizontal: the giver frame's z is up
         T_tool_object = cast(NDArray[np.float64], self.T_tool_object)  # set at the closure
         T_object_tool = np.linalg.inv(T_tool_object)
         # The held object's centre (in the tool frame) goes to the handover location.
@@ -279,6 +281,15 @@ class RobotToHuman(HandoverStrategy):
             return pose
         raise PlanningError(f"none of the {tried} {self.method} handover orientations is reachable at or near the "
                             f"handover location {np.round(location, 2).tolist()} m")
+
+    def back_out_direction(self, robot: Robot) -> NDArray[np.float64]:
+        """Out of the grasp and away from the receiver at once: the tool axis reversed plus the
+        horizontal direction from the receiver to the robot base (an object presented turned can
+        leave the tool axis pointing at the person's hand)."""
+        out = -robot.tool_pose().rotation[:, 2]
+        if self.towards_receiver is not None:
+            out = out / np.linalg.norm(out) - self.towards_receiver
+        return cast(NDArray[np.float64], out / max(float(np.linalg.norm(out)), 1e-9))
 
     def _relocate(self, robot: Robot) -> None:
         """Look again once the object is lifted: closing the jaws may have turned it on the table,
