@@ -18,7 +18,7 @@ from handoverkit.sim.objects import Affordance, ObjectModel
 from handoverkit.sim.receiver import Receiver
 
 HOLDING_PARTS = (Affordance.GRASP, Affordance.WRAP_GRASP, Affordance.CONTAIN)
-JAW_CLEARANCE_M = 0.08  # a point this close to the robot's tool centre is under the jaws or the fingers
+JAW_CLEARANCE_M = 0.06  # a point this close to the robot's tool centre is under the jaws or the fingers
 
 
 @dataclass(frozen=True, kw_only=True)
