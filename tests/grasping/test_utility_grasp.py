@@ -59,6 +59,15 @@ def test_a_long_box_is_taken_across_its_narrow_side_not_at_a_corner():
     assert 0.045 <= g.width_m <= 0.052
 
 
+def test_a_ring_whose_middle_is_empty_is_still_planned():
+    rng = np.random.default_rng(7)  # a 6 cm ring of a 1.2 cm rod: its centroid has no point near it
+    a = rng.uniform(0, 2 * np.pi, 2000)
+    r = 0.03 + rng.uniform(-0.006, 0.006, 2000)
+    pts = np.column_stack([r * np.cos(a), r * np.sin(a), TABLE_Z + rng.uniform(0, 0.03, 2000)])
+    g = plan_utility_grasp(pts, np.full(2000, 5, np.uint8), table_z_m=TABLE_Z)
+    assert g.width_m < 0.03  # across the rod, not the whole ring
+
+
 def test_bad_input_is_a_clear_error():
     with pytest.raises(PlanningError, match="at least 10"):
         plan_utility_grasp(np.zeros((3, 3)), np.zeros(3), table_z_m=TABLE_Z)

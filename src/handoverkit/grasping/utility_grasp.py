@@ -151,7 +151,10 @@ def plan_utility_grasp(points_m: NDArray, labels: NDArray, *, table_z_m: float,
     def search(candidates: NDArray, name: str, keep_off_handle: bool = True) -> UtilityGrasp | None:
         best, best_key = None, None
         for c in candidates:
-            top = pts[np.linalg.norm(pts[:, :2] - c[:2], axis=1) < cfg.finger_half_width_m, 2].max()
+            below = pts[np.linalg.norm(pts[:, :2] - c[:2], axis=1) < cfg.finger_half_width_m, 2]
+            if len(below) == 0:
+                continue  # a centroid in empty space (a ring's, a rim's): nothing to close on here
+            top = below.max()
             levels = sorted({max(top - depth, table_z_m + cfg.table_clearance_m) for depth in LEVELS_BELOW_TOP_M},
                             reverse=True)
             for deg in yaws_deg:
