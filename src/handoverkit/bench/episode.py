@@ -109,24 +109,22 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
                 if ended is not None:
                     status, reason = ended
                     break
-                if t > spec.max_sim_s:
-                    status, reason = EpisodeStatus.TIMEOUT, f"no outcome after {spec.max_sim_s:.0f} simulated seconds (phase {report.phase})"
-                continue
-            obj_z = float(world.data.xpos[world.object_body][2])
-            if obj_z < offered_z - DROP_BELOW_M and not world.robot_holds_object():
-                status, reason = EpisodeStatus.OBJECT_DROP, "the object fell"
-                break
-            if world.giver_state is GiverState.RELEASED:
-                held = world.robot_holds_object()
-                lost_since = None if held else (lost_since if lost_since is not None else t)
-                if lost_since is not None and t - lost_since > LOST_GRASP_S and not world.object_touches_human():
-                    status, reason = EpisodeStatus.OBJECT_DROP, "the robot lost the object after the release"
+            else:
+                obj_z = float(world.data.xpos[world.object_body][2])
+                if obj_z < offered_z - DROP_BELOW_M and not world.robot_holds_object():
+                    status, reason = EpisodeStatus.OBJECT_DROP, "the object fell"
                     break
-                if report.finished and held and _in_goal(world):
-                    delivered_since = delivered_since if delivered_since is not None else t
-                    if t - delivered_since >= DELIVER_HOLD_S:
-                        status, reason = EpisodeStatus.SUCCESS, "held in the goal region"
+                if world.giver_state is GiverState.RELEASED:
+                    held = world.robot_holds_object()
+                    lost_since = None if held else (lost_since if lost_since is not None else t)
+                    if lost_since is not None and t - lost_since > LOST_GRASP_S and not world.object_touches_human():
+                        status, reason = EpisodeStatus.OBJECT_DROP, "the robot lost the object after the release"
                         break
+                    if report.finished and held and _in_goal(world):
+                        delivered_since = delivered_since if delivered_since is not None else t
+                        if t - delivered_since >= DELIVER_HOLD_S:
+                            status, reason = EpisodeStatus.SUCCESS, "held in the goal region"
+                            break
             if t > spec.max_sim_s:
                 status, reason = EpisodeStatus.TIMEOUT, f"no outcome after {spec.max_sim_s:.0f} simulated seconds (phase {report.phase})"
     except SimulationError as exc:

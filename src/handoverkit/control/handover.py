@@ -37,7 +37,13 @@ from numpy.typing import NDArray
 
 from handoverkit.control.motion import CartesianMove, JointMove, duration_for, line_followable
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
-from handoverkit.control.sensing import HoldEstimator, HoldSensingConfig, ReleaseDetector, ReleaseSensingConfig
+from handoverkit.control.sensing import (
+    Debounced,
+    HoldEstimator,
+    HoldSensingConfig,
+    ReleaseDetector,
+    ReleaseSensingConfig,
+)
 from handoverkit.core.effector import EffectorCommand, EffectorKind, SetClosure
 from handoverkit.core.errors import ConfigError, HandoverkitError, PerceptionError, PlanningError, UnreachableError
 from handoverkit.core.geometry import Pose, axis_angle_to_quat, matrix_to_quat, quat_to_matrix
@@ -297,8 +303,7 @@ class HandoverSpine:
         self._back_off_to: Pose | None = None
         self.believed_held: bool | None = None  # what the robot believes, for the judge to compare
         self.believed_released: bool | None = None
-        self._handed_over = False  # robot-to-human: the jaws opened for the receiver
-        self._pull_since: float | None = None
+        self._pull = Debounced(self.config.take_confirm_s)  # robot-to-human: the receiver's pull
         self.phase = Phase.PERCEIVE
         self.report.enter(robot.time_s, Phase.PERCEIVE.value)
         robot.show(Indicator.READY)
@@ -349,7 +354,7 @@ class HandoverSpine:
     def _sense(self, robot: Robot) -> None:
         """Hold and release beliefs, from the hand's state and the wrist force only."""
         if self.phase in (Phase.CONFIRM_HOLD, Phase.WAIT_RELEASE, Phase.LET_GO, Phase.RETREAT, Phase.HOLD_HOME,
-                          Phase.CARRY, Phase.DELIVER, Phase.PRESENT, Phase.WAIT_TAKE) and not self._handed_over:
+                          Phase.CARRY, Phase.DELIVER, Phase.PRESENT, Phase.WAIT_TAKE) and not self._handed_over():
             self.believed_held = self.hold_sensor.update(robot.effector_state(), robot.time_s)
         if self.phase is Phase.WAIT_RELEASE:
             self.believed_released = self.release_sensor.update(robot.wrist_wrench().force_n, robot.time_s)
@@ -469,8 +474,14 @@ class HandoverSpine:
                 goal = Pose(position_m=self.home_pose.position_m, quat_wxyz=tcp.quat_wxyz)
                 self.motion.start(goal, self.config.carry_speed_mps)
             else:
-                p = np.asarray(tcp.position_m) - tcp.rotation[:, 2] * self.config.back_out_m
-                self.motion.start(Pose(position_m=tuple(p), quat_wxyz=tcp.quat_wxyz), self.config.back_out_speed_mps)
+                self._start_back_out(robot)
+
+    def _start_back_out(self, robot: Robot) -> None:
+        """Out of the grasp along the strategy's direction (by default the tool axis reversed)."""
+        tcp = robot.tool_pose()
+        away = np.asarray(self.strategy.back_out_direction(robot), dtype=float)
+        p = np.asarray(tcp.position_m) + away / np.linalg.norm(away) * self.config.back_out_m
+        self.motion.start(Pose(position_m=tuple(p), quat_wxyz=tcp.quat_wxyz), self.config.back_out_speed_mps)
 
     # ---- robot-to-human ---------------------------------------------------------------------------
     def _start_present(self, robot: Robot) -> None:
@@ -519,7 +530,7 @@ class HandoverSpine:
             self._fail(EpisodeStatus.GRASP_FAILURE, "the object slipped out of the hand on the way to the receiver")
         elif self.motion.follow():
             self._tare_samples = []
-            self._pull_since = None
+            self._pull = Debounced(self.config.take_confirm_s)
             self._enter(Phase.WAIT_TAKE)
 
     def _on_wait_take(self, robot: Robot) -> None:
@@ -535,18 +546,21 @@ class HandoverSpine:
             self._tare_samples.append(robot.raw_wrist_force_n())
             if len(self._tare_samples) == 10:
                 robot.set_wrist_tare(np.mean(self._tare_samples, axis=0))
+                self._pull.update(False, robot.time_s)  # tared: no pull yet
             return
         pulling = float(np.linalg.norm(robot.wrist_wrench().force_n)) > cfg.take_trigger_n
-        self._pull_since = (self._pull_since if self._pull_since is not None else robot.time_s) if pulling else None
-        if self._pull_since is not None and robot.time_s - self._pull_since >= cfg.take_confirm_s:
+        if self._pull.update(pulling, robot.time_s):
             self._event("the receiver pulls")
             self._open(robot)
         elif self.motion.elapsed_s > cfg.take_timeout_s:
             self._fail(EpisodeStatus.TIMEOUT, f"the receiver did not take the object within {cfg.take_timeout_s:.0f} s")
 
+    def _handed_over(self) -> bool:
+        """Robot-to-human, once the jaws have opened for the receiver: nothing is held any more."""
+        return self.strategy.robot_to_human and self.phase in (Phase.OPEN, Phase.RETREAT, Phase.HOLD_HOME)
+
     def _open(self, robot: Robot) -> None:
         self._enter(Phase.OPEN)
-        self._handed_over = True
         self.believed_held = False
         robot.command_effector(SetClosure(closure=0.0))
 
@@ -554,10 +568,7 @@ class HandoverSpine:
         self.motion.hold()
         if self.motion.elapsed_s >= self.config.open_wait_s:
             self._enter(Phase.RETREAT, "back_out")
-            tcp = robot.tool_pose()
-            away = np.asarray(self.strategy.back_out_direction(robot), dtype=float)
-            p = np.asarray(tcp.position_m) + away / np.linalg.norm(away) * self.config.back_out_m
-            self.motion.start(Pose(position_m=tuple(p), quat_wxyz=tcp.quat_wxyz), self.config.back_out_speed_mps)
+            self._start_back_out(robot)
 
     def _on_retreat(self, robot: Robot) -> None:
         if self.strategy.robot_to_human:

@@ -70,7 +70,7 @@ class ReleaseSensingConfig:
             raise ConfigError("debounce_s and min_wait_s must be at least 0")
 
 
-class _Debounced:
+class Debounced:
     """A boolean that changes only after its raw value has differed for `hold_s`."""
 
     value: bool | None
@@ -94,7 +94,7 @@ class _Debounced:
 class HoldEstimator:
     def __init__(self, kind: EffectorKind, config: HoldSensingConfig = HoldSensingConfig()) -> None:
         self.kind, self.config = kind, config
-        self._belief = _Debounced(config.debounce_s)
+        self._belief = Debounced(config.debounce_s)
         self._history: list[tuple[float, float]] = []
 
     def _stalled(self, closure: float, t_s: float) -> bool:
@@ -165,4 +165,4 @@ class ReleaseDetector:
         return self.released
 
 
-__all__ = ["HoldEstimator", "HoldSensingConfig", "ReleaseDetector", "ReleaseSensingConfig"]
+__all__ = ["Debounced", "HoldEstimator", "HoldSensingConfig", "ReleaseDetector", "ReleaseSensingConfig"]
