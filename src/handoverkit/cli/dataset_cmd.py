@@ -7,14 +7,9 @@ Errors are one line on stderr, `handoverkit: error: ...`, exit code 2, never a t
 from __future__ import annotations
 
 import argparse
-import sys
 
+from handoverkit.cli.messages import fail as _fail
 from handoverkit.core.errors import HandoverkitError
-
-
-def _fail(message: str) -> int:
-    print(f"handoverkit: error: {' '.join(message.split())}", file=sys.stderr)
-    return 2
 
 
 def cmd_dataset_hanet(args: argparse.Namespace) -> int:

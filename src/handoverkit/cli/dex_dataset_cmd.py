@@ -6,14 +6,9 @@ Errors are one line on stderr, `handoverkit: error: ...`, exit code 2, never a t
 from __future__ import annotations
 
 import argparse
-import sys
 
+from handoverkit.cli.messages import fail as _fail
 from handoverkit.core.errors import HandoverkitError
-
-
-def _fail(message: str) -> int:
-    print(f"handoverkit: error: {' '.join(message.split())}", file=sys.stderr)
-    return 2
 
 
 def _depths(text: str) -> tuple[float, ...]:

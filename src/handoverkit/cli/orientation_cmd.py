@@ -11,14 +11,9 @@ empty OBS_DIR, a bad option). Errors are one line on stderr, `handoverkit: error
 from __future__ import annotations
 
 import argparse
-import sys
 
+from handoverkit.cli.messages import fail as _fail
 from handoverkit.core.errors import HandoverkitError
-
-
-def _fail(message: str) -> int:
-    print(f"handoverkit: error: {' '.join(message.split())}", file=sys.stderr)
-    return 2
 
 
 def cmd_orientation_learn(args: argparse.Namespace) -> int:

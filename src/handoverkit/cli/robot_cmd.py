@@ -12,10 +12,10 @@ import contextlib
 import os
 import sys
 import threading
-from typing import TextIO
 
 import numpy as np
 
+from handoverkit.cli.messages import fail as _fail
 from handoverkit.control.robots.base import Robot
 from handoverkit.control.robots.config import RobotFileConfig, connect, load_robot_file
 from handoverkit.core.errors import ConfigError, HandoverkitError, RobotConnectionError
@@ -54,11 +54,6 @@ max_speed_mps = 0.25            # tool speed limit (m/s), at most 1.5
 goal_position_m = [0.4, 0.3, 0.3]   # where a taken object is brought (m)
 goal_radius_m = 0.05
 """
-
-
-def _fail(message: str, code: int, stream: TextIO | None = None) -> int:
-    print(f"handoverkit: error: {' '.join(message.split())}", file=stream or sys.stderr)
-    return code
 
 
 class _ConnectTimeout(RobotConnectionError):
