@@ -145,7 +145,7 @@ class RobotToHuman(HandoverStrategy):
         # What stands on the table top (3 mm to 40 cm above it), the arm's own column left out:
         # the object's support, model-free; the segmenter then only labels its parts.
         base = np.asarray(robot.base_pose().position_m)
-        table_z = float(base[2]) + cfg.table_offset_m
+        table_z = self._table_z(robot)
         on_table = (pts[:, 2] > table_z + 0.003) & (pts[:, 2] < table_z + 0.4)
         on_table &= np.linalg.norm(pts[:, :2] - base[:2], axis=1) > cfg.robot_base_radius_m
         if int(on_table.sum()) < cfg.min_object_pixels:
@@ -165,6 +165,10 @@ class RobotToHuman(HandoverStrategy):
         est = affordance_icp(pts, lab, source, config=_icp_config())
         return ObjectEstimate(points_m=pts, labels=lab, labels_present=seen, T_world_object=est.T_frame_object,
                               source=source.name)
+
+    def _table_z(self, robot: Robot) -> float:
+        """The table top's world height: the robot stands on it, `table_offset_m` above or below."""
+        return float(robot.base_pose().position_m[2]) + self.config.table_offset_m
 
     def _segment_region(self, rgb: NDArray[np.uint8], depth: NDArray[np.float32], u: NDArray, v: NDArray
                         ) -> NDArray[np.uint8]:
@@ -195,9 +199,8 @@ class RobotToHuman(HandoverStrategy):
     # ---- the pick ----------------------------------------------------------------------------------
     def plan(self, robot: Robot) -> GraspPlan:
         e = cast(ObjectEstimate, self.estimate)  # observed before planning
-        table_z = float(robot.base_pose().position_m[2])
         aperture = robot.effector.max_aperture_m or 0.08
-        grasp = plan_utility_grasp(e.points_m, e.labels, table_z_m=table_z,
+        grasp = plan_utility_grasp(e.points_m, e.labels, table_z_m=self._table_z(robot),
                                    config=UtilityGraspConfig(aperture_m=aperture))
         g = grasp.grasp
         for turn in (0.0, 180.0):  # the jaws are symmetric: the wrist may turn half a turn
