@@ -25,6 +25,7 @@ import argparse
 import itertools
 import json
 import math
+import sys
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -282,33 +283,52 @@ def fed_compare(*, out: str | Path, models: Mapping[str, str] | None = None,
     return result
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m handoverkit.bench.experiment_fed", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="which", required=True)
-    t = sub.add_parser("fed-train", help="Fig. 4: FedAvg schedules, centralised, six fine-tuning orders, depth-only")
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", required=True, help="report folder")
+    p.add_argument("--tests", default="", help="comma-separated test folders (default the four generated sets)")
+
+
+def _tests(a: argparse.Namespace) -> list[str] | None:
+    return [x for x in a.tests.split(",") if x] or None
+
+
+def main_fed_train(argv: Sequence[str] | None = None, prog: str = "handoverkit experiment fed-train") -> int:
+    t = argparse.ArgumentParser(prog=prog, description="Fig. 4: FedAvg schedules, centralised, six fine-tuning orders, "
+                                                       "depth-only, scored per round on the test sets")
     t.add_argument("--rounds", type=int, default=4, help="FL rounds of the first schedule (seed 10)")
     t.add_argument("--epochs", type=int, default=1, help="local epochs of the first schedule (seed 5)")
     t.add_argument("--seed", type=int, default=0)
-    c = sub.add_parser("fed-compare", help="Table III: trained models and the geometric baseline")
+    t.add_argument("--sites", default="", help="comma-separated client site folders (default office, medbed, multiview)")
+    _common(t)
+    a = t.parse_args(argv)
+    r = fed_train(out=a.out, rounds=a.rounds, epochs=a.epochs, seed=a.seed, tests=_tests(a),
+                  sites=[x for x in a.sites.split(",") if x] or None)
+    print(_fed_train_report(r))
+    return 0
+
+
+def main_fed_compare(argv: Sequence[str] | None = None, prog: str = "handoverkit experiment fed-compare") -> int:
+    c = argparse.ArgumentParser(prog=prog, description="Table III: trained models and the geometric baseline")
     c.add_argument("--model", action="append", default=[], metavar="NAME=REF",
                    help="a method and its weights (a .pt or a shipped name); default the shipped fed-hanet(-depth)")
-    for p in (t, c):
-        p.add_argument("--out", required=True, help="report folder")
-        p.add_argument("--tests", default="", help="comma-separated test folders (default the four generated sets)")
-    t.add_argument("--sites", default="", help="comma-separated client site folders (default office, medbed, multiview)")
-    a = ap.parse_args(argv)
-    tests = [x for x in a.tests.split(",") if x] or None
-    if a.which == "fed-train":
-        r = fed_train(out=a.out, rounds=a.rounds, epochs=a.epochs, seed=a.seed, tests=tests,
-                      sites=[x for x in a.sites.split(",") if x] or None)
-        print(_fed_train_report(r))
-    else:
-        pairs = [m.split("=", 1) for m in a.model]
-        if any(len(p) != 2 for p in pairs):
-            raise ConfigError("--model takes NAME=REF (REF a .pt path or a shipped name)")
-        r = fed_compare(out=a.out, models=dict(pairs) or None, tests=tests)
-        print("\n".join(_table(r["final"], [Path(x).name for x in r["tests"]])))
+    _common(c)
+    a = c.parse_args(argv)
+    pairs = [m.split("=", 1) for m in a.model]
+    if any(len(p) != 2 for p in pairs):
+        raise ConfigError("--model takes NAME=REF (REF a .pt path or a shipped name)")
+    r = fed_compare(out=a.out, models=dict(pairs) or None, tests=_tests(a))
+    print("\n".join(_table(r["final"], [Path(x).name for x in r["tests"]])))
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`python -m handoverkit.bench.experiment_fed fed-train|fed-compare ...` (as `handoverkit experiment`)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    runs = {"fed-train": main_fed_train, "fed-compare": main_fed_compare}
+    if not argv or argv[0] not in runs:
+        print(f"usage: python -m handoverkit.bench.experiment_fed {{{','.join(runs)}}} ...", file=sys.stderr)
+        return 2
+    return runs[argv[0]](argv[1:], prog=f"python -m handoverkit.bench.experiment_fed {argv[0]}")
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ from typing import Any, cast
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.policies import POLICIES
-from handoverkit.core.errors import ConfigError
+from handoverkit.core.errors import ConfigError, UnknownNameError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, append_outcome, read_outcomes
 from handoverkit.core.registry import Registry
 from handoverkit.sim.config import GiverConfig, MotionConfig, MotionKind
@@ -157,6 +157,32 @@ register_experiment(Experiment("soft-givers", "in place of the soft seed's user 
                                _givers, 3, _table_givers, lambda n, o, out: _figure(n, o, out)))
 
 
+@dataclass(frozen=True)
+class OfflineExperiment:
+    """An experiment that is not a set of episodes (training schedules, a grasp network's evaluation):
+    `handoverkit experiment NAME ...` hands the rest of its command line to `entry` ("module:function",
+    a `main(argv, prog) -> int` imported only when it runs, so listing experiments stays fast)."""
+
+    name: str
+    summary: str
+    entry: str
+
+    def run(self, argv: list[str]) -> int:
+        import importlib
+
+        module, function = self.entry.split(":")
+        return int(getattr(importlib.import_module(module), function)(argv, prog=f"handoverkit experiment {self.name}"))
+
+
+OFFLINE_EXPERIMENTS: Registry[OfflineExperiment] = Registry("offline experiment")
+for _offline in (
+        OfflineExperiment("fed-train", "parallel-jaw seed, Fig. 4: FedAvg schedules, centralised, fine-tuning orders, depth-only",
+                          "handoverkit.bench.experiment_fed:main_fed_train"),
+        OfflineExperiment("fed-compare", "parallel-jaw seed, Table III: trained HANets and a geometric baseline per test set",
+                          "handoverkit.bench.experiment_fed:main_fed_compare")):
+    OFFLINE_EXPERIMENTS.add(_offline.name, _offline)
+
+
 def _policy(trial: Trial):
     entry = POLICIES.get(trial.policy)
     config = replace(entry.default_config(), center_error_m=trial.center_error_m, segmenter=trial.segmenter)
@@ -166,7 +192,9 @@ def _policy(trial: Trial):
 def plan(name: str, trials: int | None = None, segmenter: str = "model-free") -> list[Trial]:
     from handoverkit.perception.segmenter import SEGMENTERS
 
-    experiment = EXPERIMENTS.get(name)  # an unknown name fails here, listing the accepted ones
+    if name not in EXPERIMENTS:
+        raise UnknownNameError("experiment", name, EXPERIMENTS.names() + OFFLINE_EXPERIMENTS.names())
+    experiment = EXPERIMENTS.get(name)
     SEGMENTERS.get(segmenter)  # so does an unknown segmenter
     n = experiment.default_trials if trials is None else trials
     if n < 1:
@@ -286,4 +314,5 @@ def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None
     return path
 
 
-from handoverkit.bench import experiment_r2h  # noqa: E402, F401  (registers r2h, r2h-all; it imports this module)
+# These modules register their experiments; each imports this module.
+from handoverkit.bench import experiment_fed_handover, experiment_r2h  # noqa: E402, F401, I001

@@ -287,6 +287,12 @@ def _experiments():
     return EXPERIMENTS
 
 
+def _offline_experiments():
+    from handoverkit.bench.experiments import OFFLINE_EXPERIMENTS
+
+    return OFFLINE_EXPERIMENTS
+
+
 def _policy_names() -> list[str]:
     from handoverkit.bench.policies import POLICIES
 
@@ -393,7 +399,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_pipeline_list)
 
     p = sub.add_parser("experiment", help="the seeds' experiments: runs them (resumable) and writes a report")
-    p.add_argument("name", help="; ".join(f"{e}: {_experiments().get(e).summary}" for e in _experiments()))
+    p.add_argument("name", help="; ".join(f"{e}: {_experiments().get(e).summary}" for e in _experiments()) + ". "
+                   "Not episodes, each with its own options (`handoverkit experiment NAME --help`): " +
+                   "; ".join(f"{e}: {_offline_experiments().get(e).summary}" for e in _offline_experiments()))
     p.add_argument("--trials", type=int, help="trials per cell (defaults: " + ", ".join(
         f"{e} {_experiments().get(e).default_trials}" for e in _experiments()) + ")")
     p.add_argument("--out", help="output folder (default runs/experiments/NAME)")
@@ -437,6 +445,9 @@ def main(argv: list[str] | None = None) -> int:
     except HandoverkitError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if len(argv) >= 2 and argv[0] == "experiment" and argv[1] in _offline_experiments():
+        # Training schedules and offline evaluations parse their own options.
+        return _guarded(lambda: _offline_experiments().get(argv[1]).run(argv[2:]))
     args = build_parser().parse_args(argv)
     if getattr(args, "episodes", 1) is not None and getattr(args, "episodes", 1) < 1:
         print("error: --episodes must be at least 1", file=sys.stderr)
@@ -444,8 +455,13 @@ def main(argv: list[str] | None = None) -> int:
     if getattr(args, "max_sim_s", 1.0) <= 0:
         print("error: --max-sim-s must be positive", file=sys.stderr)
         return 2
+    return _guarded(lambda: args.func(args))
+
+
+def _guarded(run) -> int:
+    """Runs a command; the project's errors become one line on stderr and exit status 2."""
     try:
-        return args.func(args)
+        return int(run())
     except HandoverkitError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

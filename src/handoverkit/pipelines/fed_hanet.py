@@ -138,8 +138,8 @@ class GraspChoice:
 
 def finger_pinch_report(outcome: EpisodeOutcome, pinch_force_n: float = PINCH_FORCE_N) -> dict[str, Any]:
     """The seed's "no finger pinched", per episode, from the judge's peak contact force on the giver."""
-    return {"max_human_force_n": round(outcome.max_human_force_n, 2), "pinch_force_n": pinch_force_n,
-            "no_finger_pinched": outcome.max_human_force_n < pinch_force_n}
+    return {"max_human_force_n": round(float(outcome.max_human_force_n), 2), "pinch_force_n": pinch_force_n,
+            "no_finger_pinched": bool(outcome.max_human_force_n < pinch_force_n)}
 
 
 def _backed_off(pose: Pose, distance_m: float) -> Pose:

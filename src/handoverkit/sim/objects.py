@@ -467,3 +467,8 @@ _add("spoon", "spoon", _AC, 50, _STEEL, [
 _SIDE = "one-side box"
 _add("side-box-long", "box", _SIDE, 150, (0.7, 0.55, 0.35, 1), [_box("box", (6.0, 9.0, 20.0))])
 _add("side-box-flat", "box", _SIDE, 120, (0.6, 0.6, 0.55, 1), [_box("box", (5.0, 12.0, 16.0))])
+# Four more, so that the parallel-jaw seed's user study has its six one-side boxes (sizes are ours).
+_add("side-box-tall", "box", _SIDE, 140, (0.45, 0.6, 0.75, 1), [_box("box", (5.5, 10.0, 18.0))])
+_add("side-box-thin", "box", _SIDE, 90, (0.75, 0.4, 0.4, 1), [_box("box", (3.0, 12.0, 15.0))])
+_add("side-box-wide", "box", _SIDE, 160, (0.5, 0.7, 0.45, 1), [_box("box", (7.0, 11.0, 13.0))])
+_add("side-box-slim", "box", _SIDE, 110, (0.8, 0.75, 0.5, 1), [_box("box", (4.0, 9.0, 22.0))])

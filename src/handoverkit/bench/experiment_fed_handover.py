@@ -1,0 +1,151 @@
+"""The parallel-jaw seed's handover user study (001, Sec. IV-D) as `handoverkit experiment fed-handover`.
+
+The seed: 12 participants x 16 objects (YCB objects and six boxes graspable from one side only)
+x FPP and MV modes x 2 handovers each, holds chosen by the participant (pinch, several fingers,
+open palm), held anywhere, at any direction and orientation; FPP 96.5 % in 48.2 s, MV 86.9 % in
+24.8 s, hand-in mode in 29.9 % / 25.7 % of the trials, no finger pinched in all 768.
+
+Here a simulated giver stands in for the participants: 16 objects x the three holds x both modes
+x N trials (the seed's 2 per participant), each trial with a seeded offer (place, roll and pitch of
+the hand) so that some targets fall outside the arm's reach and need the hand-in mode. Per mode
+the report gives success, the time to completion (simulated seconds from the start to the end of
+the episode, as the seed's stopwatch), the hand-in share and its success, and "no finger
+pinched" (the judge's largest contact force on the giver under `PINCH_FORCE_N`).
+"""
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, cast
+
+import numpy as np
+
+from handoverkit.bench.episode import EpisodeSpec, run_episode
+from handoverkit.bench.experiments import Experiment, Trial, register_experiment
+from handoverkit.bench.policies import POLICIES
+from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
+from handoverkit.sim.config import GiverConfig
+from handoverkit.sim.scenes import compose
+
+SCENE = "pinch-banana"  # the parallel-jaw arm with its wrist and two scene cameras
+METHODS = ("fed-hanet-fpp", "fed-hanet-mv")
+EVERYDAY = ("banana", "tennis-ball", "marker", "box", "orange", "bottle", "mug", "lime", "foam-brick", "clamps")
+ONE_SIDE = ("side-box-long", "side-box-flat", "side-box-tall", "side-box-thin", "side-box-wide", "side-box-slim")
+OBJECTS = EVERYDAY + ONE_SIDE
+HOLDS = ("pinch", "multi-finger", "open-palm")
+# Sec. IV-D: success (mean over participants) and time to completion, hand-in share and its success.
+SEED = {"fed-hanet-fpp": {"success": 0.965, "time_s": 48.2, "hand_in": 0.299, "hand_in_success": 0.963},
+        "fed-hanet-mv": {"success": 0.869, "time_s": 24.8, "hand_in": 0.257, "hand_in_success": 0.983}}
+
+
+def offer(seed: int) -> dict[str, Any]:
+    """The seeded offer of one trial: where the object is held and how the hand is turned.
+
+    The seed did not ask its participants to hold the object in a zone; the range here reaches past
+    the arm's 0.5-0.6 m from home at its far corners, so some trials need the hand-in mode."""
+    rng = np.random.default_rng([11, seed])
+    return {"object_position_m": (round(float(rng.uniform(0.45, 0.68)), 3), round(float(rng.uniform(-0.15, 0.15)), 3),
+                                  round(float(rng.uniform(0.95, 1.15)), 3)),
+            "roll_deg": round(float(rng.uniform(-45, 45)), 1), "pitch_deg": round(float(rng.uniform(-20, 20)), 1)}
+
+
+def _trials(n: int):
+    for obj in OBJECTS:
+        for hold in HOLDS:
+            for policy in METHODS:
+                for k in range(n):
+                    seed = 1000 * OBJECTS.index(obj) + 10 * HOLDS.index(hold) + k  # both modes see the same offer
+                    yield Trial(f"{policy}/{obj}/{hold}/{k}", policy, obj, seed, {}, condition=hold,
+                                extra=tuple(offer(seed).items()))
+
+
+def used_hand_in(outcome: EpisodeOutcome) -> bool:
+    return any("hand_in" in str(name) for _, name in outcome.events)
+
+
+def run_fed_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
+    from handoverkit.pipelines.fed_hanet import finger_pinch_report
+
+    config = compose(SCENE, object=trial.object, hold=trial.condition)
+    config = replace(config, giver=replace(cast(GiverConfig, config.giver), **dict(trial.extra)))
+    entry = POLICIES.get(trial.policy)
+    outcome = run_episode(EpisodeSpec(scene_name=SCENE, scene=config, seed=trial.seed, max_sim_s=max(max_sim_s, 40.0)),
+                          lambda: entry.build())
+    return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "object": trial.object, "hold": trial.condition,
+                                     "offer": dict(trial.extra), "hand_in": used_hand_in(outcome),
+                                     **finger_pinch_report(outcome)})
+
+
+def _pct(k: int, n: int) -> str:
+    return f"{k}/{n} ({100 * k / n:.1f} %)" if n else "-"
+
+
+def _ok(o: EpisodeOutcome) -> bool:
+    return o.status is EpisodeStatus.SUCCESS
+
+
+def table(outcomes: list[EpisodeOutcome]) -> list[str]:
+    lines = ["| mode | success | seed | time to completion (mean s, sim) | seed | hand-in share | seed | "
+             "hand-in success | seed | no finger pinched |", "|---" * 11 + "|"]
+    for m in METHODS:
+        sel = [o for o in outcomes if o.policy == m]
+        hin = [o for o in sel if o.metrics.get("hand_in")]
+        times = [o.timings.sim_time_s for o in sel if _ok(o)]
+        s = SEED[m]
+        lines.append(f"| {m} | {_pct(sum(map(_ok, sel)), len(sel))} | {100 * s['success']:.1f} % | "
+                     f"{np.mean(times) if times else float('nan'):.1f} | {s['time_s']} | {_pct(len(hin), len(sel))} | "
+                     f"{100 * s['hand_in']:.1f} % | {_pct(sum(map(_ok, hin)), len(hin))} | {100 * s['hand_in_success']:.1f} % | "
+                     f"{_pct(sum(bool(o.metrics.get('no_finger_pinched')) for o in sel), len(sel))} |")
+    lines += ["", "Per object (success FPP / MV; the one-side boxes last):", "",
+              "| object | " + " | ".join(METHODS) + " |", "|---" * (len(METHODS) + 1) + "|"]
+    by: defaultdict[tuple[str, str], list[EpisodeOutcome]] = defaultdict(list)
+    for o in outcomes:
+        by[(o.metrics.get("object", ""), o.policy)].append(o)
+        by[("hold:" + str(o.metrics.get("hold", "")), o.policy)].append(o)
+    for key in (*OBJECTS, *(f"hold:{h}" for h in HOLDS)):
+        if any(by[(key, m)] for m in METHODS):
+            lines.append(f"| {key} | " + " | ".join(_pct(sum(map(_ok, by[(key, m)])), len(by[(key, m)]))
+                                                   for m in METHODS) + " |")
+    for label, group in (("everyday objects", EVERYDAY), ("one-side boxes", ONE_SIDE)):
+        cells = [_pct(sum(_ok(o) for o in outcomes if o.policy == m and o.metrics.get("object") in group),
+                      sum(o.policy == m and o.metrics.get("object") in group for o in outcomes)) for m in METHODS]
+        lines.append(f"| **{label}** | " + " | ".join(cells) + " |")
+    return lines
+
+
+def figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not outcomes:
+        return None
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{name}.png"
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.2))
+    for k, m in enumerate(METHODS):
+        sel = [o for o in outcomes if o.policy == m]
+        rate = 100 * sum(map(_ok, sel)) / max(len(sel), 1)
+        times = [o.timings.sim_time_s for o in sel if _ok(o)]
+        axes[0].bar(k, rate, color="tab:blue", label="here" if k == 0 else None)
+        axes[0].scatter([k], [100 * SEED[m]["success"]], marker="_", s=600, c="k", label="seed" if k == 0 else None)
+        axes[1].bar(k, float(np.mean(times)) if times else 0.0, color="tab:orange")
+        axes[1].scatter([k], [SEED[m]["time_s"]], marker="_", s=600, c="k")
+    axes[0].set_ylabel("success (%)")
+    axes[0].set_ylim(0, 105)
+    axes[0].legend(fontsize=7, loc="lower left")
+    axes[1].set_ylabel("time to completion (s)")
+    for ax in axes:
+        ax.set_xticks(range(len(METHODS)), ["FPP", "MV"])
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+register_experiment(Experiment("fed-handover", "parallel-jaw seed, Sec. IV: 16 objects x 3 holds x FPP / MV handovers",
+                               _trials, 2, table, figure, run=run_fed_trial))
+
+__all__ = ["HOLDS", "METHODS", "OBJECTS", "offer", "run_fed_trial", "used_hand_in"]
