@@ -1,0 +1,122 @@
+"""The benchmark's leaderboard: per pipeline the success and failure rates, times and forces, as a
+markdown table, a CSV file and a figure, from a results file alone.
+
+Beside it, labelled as other benchmarks' figures and not comparable one to one (other robots,
+objects, hands and protocols): HandoverSim's s0 setup, sequential, Christen et al. 2023 75.23 %
+success in 7.92 s; GenH2R 86.57 %.
+"""
+from __future__ import annotations
+
+import csv
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
+
+STATUSES = tuple(EpisodeStatus)
+ANCHORS = ("HandoverSim s0 (sequential), Christen et al. 2023: 75.23 % success, 7.92 s",
+           "GenH2R on HandoverSim s0: 86.57 % success")
+COLUMNS = ("pipeline", "family", "episodes", *(s.value for s in STATUSES), "time_to_handover_s", "total_sim_s",
+           "max_human_force_n", "perception_wall_s", "planning_wall_s")
+
+
+def time_to_handover_s(o: EpisodeOutcome) -> float | None:
+    """Simulated seconds until the hand-over: the giver let go with the robot holding the object
+    (human-to-robot), or the receiver took it (robot-to-human)."""
+    r2h = o.metrics.get("r2h") or {}
+    if r2h.get("time_to_handover_s") is not None:
+        return float(r2h["time_to_handover_s"])
+    return None if o.release_time_s is None or o.status is not EpisodeStatus.SUCCESS else float(o.release_time_s)
+
+
+def _mean(values: list[float]) -> float:
+    return float(np.mean(values)) if values else float("nan")
+
+
+def rows(outcomes: list[EpisodeOutcome]) -> list[dict[str, object]]:
+    by: defaultdict[str, list[EpisodeOutcome]] = defaultdict(list)
+    for o in outcomes:
+        by[o.policy].append(o)
+    table = []
+    for policy, sel in by.items():
+        n = len(sel)
+        row: dict[str, object] = {"pipeline": policy, "family": ", ".join(sorted({str(o.metrics.get("family")) for o in sel})),
+                                  "episodes": n}
+        for s in STATUSES:
+            row[s.value] = sum(o.status is s for o in sel) / n
+        row["time_to_handover_s"] = _mean([t for t in map(time_to_handover_s, sel) if t is not None])
+        row["total_sim_s"] = _mean([o.timings.sim_time_s for o in sel])
+        row["max_human_force_n"] = max(o.max_human_force_n for o in sel)
+        row["perception_wall_s"] = _mean([o.timings.perception_s for o in sel])
+        row["planning_wall_s"] = _mean([o.timings.planning_s for o in sel])
+        table.append(row)
+    return sorted(table, key=lambda r: (-float(r["success"]), str(r["pipeline"])))  # type: ignore[arg-type]
+
+
+def markdown(table: list[dict[str, object]]) -> list[str]:
+    head = ["pipeline", "family", "episodes", "success", "human contact", "drop", "timeout", "grasp f.",
+            "planning f.", "perception f.", "wrong orient.", "to handover (s)", "total (s, sim)", "max force (N)",
+            "perception (s, wall)", "planning (s, wall)"]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    for r in table:
+        cells = [str(r["pipeline"]), str(r["family"]), str(r["episodes"])]
+        cells += [f"{100 * float(r[s.value]):.0f} %" for s in STATUSES]  # type: ignore[arg-type]
+        cells += [f"{float(r[k]):.2f}" for k in ("time_to_handover_s", "total_sim_s")]  # type: ignore[arg-type]
+        cells += [f"{float(r['max_human_force_n']):.1f}"]  # type: ignore[arg-type]
+        cells += [f"{float(r[k]):.2f}" for k in ("perception_wall_s", "planning_wall_s")]  # type: ignore[arg-type]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "Other benchmarks' figures, for orientation only (other robots, objects and protocols; not comparable "
+              "one to one):", "", *(f"- {a}" for a in ANCHORS)]
+    return lines
+
+
+def write_csv(table: list[dict[str, object]], path: Path) -> Path:
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w.writeheader()
+        for r in table:
+            w.writerow({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()})
+    return path
+
+
+def figure(table: list[dict[str, object]], path: Path) -> Path | None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not table:
+        return None
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(table)), 3.6))
+    bottom = np.zeros(len(table))
+    for s in STATUSES:
+        share = np.array([100 * float(r[s.value]) for r in table])  # type: ignore[arg-type]
+        if share.any():
+            ax.bar(range(len(table)), share, bottom=bottom, label=s.value.replace("_", " "))
+            bottom += share
+    ax.set_xticks(range(len(table)), [str(r["pipeline"]) for r in table], rotation=30, ha="right", fontsize=7)
+    ax.set_ylabel("% of episodes")
+    ax.set_ylim(0, 100)
+    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_leaderboard(outcomes: list[EpisodeOutcome], out: Path, title: str) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    table = rows(outcomes)
+    write_csv(table, out / "leaderboard.csv")
+    fig = figure(table, out / "leaderboard.png")
+    lines = [f"# {title}", "", f"{len(outcomes)} episodes.", "", *markdown(table), ""]
+    if fig is not None:
+        lines += [f"![statuses per pipeline]({fig.name})", ""]
+    report = out / "leaderboard.md"
+    report.write_text("\n".join(lines))
+    return report
+
+
+__all__ = ["ANCHORS", "rows", "time_to_handover_s", "write_leaderboard"]

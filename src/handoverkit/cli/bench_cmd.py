@@ -1,0 +1,64 @@
+"""`handoverkit bench`: every registered pipeline on a versioned suite of scenes, with a leaderboard."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from handoverkit.bench.batch import note, run_batch
+    from handoverkit.bench.benchmark import finished, job_key, plan_bench, stamp
+    from handoverkit.bench.episode import run_job
+    from handoverkit.bench.leaderboard import write_leaderboard
+    from handoverkit.core.errors import ConfigError
+    from handoverkit.core.outcomes import append_outcome
+
+    pipelines = [p for p in (args.pipelines or "").split(",") if p] or None
+    plan = plan_bench(args.suite, pipelines, seeds=args.seeds, max_sim_s=args.max_sim_s)
+    out = Path(args.out or f"runs/bench/{args.suite}")
+    results = out / "episodes.jsonl"
+    if results.exists() and not args.resume:
+        raise ConfigError(f"{results} exists: add --resume to finish it, or choose another --out")
+    for reason in plan.skipped:
+        print(f"skipped: {reason}")
+    _, done = finished(results, args.suite, warn=lambda m: note(f"warning: {m}; skipped"))
+    todo = [j for j in plan.jobs if job_key(j.spec.scene_name, j.policy, j.spec.seed) not in done]
+    print(f"bench {args.suite}: {len(plan.jobs)} episodes, {len(plan.jobs) - len(todo)} already in {results}")
+    if args.list:
+        for j in todo:
+            print(f"  {j.policy} {j.spec.scene_name} seed {j.spec.seed}")
+        return 0
+    for outcome in run_batch(run_job, todo, workers=args.jobs, desc=f"bench {args.suite}", backend=args.backend,
+                             address=args.address):
+        append_outcome(results, stamp(outcome, args.suite))
+        note(f"{outcome.episode_id}: {outcome.status.value}")
+    outcomes, _ = finished(results, args.suite)
+    report = write_leaderboard(outcomes, out, f"handoverkit bench, suite {args.suite}")
+    print(report.read_text().split("\n\n", 2)[2].split("\n\nOther")[0])
+    print(f"leaderboard: {report} (and leaderboard.csv, leaderboard.png)")
+    return 0
+
+
+def add_bench_parser(sub: argparse._SubParsersAction) -> None:
+    from handoverkit.bench.suite import SUITES
+
+    p = sub.add_parser("bench", help="every registered pipeline on a fixed suite of scenes: a leaderboard",
+                       description=__doc__)
+    p.add_argument("--suite", default="smoke", choices=SUITES.names(),
+                   help="v1: 165 scenes (objects x holds x giver poses, both directions); smoke: 5 (default)")
+    p.add_argument("--pipelines", help="comma-separated names (default every registered pipeline; "
+                                      "baselines such as oracle-parallel-jaw may be named)")
+    p.add_argument("--seeds", type=int, default=2, help="seeds per scene (default 2)")
+    p.add_argument("--max-sim-s", type=float, default=30.0,
+                   help="time limit per episode, simulated seconds (default 30; robot-to-human at least 40)")
+    p.add_argument("--out", help="output folder (default runs/bench/SUITE)")
+    p.add_argument("--resume", action="store_true", help="finish the episodes missing from --out's results")
+    p.add_argument("--list", action="store_true", help="print the episodes that would run, run nothing")
+    p.add_argument("--jobs", type=int, default=1, help="episodes in parallel (default 1)")
+    from handoverkit.cli.main import _add_backend_args
+
+    _add_backend_args(p)
+    p.set_defaults(func=cmd_bench)
+
+
+__all__ = ["add_bench_parser"]
