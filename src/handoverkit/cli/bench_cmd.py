@@ -2,10 +2,58 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 
+def cmd_faults(args: argparse.Namespace) -> int:
+    from handoverkit.bench.batch import WorkerDied, note, run_batch
+    from handoverkit.bench.fault_suite import KILL, append_record, plan_faults, read_records, run_fault_job, table
+    from handoverkit.core.errors import ConfigError
+
+    out = Path(args.out or "runs/bench/faults")
+    results = out / "faults.jsonl"
+    if results.exists() and not args.resume:
+        raise ConfigError(f"{results} exists: add --resume to finish it, or choose another --out")
+    pipelines = [p for p in (args.pipelines or "").split(",") if p] or None
+    faults = [f for f in (args.fault or "").split(",") if f] or None
+    jobs = plan_faults(pipelines, faults, seeds=args.seeds or 10, max_sim_s=args.max_sim_s, out=out)
+    done = {r["key"] for r in read_records(results)}
+    todo = [j for j in jobs if j.key not in done]
+    print(f"bench --faults: {len(jobs)} episodes, {len(jobs) - len(todo)} already in {results}")
+    if args.list:
+        for j in todo:
+            print(f"  {j.key}")
+        return 0
+    out.mkdir(parents=True, exist_ok=True)
+    # The killed worker needs a process of its own (workers=2 always spawns): run it, report the
+    # death, then finish what it left, as `--resume` would.
+    batches = [([j for j in todo if j.fault != KILL], args.jobs), ([j for j in todo if j.fault == KILL], 2)]
+    for batch, workers in batches:
+        for attempt in range(2):
+            left = [j for j in batch if j.key not in {r["key"] for r in read_records(results)}]
+            try:
+                for record in run_batch(run_fault_job, left, workers=workers, desc="bench --faults"):
+                    append_record(results, record)
+                    note(f"{record['key']}: {record['status']}")
+                break
+            except WorkerDied as exc:
+                with (out / "worker_events.jsonl").open("a") as f:
+                    f.write(json.dumps({"event": "worker_died", "jobs_left": [j.key for j in left], "message": str(exc)}) + "\n")
+                note(f"reported: {exc}")
+                if attempt == 1:
+                    raise
+    lines = table(read_records(results))
+    report = out / "faults.md"
+    report.write_text("\n".join(["# handoverkit bench --faults", "", *lines, ""]))
+    print("\n".join(lines))
+    print(f"report: {report}")
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
+    if args.faults:
+        return cmd_faults(args)
     from handoverkit.bench.batch import note, run_batch
     from handoverkit.bench.benchmark import finished, job_key, plan_bench, stamp
     from handoverkit.bench.episode import run_job
@@ -14,7 +62,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from handoverkit.core.outcomes import append_outcome
 
     pipelines = [p for p in (args.pipelines or "").split(",") if p] or None
-    plan = plan_bench(args.suite, pipelines, seeds=args.seeds, max_sim_s=args.max_sim_s)
+    plan = plan_bench(args.suite, pipelines, seeds=args.seeds or 2, max_sim_s=args.max_sim_s)
     out = Path(args.out or f"runs/bench/{args.suite}")
     results = out / "episodes.jsonl"
     if results.exists() and not args.resume:
@@ -48,7 +96,11 @@ def add_bench_parser(sub: argparse._SubParsersAction) -> None:
                    help="v1: 165 scenes (objects x holds x giver poses, both directions); smoke: 5 (default)")
     p.add_argument("--pipelines", help="comma-separated names (default every registered pipeline; "
                                       "baselines such as oracle-parallel-jaw may be named)")
-    p.add_argument("--seeds", type=int, default=2, help="seeds per scene (default 2)")
+    p.add_argument("--seeds", type=int, help="seeds per scene (default 2; with --faults 10)")
+    p.add_argument("--faults", action="store_true",
+                   help="the fault-injection suite: every pipeline under every fault (sensors, planner, giver, object, "
+                        "a killed worker), with the pass rule checked per episode")
+    p.add_argument("--fault", help="with --faults: comma-separated fault names (default all)")
     p.add_argument("--max-sim-s", type=float, default=30.0,
                    help="time limit per episode, simulated seconds (default 30; robot-to-human at least 40)")
     p.add_argument("--out", help="output folder (default runs/bench/SUITE)")

@@ -45,7 +45,14 @@ from handoverkit.control.sensing import (
     ReleaseSensingConfig,
 )
 from handoverkit.core.effector import EffectorCommand, EffectorKind, SetClosure
-from handoverkit.core.errors import ConfigError, HandoverkitError, PerceptionError, PlanningError, UnreachableError
+from handoverkit.core.errors import (
+    ConfigError,
+    HandoverkitError,
+    PerceptionError,
+    PlanningError,
+    SensorError,
+    UnreachableError,
+)
 from handoverkit.core.geometry import Pose, axis_angle_to_quat, matrix_to_quat, quat_to_matrix
 from handoverkit.core.outcomes import EpisodeStatus
 
@@ -113,6 +120,7 @@ class SpineConfig:
     take_confirm_s: float = 0.05  # ... held this long (one noisy sample is not a pull)
     take_timeout_s: float = 10.0
     open_wait_s: float = 0.4  # after the jaws open, before backing out: the receiver's hand takes the load
+    sensor_timeout_s: float = 1.0  # a sensor read failing this long, outside PERCEIVE: perception failure
     hold: HoldSensingConfig = field(default_factory=HoldSensingConfig)
     release: ReleaseSensingConfig = field(default_factory=ReleaseSensingConfig)
 
@@ -121,7 +129,7 @@ class SpineConfig:
                      "lift_speed_mps", "confirm_timeout_s", "release_timeout_s", "back_out_m", "back_out_speed_mps",
                      "carry_speed_mps", "back_off_m", "back_off_speed_mps", "hand_in_trigger_n", "hand_in_timeout_s",
                      "present_speed_mps", "present_angular_speed_rps", "present_joint_speed_rps", "planning_budget_s",
-                     "take_trigger_n", "take_timeout_s"):
+                     "take_trigger_n", "take_timeout_s", "sensor_timeout_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"{name} must be a positive number, got {value!r}")
@@ -304,6 +312,7 @@ class HandoverSpine:
         self.believed_held: bool | None = None  # what the robot believes, for the judge to compare
         self.believed_released: bool | None = None
         self._pull = Debounced(self.config.take_confirm_s)  # robot-to-human: the receiver's pull
+        self._sensor_failing_since: float | None = None
         self.phase = Phase.PERCEIVE
         self.report.enter(robot.time_s, Phase.PERCEIVE.value)
         robot.show(Indicator.READY)
@@ -323,7 +332,22 @@ class HandoverSpine:
         if self.phase is Phase.ENDED:
             return  # the robot keeps the stop it was given when the run ended
         self._sense(robot)
-        getattr(self, f"_on_{self.phase.value}")(robot)
+        try:
+            getattr(self, f"_on_{self.phase.value}")(robot)
+            self._sensor_failing_since = None
+        except SensorError as exc:
+            self._sensor_failed(robot, exc)
+
+    def _sensor_failed(self, robot: Robot, exc: SensorError) -> None:
+        """A camera read failed (a dropped frame, a cable): the period's decision is skipped and the
+        last command holds. While perceiving, the perception timeout decides; in any other phase a
+        sensor that keeps failing for `sensor_timeout_s` ends the run, the robot stopped."""
+        t = robot.time_s
+        if self._sensor_failing_since is None:
+            self._sensor_failing_since = t
+            self._event(f"sensor error: {exc}")
+        if self.phase is not Phase.PERCEIVE and t - self._sensor_failing_since > self.config.sensor_timeout_s:
+            self._fail(EpisodeStatus.PERCEPTION_FAILURE, f"a sensor failed for {self.config.sensor_timeout_s:.1f} s: {exc}")
 
     def stop(self, robot: Robot) -> None:
         """A stop from outside (the judge's safety stop): hold still, nothing more."""

@@ -71,6 +71,10 @@ class SimWorld:
         self.grasp_geoms = {m.geom(f"ee/{n}").id for n in scene.effector.contact_geoms}
         self._object_weight_n = float(m.body_subtreemass[self.object_body] * np.linalg.norm(m.opt.gravity))
         self.giver_state = GiverState.HOLDING
+        # Fault injection (bench/faults.py): the giver's hand displaced from its offer (a jerk, a
+        # withdrawal, a push back), and a giver who never lets go.
+        self.giver_offset_m = np.zeros(3)
+        self.giver_keeps_hold = False
         self._held_since_s: float | None = None
         self._release_time_s: float | None = None
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
@@ -161,11 +165,11 @@ class SimWorld:
     def _update_giver(self) -> None:
         # only called for a scene with a giver
         cfg, placement, d = cast(GiverConfig, self.scene.config.giver), cast(GiverPlacement, self.scene.placement), self.data
-        pos = placement.root_position_m + cfg.motion.offset_m(self.time_s)
+        pos = placement.root_position_m + cfg.motion.offset_m(self.time_s) + self.giver_offset_m
         if self.giver_state is GiverState.HOLDING:
             if self.robot_holds_object():
                 self._held_since_s = self._held_since_s if self._held_since_s is not None else self.time_s
-                if self.time_s - self._held_since_s >= cfg.release_after_s:
+                if self.time_s - self._held_since_s >= cfg.release_after_s and not self.giver_keeps_hold:
                     self._release()
             else:
                 self._held_since_s = None
