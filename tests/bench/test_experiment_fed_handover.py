@@ -2,7 +2,7 @@
 trial runs through the real pipeline, and the report is made from the results file alone."""
 import numpy as np
 
-from handoverkit.bench.experiment_fed_handover import HOLDS, METHODS, OBJECTS, ONE_SIDE, offer, run_fed_trial
+from handoverkit.bench.experiment_fed_handover import HOLDS, METHODS, OBJECTS, ONE_SIDE, holds_for, offer, run_fed_trial
 from handoverkit.bench.experiments import plan, write_report
 from handoverkit.cli.main import main
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings, append_outcome
@@ -12,13 +12,14 @@ from handoverkit.sim.objects import OBJECTS as REGISTERED
 def test_the_plan_is_the_seeds_study():
     trials = plan("fed-handover")
     assert len(OBJECTS) == 16 and len(ONE_SIDE) == 6 and all(o in REGISTERED for o in OBJECTS)
-    assert len(trials) == 16 * 3 * 2 * 2 and len({t.key for t in trials}) == len(trials)
+    assert len(trials) == (9 * 3 + 7) * 2 * 2 and len({t.key for t in trials}) == len(trials)
     # Both modes see the same offer, so FPP and MV are compared on the same scenes.
     by_cell: dict[tuple, set] = {}
     for t in trials:
         by_cell.setdefault((t.object, t.condition, t.key.rsplit("/", 1)[1]), set()).add((t.seed, t.extra))
     assert all(len(v) == 1 for v in by_cell.values())
     assert {t.condition for t in trials} == set(HOLDS) and {t.policy for t in trials} == set(METHODS)
+    assert all(holds_for(o) == ("open-palm",) for o in ONE_SIDE) and holds_for("banana") == HOLDS
     reach = [np.hypot(*offer(s)["object_position_m"][:2]) for s in range(200)]
     assert min(reach) < 0.55 < max(reach)  # some offers are near, some past the comfortable reach
 

@@ -40,6 +40,9 @@ def test_the_report_command_refuses_a_bad_file_in_one_line_and_skips_with_a_flag
     assert main(["report", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "bad.jsonl:1" in err and "--skip-bad" in err and err.count("\n") == 1
+    assert main(["report", str(bad), "--skip-bad"]) == 2  # nothing left to report is an error too
+    assert "no episode results" in capsys.readouterr().err
+    append_outcome(bad, _outcome(0, obj="lime", setup="pinch-banana+lime"))
     assert main(["report", str(bad), "--skip-bad"]) == 0
     assert "skipped" in capsys.readouterr().err
 

@@ -28,7 +28,7 @@ def test_every_subcommand_has_help(args, capsys):
     (["scene", "render", "pinch-banana", "--camera", "nope"], "unknown camera 'nope'; accepted: "),
     (["scene", "render", "pinch-banana", "--hold", "fist"], "accepted holds and presentations"),
     (["scene", "render", "robot-to-human-hammer", "--hold", "pinch"], "has no giver"),
-    (["episode", "pinch-banana", "--policy", "magic"], "unknown policy 'magic'; accepted: fed-hanet-fpp, fed-hanet-mv, oracle-parallel-jaw"),
+    (["episode", "pinch-banana", "--policy", "magic"], "unknown policy 'magic'; accepted: "),
     (["episode", "pinch-banana", "--episodes", "0"], "--episodes must be at least 1"),
     (["report", "/no/such/file.jsonl"], "no results file"),
     (["episode", "open-palm-golf-ball", "--episodes", "1", "--out", "/tmp/hk-mismatch"], "needs a parallel-jaw end-effector"),

@@ -6,7 +6,7 @@ open palm), held anywhere, at any direction and orientation; FPP 96.5 % in 48.2 
 24.8 s, hand-in mode in 29.9 % / 25.7 % of the trials, no finger pinched in all 768.
 
 Here a simulated giver stands in for the participants: 16 objects x the three holds x both modes
-x N trials (the seed's 2 per participant), each trial with a seeded offer (place, roll and pitch of
+x N trials (the seed's 2 per participant; the boxes and the clamps on the open palm only), each trial with a seeded offer (place, roll and pitch of
 the hand) so that some targets fall outside the arm's reach and need the hand-in mode. Per mode
 the report gives success, the time to completion (simulated seconds from the start to the end of
 the episode, as the seed's stopwatch), the hand-in share and its success, and "no finger
@@ -24,6 +24,7 @@ import numpy as np
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.experiments import Experiment, Trial, register_experiment
 from handoverkit.bench.policies import POLICIES
+from handoverkit.core.errors import SceneError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 from handoverkit.sim.config import GiverConfig
 from handoverkit.sim.scenes import compose
@@ -34,17 +35,30 @@ EVERYDAY = ("banana", "tennis-ball", "marker", "box", "orange", "bottle", "mug",
 ONE_SIDE = ("side-box-long", "side-box-flat", "side-box-tall", "side-box-thin", "side-box-wide", "side-box-slim")
 OBJECTS = EVERYDAY + ONE_SIDE
 HOLDS = ("pinch", "multi-finger", "open-palm")
+# The holds the simulated giver's hand can make around each object: a participant puts a large box
+# or the clamps on the open palm (the pinch and multi-finger grips of the giver model would have
+# the fingers inside them; `sim/giver.py` refuses such a scene).
+OPEN_PALM_ONLY = (*ONE_SIDE, "clamps")
+
+
+def holds_for(obj: str) -> tuple[str, ...]:
+    return ("open-palm",) if obj in OPEN_PALM_ONLY else HOLDS
+
+
+REDRAWS = 5  # offers drawn again when the hold cannot make one; both modes redraw the same way
 # Sec. IV-D: success (mean over participants) and time to completion, hand-in share and its success.
 SEED = {"fed-hanet-fpp": {"success": 0.965, "time_s": 48.2, "hand_in": 0.299, "hand_in_success": 0.963},
         "fed-hanet-mv": {"success": 0.869, "time_s": 24.8, "hand_in": 0.257, "hand_in_success": 0.983}}
 
 
-def offer(seed: int) -> dict[str, Any]:
+def offer(seed: int, attempt: int = 0) -> dict[str, Any]:
     """The seeded offer of one trial: where the object is held and how the hand is turned.
 
     The seed did not ask its participants to hold the object in a zone; the range here reaches past
-    the arm's 0.5-0.6 m from home at its far corners, so some trials need the hand-in mode."""
-    rng = np.random.default_rng([11, seed])
+    the arm's 0.5-0.6 m from home at its far corners, so some trials need the hand-in mode. An
+    offer that a hold cannot make (the object would sit inside a finger) is drawn again
+    (`attempt`), as a participant would shift the grip."""
+    rng = np.random.default_rng([11, seed, attempt])
     return {"object_position_m": (round(float(rng.uniform(0.45, 0.68)), 3), round(float(rng.uniform(-0.15, 0.15)), 3),
                                   round(float(rng.uniform(0.95, 1.15)), 3)),
             "roll_deg": round(float(rng.uniform(-45, 45)), 1), "pitch_deg": round(float(rng.uniform(-20, 20)), 1)}
@@ -52,7 +66,7 @@ def offer(seed: int) -> dict[str, Any]:
 
 def _trials(n: int):
     for obj in OBJECTS:
-        for hold in HOLDS:
+        for hold in holds_for(obj):
             for policy in METHODS:
                 for k in range(n):
                     seed = 1000 * OBJECTS.index(obj) + 10 * HOLDS.index(hold) + k  # both modes see the same offer
@@ -67,13 +81,21 @@ def used_hand_in(outcome: EpisodeOutcome) -> bool:
 def run_fed_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     from handoverkit.pipelines.fed_hanet import finger_pinch_report
 
-    config = compose(SCENE, object=trial.object, hold=trial.condition)
-    config = replace(config, giver=replace(cast(GiverConfig, config.giver), **dict(trial.extra)))
+    base = compose(SCENE, object=trial.object, hold=trial.condition)
     entry = POLICIES.get(trial.policy)
-    outcome = run_episode(EpisodeSpec(scene_name=SCENE, scene=config, seed=trial.seed, max_sim_s=max(max_sim_s, 40.0)),
-                          lambda: entry.build())
+    the_offer = dict(trial.extra)
+    for attempt in range(1, REDRAWS + 2):
+        config = replace(base, giver=replace(cast(GiverConfig, base.giver), **the_offer))
+        try:
+            outcome = run_episode(EpisodeSpec(scene_name=SCENE, scene=config, seed=trial.seed,
+                                              max_sim_s=max(max_sim_s, 40.0)), lambda: entry.build())
+            break
+        except SceneError:
+            if attempt > REDRAWS:
+                raise
+            the_offer = offer(trial.seed, attempt)
     return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "object": trial.object, "hold": trial.condition,
-                                     "offer": dict(trial.extra), "hand_in": used_hand_in(outcome),
+                                     "offer": the_offer, "offer_redraws": attempt - 1, "hand_in": used_hand_in(outcome),
                                      **finger_pinch_report(outcome)})
 
 
@@ -148,4 +170,4 @@ def figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
 register_experiment(Experiment("fed-handover", "parallel-jaw seed, Sec. IV: 16 objects x 3 holds x FPP / MV handovers",
                                _trials, 2, table, figure, run=run_fed_trial))
 
-__all__ = ["HOLDS", "METHODS", "OBJECTS", "offer", "run_fed_trial", "used_hand_in"]
+__all__ = ["HOLDS", "METHODS", "OBJECTS", "holds_for", "offer", "run_fed_trial", "used_hand_in"]

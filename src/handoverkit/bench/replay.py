@@ -8,7 +8,7 @@ from typing import Any
 from handoverkit.control.handover import Phase
 from handoverkit.control.robots.base import HandoverTask
 from handoverkit.control.robots.recorded import RecordedRobot
-from handoverkit.core.errors import SensorError
+from handoverkit.core.errors import HandoverkitError, SensorError
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -33,7 +33,10 @@ def replay(folder: str | Path) -> ReplayResult:
     entry = POLICIES.get(meta["policy"])
     if entry.strategy.reads_ground_truth:
         raise SensorError(f"{meta['policy']} reads the simulator's ground truth: it cannot be replayed from a recording")
-    policy = entry.build(overrides=tuple(meta.get("overrides", ())))
+    try:
+        policy = entry.build(overrides=tuple(meta.get("overrides", ())))
+    except HandoverkitError as exc:  # the recorded overrides, which a user never typed as --set
+        raise SensorError(f"{Path(folder) / 'robot.json'}: overrides: {exc}") from None
     task_fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in meta["task"].items()}
     task = HandoverTask(**task_fields)
     try:
@@ -43,7 +46,8 @@ def replay(folder: str | Path) -> ReplayResult:
             robot.tick()
     finally:
         policy.close()
-    recorded, replayed = meta.get("trace", []), list(policy.strategy.trace)
+    # A strategy makes its trace when it first perceives: a recording that ends before has none.
+    recorded, replayed = meta.get("trace", []), list(getattr(policy.strategy, "trace", []))
     diff = next((i for i, (a, b) in enumerate(zip(recorded, replayed)) if a != b), None)
     if diff is None and len(recorded) != len(replayed):
         diff = min(len(recorded), len(replayed))

@@ -1,11 +1,13 @@
 """Summaries of episode results: tables and a figure, from the JSON lines alone (no re-runs)."""
 from __future__ import annotations
 
+import os
 from collections import Counter, defaultdict
 from pathlib import Path
 
 import numpy as np
 
+from handoverkit.core.errors import ConfigError, ResultsError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 
 STATUS_ORDER = [s.value for s in EpisodeStatus]
@@ -96,6 +98,15 @@ def plot_outcomes(rows: list[dict], path: Path, key: str = "setup", title: str =
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if not rows:
+        raise ResultsError(f"no episodes to plot in {path}")
+    fmt = path.suffix.lower().lstrip(".")
+    accepted = plt.figure().canvas.get_supported_filetypes()
+    plt.close("all")
+    if fmt not in accepted:
+        raise ConfigError(f"figure {path}: format {fmt or '(none)'!r} is not supported; accepted: {', '.join(sorted(accepted))}")
+    if path.is_dir():
+        raise ConfigError(f"figure {path} is a folder; name a file such as {path / 'outcomes.png'}")
     names = [r[key] for r in rows]
     fig, ax = plt.subplots(figsize=(max(6, 0.55 * len(names) + 2), 4))
     bottom = np.zeros(len(rows))
@@ -113,6 +124,14 @@ def plot_outcomes(rows: list[dict], path: Path, key: str = "setup", title: str =
     ax.legend(fontsize=7, loc="lower right")
     plt.setp(ax.get_xticklabels(), rotation=45, ha="right", fontsize=8)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    # Through a temporary file renamed over the target: a failed write leaves what was there.
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(tmp, dpi=120)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise ConfigError(f"cannot write the figure {path}: {exc.strerror or exc}") from None
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)

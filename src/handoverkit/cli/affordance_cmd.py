@@ -58,7 +58,8 @@ def read_depth(path: str | Path, depth_scale_m: float) -> NDArray[np.float32]:
         try:
             d = np.load(p, allow_pickle=False)
         except Exception as exc:
-            raise ConfigError(f"{p} is not a readable .npy array ({type(exc).__name__})") from None
+            raise ConfigError(f"{p} is not a readable .npy array ({type(exc).__name__}: {' '.join(str(exc).split())[:150]})"
+                              ) from None
         if d.ndim == 3 and d.shape[2] == 1:
             d = d[..., 0]
         if d.ndim != 2 or not np.issubdtype(d.dtype, np.floating):

@@ -38,11 +38,14 @@ def _imread(path: Path, what: str) -> np.ndarray:
     import imageio.v3 as iio
 
     if not path.is_file():
-        raise ConfigError(f"{what} {path} does not exist")
+        raise ConfigError(f"{what} {path} does not exist" + (" as a file (it is a folder)" if path.is_dir() else ""))
+    if path.stat().st_size == 0:
+        raise ConfigError(f"{what} {path} is an empty file")
     try:
         return np.asarray(iio.imread(path))
     except Exception as exc:  # imageio raises many types for a file it cannot decode
-        raise ConfigError(f"{what} {path} is not a readable image ({type(exc).__name__})") from None
+        raise ConfigError(f"{what} {path} is not a readable image: corrupt, truncated or not PNG, JPEG, TIFF or another "
+                          f"format imageio decodes ({type(exc).__name__})") from None
 
 
 def read_rgb(path: str | Path) -> np.ndarray:
@@ -82,8 +85,8 @@ def read_depth(path: str | Path, depth_scale_m: float) -> np.ndarray:
         depth = depth.astype(np.float64) * depth_scale_m
     if depth.ndim == 3 and depth.shape[2] == 1:
         depth = depth[:, :, 0]
-    if depth.ndim != 2:
-        raise ConfigError(f"--depth {path}: shape {depth.shape}, expected H x W or H x W x 1")
+    if depth.ndim != 2 or min(depth.shape) < 2:
+        raise ConfigError(f"--depth {path}: shape {depth.shape}, expected H x W or H x W x 1 with H, W >= 2")
     depth = np.where(np.isfinite(depth) & (depth > 0), depth, 0.0)
     return depth.astype(np.float32)
 

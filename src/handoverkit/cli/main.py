@@ -183,8 +183,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     if bad or not keys:
         raise ConfigError(f"--by takes comma-separated keys from {', '.join(KEYS)}; got {args.by!r}")
     outcomes = []
-    for path in _results_files(args.results):
+    files = _results_files(args.results)
+    for path in files:
         outcomes += read_outcomes(path, skip_bad=args.skip_bad, warn=_warn)
+    if not outcomes:
+        raise HandoverkitError(f"no episode results in {', '.join(map(str, files))} (empty, or only a torn last line)")
     key = ",".join(keys)
     rows = summarize(outcomes, key=key)
     print(format_table(rows, key=key, reasons=True))

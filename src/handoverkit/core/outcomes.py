@@ -2,8 +2,9 @@
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from enum import Enum
 from pathlib import Path
 from typing import Any
@@ -52,10 +53,54 @@ class EpisodeOutcome:
 
     @staticmethod
     def from_json(line: str) -> EpisodeOutcome:
+        """One results line, every field checked (ValueError naming the field otherwise)."""
         d = json.loads(line)
+        if not isinstance(d, dict):
+            raise ValueError(f"expected a JSON object, got {type(d).__name__}")
+        _check_fields(d)
         d["status"] = EpisodeStatus(d["status"])
         d["timings"] = Timings(**d["timings"])
         return EpisodeOutcome(**d)
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+_OUTCOME_FIELDS = {f.name for f in fields(EpisodeOutcome)}
+_TIMING_FIELDS = {f.name for f in fields(Timings)}
+
+
+def _check_fields(d: dict[str, Any]) -> None:
+    unknown = sorted(set(d) - _OUTCOME_FIELDS)
+    missing = sorted(f.name for f in fields(EpisodeOutcome) if f.name not in d and f.default is MISSING
+                     and f.default_factory is MISSING)
+    if unknown or missing:
+        raise ValueError(f"{'unknown field ' + ', '.join(unknown) if unknown else 'missing ' + ', '.join(missing)}"
+                         f"; an episode result has {', '.join(sorted(_OUTCOME_FIELDS))}")
+    for key in ("episode_id", "scene", "policy", "reason"):
+        if not isinstance(d[key], str):
+            raise ValueError(f"{key}: expected a string, got {d[key]!r}")
+    if isinstance(d["seed"], bool) or not isinstance(d["seed"], int):
+        raise ValueError(f"seed: expected a whole number, got {d['seed']!r}")
+    if d["status"] not in {s.value for s in EpisodeStatus}:
+        raise ValueError(f"status: {d['status']!r}; accepted: {', '.join(s.value for s in EpisodeStatus)}")
+    if not (_number(d["max_human_force_n"]) and d["max_human_force_n"] >= 0):
+        raise ValueError(f"max_human_force_n: expected a finite number >= 0 (N), got {d['max_human_force_n']!r}")
+    if d.get("release_time_s") is not None and not _number(d["release_time_s"]):
+        raise ValueError(f"release_time_s: expected a finite number (s) or null, got {d['release_time_s']!r}")
+    t = d["timings"]
+    if not isinstance(t, dict) or set(t) - _TIMING_FIELDS:
+        extra = sorted(set(t) - _TIMING_FIELDS) if isinstance(t, dict) else [repr(t)]
+        raise ValueError(f"timings: expected an object of {', '.join(sorted(_TIMING_FIELDS))}, got {', '.join(extra)}")
+    for key, v in t.items():
+        if not _number(v) or (key in ("total_s", "sim_time_s") and v < 0):
+            raise ValueError(f"timings.{key}: expected a finite number of seconds{' >= 0' * (key in ('total_s', 'sim_time_s'))}, "
+                             f"got {v!r}")
+    if not isinstance(d.get("metrics", {}), dict):
+        raise ValueError(f"metrics: expected an object, got {d['metrics']!r}")
+    if not isinstance(d.get("events", []), list):
+        raise ValueError(f"events: expected a list of [time (s), name] pairs, got {d['events']!r}")
 
 
 def append_outcome(path: Path, outcome: EpisodeOutcome) -> None:
@@ -95,8 +140,8 @@ def read_outcomes(path: Path, *, skip_bad: bool = False,
             torn = k == len(lines) and not text.endswith("\n")
             if torn:
                 continue
-            message = f"{path}:{k}: not an episode result ({type(exc).__name__}: {exc}); " \
-                      "each line must be one JSON object written by handoverkit"
+            why = str(exc)[:200] if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+            message = f"{path}:{k}: not an episode result ({why}); each line must be one JSON object written by handoverkit"
             if not skip_bad:
                 raise ResultsError(message + " (pass --skip-bad to skip such lines)") from None
             if warn is not None:

@@ -76,10 +76,11 @@ def read_observation(path: str | Path) -> NDArray[np.float64]:
     if not np.all(np.isfinite(T)):
         raise ConfigError(f"{path}: holds non-finite values (NaN or inf)")
     if np.abs(T[3] - [0.0, 0.0, 0.0, 1.0]).max() > ROTATION_TOL:
-        raise ConfigError(f"{path}: bottom row is {T[3].round(4).tolist()}; accepted: [0, 0, 0, 1]")
+        raise ConfigError(f"{path}: bottom row is {[float(f'{v:.4g}') for v in T[3]]}; accepted: [0, 0, 0, 1]")
     R = T[:3, :3]
-    orth, det = float(np.abs(R.T @ R - np.eye(3)).max()), float(np.linalg.det(R))
-    if orth > ROTATION_TOL or abs(det - 1.0) > ROTATION_TOL:
+    with np.errstate(all="ignore"):  # huge entries overflow here: the check below refuses them, quietly
+        orth, det = float(np.abs(R.T @ R - np.eye(3)).max()), float(np.linalg.det(R))
+    if not (orth <= ROTATION_TOL and abs(det - 1.0) <= ROTATION_TOL):  # NaN from an overflow fails too
         raise ConfigError(f"{path}: the upper-left 3 x 3 is not a rotation (|R^T R - I| = {orth:.3g}, det = {det:.4g}; "
                           f"accepted within {ROTATION_TOL:g})")
     return T

@@ -174,6 +174,8 @@ def _check_folder(folder: Path, cfg: HanetDataConfig) -> float:
         old = json.loads(path.read_text())
     except ValueError:
         return 0.0
+    if not isinstance(old, dict):  # valid JSON but no manifest: not a crash mid-write, someone else's file
+        raise ConfigError(f"{path} is not a data set manifest (a JSON {type(old).__name__}); use another --out")
     same = (old.get("site") == cfg.site and old.get("seed") == cfg.seed and old.get("size_px") == [cfg.size_px[1], cfg.size_px[0]]
             and old.get("config", {}).get("shard_size") == cfg.shard_size)
     if not same:

@@ -80,22 +80,34 @@ def _load_json(path: Path) -> dict:
     return meta
 
 
-def _parse_camera(meta: dict, path: Path) -> tuple[CameraIntrinsics, Pose, float]:
+def _parse_camera(meta: dict, path: Path) -> tuple[CameraIntrinsics, Pose, float, float, str]:
+    """Intrinsics, pose, depth scale, time stamp and camera name, each field checked by name."""
+    def number(value: object) -> bool:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+
+    k, T = meta.get("intrinsics"), meta.get("T_world_camera")
+    if not isinstance(k, dict) or not all(number(k.get(key)) for key in _INTRINSIC_KEYS):
+        raise SensorError(f"{path}: intrinsics must hold the numbers {', '.join(_INTRINSIC_KEYS)}, "
+                          f"got {k!r}"[:300])
+    if not (isinstance(T, dict) and isinstance(T.get("position_m"), list) and isinstance(T.get("quat_wxyz"), list)):
+        raise SensorError(f"{path}: T_world_camera must hold position_m (3 numbers) and quat_wxyz (4), got {T!r}"[:300])
     try:
-        k = meta["intrinsics"]
         intr = CameraIntrinsics(width_px=int(k["width_px"]), height_px=int(k["height_px"]),
                                 **{key: float(k[key]) for key in _INTRINSIC_KEYS[2:]})
-        T = meta["T_world_camera"]
         pose = Pose(position_m=tuple(T["position_m"]), quat_wxyz=tuple(T["quat_wxyz"]))
-        scale = float(meta.get("depth_scale_m", DEPTH_SCALE_M))
     except SensorError as exc:
-        raise SensorError(f"{path}: {exc}") from None
-    except (KeyError, TypeError, ValueError) as exc:
-        raise SensorError(f"{path}: intrinsics must hold {', '.join(_INTRINSIC_KEYS)} and T_world_camera "
-                          f"position_m (3) and quat_wxyz (4): {exc!r}") from None
-    if not (np.isfinite(scale) and scale > 0):
-        raise SensorError(f"{path}: depth_scale_m must be a positive number, got {scale}")
-    return intr, pose, scale
+        raise SensorError(f"{path}: intrinsics: {exc}") from None
+    except (TypeError, ValueError, OverflowError) as exc:  # Pose: not 3 (4) finite numbers; int(): NaN or inf
+        raise SensorError(f"{path}: intrinsics or T_world_camera: {exc}"[:300]) from None
+    scale, stamp, name = (meta.get("depth_scale_m", DEPTH_SCALE_M), meta.get("timestamp_s", 0.0),
+                          meta.get("camera_name", "camera"))
+    if not (number(scale) and np.isfinite(scale) and scale > 0):
+        raise SensorError(f"{path}: depth_scale_m must be a positive number of metres per depth unit, got {scale!r}")
+    if not (number(stamp) and np.isfinite(stamp)):
+        raise SensorError(f"{path}: timestamp_s must be a finite number of seconds, got {stamp!r}")
+    if not isinstance(name, str):
+        raise SensorError(f"{path}: camera_name must be a string, got {name!r}")
+    return intr, pose, float(scale), float(stamp), name
 
 
 def _read_image(path: Path, *, depth: bool) -> np.ndarray:
@@ -165,19 +177,18 @@ def read_recorded_frame(folder: Path | str, index: int | None = None) -> RGBDFra
         raise SensorError(f"frame {index} is not in {folder}; it holds frames {_listing(indices)}")
     color_path, depth_path, json_path = frame_paths(folder, index)
     meta = _load_json(json_path)
-    intr, pose, scale = _parse_camera(meta, json_path)
+    intr, pose, scale, stamp, name = _parse_camera(meta, json_path)
     rgb = _read_image(color_path, depth=False)
     depth = _read_image(depth_path, depth=True)
     if rgb.shape[:2] != depth.shape:
-        raise SensorError(f"frame {index}: colour is {rgb.shape[1]}x{rgb.shape[0]} but depth is "
-                          f"{depth.shape[1]}x{depth.shape[0]}; they must be registered at the same size")
+        raise SensorError(f"frame {index}: colour is {rgb.shape[1]}x{rgb.shape[0]} but depth is {depth.shape[1]}x"
+                          f"{depth.shape[0]} ({color_path.name}, {depth_path.name}); they must be registered at the same size")
     if rgb.shape[:2] != (intr.height_px, intr.width_px):
         raise SensorError(f"frame {index}: images are {rgb.shape[1]}x{rgb.shape[0]} but the intrinsics in "
                           f"{json_path.name} are for {intr.width_px}x{intr.height_px}")
     _check_depth_scale(depth, scale, json_path)
     return RGBDFrame(rgb=rgb, depth_m=depth.astype(np.float32) * np.float32(scale), intrinsics=intr,
-                     T_world_camera=pose, timestamp_s=float(meta.get("timestamp_s", 0.0)),
-                     camera_name=str(meta.get("camera_name", "camera")),
+                     T_world_camera=pose, timestamp_s=stamp, camera_name=name,
                      metadata={"source": "recorded", "folder": str(folder), "index": index})
 
 

@@ -17,6 +17,7 @@ Commands to a replayed robot do nothing: the recording already holds their effec
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any, cast
@@ -24,7 +25,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Indicator, Robot, Wrench
+from handoverkit.control.robots.base import HandoverTask, IKSolution, ImpedanceGains, Indicator, Robot, Wrench
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorKind, EffectorState
 from handoverkit.core.errors import HandoverkitError, PlanningError, SensorError, UnknownNameError
@@ -197,6 +198,158 @@ class RobotRecorder(Robot):
         self.inner.close()
 
 
+# ---- reading a recording: every field checked when the folder is opened, so that a damaged --------
+# recording is refused with the file and the field at once, not with a traceback mid-replay.
+def _finite(value: Any, n: int | None = None) -> bool:
+    """A finite number (n None) or a list of n finite numbers (n -1: any length)."""
+    def num(v: Any) -> bool:
+        return isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v)
+    if n is None:
+        return num(value)
+    return isinstance(value, list) and (n < 0 or len(value) == n) and all(num(v) for v in value)
+
+
+def _read_meta(path: Path) -> dict[str, Any]:
+    try:
+        meta = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise SensorError(f"{path}: cannot be read as JSON ({' '.join(str(exc).split())})") from None
+    def bad(field: str, accepted: str) -> SensorError:
+        got = repr(meta[field])[:80] if field in meta else "nothing (missing)"
+        return SensorError(f"{path}: {field}: expected {accepted}, got {got}")
+    if not isinstance(meta, dict):
+        raise SensorError(f"{path}: expected a JSON object (a {FORMAT} description), got {type(meta).__name__}")
+    if meta.get("format") != FORMAT:
+        raise SensorError(f"{path}: format {meta.get('format')!r}; this version reads {FORMAT!r}")
+    if not isinstance(meta.get("name"), str):
+        raise bad("name", "the robot's name (a string)")
+    if not (_finite(meta.get("control_period_s")) and meta["control_period_s"] > 0):
+        raise bad("control_period_s", "a positive number of seconds")
+    e = meta.get("effector")
+    kinds = ", ".join(k.value for k in EffectorKind)
+    if not (isinstance(e, dict) and isinstance(e.get("name"), str) and e.get("kind") in {k.value for k in EffectorKind}
+            and _finite(e.get("max_aperture_m")) and _finite(e.get("closing_reach_m", 0.0))):
+        raise bad("effector", f"an object with name, kind ({kinds}), max_aperture_m and closing_reach_m")
+    if not (isinstance(meta.get("cameras"), list) and all(isinstance(c, str) for c in meta["cameras"])):
+        raise bad("cameras", "a list of camera names")
+    if not (_finite(meta.get("home_joints_rad"), -1) and meta["home_joints_rad"]):
+        raise bad("home_joints_rad", "a list of joint angles (rad)")
+    n = len(meta["home_joints_rad"])
+    lim = meta.get("joint_limits_rad")
+    if not (isinstance(lim, list) and len(lim) == 2 and all(_finite(v, n) for v in lim)):
+        raise bad("joint_limits_rad", f"[lower, upper], two lists of {n} finite angles (rad), one per home_joints_rad")
+    if "base_pose" in meta and not (_finite(meta["base_pose"], 7) and np.linalg.norm(meta["base_pose"][3:]) > 1e-9):
+        raise bad("base_pose", "7 finite numbers: position (m) and a non-zero quaternion (w, x, y, z)")
+    if not isinstance(meta.get("has_laser", False), bool):
+        raise bad("has_laser", "true or false")
+    for key, fields in (("frames", ("file",)), ("ik", ("pose", "seed", "q", "pos_err", "rot_err", "converged")),
+                        ("paths", ("goal",)), ("trace", ())):
+        entries = meta.get(key, [])
+        if not isinstance(entries, list):
+            raise bad(key, "a list")
+        for i, entry in enumerate(entries):
+            if fields and not (isinstance(entry, dict) and all(f in entry for f in fields)):
+                raise SensorError(f"{path}: {key}[{i}]: expected an object with {', '.join(fields)}")
+            if key == "paths" and "path" not in entry and "error" not in entry:
+                raise SensorError(f"{path}: paths[{i}]: expected a path or an error")
+            if not _entry_ok(key, entry):
+                raise SensorError(f"{path}: {key}[{i}]: expected numbers in {', '.join(fields)}"
+                                  + (" (pose: 7, converged: true or false)" if key == "ik" else ""))
+    _check_episode(meta, path)
+    return meta
+
+
+def _entry_ok(key: str, entry: Any) -> bool:
+    """The numbers of one recorded IK answer or joint path (a replay hands them to the pipeline)."""
+    if key == "ik":
+        errors_ok = all(isinstance(entry[k], int | float) and not isinstance(entry[k], bool)  # inf for a failed solve
+                        for k in ("pos_err", "rot_err"))
+        return (_finite(entry["pose"], 7) and _finite(entry["seed"], -1) and _finite(entry["q"], -1) and errors_ok
+                and isinstance(entry["converged"], bool))
+    if key == "paths":
+        return _finite(entry["goal"], -1) and (
+            "path" not in entry or (isinstance(entry["path"], list) and all(_finite(q, -1) for q in entry["path"])))
+    return True
+
+
+def _check_episode(meta: dict[str, Any], path: Path) -> None:
+    """What `handoverkit episode --record` adds for a replay: the policy, its overrides, the task."""
+    if "policy" in meta and not isinstance(meta["policy"], str):
+        raise SensorError(f"{path}: policy: expected a registered policy's name, got {meta['policy']!r}"[:300])
+    overrides = meta.get("overrides", [])
+    if not (isinstance(overrides, list) and all(isinstance(o, str) and "=" in o for o in overrides)):
+        raise SensorError(f"{path}: overrides: expected a list of 'field=value' strings, got {overrides!r}"[:300])
+    if "task" not in meta:
+        return
+    task, names = meta["task"], [f.name for f in dataclasses.fields(HandoverTask)]
+    if not isinstance(task, dict) or set(task) != set(names):
+        got = sorted(task) if isinstance(task, dict) else repr(task)
+        raise SensorError(f"{path}: task: expected an object with {', '.join(names)}, got {got}"[:300])
+    for name, value in task.items():
+        n = 3 if name == "goal_position_m" else None
+        if not _finite(value, n):
+            raise SensorError(f"{path}: task.{name}: expected {f'{n} finite numbers' if n else 'a finite number'}, "
+                              f"got {value!r}"[:300])
+
+
+_PERIOD_COLUMNS = {"t": 0, "q": -1, "tool": 7, "force_raw": 3, "torque": 3, "contact": 0, "eff": 3,
+                   "joint_closures": None, "hand_q": None}  # 0: one value a period; None: any count a period
+
+
+def _read_periods(path: Path, joints: int) -> dict[str, NDArray[Any]]:
+    try:  # the file opened here, so that it is closed also when numpy cannot read it
+        with path.open("rb") as fh:
+            z = np.load(fh, allow_pickle=False)
+            if not hasattr(z, "files"):
+                raise ValueError("one array, not an .npz archive of the state columns")
+            p = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError) as exc:
+        raise SensorError(f"{path}: cannot be read as an .npz archive ({' '.join(str(exc).split())})") from None
+    except Exception as exc:  # zipfile raises its own errors for a damaged archive
+        raise SensorError(f"{path}: cannot be read as an .npz archive ({type(exc).__name__}: {exc})") from None
+    missing = [k for k in _PERIOD_COLUMNS if k not in p]
+    if missing:
+        raise SensorError(f"{path}: lacks {', '.join(map(repr, missing))}; a recording has {', '.join(_PERIOD_COLUMNS)}")
+    n = len(p["t"]) if p["t"].ndim == 1 else 0
+    if n == 0:
+        raise SensorError(f"{path}: 't' must be a non-empty list of times (s), got shape {p['t'].shape}")
+    for key, cols in _PERIOD_COLUMNS.items():
+        a = p[key]
+        want = (n,) if cols == 0 else (n, joints if cols == -1 else cols)
+        if (a.shape != want if cols is not None else (a.ndim != 2 or a.shape[0] != n)) or a.dtype.kind not in "fiu":
+            shape = " x ".join(map(str, want)) if cols is not None else f"{n} x K"
+            raise SensorError(f"{path}: {key!r} is {' x '.join(map(str, a.shape))} {a.dtype}; expected {shape} numbers")
+        finite = np.isfinite(a[:, :2]) if key == "eff" else np.isfinite(a)  # eff[:, 2], the jaw width, is NaN for no jaw
+        if not finite.all():
+            raise SensorError(f"{path}: {key!r} holds NaN or infinite values")
+    return p
+
+
+def _check_frames(meta: dict[str, Any], path: Path) -> None:
+    for i, f in enumerate(meta.get("frames", [])):
+        source = f.get("camera", f.get("laser"))
+        if not isinstance(source, str) or not isinstance(f["file"], str):
+            raise SensorError(f"{path}: frames[{i}]: expected a camera (or laser) name and a file name")
+        if "camera" in f and source not in meta["cameras"]:
+            raise SensorError(f"{path}: frames[{i}]: camera {source!r} is not one of cameras {meta['cameras']}")
+        if not (path.parent / "frames" / f["file"]).is_file():
+            raise SensorError(f"{path}: frames[{i}]: frames/{f['file']} is missing")
+
+
+def _load_frame(path: Path, keys: tuple[str, ...]) -> dict[str, NDArray[Any]]:
+    try:
+        with path.open("rb") as fh:
+            z = np.load(fh, allow_pickle=False)
+            missing = [k for k in keys if k not in getattr(z, "files", ())]
+            if missing:
+                raise SensorError(f"{path}: lacks {', '.join(missing)}")
+            return {k: z[k] for k in keys}
+    except SensorError:
+        raise
+    except Exception as exc:  # a damaged archive: OSError, ValueError, zipfile's own errors
+        raise SensorError(f"{path}: not a readable recorded frame ({type(exc).__name__}: {exc})") from None
+
+
 class _ReplayCamera:
     def __init__(self, robot: RecordedRobot, name: str) -> None:
         self.robot, self.name = robot, name
@@ -217,14 +370,9 @@ class RecordedRobot(Robot):
         if not meta_path.is_file() or not (self.folder / "periods.npz").is_file():
             raise SensorError(f"{self.folder} is not a robot recording: it needs robot.json and periods.npz "
                               "(written by `handoverkit episode --record DIR`)")
-        try:
-            self.meta = json.loads(meta_path.read_text())
-            periods = np.load(self.folder / "periods.npz")
-            self._p = {k: periods[k] for k in periods.files}
-        except (OSError, ValueError) as exc:
-            raise SensorError(f"{self.folder}: the recording cannot be read ({exc})") from None
-        if self.meta.get("format") != FORMAT:
-            raise SensorError(f"{meta_path}: format {self.meta.get('format')!r}; this version reads {FORMAT!r}")
+        self.meta = _read_meta(meta_path)
+        self._p = _read_periods(self.folder / "periods.npz", len(self.meta["home_joints_rad"]))
+        _check_frames(self.meta, meta_path)
         e = self.meta["effector"]
         self.name = f"replay-{self.meta['name']}"
         self.effector = EffectorInfo(name=e["name"], kind=EffectorKind(e["kind"]), max_aperture_m=e["max_aperture_m"],
@@ -272,12 +420,16 @@ class RecordedRobot(Robot):
         frames = self.meta["frames"]
         if self._frame_k >= len(frames) or "laser" not in frames[self._frame_k]:
             raise ReplayDivergedError(f"frame {self._frame_k}: no laser scan was taken here when recording")
-        with np.load(self.folder / "frames" / frames[self._frame_k]["file"]) as z:
+        path = self.folder / "frames" / frames[self._frame_k]["file"]
+        z = _load_frame(path, ("T_world_scanner", "range_limits_m", "angles_rad", "ranges_m", "timestamp_s"))
+        try:
             T = z["T_world_scanner"]
             lo, hi = z["range_limits_m"]
             scan = LaserScan(angles_rad=z["angles_rad"], ranges_m=z["ranges_m"], timestamp_s=float(z["timestamp_s"]),
                              T_world_scanner=Pose(position_m=tuple(T[:3]), quat_wxyz=tuple(T[3:])),
                              range_min_m=float(lo), range_max_m=float(hi), scanner_name=frames[self._frame_k]["laser"])
+        except (TypeError, ValueError) as exc:
+            raise SensorError(f"{path}: not a laser scan ({' '.join(str(exc).split())})") from None
         self._frame_k += 1
         return scan
 
@@ -300,7 +452,9 @@ class RecordedRobot(Robot):
         frames = self.meta["frames"]
         if self._frame_k >= len(frames) or frames[self._frame_k].get("camera") != name:
             raise ReplayDivergedError(f"frame {self._frame_k} from camera {name!r} was not read when recording")
-        with np.load(self.folder / "frames" / frames[self._frame_k]["file"]) as z:
+        path = self.folder / "frames" / frames[self._frame_k]["file"]
+        z = _load_frame(path, ("intrinsics", "T_world_camera", "rgb", "depth_m", "timestamp_s"))
+        try:
             w, h, fx, fy, cx, cy = z["intrinsics"]
             T = z["T_world_camera"]
             frame = RGBDFrame(rgb=z["rgb"], depth_m=z["depth_m"],
@@ -308,6 +462,8 @@ class RecordedRobot(Robot):
                                                           cx_px=float(cx), cy_px=float(cy)),
                               T_world_camera=Pose(position_m=tuple(T[:3]), quat_wxyz=tuple(T[3:])),
                               timestamp_s=float(z["timestamp_s"]), camera_name=name)
+        except (TypeError, ValueError) as exc:  # SensorError (from the intrinsics or the frame) passes as it is
+            raise SensorError(f"{path}: not a camera frame ({' '.join(str(exc).split())})") from None
         self._frame_k += 1
         return frame
 

@@ -9,6 +9,7 @@ Each shard: `rgb` N x H x W x 3 uint8, `depth_m` N x H x W float16 (metres, 0 = 
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -62,8 +63,13 @@ def read_manifest(folder: str | Path) -> dict:
     for key in ("site", "count", "size_px", "thetas_deg"):
         if key not in manifest:
             raise DataFormatError(f"{path} lacks {key!r} (needs site, count, size_px [H, W], thetas_deg)")
-    if [int(t) for t in manifest["thetas_deg"]] != list(THETAS_DEG):
-        raise DataFormatError(f"{path}: thetas_deg {manifest['thetas_deg']}, expected {list(THETAS_DEG)}")
+    thetas = manifest["thetas_deg"]
+    if not (isinstance(thetas, list) and all(isinstance(t, int | float) for t in thetas)
+            and [int(t) for t in thetas] == list(THETAS_DEG)):
+        raise DataFormatError(f"{path}: thetas_deg {thetas!r}, expected {list(THETAS_DEG)}"[:300])
+    count = manifest["count"]
+    if isinstance(count, bool) or not isinstance(count, int) or count < 0:
+        raise DataFormatError(f"{path}: count {count!r}, expected the number of samples (a whole number)")
     size = manifest["size_px"]
     if not (isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) and v > 0 for v in size)):
         raise DataFormatError(f"{path}: size_px {size!r}, expected [H, W] positive integers")
@@ -77,8 +83,8 @@ def _check_shard(path: Path, h: int, w: int) -> tuple[np.ndarray, np.ndarray, np
             if missing:
                 raise DataFormatError(f"{path} lacks arrays {sorted(missing)} (needs rgb, depth_m, labels)")
             rgb, depth, labels = z["rgb"], z["depth_m"], z["labels"]
-    except (OSError, ValueError) as exc:
-        raise DataFormatError(f"{path} is not a readable .npz file ({exc})") from None
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise DataFormatError(f"{path} is not a readable .npz file ({' '.join(str(exc).split())})") from None
     n = rgb.shape[0] if rgb.ndim == 4 else -1
     expected = {"rgb": ((n, h, w, 3), np.uint8, rgb), "depth_m": ((n, h, w), np.float16, depth),
                 "labels": ((n, len(THETAS_DEG), h, w), np.uint8, labels)}
@@ -107,7 +113,7 @@ def load_site(folder: str | Path) -> SiteData:
     parts = [_check_shard(p, h, w) for p in shards]
     rgb, depth, labels = (np.concatenate([p[k] for p in parts]) for k in range(3))
     if rgb.shape[0] != manifest["count"]:
-        raise DataFormatError(f"{folder}: manifest count {manifest['count']} but the shards hold {rgb.shape[0]} samples")
+        raise DataFormatError(f"{folder / 'manifest.json'}: count {manifest['count']} but the shards hold {rgb.shape[0]} samples")
     return SiteData(site=str(manifest["site"]), rgb=rgb, depth_m=depth, labels=labels)
 
 

@@ -13,6 +13,9 @@ the pixel (away from the camera); y is the jaws' closing direction, the image di
 """
 from __future__ import annotations
 
+import json
+import math
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +24,7 @@ import torch
 from numpy.typing import NDArray
 from torch.nn import functional as F
 
-from handoverkit.core.errors import ConfigError
+from handoverkit.core.errors import ConfigError, HandoverkitError
 from handoverkit.core.geometry import matrix_to_quat
 from handoverkit.learning.hanet.model import HANet, load_hanet, preprocess
 
@@ -48,8 +51,38 @@ def resolve_weights(ref: str | Path) -> Path:
 
 
 def load_model(ref: str | Path) -> HANet:
-    """The HANet of a shipped name or a .pt path, in eval mode."""
-    return load_hanet(resolve_weights(ref)).eval()
+    """The HANet of a shipped name or a .pt path, in eval mode; ConfigError naming the file otherwise."""
+    path = resolve_weights(ref)
+    _check_sidecar_types(path.with_suffix(path.suffix + ".json"))
+    if path.is_file() and not zipfile.is_zipfile(path):  # torch.save writes a zip archive
+        what = "an empty file" if path.stat().st_size == 0 else "not a PyTorch weights file (torch.save writes a zip archive)"
+        raise ConfigError(f"{path} is {what}; accepted: HANet weights saved by handoverkit, with their .pt.json")
+    try:
+        return load_hanet(path).eval()
+    except HandoverkitError:
+        raise
+    except Exception as exc:  # torch.load of a damaged or foreign file raises many kinds
+        first = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise ConfigError(f"{path} does not hold HANet weights ({type(exc).__name__}: {first})") from None
+
+
+def _check_sidecar_types(sidecar: Path) -> None:
+    """The sidecar's config fields of the wrong type, named (load_hanet checks the rest)."""
+    try:
+        cfg = json.loads(sidecar.read_text()).get("config")
+    except Exception:  # unreadable or not an object: load_hanet says what is wrong with it
+        return
+    if not isinstance(cfg, dict):
+        return
+    problems = {"backbone": not isinstance(cfg.get("backbone", ""), str),
+                "depth_only": not isinstance(cfg.get("depth_only", False), bool),
+                "thetas_deg": not (isinstance(cfg.get("thetas_deg", []), list) and all(
+                    isinstance(t, int | float) and not isinstance(t, bool) and math.isfinite(t)
+                    for t in cfg.get("thetas_deg", [])))}
+    accepted = {"backbone": "a backbone name", "depth_only": "true or false", "thetas_deg": "a list of finite angles (deg)"}
+    for key, bad in problems.items():
+        if bad:
+            raise ConfigError(f"{sidecar}: config.{key}: expected {accepted[key]}, got {cfg[key]!r}"[:300])
 
 
 @dataclass(frozen=True, kw_only=True)
