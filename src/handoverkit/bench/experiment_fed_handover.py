@@ -22,7 +22,7 @@ from typing import Any, cast
 import numpy as np
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiments import Experiment, Trial, register_experiment
+from handoverkit.bench.experiments import Experiment, Trial, new_figure, register_experiment, save_figure
 from handoverkit.bench.policies import POLICIES
 from handoverkit.core.errors import SceneError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
@@ -137,16 +137,10 @@ def table(outcomes: list[EpisodeOutcome]) -> list[str]:
 
 
 def figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    if not outcomes:
+    made = new_figure(name, outcomes, out, 1, 2, figsize=(8, 3.2))
+    if made is None:
         return None
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{name}.png"
-    fig, axes = plt.subplots(1, 2, figsize=(8, 3.2))
+    fig, axes, path = made
     for k, m in enumerate(METHODS):
         sel = [o for o in outcomes if o.policy == m]
         rate = 100 * sum(map(_ok, sel)) / max(len(sel), 1)
@@ -161,10 +155,7 @@ def figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
     axes[1].set_ylabel("time to completion (s)")
     for ax in axes:
         ax.set_xticks(range(len(METHODS)), ["FPP", "MV"])
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 register_experiment(Experiment("fed-handover", "parallel-jaw seed, Sec. IV: 16 objects x 3 holds x FPP / MV handovers",

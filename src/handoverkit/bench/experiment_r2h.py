@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiments import Experiment, Trial, register_experiment
+from handoverkit.bench.experiments import Experiment, Trial, new_figure, register_experiment, save_figure
 from handoverkit.bench.policies import POLICIES
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 from handoverkit.sim.receiver import ReceiverConfig
@@ -118,16 +118,10 @@ def _table(objects: tuple[str, ...]):
 
 
 def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    if not outcomes:
+    made = new_figure(name, outcomes, out, figsize=(6, 3.2))
+    if made is None:
         return None
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{name}.png"
-    fig, ax = plt.subplots(figsize=(6, 3.2))
+    fig, ax, path = made
     for k, m in enumerate(METHODS):
         sel = [o for o in outcomes if o.policy == m]
         n = max(len(sel), 1)
@@ -142,10 +136,7 @@ def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None
     ax.set_ylabel("% of trials")
     ax.set_ylim(0, 105)
     ax.legend(fontsize=7, loc="lower left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 register_experiment(Experiment("r2h", "affordance seed, Table III: 6 objects x rule / observation / random orientation",

@@ -260,18 +260,36 @@ def write_report(name: str, results: Path, out: Path) -> Path:
     return report
 
 
-def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
+def new_figure(name: str, outcomes: list[EpisodeOutcome], out: Path, *grid: int, **kw: Any):
+    """(figure, axes, path) for an experiment's report figure, or None when there is nothing to plot."""
+    if not outcomes:
+        return None
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    if not outcomes:
-        return None
     out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{name}.png"
+    fig, axes = plt.subplots(*grid, **kw)
+    return fig, axes, out / f"{name}.png"
+
+
+def save_figure(fig: Any, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
     if name == "soft-2":
-        fig, axes = plt.subplots(len(STRATEGIES), len(EXP2_OBJECTS), figsize=(3 * len(EXP2_OBJECTS), 6), squeeze=False)
+        made = new_figure(name, outcomes, out, len(STRATEGIES), len(EXP2_OBJECTS), figsize=(3 * len(EXP2_OBJECTS), 6),
+                          squeeze=False)
+        if made is None:
+            return None
+        fig, axes, path = made
         for r, p in enumerate(STRATEGIES):
             for c, obj in enumerate(EXP2_OBJECTS):
                 ax = axes[r][c]
@@ -297,7 +315,10 @@ def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None
     else:
         groups = EXP1_OBJECTS if name == "soft-1" else tuple(GIVERS)
         key = (lambda o: o.metrics.get("object")) if name == "soft-1" else (lambda o: o.metrics.get("condition"))
-        fig, ax = plt.subplots(figsize=(max(6, 0.6 * len(groups)), 3.5))
+        made = new_figure(name, outcomes, out, figsize=(max(6, 0.6 * len(groups)), 3.5))
+        if made is None:
+            return None
+        fig, ax, path = made
         for k, p in enumerate(STRATEGIES):
             rates = []
             for g in groups:
@@ -308,10 +329,7 @@ def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None
         ax.set_ylabel("grasp success (%)")
         ax.set_ylim(0, 100)
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 # These modules register their experiments; each imports this module.
