@@ -12,7 +12,7 @@ from handoverkit.sim.objects import OBJECTS as REGISTERED
 def test_the_plan_is_the_seeds_study():
     trials = plan("fed-handover")
     assert len(OBJECTS) == 16 and len(ONE_SIDE) == 6 and all(o in REGISTERED for o in OBJECTS)
-    assert len(trials) == (9 * 3 + 7) * 2 * 2 and len({t.key for t in trials}) == len(trials)
+    assert len(trials) == (9 * 3 + 7) * 3 * 2 and len({t.key for t in trials}) == len(trials)
     # Both modes see the same offer, so FPP and MV are compared on the same scenes.
     by_cell: dict[tuple, set] = {}
     for t in trials:
@@ -38,12 +38,13 @@ def test_the_report_beside_the_seed(tmp_path):
     for k, t in enumerate(plan("fed-handover", 1)[:12]):
         append_outcome(results, EpisodeOutcome(
             episode_id=t.key, scene="pinch-banana", policy=t.policy, seed=t.seed,
-            status=EpisodeStatus.SUCCESS if k % 3 else EpisodeStatus.GRASP_FAILURE, reason="",
+            status=EpisodeStatus.SUCCESS if k % 2 else EpisodeStatus.GRASP_FAILURE, reason="",
             timings=Timings(sim_time_s=20.0), max_human_force_n=5.0,
             metrics={"trial": t.key, "object": t.object, "hold": t.condition, "hand_in": k == 1,
                      "no_finger_pinched": True}))
     text = write_report("fed-handover", results, tmp_path).read_text()
-    assert "| fed-hanet-fpp | 4/6 (66.7 %) | 96.5 % | 20.0 | 48.2 |" in text
+    assert "| fed-hanet-fpp | 2/4 (50.0 %) | 96.5 % | 20.0 | 48.2 |" in text
+    assert "| oracle-parallel-jaw | 2/4 (50.0 %) | - |" in text
     assert "| hold:pinch |" in text and (tmp_path / "fed-handover.png").exists()
 
 

@@ -30,7 +30,10 @@ from handoverkit.sim.config import GiverConfig
 from handoverkit.sim.scenes import compose
 
 SCENE = "pinch-banana"  # the parallel-jaw arm with its wrist and two scene cameras
-METHODS = ("fed-hanet-fpp", "fed-hanet-mv")
+MODES = ("fed-hanet-fpp", "fed-hanet-mv")
+# The bench's ground-truth grasp on the same offers: the upper bound of what the arm, gripper and
+# spine can do here, so that a low rate can be told apart as the network's or the system's.
+METHODS = (*MODES, "oracle-parallel-jaw")
 EVERYDAY = ("banana", "tennis-ball", "marker", "box", "orange", "bottle", "mug", "lime", "foam-brick", "clamps")
 ONE_SIDE = ("side-box-long", "side-box-flat", "side-box-tall", "side-box-thin", "side-box-wide", "side-box-slim")
 OBJECTS = EVERYDAY + ONE_SIDE
@@ -69,7 +72,7 @@ def _trials(n: int):
         for hold in holds_for(obj):
             for policy in METHODS:
                 for k in range(n):
-                    seed = 1000 * OBJECTS.index(obj) + 10 * HOLDS.index(hold) + k  # both modes see the same offer
+                    seed = 1000 * OBJECTS.index(obj) + 10 * HOLDS.index(hold) + k  # every method sees the same offer
                     yield Trial(f"{policy}/{obj}/{hold}/{k}", policy, obj, seed, {}, condition=hold,
                                 extra=tuple(offer(seed).items()))
 
@@ -109,17 +112,17 @@ def _ok(o: EpisodeOutcome) -> bool:
 
 def table(outcomes: list[EpisodeOutcome]) -> list[str]:
     lines = ["| mode | success | seed | time to completion (mean s, sim) | seed | hand-in share | seed | "
-             "hand-in success | seed | no finger pinched |", "|---" * 11 + "|"]
+             "hand-in success | seed | no finger pinched |", "|---" * 10 + "|"]
     for m in METHODS:
         sel = [o for o in outcomes if o.policy == m]
         hin = [o for o in sel if o.metrics.get("hand_in")]
         times = [o.timings.sim_time_s for o in sel if _ok(o)]
-        s = SEED[m]
-        lines.append(f"| {m} | {_pct(sum(map(_ok, sel)), len(sel))} | {100 * s['success']:.1f} % | "
-                     f"{np.mean(times) if times else float('nan'):.1f} | {s['time_s']} | {_pct(len(hin), len(sel))} | "
-                     f"{100 * s['hand_in']:.1f} % | {_pct(sum(map(_ok, hin)), len(hin))} | {100 * s['hand_in_success']:.1f} % | "
+        s = {k: f"{100 * v:.1f} %" if k != "time_s" else f"{v}" for k, v in SEED[m].items()} if m in SEED else {}
+        lines.append(f"| {m} | {_pct(sum(map(_ok, sel)), len(sel))} | {s.get('success', '-')} | "
+                     f"{np.mean(times) if times else float('nan'):.1f} | {s.get('time_s', '-')} | {_pct(len(hin), len(sel))} | "
+                     f"{s.get('hand_in', '-')} | {_pct(sum(map(_ok, hin)), len(hin))} | {s.get('hand_in_success', '-')} | "
                      f"{_pct(sum(bool(o.metrics.get('no_finger_pinched')) for o in sel), len(sel))} |")
-    lines += ["", "Per object (success FPP / MV; the one-side boxes last):", "",
+    lines += ["", "Per object and hold (success; the one-side boxes last):", "",
               "| object | " + " | ".join(METHODS) + " |", "|---" * (len(METHODS) + 1) + "|"]
     by: defaultdict[tuple[str, str], list[EpisodeOutcome]] = defaultdict(list)
     for o in outcomes:
@@ -141,7 +144,7 @@ def figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
     if made is None:
         return None
     fig, axes, path = made
-    for k, m in enumerate(METHODS):
+    for k, m in enumerate(MODES):
         sel = [o for o in outcomes if o.policy == m]
         rate = 100 * sum(map(_ok, sel)) / max(len(sel), 1)
         times = [o.timings.sim_time_s for o in sel if _ok(o)]
@@ -154,11 +157,11 @@ def figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
     axes[0].legend(fontsize=7, loc="lower left")
     axes[1].set_ylabel("time to completion (s)")
     for ax in axes:
-        ax.set_xticks(range(len(METHODS)), ["FPP", "MV"])
+        ax.set_xticks(range(len(MODES)), ["FPP", "MV"])
     return save_figure(fig, path)
 
 
-register_experiment(Experiment("fed-handover", "parallel-jaw seed, Sec. IV: 16 objects x 3 holds x FPP / MV handovers",
+register_experiment(Experiment("fed-handover", "parallel-jaw seed, Sec. IV: 16 objects x holds x FPP / MV (and the oracle) handovers",
                                _trials, 2, table, figure, run=run_fed_trial))
 
 __all__ = ["HOLDS", "METHODS", "OBJECTS", "holds_for", "offer", "run_fed_trial", "used_hand_in"]
