@@ -16,7 +16,7 @@ from handoverkit.pipelines import PIPELINES
 
 def test_the_suite_is_fixed_and_every_pipeline_has_scenes():
     scenes = suite_scenes("v1")
-    assert len(scenes) == 165 and len({s.key for s in scenes}) == len(scenes)
+    assert len(scenes) == 155 and len({s.key for s in scenes}) == len(scenes)
     assert {s.family for s in scenes} == set(FAMILIES)
     assert [s.key for s in suite_scenes("v1")] == [s.key for s in scenes]  # the same every time
     plan = plan_bench("v1", seeds=1)

@@ -24,6 +24,7 @@ import numpy as np
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.experiments import Experiment, Trial, new_figure, register_experiment, save_figure
 from handoverkit.bench.policies import POLICIES
+from handoverkit.bench.suite import OPEN_PALM_ONLY
 from handoverkit.core.errors import SceneError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 from handoverkit.sim.config import GiverConfig
@@ -38,13 +39,8 @@ EVERYDAY = ("banana", "tennis-ball", "marker", "box", "orange", "bottle", "mug",
 ONE_SIDE = ("side-box-long", "side-box-flat", "side-box-tall", "side-box-thin", "side-box-wide", "side-box-slim")
 OBJECTS = EVERYDAY + ONE_SIDE
 HOLDS = ("pinch", "multi-finger", "open-palm")
-# The holds the simulated giver's hand can make around each object: a participant puts a large box
-# or the clamps on the open palm (the pinch and multi-finger grips of the giver model would have
-# the fingers inside them; `sim/giver.py` refuses such a scene).
-OPEN_PALM_ONLY = (*ONE_SIDE, "clamps")
-
-
 def holds_for(obj: str) -> tuple[str, ...]:
+    """The holds the simulated giver can make around the object (bench/suite.py: OPEN_PALM_ONLY)."""
     return ("open-palm",) if obj in OPEN_PALM_ONLY else HOLDS
 
 

@@ -62,12 +62,18 @@ POSES: dict[str, Callable[[GiverConfig], GiverConfig]] = {
 # Receivers around the robot for the robot-to-human scenes (x, y in the robot base frame, metres).
 RECEIVERS: dict[str, tuple[float, float]] = {"ahead": (0.9, 0.1), "left": (0.8, 0.35), "right": (0.85, -0.2)}
 
+# Objects the simulated giver can only offer on the open palm: its pinch and multi-finger grips
+# would put the fingers inside them (sim/giver.py refuses such a scene). A person, too, puts a
+# large box on the palm.
+OPEN_PALM_ONLY = ("side-box-long", "side-box-flat", "side-box-tall", "side-box-thin", "side-box-wide", "side-box-slim",
+                  "clamps")
+
 FAMILIES: dict[str, Family] = {
     "parallel-jaw": Family("pinch-banana", ("banana", "marker", "box", "tennis-ball", "side-box-long"),
                            ("pinch", "multi-finger", "open-palm")),
     "soft": Family("open-palm-golf-ball", ("golf-ball", "yellow-lego", "foam-brick", "green-cup", "tennis-ball"),
                    ("open-palm",)),
-    "dexterous": Family("dexterous-tennis-ball", ("tennis-ball", "banana", "mug", "box", "bottle"),
+    "dexterous": Family("dexterous-ur5e-tennis-ball", ("tennis-ball", "banana", "mug", "box", "bottle"),
                         ("pinch", "multi-finger")),
     "robot-to-human": Family("robot-to-human-hammer", ("hammer", "mug", "knife", "spatula", "bowl"), ()),
 }
@@ -83,6 +89,8 @@ def _family_scenes(family: str, objects: int | None = None, poses: tuple[str, ..
                 scenes.append(BenchScene(f"{family}/{obj}/receiver-{where}", family, config))
             continue
         for hold in fam.holds:
+            if obj in OPEN_PALM_ONLY and hold != "open-palm":
+                continue
             base = compose(fam.base, object=obj, hold=hold)
             for pose in poses:
                 giver = POSES[pose](cast(GiverConfig, base.giver))
@@ -113,4 +121,4 @@ def suite_scenes(name: str) -> list[BenchScene]:
     return SUITES.get(name)()
 
 
-__all__ = ["FAMILIES", "POSES", "RECEIVERS", "SUITES", "SUITE_VERSION", "BenchScene", "suite_scenes"]
+__all__ = ["FAMILIES", "OPEN_PALM_ONLY", "POSES", "RECEIVERS", "SUITES", "SUITE_VERSION", "BenchScene", "suite_scenes"]

@@ -7,6 +7,7 @@ A pipeline never imports the simulator: it sees only the Robot interface (contro
 from __future__ import annotations
 
 from handoverkit.pipelines import (
+    dexterous_ahg,  # noqa: F401  (registers dexterous-ahg)
     fed_hanet,  # noqa: F401  (registers fed-hanet-fpp, fed-hanet-mv)
     robot_to_human,  # noqa: F401  (registers r2h-rule, r2h-observation, r2h-random)
     soft_open_palm,  # noqa: F401  (registers soft-open-palm, soft-baseline-pinch)

@@ -77,3 +77,24 @@ def compose(base: str, *, arm: str | None = None, effector: str | None = None, o
     # Names are checked here, before any episode starts, so a typo fails at once with the accepted names.
     ARMS.get(composed.arm), EFFECTORS.get(composed.effector), OBJECTS.get(composed.object)
     return composed
+
+
+# The dexterous seed's set-up (002, Sec. VII-A, Fig. 10): a UR5e with the 20-joint hand, and two
+# cameras mounted above the robot looking down at the handover region (the seed: from behind, at
+# 45 degrees; here about 58 degrees): an Azure Kinect (low precision: RGB and depth for the coarse
+# hand and object points) and an Ensenso N35 (high precision: the scene cloud the object points
+# are taken from). Both render at
+# 640 px wide here (the Ensenso's 1280 x 1024 costs four times the rendering; its intrinsics scale).
+# They sit 1.1 m above the table over the robot's base: further back, the arm at its home pose hides
+# the giver's hand. The lateral giver offers at the robot's left, 0.6 m from its base (the seed's
+# lateral offers are "normally farther" than the frontal ones).
+DEX_LOW_CAMERA = CameraMount(name="dex-low", model="azure-kinect", position_m=(-0.05, -0.08, 1.85),
+                             look_at_m=(0.50, 0.10, 0.95))
+DEX_HIGH_CAMERA = CameraMount(name="dex-high", model="ensenso-n35", position_m=(-0.05, 0.08, 1.85),
+                              look_at_m=(0.50, 0.10, 0.95))
+DEX_CAMERAS = (DEX_LOW_CAMERA, DEX_HIGH_CAMERA)
+SCENES.add("dexterous-ur5e-tennis-ball", SceneConfig(arm="ur5e", effector="dexterous-hand", object="tennis-ball",
+                                                     cameras=DEX_CAMERAS, giver=GiverConfig(hold=HoldType.MULTI_FINGER)))
+SCENES.add("dexterous-ur5e-lateral-tennis-ball", SceneConfig(
+    arm="ur5e", effector="dexterous-hand", object="tennis-ball", cameras=DEX_CAMERAS,
+    giver=GiverConfig(hold=HoldType.MULTI_FINGER, presentation=Presentation.LATERAL, object_position_m=(0.45, 0.38, 1.0))))

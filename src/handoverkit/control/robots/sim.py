@@ -37,6 +37,7 @@ from handoverkit.sensors.sim_source import SimCameraSource
 from handoverkit.sim.scene import ROBOT_BASE_M
 from handoverkit.sim.world import SimWorld
 
+JOINT_TARGET_MIN_RAD = 0.2  # joint targets nearer 0 than this are not read for blocking
 YIELD_DAMPING = 20.0  # N m s/rad per joint while yielding: brakes the arm within a control period
 
 
@@ -61,6 +62,7 @@ class SimRobot(Robot):
         self._impedance: CartesianImpedance | None = None
         self._impedance_target: Pose | None = None
         self._closure_cmd = 0.0
+        self._joint_targets: NDArray[np.float64] | None = None  # the last SetJoints posture
         self.indicator = Indicator.READY
 
     # ---- clock ---------------------------------------------------------------------------------
@@ -151,6 +153,13 @@ class SimRobot(Robot):
         q = np.array([w.data.qpos[w.model.jnt_qposadr[j]] for j in self._free_closed])
         free = np.array(list(self._free_closed.values()))
         frac = np.clip(np.divide(q, free, out=np.zeros_like(q), where=np.abs(free) > 1e-6), -0.5, 1.5)
+        if self._joint_targets is not None:
+            # Joint targets (a grasp taxonomy's closure): each joint's closure is how far it got to
+            # its own target, so a joint the object holds back reads below 1 and a free one about
+            # 1; joints commanded to stay near 0 (abduction, a finger kept out) cannot be blocked.
+            t = self._joint_targets
+            frac = np.where(np.abs(t) > JOINT_TARGET_MIN_RAD,
+                            np.clip(np.divide(q, t, out=np.ones_like(q), where=np.abs(t) > 1e-6), -0.5, 1.5), 1.0)
         return EffectorState(command=self._closure_cmd, closure=float(frac.mean()) if frac.size else 0.0,
                              joint_positions_rad=tuple(float(v) for v in q), joint_closures=tuple(float(v) for v in frac))
 
@@ -171,13 +180,20 @@ class SimRobot(Robot):
         w = self._world
         if isinstance(command, SetClosure):
             self._closure_cmd = command.closure
+            self._joint_targets = None
             w.set_effector(command.closure)
         elif isinstance(command, Grip):
             ec.grip(w, command.width_m, command.force_n)
             self._closure_cmd = 1.0 - command.width_m / self.effector.max_aperture_m
         elif isinstance(command, SetJoints):
-            ec.set_hand_configuration(w, np.asarray(command.q_rad))
-            self._closure_cmd = float("nan")
+            q = np.asarray(command.q_rad, float)
+            ec.set_hand_configuration(w, q)
+            # The commanded closure of a posture: its mean fraction of the free-air closed posture
+            # (what `closure` measures), so that hold sensing sees the hand closing.
+            free = np.array(list(self._free_closed.values()))
+            self._closure_cmd = float(np.clip(np.divide(q, free, out=np.zeros_like(q), where=np.abs(free) > 1e-6),
+                                              0.0, 1.5).mean()) if len(free) == len(q) else float("nan")
+            self._joint_targets = q if len(free) == len(q) else None
         else:
             raise ConfigError(f"unknown effector command {command!r}; accepted: SetClosure, Grip, SetJoints")
 

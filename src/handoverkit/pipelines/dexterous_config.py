@@ -1,0 +1,111 @@
+"""The configuration of the dexterous-ahg pipeline (pipelines/dexterous_ahg.py): every seed value
+in one frozen dataclass, validated before a run starts, and the spine's phases set from it."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from handoverkit.control.handover import SpineConfig
+from handoverkit.control.sensing import HoldSensingConfig
+from handoverkit.core.errors import ConfigError
+from handoverkit.perception.segmenter import SEGMENTERS
+from handoverkit.pipelines.dexterous_points import DexPerceptionSettings
+
+WEIGHTS_DIR = Path(__file__).resolve().parents[1] / "learning" / "ahg" / "weights"
+GIVER_SIDES = ("auto", "frontal", "lateral")
+# The giver-to-robot direction for a known position (world): frontal, the giver across the
+# table at +x; lateral, at the robot's left, +y (sim/config.py Presentation).
+TOWARD_ROBOT = {"frontal": (-1.0, 0.0, 0.0), "lateral": (0.0, -1.0, 0.0)}
+MODULES = ("input", "points", "filter", "net")
+LOW_CAMERAS = ("dex-low", "side")
+HIGH_CAMERAS = ("dex-high", "front")
+
+
+@dataclass(frozen=True, kw_only=True)
+class DexterousAhgConfig:
+    # AHG-Net weights: a name in learning/ahg/weights (ahg-small: trained on synthetic labels,
+    # shipped; ahg-sim: trained on simulator grasps, once shipped) or a path to a .pt file.
+    model: str = "ahg-small"
+    # The cameras by name; None: the first of LOW_CAMERAS / HIGH_CAMERAS the robot has (the seed's
+    # Azure-Kinect-like low-precision one for the coarse points and its Ensenso-N35-like
+    # high-precision one for the scene cloud; else a generic scene's side Kinect and front D435).
+    low_camera: str | None = None
+    high_camera: str | None = None
+    # A name in perception.segmenter.SEGMENTERS: the object box. The learned one: the model-free mask
+    # takes the robot's own hand beside the giver's for the object (both near the hand's depth).
+    segmenter: str = "learned"
+    search_point_m: tuple[float, float, float] = (0.55, 0.0, 1.0)  # world: where offers are made (ROI centre)
+    perception: DexPerceptionSettings = field(default_factory=DexPerceptionSettings)
+    approach_filter_deg: float = 85.0  # the seed's angle to the giver-to-robot direction
+    # The giver's side for the approach filter: auto (beyond the object as seen from the robot),
+    # frontal (the giver at +x: the filter axis is -x) or lateral (the giver at +y: -y).
+    giver_side: str = "auto"
+    # The robot hand at the grasp must keep this clear of the giver's hand points (0: the seed's
+    # "any collision": a negative signed distance).
+    collision_margin_m: float = 0.0
+    max_candidates: int = 200  # grasps tried (collision check and IK) before giving up
+    pregrasp_m: float = 0.15  # the seed: the path ends 15 cm back along the approach
+    planning_budget_s: float = 1.0  # the seed's 1 s for RRT-Connect
+    max_planning_failures: int = 3  # the seed: the third failed path ends the attempt
+    joint_speed_rps: float = 1.2  # the fastest joint along the planned path
+    approach_speed_mps: float = 0.1  # the 15 cm straight line
+    # The taxonomy's initial to final joints. Fast: the giver lets go once the grip feels firm,
+    # and a hand still closing then drops the object.
+    close_duration_s: float = 0.6
+    # A finger joint this far behind its target, beyond the servo's lag in free motion, is held
+    # back by the object; the lag in free motion is the joint's speed times `servo_lag_s` (the
+    # hand's position servos, measured on the hand alone: 0.3-0.4 s).
+    contact_lag_rad: float = 0.15
+    servo_lag_s: float = 0.4
+    squeeze_rad: float = 0.1  # a stopped finger presses this much further (as the data set's closing)
+    close_settle_s: float = 0.2
+    # After closing, lift this far (world up) before waiting for the release: the giver lets go
+    # once the grip feels firm, which may be before the closure ends, and only a lifted object's
+    # steady load tells the robot that nobody else holds it (control/sensing.py).
+    lift_m: float = 0.03
+    perception_period_s: float = 0.1
+    perception_timeout_s: float = 6.0
+    release_timeout_s: float = 5.0
+    safety_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.model, str) or not self.model:
+            raise ConfigError(f"model must be a weights name or a .pt path, got {self.model!r}")
+        if not self.model.endswith(".pt") and not (WEIGHTS_DIR / f"{self.model}.pt").is_file():
+            have = sorted(p.stem for p in WEIGHTS_DIR.glob("*.pt"))
+            raise ConfigError(f"AHG-Net weights {self.model!r} not found; accepted: {', '.join(have)} or a .pt path")
+        if self.giver_side not in GIVER_SIDES:
+            raise ConfigError(f"giver_side must be one of {', '.join(GIVER_SIDES)}, got {self.giver_side!r}")
+        if not 0.0 <= self.approach_filter_deg <= 180.0:
+            raise ConfigError(f"approach_filter_deg must be in [0, 180], got {self.approach_filter_deg}")
+        for name in ("pregrasp_m", "planning_budget_s", "joint_speed_rps", "approach_speed_mps", "close_duration_s",
+                     "contact_lag_rad", "perception_period_s", "perception_timeout_s", "release_timeout_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise ConfigError(f"{name} must be a positive number, got {value!r}")
+        for name in ("collision_margin_m", "squeeze_rad", "close_settle_s", "lift_m", "servo_lag_s"):
+            if not getattr(self, name) >= 0:
+                raise ConfigError(f"{name} must be at least 0, got {getattr(self, name)!r}")
+        if not (isinstance(self.max_candidates, int) and self.max_candidates >= 1):
+            raise ConfigError(f"max_candidates must be a positive integer, got {self.max_candidates!r}")
+        if not (isinstance(self.max_planning_failures, int) and self.max_planning_failures >= 1):
+            raise ConfigError(f"max_planning_failures must be a positive integer, got {self.max_planning_failures!r}")
+        if not 0.0 < self.safety_fraction <= 1.0:
+            raise ConfigError(f"safety_fraction must be in (0, 1], got {self.safety_fraction}")
+        if self.low_camera is not None and self.low_camera == self.high_camera:
+            raise ConfigError("low_camera and high_camera must be two different cameras")
+        if self.segmenter not in SEGMENTERS:
+            raise ConfigError(f"unknown segmenter {self.segmenter!r}; accepted: {', '.join(SEGMENTERS.names())}")
+
+    def spine_config(self) -> SpineConfig:
+        # A taxonomy's joint targets read as a partial closure (a pinch leaves fingers open), so
+        # "closing" is any posture past a fifth of the hand's free-air closure.
+        return SpineConfig(perception_period_s=self.perception_period_s, perception_timeout_s=self.perception_timeout_s,
+                           transit_speed_mps=0.3, angular_speed_rps=1.2, settle_s=0.2, confirm_timeout_s=0.5,
+                           lift_m=self.lift_m, lift_speed_mps=0.05,
+                           release_timeout_s=self.release_timeout_s, let_go_wait_s=0.2, retreat="home",
+                           carry_speed_mps=0.2, planning_budget_s=self.planning_budget_s,
+                           safety_fraction=self.safety_fraction, hold=HoldSensingConfig(commanded_above=0.2))
+
+
+__all__ = ["GIVER_SIDES", "HIGH_CAMERAS", "LOW_CAMERAS", "MODULES", "TOWARD_ROBOT", "WEIGHTS_DIR", "DexterousAhgConfig"]

@@ -1,0 +1,39 @@
+"""The dexterous seed's Table II as `dex-1`: its trials, the novel objects as scene objects, and the
+report's table (episodes themselves run in tests/pipelines/test_dexterous_ahg.py)."""
+from handoverkit.bench.experiment_dex import NOVEL, hold_for, table
+from handoverkit.bench.experiments import EXPERIMENTS, plan
+from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
+from handoverkit.sim.objects import OBJECTS
+
+
+def test_the_trials_are_15_novel_objects_by_two_positions():
+    trials = plan("dex-1", trials=2)
+    assert not any(name in OBJECTS for name in NOVEL)  # registered only when a trial runs
+    assert len(NOVEL) == 15 and len(trials) == 15 * 2 * 2
+    assert len({t.key for t in trials}) == len(trials)
+    assert {t.condition for t in trials} == {"frontal", "lateral"}
+    assert all(t.policy == "dexterous-ahg" and t.object in NOVEL for t in trials)
+    assert EXPERIMENTS.get("dex-1").default_trials == 20  # the seed's 20 deliveries
+
+
+def test_each_object_gets_a_hold_it_fits(isolated_registries):
+    assert hold_for("novel-ball", "frontal") == "multi-finger"
+    assert hold_for("novel-box", "frontal") == "open-palm"  # too large for the giver's fingertips
+    assert all(name in OBJECTS for name in NOVEL)
+
+
+def _outcome(obj, position, status, t=None, attempts=1):
+    return EpisodeOutcome(episode_id=f"{obj}/{position}", scene="s", policy="dexterous-ahg", seed=0, status=status,
+                          reason="", timings=Timings(), max_human_force_n=0.0,
+                          metrics={"object": obj, "position": position, "time_to_handover_s": t, "attempts": attempts})
+
+
+def test_the_table_gives_success_time_and_attempts_beside_the_seed():
+    outcomes = [_outcome("novel-ball", "frontal", EpisodeStatus.SUCCESS, 10.0),
+                _outcome("novel-ball", "frontal", EpisodeStatus.OBJECT_DROP),
+                _outcome("novel-ball", "lateral", EpisodeStatus.PLANNING_FAILURE, attempts=0)]
+    lines = table(outcomes)
+    ball = next(line for line in lines if line.startswith("| novel-ball |"))
+    assert "1/2 (50 %) | 10.00 +- 0.00 | 1.00" in ball and "0/1 (0 %) | - | 0.00" in ball
+    assert any("83 %" in line and "84 %" in line for line in lines)
+    assert any(line.startswith("Statuses:") and "planning_failure 1" in line for line in lines)
