@@ -1,14 +1,22 @@
-"""Remake the shipped AHG-Net weights (src/handoverkit/learning/ahg/weights/ahg-small.pt and its
-.pt.json sidecar: the command, the data, the training time and the validation metrics).
+"""Remake the shipped AHG-Net weights (src/handoverkit/learning/ahg/weights/NAME.pt and its .pt.json
+sidecar: the command, the data, the training time and the validation metrics).
 
-    .venv/bin/python scripts/train_ahg.py                    # as shipped (13 min of training plus 1-4 min of data generation)
+    .venv/bin/python scripts/train_ahg.py                    # ahg-small: synthetic labels (13 min + 1-4 min data)
+    .venv/bin/python scripts/train_ahg.py --preset sim       # ahg-sim: the simulator's hold-tested grasps
     .venv/bin/python scripts/train_ahg.py --epochs 4 --out runs/ahg/try.pt     # any train option passes on
     .venv/bin/python scripts/train_ahg.py --full --out runs/ahg/full.pt       # the seed-sized net
 
-Data: runs/dex_data (the simulator's grasp data, handoverkit-dex/1) when it holds >= 200 samples,
-else 2000 synthetic samples, each in a random frame as a camera sees held objects
-(handoverkit.learning.ahg.synthetic with rotate, written to runs/ahg_synth_rot). The orientation
-head is relative to each point's approach frame (--quat-frame normal).
+small (default): runs/dex_data (handoverkit-dex/1) when it holds >= 200 samples, else 2000 synthetic
+samples, each in a random frame as a camera sees held objects (handoverkit.learning.ahg.synthetic
+with rotate, written to runs/ahg_synth_rot).
+
+sim: the simulator's data (docs/dexterous_data.md), made when absent (about 30 core-minutes):
+`handoverkit dataset dexterous --objects 100 --views 5 --points 16 --depths 0.02 --rotations 2
+--out runs/dex_sim_data/train`, exported to handoverkit-dex/1 camera-frame samples
+(`learning/dex_data/export.py`): objects 0-89 to runs/dex_sim_ahg/train, 90-99 to
+runs/dex_sim_ahg/val (validation on objects never trained on; `experiment dex-sim` evaluates the
+same ones as its validation split). Both: the orientation head relative to each point's approach
+frame (--quat-frame normal).
 """
 from __future__ import annotations
 
@@ -20,6 +28,13 @@ from handoverkit.learning.ahg.predict import WEIGHTS_DIR
 from handoverkit.learning.ahg.train import MIN_REAL_SAMPLES, main
 
 REAL = Path("runs/dex_data")
+SIM_RAW, SIM = Path("runs/dex_sim_data/train"), Path("runs/dex_sim_ahg")
+SIM_OBJECTS, SIM_TRAIN_OBJECTS = 100, 90
+
+
+def _weights(name: str) -> str:
+    out = WEIGHTS_DIR / f"{name}.pt"
+    return str(out.relative_to(Path.cwd()) if out.is_relative_to(Path.cwd()) else out)  # a portable command line
 
 
 def default_args() -> list[str]:
@@ -29,13 +44,34 @@ def default_args() -> list[str]:
         real = False
     data = ["--data", str(REAL)] if real else ["--synthetic", "2000", "--synthetic-rotate", "--synthetic-dir",
                                                "runs/ahg_synth_rot"]
-    out = WEIGHTS_DIR / "ahg-small.pt"
-    out = out.relative_to(Path.cwd()) if out.is_relative_to(Path.cwd()) else out  # a portable command line
-    return [*data, "--quat-frame", "normal", "--epochs", "30", "--time-limit-s", "780", "--out", str(out)]
+    return [*data, "--quat-frame", "normal", "--epochs", "30", "--time-limit-s", "780", "--out", _weights("ahg-small")]
+
+
+def sim_args() -> list[str]:
+    """Make (if absent) and export the simulator's data set; the training options of ahg-sim."""
+    from handoverkit.learning.dex_data.annotate import AnnotationConfig
+    from handoverkit.learning.dex_data.export import export_ahg
+    from handoverkit.learning.dex_data.generate import DexDataConfig, generate
+
+    cfg = DexDataConfig(objects=SIM_OBJECTS, views=5, annotation=AnnotationConfig(points=16, depths_m=(0.02,),
+                                                                                 rotations=2))
+    generate(SIM_RAW, cfg)  # resumable: keeps every shard already there
+    for part, objects in (("train", range(SIM_TRAIN_OBJECTS)), ("val", range(SIM_TRAIN_OBJECTS, SIM_OBJECTS))):
+        if not (SIM / part / "manifest.json").is_file():
+            export_ahg(SIM_RAW, SIM / part, objects=list(objects))
+    return ["--data", str(SIM / "train"), "--val-data", str(SIM / "val"), "--quat-frame", "normal", "--epochs", "40",
+            "--time-limit-s", "840", "--out", _weights("ahg-sim")]
 
 
 if __name__ == "__main__":
     extra = sys.argv[1:]
-    args = default_args()
+    preset = "small"
+    if "--preset" in extra:
+        i = extra.index("--preset")
+        preset = extra[i + 1] if i + 1 < len(extra) else ""
+        del extra[i:i + 2]
+    if preset not in ("small", "sim"):
+        sys.exit(f"error: --preset {preset!r}; accepted: small, sim")
+    args = sim_args() if preset == "sim" else default_args()
     # later options win in argparse, so the caller's --epochs / --out / --data override the defaults
-    sys.exit(main(args + extra, command="scripts/train_ahg.py"))
+    sys.exit(main(args + extra, command=f"scripts/train_ahg.py --preset {preset}"))

@@ -179,7 +179,9 @@ for _offline in (
         OfflineExperiment("fed-train", "parallel-jaw seed, Fig. 4: FedAvg schedules, centralised, fine-tuning orders, depth-only",
                           "handoverkit.bench.experiment_fed:main_fed_train"),
         OfflineExperiment("fed-compare", "parallel-jaw seed, Table III: trained HANets and a geometric baseline per test set",
-                          "handoverkit.bench.experiment_fed:main_fed_compare")):
+                          "handoverkit.bench.experiment_fed:main_fed_compare"),
+        OfflineExperiment("dex-sim", "dexterous seed, Table I: AHG-Net's grasps hold-tested in MuJoCo per taxonomy",
+                          "handoverkit.bench.experiment_dex_sim:main")):
     OFFLINE_EXPERIMENTS.add(_offline.name, _offline)
 
 

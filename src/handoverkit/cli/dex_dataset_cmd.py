@@ -33,6 +33,13 @@ def cmd_dataset_dexterous(args: argparse.Namespace) -> int:
         cfg = DexDataConfig(objects=args.objects, views=args.views, split=args.split, seed=args.seed, annotation=ann)
         m = generate(args.out, cfg, jobs=args.jobs, backend=args.backend, address=args.address,
                      progress=not args.quiet)
+        if args.export_ahg:
+            from handoverkit.learning.dex_data.export import export_ahg, parse_range
+
+            objects = parse_range(args.export_objects) if args.export_objects else None
+            e = export_ahg(args.out, args.export_ahg, objects=objects, seed=args.seed)
+            print(f"{args.export_ahg}: {e['count']} handoverkit-dex/1 samples (camera frame) from "
+                  f"{len(e['objects'])} objects")
     except HandoverkitError as exc:
         return _fail(str(exc))
     print(f"{m['objects_done']} objects in {args.out}: {m['attempts']} attempts, {m['successes']} successful grasps, "
@@ -63,6 +70,8 @@ def add_dexterous_dataset_parser(dataset_subparsers: argparse._SubParsersAction)
     p.add_argument("--rotations", type=int, default=ROTATIONS, help=f"in-plane rotations (default {ROTATIONS})")
     p.add_argument("--taxonomies", default="", help=f"comma-separated subset of {', '.join(TAXONOMY_NAMES)} (default all)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument("--export-ahg", metavar="OUT", help="then write AHG-Net's handoverkit-dex/1 samples (camera frame) to OUT")
+    p.add_argument("--export-objects", metavar="RANGE", help="objects to export, START:STOP or a,b,c (default all)")
     p.set_defaults(func=cmd_dataset_dexterous)
 
 

@@ -333,6 +333,9 @@ def build_parser() -> argparse.ArgumentParser:
     from handoverkit.cli.affordance_cmd import add_affordance_parser
 
     add_affordance_parser(sub)
+    from handoverkit.cli.train_cmd import add_parser as add_train_parser
+
+    add_train_parser(sub)
     from handoverkit.cli.bench_cmd import add_bench_parser
 
     add_bench_parser(sub)

@@ -24,14 +24,16 @@ __all__ = ["MIN_POINTS", "SHIPPED_WEIGHTS", "WEIGHTS_DIR", "AhgPrediction", "Dex
            "load_model", "predict_grasps", "resample_indices"]
 
 WEIGHTS_DIR = Path(__file__).with_name("weights")
-SHIPPED_WEIGHTS = {"ahg-small": "ahg-small.pt"}  # made by scripts/train_ahg.py
+# made by scripts/train_ahg.py: ahg-small on synthetic rule-made labels, ahg-sim (--preset sim) on the
+# simulator's hold-tested grasps (docs/dexterous_net.md)
+SHIPPED_WEIGHTS = {"ahg-small": "ahg-small.pt", "ahg-sim": "ahg-sim.pt"}
 MIN_POINTS = 16  # fewer cannot fill the first set abstraction's neighbourhoods or fit a normal
 NORMAL_NEIGHBOURS = 12
 FPS_MAX_INPUT = 4096  # larger clouds are strided down to this before farthest point sampling
 
 
 def load_model(ref: str | Path = "ahg-small") -> AhgNet:
-    """A shipped name (ahg-small) or a path to a .pt with its .pt.json sidecar."""
+    """A shipped name (ahg-small, ahg-sim) or a path to a .pt with its .pt.json sidecar."""
     name = str(ref)
     path = WEIGHTS_DIR / SHIPPED_WEIGHTS[name] if name in SHIPPED_WEIGHTS else Path(name)
     if not path.is_file():

@@ -23,11 +23,9 @@ from handoverkit.core.errors import ConfigError, HandoverkitError
 from handoverkit.learning.ahg.dataset import DexSamples, load_dex_dir, read_dex_manifest
 from handoverkit.learning.ahg.losses import Targets, ahg_loss, collapse_taxonomies, grasp_metrics
 from handoverkit.learning.ahg.model import AhgConfig, AhgNet, build_ahg, save_ahg
+from handoverkit.learning.ahg.train_options import MIN_REAL_SAMPLES, train_parser
 
-__all__ = ["batch_tensors", "evaluate", "main", "split", "train_steps"]
-
-MIN_REAL_SAMPLES = 200  # below this a generated folder is "too small" and synthetic data is used
-
+__all__ = ["MIN_REAL_SAMPLES", "batch_tensors", "evaluate", "main", "split", "train_steps"]
 
 def batch_tensors(data: DexSamples, idx: np.ndarray, config: AhgConfig,
                   rng: np.random.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor, Targets]:
@@ -109,30 +107,6 @@ def _pick_data(a: argparse.Namespace) -> tuple[DexSamples, str]:
     return make_synthetic(count, seed=a.seed, rotate=a.synthetic_rotate), what
 
 
-def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="train_ahg", description="Train AHG-Net on handoverkit-dex/1 samples.")
-    ap.add_argument("--data", help="a handoverkit-dex/1 folder (default: synthetic)")
-    ap.add_argument("--data-only", action="store_true", help=f"train on --data even below {MIN_REAL_SAMPLES} samples (else synthetic)")
-    ap.add_argument("--synthetic", type=int, help="train on this many synthetic samples instead")
-    ap.add_argument("--synthetic-dir", help="also write the synthetic samples here (handoverkit-dex/1)")
-    ap.add_argument("--synthetic-rotate", action="store_true",
-                    help="each synthetic cloud in a random frame (frame camera) instead of the object frame")
-    ap.add_argument("--limit", type=int, help="load at most this many samples of --data")
-    ap.add_argument("--out", default="runs/ahg/ahg.pt")
-    ap.add_argument("--full", action="store_true", help="the seed-sized PointNet++ (default: small, for 2 CPU cores)")
-    ap.add_argument("--no-taxonomy", action="store_true", help='the "w/o taxonomy" ablation: one head set for all')
-    ap.add_argument("--quat-frame", choices=("cloud", "normal"), default="cloud",
-                    help="orientation head relative to the cloud's frame (the seed) or to the point's approach frame")
-    ap.add_argument("--epochs", type=int, default=8)
-    ap.add_argument("--batch-size", type=int, default=8)
-    ap.add_argument("--lr", type=float, default=1e-3)
-    ap.add_argument("--val-fraction", type=float, default=0.15)
-    ap.add_argument("--time-limit-s", type=float, default=840.0, help="stop training after this (default 14 min)")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--threads", type=int, default=1)
-    return ap
-
-
 def run(a: argparse.Namespace, argv: Sequence[str], command: str = "python -m handoverkit.learning.ahg.train") -> Path:
     if a.epochs < 1 or a.batch_size < 1 or a.threads < 1 or a.lr <= 0 or a.time_limit_s <= 0:
         raise ConfigError(f"epochs, batch-size and threads must be >= 1, lr and time-limit-s > 0; got epochs={a.epochs}, "
@@ -142,7 +116,13 @@ def run(a: argparse.Namespace, argv: Sequence[str], command: str = "python -m ha
     torch.set_num_threads(a.threads)
     torch.manual_seed(a.seed)
     data, source = _pick_data(a)
-    train, val = split(data, a.val_fraction, a.seed)
+    if a.val_data:
+        train, val = data, load_dex_dir(a.val_data)
+        if val.taxonomies != train.taxonomies:
+            raise ConfigError(f"--val-data {a.val_data} has taxonomies {val.taxonomies}, --data {train.taxonomies}")
+        source += f"; validation {a.val_data} ({len(val)} samples)"
+    else:
+        train, val = split(data, a.val_fraction, a.seed)
     config = AhgConfig(size="full" if a.full else "small", per_taxonomy=not a.no_taxonomy, taxonomies=data.taxonomies,
                        quat_frame=a.quat_frame)
     model = build_ahg(config)
@@ -188,7 +168,7 @@ def run(a: argparse.Namespace, argv: Sequence[str], command: str = "python -m ha
 def main(argv: Sequence[str] | None = None, command: str = "python -m handoverkit.learning.ahg.train") -> int:
     """The command line; `command` is what the sidecar records as having been run (with argv)."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    a = _parser().parse_args(argv)
+    a = train_parser(prog=command).parse_args(argv)
     try:
         run(a, argv, command)
     except HandoverkitError as exc:

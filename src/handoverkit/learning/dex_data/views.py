@@ -26,7 +26,7 @@ FOVY_DEG = 45.0
 MAX_POINTS = 1024  # stored per view (the network samples 256 of them)
 
 
-def _look_at(eye: NDArray[np.float64]) -> NDArray[np.float64]:
+def look_at(eye: NDArray[np.float64]) -> NDArray[np.float64]:
     """MuJoCo camera rotation (columns x right, y up, z backwards) looking from eye at the origin."""
     back = eye / np.linalg.norm(eye)
     right = np.cross([0.0, 0.0, 1.0], back)
@@ -55,7 +55,7 @@ def render_partial_clouds(obj: ObjectModel, pos_m: NDArray[np.float64], quat_wxy
     spec.option.gravity = [0.0, 0.0, 0.0]
     spec.visual.global_.offwidth, spec.visual.global_.offheight = IMAGE_PX
     for k, eye in enumerate(camera_eyes()):
-        spec.worldbody.add_camera(name=f"cam{k}", pos=list(eye), quat=list(matrix_to_quat(_look_at(eye))),
+        spec.worldbody.add_camera(name=f"cam{k}", pos=list(eye), quat=list(matrix_to_quat(look_at(eye))),
                                   fovy=FOVY_DEG)
     add_object_body(spec.worldbody, obj, name="object", pos_m=tuple(pos_m), quat_wxyz=tuple(quat_wxyz))
     model = spec.compile()
@@ -119,4 +119,4 @@ def register(partial_world: NDArray[np.float64], pos_m: NDArray[np.float64], qua
             "depth_m": depth}
 
 
-__all__ = ["CAMERAS", "RADIUS_M", "camera_eyes", "random_pose", "register", "render_partial_clouds"]
+__all__ = ["CAMERAS", "RADIUS_M", "camera_eyes", "look_at", "random_pose", "register", "render_partial_clouds"]
