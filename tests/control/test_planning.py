@@ -89,3 +89,20 @@ def test_time_parameterisation_respects_velocity_and_acceleration_limits():
     assert np.allclose(traj.sample(traj.duration_s)[0], path[-1])
     with pytest.raises(ConfigError):
         time_parameterize(path[:1])
+
+
+def test_the_checkers_collision_filter_changes_no_answer(world, monkeypatch):
+    """The checker makes MuJoCo skip every pair it never reads; over random configurations and
+    ones near the giver's hand it answers as a checker that computes every contact."""
+    from handoverkit.control import planning
+
+    fast = _checker(world)
+    monkeypatch.setattr(planning, "_only_robot_pairs", lambda *a: None)
+    full = _checker(world)
+    rng = np.random.default_rng(0)
+    qs = [rng.uniform(fast.lower, fast.upper) for _ in range(300)]
+    home = world.data.qpos[world.arm_qpos].copy()
+    qs += [home + rng.normal(scale=0.3, size=home.shape) for _ in range(300)]
+    answers = [(fast.is_valid(q), full.is_valid(q)) for q in qs]
+    assert all(a == b for a, b in answers)
+    assert 0 < sum(a for a, _ in answers) < len(answers)  # both kinds of answer were asked for

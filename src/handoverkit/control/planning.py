@@ -64,6 +64,7 @@ class CollisionChecker:
         self.ignored = np.array([n in ignore_bodies for n in body])
         self.human = np.array([n.startswith(human_prefixes) for n in body])
         m.geom_margin[self.human] = human_margin_m
+        _only_robot_pairs(m, self.robot, self.ignored)
         self.qadr = np.array([m.jnt_qposadr[j] for j in arm_joints])
         self.lower, self.upper = m.jnt_range[arm_joints].T.copy()
         self.data = mujoco.MjData(m)
@@ -100,6 +101,23 @@ class CollisionChecker:
         m, d = self.model, self.data
         return [(m.geom(c.geom1).name, m.geom(c.geom2).name) for c in d.contact[:d.ncon]
                 if (self.robot[c.geom1] or self.robot[c.geom2]) and (self.human[c.geom1] or self.human[c.geom2] or c.dist < 0)]
+
+
+def _only_robot_pairs(m: mujoco.MjModel, robot: NDArray[np.bool_], ignored: NDArray[np.bool_]) -> None:
+    """Collision filter bits of the checker's model such that MuJoCo only makes the contacts a
+    check reads: a robot geom against a geom that could touch some robot geom in the scene. The
+    held object resting in the giver's fingers, the hand on the table: those contacts were all made
+    and thrown away, and were most of a check's time."""
+    ct, ca = m.geom_contype.copy(), m.geom_conaffinity.copy()
+    rob = robot & ((ct | ca) != 0)
+    r_ct = np.bitwise_or.reduce(ct[rob]) if rob.any() else 0
+    r_ca = np.bitwise_or.reduce(ca[rob]) if rob.any() else 0
+    touches_robot = ~robot & (((ct & r_ca) != 0) | ((ca & r_ct) != 0)) & ~ignored
+    robot_bit, other_bit = 1 << 30, 1 << 30  # one bit no scene uses: robot contype x other conaffinity
+    m.geom_contype[:] = 0
+    m.geom_conaffinity[:] = 0
+    m.geom_contype[rob] = robot_bit
+    m.geom_conaffinity[touches_robot] = other_bit
 
 
 def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:
