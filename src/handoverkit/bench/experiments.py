@@ -335,4 +335,4 @@ def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None
 
 
 # These modules register their experiments; each imports this module.
-from handoverkit.bench import experiment_dex, experiment_fed_handover, experiment_r2h  # noqa: E402, F401, I001
+from handoverkit.bench import experiment_dex, experiment_dex_ablation, experiment_fed_handover, experiment_r2h  # noqa: E402, F401, I001

@@ -21,6 +21,9 @@ from numpy.typing import NDArray
 from handoverkit.core.errors import ConfigError
 
 HUMAN_MARGIN_M = 0.05
+# Joint-space planners by name: the OMPL geometric planner class each one builds. RRT* (the dexterous
+# seed's ablation, Table IV) keeps improving its path until the budget is spent.
+OMPL_PLANNERS = {"rrt-connect": "RRTConnect", "rrt-star": "RRTstar"}
 # Franka Panda datasheet joint velocity limits (rad/s), scaled to 50 % near people, and a
 # moderate acceleration limit; other arms use the same conservative figures.
 VELOCITY_LIMIT_RPS = 0.5 * np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
@@ -33,12 +36,15 @@ class PlannerConfig:
     human_margin_m: float = HUMAN_MARGIN_M
     check_resolution_rad: float = 0.02  # largest joint step between collision checks along an edge
     simplify_s: float = 0.2  # of the budget left after solving, at most this much shortcutting
+    algorithm: str = "rrt-connect"  # a name in OMPL_PLANNERS
 
     def __post_init__(self) -> None:
         if not 0.01 <= self.time_budget_s <= 60:
             raise ConfigError(f"time_budget_s must be in [0.01, 60] s, got {self.time_budget_s}")
         if not 0.0 <= self.human_margin_m <= 0.3:
             raise ConfigError(f"human_margin_m must be in [0, 0.3] m, got {self.human_margin_m}")
+        if self.algorithm not in OMPL_PLANNERS:
+            raise ConfigError(f"unknown joint planner {self.algorithm!r}; accepted: {', '.join(OMPL_PLANNERS)}")
         if not 0.001 <= self.check_resolution_rad <= 0.2:
             raise ConfigError(f"check_resolution_rad must be in [0.001, 0.2], got {self.check_resolution_rad}")
 
@@ -168,7 +174,7 @@ class RRTConnectPlanner:
         for i in range(n):
             start[i], goal[i] = float(q_start[i]), float(q_goal[i])
         ss.setStartAndGoalStates(start, goal)
-        ss.setPlanner(og.RRTConnect(si))
+        ss.setPlanner(getattr(og, OMPL_PLANNERS[self.config.algorithm])(si))
         budget = self.config.time_budget_s - (time.perf_counter() - t0)
         status = ss.solve(max(budget, 1e-3))
         if not (bool(status) and ss.haveExactSolutionPath()):

@@ -4,7 +4,8 @@ handover spine (control/handover.py), which runs every shared phase and senses h
   perceive  the input module reads both cameras; the points and filter modules
             (pipelines/dexterous_points.py) give the giver's hand points and the precise object
             points; a frame pair without enough object points waits for the next one
-  plan      AHG-Net (`model`, default the shipped `ahg-small`) predicts per point and taxonomy a
+  plan      the grasp planner (`planner`: grasping/dex_planners.py; default AHG-Net with
+            `model`, the shipped `ahg-small`) predicts per point and taxonomy a
             graspable score, tcp pose and 20 joints; the approach filter drops grasps within 85 deg
             of the giver-to-robot direction (grasping/dex_filter.py, `giver_side`); the rest by
             score; each grasp in turn: skipped when the hand at its joints (or at its taxonomy's initial joints) comes
@@ -46,7 +47,8 @@ from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorKind, SetJoints
 from handoverkit.core.errors import HandoverkitError, PlanningError
 from handoverkit.core.geometry import Pose, Vec3, matrix_to_quat
-from handoverkit.grasping.dex_filter import DexGrasp, collides_with_hand, filter_and_sort, grasps_from_prediction
+from handoverkit.grasping.dex_filter import DexGrasp, collides_with_hand, filter_and_sort
+from handoverkit.grasping.dex_planners import DEX_PLANNERS, PlannerContext, TaxonomyJoints
 from handoverkit.perception.segmenter import make_segmenter
 from handoverkit.pipelines.dexterous_config import (
     HIGH_CAMERAS,
@@ -99,13 +101,14 @@ class DexterousAhg(HandoverStrategy):
         if missing:
             raise HandoverkitError(f"dexterous-ahg needs a {' and a '.join(missing)} camera; the robot has: "
                                    f"{', '.join(names) or 'none'}")
-        if self.model is None:
-            import torch
+        from handoverkit.learning.dex_data.taxonomy import TAXONOMIES
 
-            from handoverkit.learning.ahg.predict import load_model
-
-            torch.set_num_threads(1)  # the control loop shares the CPU
-            self.model = load_model(cfg.model if cfg.model.endswith(".pt") else WEIGHTS_DIR / f"{cfg.model}.pt")
+        context = PlannerContext(weights=cfg.model if cfg.model.endswith(".pt") else WEIGHTS_DIR / f"{cfg.model}.pt",
+                                 model=self.model, planner_weights=cfg.planner_weights, taxonomies=tuple(
+                                     TaxonomyJoints(name=t.name, initial_rad=t.initial, final_rad=t.final)
+                                     for t in TAXONOMIES if not cfg.taxonomies or t.name in cfg.taxonomies))
+        self.planner = DEX_PLANNERS.get(cfg.planner)(context)
+        self.planner.prepare()  # loads a net before the episode, not in its planning time
         from handoverkit.perception.hands_mediapipe import MediaPipeHands
 
         self.detector = MediaPipeHands(max_num_hands=2)
@@ -127,7 +130,9 @@ class DexterousAhg(HandoverStrategy):
     def observe(self, robot: Robot) -> bool:
         cfg = self.config
         t0 = time.perf_counter()
-        low, high = robot.camera(cast(str, self.low)).read(), robot.camera(cast(str, self.high)).read()  # set by start
+        low = robot.camera(cast(str, self.low)).read()  # set by start
+        # The low-camera-only ablation: its frame stands in for the high camera's.
+        high = low if cfg.object_cloud == "low" else robot.camera(cast(str, self.high)).read()
         self.timings_s["input"] += time.perf_counter() - t0
         self.frames += 1
         try:
@@ -158,22 +163,22 @@ class DexterousAhg(HandoverStrategy):
         return d / max(float(np.linalg.norm(d)), 1e-9)
 
     def plan(self, robot: Robot) -> GraspPlan:
-        from handoverkit.learning.ahg.predict import predict_grasps
         from handoverkit.learning.dex_data.taxonomy import taxonomy
 
         cfg, obs = self.config, cast(DexObservation, self.observation)  # observe() returned True
-        t0 = time.perf_counter()
-        pred = predict_grasps(self.model, obs.object_points_m, viewpoint_m=obs.high_camera_m, max_candidates=10**6)
-        self.timings_s["net"] += time.perf_counter() - t0
         toward = self.toward_robot(obs)
-        ranked = filter_and_sort(grasps_from_prediction(pred.candidates, obs.object_points_m), toward,
-                                 cfg.approach_filter_deg)
-        counts = {"predicted": len(pred.candidates), "after_filter": len(ranked), "collide": 0, "no_ik": 0,
+        t0 = time.perf_counter()
+        proposed = self.planner.propose(obs.object_points_m, viewpoint_m=obs.high_camera_m, toward_robot=toward)
+        self.timings_s["net"] += time.perf_counter() - t0
+        if cfg.taxonomies:
+            proposed = [g for g in proposed if g.taxonomy in cfg.taxonomies]
+        ranked = filter_and_sort(proposed, toward, cfg.approach_filter_deg)
+        counts = {"predicted": len(proposed), "after_filter": len(ranked), "collide": 0, "no_ik": 0,
                   "no_path": 0}
         q_home = robot.home_joints_rad
         failures: list[str] = []
         for rank, g in enumerate(ranked[:cfg.max_candidates]):
-            tax = taxonomy(g.taxonomy.replace("_", "-"))  # the net's output names use underscores
+            tax = taxonomy(g.taxonomy)
             if collides_with_hand(g, obs.hand_points_m, margin_m=cfg.collision_margin_m, initial_joints_rad=tax.initial):
                 counts["collide"] += 1
                 continue
@@ -184,7 +189,7 @@ class DexterousAhg(HandoverStrategy):
                 counts["no_ik"] += 1
                 continue
             try:
-                path = robot.plan_joint_path(ik.q_rad, time_budget_s=cfg.planning_budget_s)
+                path = robot.plan_joint_path(ik.q_rad, time_budget_s=cfg.planning_budget_s, algorithm=cfg.joint_planner)
             except PlanningError as exc:
                 counts["no_path"] += 1
                 failures.append(str(exc))
@@ -204,7 +209,7 @@ class DexterousAhg(HandoverStrategy):
             return GraspPlan(pregrasp=here, preshape=SetJoints(q_rad=tuple(float(v) for v in tax.initial)),
                              object_center_m=cast(Vec3, tuple(float(v) for v in center)))
         self.trace.append({"plan": counts})
-        raise PlanningError(f"no feasible grasp among {len(pred.candidates)} predicted: {counts['after_filter']} left "
+        raise PlanningError(f"no feasible grasp among {len(proposed)} proposed: {counts['after_filter']} left "
                             f"after the approach filter, {counts['collide']} collide with the giver's hand, "
                             f"{counts['no_ik']} out of the arm's reach, {counts['no_path']} without a joint path")
 

@@ -17,6 +17,7 @@ GIVER_SIDES = ("auto", "frontal", "lateral")
 # table at +x; lateral, at the robot's left, +y (sim/config.py Presentation).
 TOWARD_ROBOT = {"frontal": (-1.0, 0.0, 0.0), "lateral": (0.0, -1.0, 0.0)}
 MODULES = ("input", "points", "filter", "net")
+OBJECT_CLOUDS = ("high", "low")
 LOW_CAMERAS = ("dex-low", "side")
 HIGH_CAMERAS = ("dex-high", "front")
 
@@ -26,6 +27,16 @@ class DexterousAhgConfig:
     # AHG-Net weights: a name in learning/ahg/weights (ahg-small: trained on synthetic labels,
     # shipped; ahg-sim: trained on simulator grasps, once shipped) or a path to a .pt file.
     model: str = "ahg-small"
+    # The grasp planner: a name in grasping.dex_planners.DEX_PLANNERS (ahg: AHG-Net with `model`;
+    # analytic: the model-free search of grasping/dex_analytic.py), the seed's Table V comparison.
+    planner: str = "ahg"
+    planner_weights: str = ""  # a non-AHG planner's weights (.pt path); "": that planner's default
+    # Only these taxonomies' grasps are tried (empty: all five); the seed's AHG-Net (3-tax) ablation
+    # drops palmar-pinch and large-wrap (Table IV; it retrains, this restricts the five-taxonomy net).
+    taxonomies: tuple[str, ...] = ()
+    # Which camera's cloud the precise object points come from: high (the seed's Ensenso) or low
+    # (the seed's Azure-Kinect-only ablation, Table IV: the low camera's frame serves both roles).
+    object_cloud: str = "high"
     # The cameras by name; None: the first of LOW_CAMERAS / HIGH_CAMERAS the robot has (the seed's
     # Azure-Kinect-like low-precision one for the coarse points and its Ensenso-N35-like
     # high-precision one for the scene cloud; else a generic scene's side Kinect and front D435).
@@ -46,6 +57,9 @@ class DexterousAhgConfig:
     max_candidates: int = 200  # grasps tried (collision check and IK) before giving up
     pregrasp_m: float = 0.15  # the seed: the path ends 15 cm back along the approach
     planning_budget_s: float = 1.0  # the seed's 1 s for RRT-Connect
+    # The joint-space planner (control/planning.py OMPL_PLANNERS): the seed's rrt-connect, or rrt-star
+    # (its Table IV ablation).
+    joint_planner: str = "rrt-connect"
     max_planning_failures: int = 3  # the seed: the third failed path ends the attempt
     joint_speed_rps: float = 1.2  # the fastest joint along the planned path
     approach_speed_mps: float = 0.1  # the 15 cm straight line
@@ -74,6 +88,20 @@ class DexterousAhgConfig:
         if not self.model.endswith(".pt") and not (WEIGHTS_DIR / f"{self.model}.pt").is_file():
             have = sorted(p.stem for p in WEIGHTS_DIR.glob("*.pt"))
             raise ConfigError(f"AHG-Net weights {self.model!r} not found; accepted: {', '.join(have)} or a .pt path")
+        from handoverkit.grasping.dex_planners import DEX_PLANNERS
+        from handoverkit.learning.dex_data.taxonomy import TAXONOMY_NAMES
+
+        if self.planner not in DEX_PLANNERS:
+            raise ConfigError(f"unknown grasp planner {self.planner!r}; accepted: {', '.join(DEX_PLANNERS.names())}")
+        bad = [t for t in self.taxonomies if t not in TAXONOMY_NAMES]
+        if bad or not isinstance(self.taxonomies, tuple):
+            raise ConfigError(f"taxonomies must be a tuple of {', '.join(TAXONOMY_NAMES)}; got {self.taxonomies!r}")
+        from handoverkit.control.planning import OMPL_PLANNERS
+
+        if self.joint_planner not in OMPL_PLANNERS:
+            raise ConfigError(f"unknown joint_planner {self.joint_planner!r}; accepted: {', '.join(OMPL_PLANNERS)}")
+        if self.object_cloud not in OBJECT_CLOUDS:
+            raise ConfigError(f"object_cloud must be one of {', '.join(OBJECT_CLOUDS)}, got {self.object_cloud!r}")
         if self.giver_side not in GIVER_SIDES:
             raise ConfigError(f"giver_side must be one of {', '.join(GIVER_SIDES)}, got {self.giver_side!r}")
         if not 0.0 <= self.approach_filter_deg <= 180.0:
@@ -108,4 +136,4 @@ class DexterousAhgConfig:
                            safety_fraction=self.safety_fraction, hold=HoldSensingConfig(commanded_above=0.2))
 
 
-__all__ = ["GIVER_SIDES", "HIGH_CAMERAS", "LOW_CAMERAS", "MODULES", "TOWARD_ROBOT", "WEIGHTS_DIR", "DexterousAhgConfig"]
+__all__ = ["GIVER_SIDES", "HIGH_CAMERAS", "LOW_CAMERAS", "MODULES", "OBJECT_CLOUDS", "TOWARD_ROBOT", "WEIGHTS_DIR", "DexterousAhgConfig"]

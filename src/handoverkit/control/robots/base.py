@@ -183,7 +183,8 @@ class Robot(ABC):
         """Joints that put the tool at `pose`, from the robot's kinematic model, near the seed."""
 
     # ---- commands --------------------------------------------------------------------------------
-    def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0) -> NDArray[np.float64]:
+    def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0,
+                        algorithm: str = "rrt-connect") -> NDArray[np.float64]:
         """Joint waypoints (K x n, first row: where the arm is now, last: the goal) clear of the world
         and of people; PlanningError when none is found. A robot without a planning model moves
         along the straight joint line (this default)."""

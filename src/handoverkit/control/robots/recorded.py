@@ -100,9 +100,10 @@ class RobotRecorder(Robot):
     def base_pose(self) -> Pose:
         return self.inner.base_pose()
 
-    def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0) -> NDArray[np.float64]:
+    def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0,
+                        algorithm: str = "rrt-connect") -> NDArray[np.float64]:
         try:
-            path = self.inner.plan_joint_path(q_goal_rad, time_budget_s=time_budget_s)
+            path = self.inner.plan_joint_path(q_goal_rad, time_budget_s=time_budget_s, algorithm=algorithm)
         except HandoverkitError as exc:
             self._paths.append({"goal": np.asarray(q_goal_rad).tolist(), "error": str(exc)})
             raise
@@ -433,7 +434,8 @@ class RecordedRobot(Robot):
         self._frame_k += 1
         return scan
 
-    def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0) -> NDArray[np.float64]:
+    def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0,
+                        algorithm: str = "rrt-connect") -> NDArray[np.float64]:
         paths = self.meta.get("paths", [])
         if self._path_k >= len(paths) or not np.allclose(q_goal_rad, paths[self._path_k]["goal"], atol=1e-9):
             raise ReplayDivergedError(f"joint path {self._path_k} was not asked for when recording (or for another goal)")

@@ -100,20 +100,22 @@ class SimRobot(Robot):
     def base_pose(self) -> Pose:
         return Pose(position_m=ROBOT_BASE_M, quat_wxyz=(1.0, 0.0, 0.0, 0.0))  # world-aligned on the table
 
-    def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0) -> NDArray[np.float64]:
+    def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0,
+                        algorithm: str = "rrt-connect") -> NDArray[np.float64]:
         """RRT-Connect (OMPL) in the arm's joint space on the scene's model, with the safety margin
         around people; the object in the hand is left out of the checks (it touches the pads)."""
         from handoverkit.control.planning import CollisionChecker, PlannerConfig
 
         w = self._world
-        if self._planner is None or self._planner.config.time_budget_s != time_budget_s:
+        config = PlannerConfig(time_budget_s=time_budget_s, algorithm=algorithm)
+        if self._planner is None or self._planner.config != config:
             checker = CollisionChecker(w.model, w.arm_joints, ignore_bodies=("object",))
-            self._planner = RRTConnectPlanner(checker, PlannerConfig(time_budget_s=time_budget_s))
+            self._planner = RRTConnectPlanner(checker, config)
         self._planner.checker.set_scene_state(w.data.qpos.copy())
         res = self._planner.plan(self.joint_positions_rad(), np.asarray(q_goal_rad, dtype=float), seed=self._plans)
         self._plans += 1
         if not res.solved:
-            raise PlanningError(res.reason or "RRT-Connect found no path")
+            raise PlanningError(res.reason or f"{algorithm} found no path")
         return res.path_rad
 
     def has_laser(self) -> bool:

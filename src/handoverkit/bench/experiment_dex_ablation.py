@@ -1,0 +1,173 @@
+"""The dexterous seed's system ablation (002, Sec. VII-F, Table IV) and grasp-planner comparison
+(Sec. VII-G, Table V) as `handoverkit experiment dex-ablation` and `dex-compare`: the novel objects
+of dex-1 (bench/experiment_dex.py) handed over N times (the seed: 6) from the frontal position by
+variants of the `dexterous-ahg` pipeline, everything else unchanged.
+
+dex-ablation rows (DexterousAhgConfig changes):
+  full        both cameras, AHG-Net, five taxonomies, RRT-Connect (the reference)
+  low-camera  the low-precision camera only: its frame replaces the high camera's for the object
+              points (the seed's Azure-Kinect-only set-up)
+  3-tax       the grasps of parallel-extension, pen-pinch and precision-sphere only: the seed's
+              AHG-Net (3-tax) drops palmar-pinch and large-wrap, which behave like pen-pinch and
+              precision-sphere in some cases; the seed retrains, here the five-taxonomy net's
+              candidates are restricted (the question asked is the same: do the two extra
+              taxonomies add successes)
+  w-noise     AHG-Net trained on noisy clouds: no such weights exist here: listed, never run
+  rrt-star    RRT* in place of RRT-Connect (`joint_planner=rrt-star`, OMPL's RRTstar through
+              Robot.plan_joint_path's `algorithm`)
+dex-compare rows: AHG-Net (`planner=ahg`) against the analytic planner (`planner=analytic`,
+grasping/dex_analytic.py) and a small DVGG-like conditional VAE (`planner=cvae`, grasping/dex_cvae.py:
+no point completion; the seed's DVGG row); the seed's HGC-Net has no counterpart here.
+
+A smaller run than the CLI's (a subset of the objects): `python -c "from
+handoverkit.bench.experiment_dex_ablation import main; main()" dex-ablation --objects novel-apple,novel-can
+--trials 1`.
+"""
+from __future__ import annotations
+
+import argparse
+from collections import defaultdict
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from handoverkit.bench.episode import EpisodeSpec, run_episode
+from handoverkit.bench.experiment_dex import HOLDS, NOVEL, SCENES_BY_POSITION, hold_for
+from handoverkit.bench.experiments import Experiment, Trial, register_experiment
+from handoverkit.bench.policies import POLICIES
+from handoverkit.core.errors import ConfigError, SceneError
+from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
+
+POLICY = "dexterous-ahg"
+POSITION = "frontal"  # the seed's ablation and comparison: frontal deliveries only
+THREE_TAX = ("parallel-extension", "pen-pinch", "precision-sphere")
+# name -> (DexterousAhgConfig changes, or None when it cannot run here, why; the seed's success, time)
+ABLATION: dict[str, tuple[dict[str, Any] | None, str, float, float]] = {
+    "full": ({}, "both cameras, AHG-Net, 5 taxonomies, RRT-Connect", 0.8333, 19.42),
+    "low-camera": ({"object_cloud": "low"}, "low-precision camera only", 0.6444, 19.82),
+    "3-tax": ({"taxonomies": THREE_TAX}, "3 taxonomies (no palmar-pinch, large-wrap)", 0.7222, 19.22),
+    "w-noise": (None, "AHG-Net trained with noise: no noise-trained weights; not run", 0.8222, 19.66),
+    "rrt-star": ({"joint_planner": "rrt-star"}, "RRT* in place of RRT-Connect", 0.7000, 19.43),
+}
+COMPARE: dict[str, tuple[dict[str, Any] | None, str, float, float]] = {
+    "ahg": ({}, "AHG-Net (the seed's method)", 0.8333, 19.42),
+    "analytic": ({"planner": "analytic"}, "analytic: principal axes, approach sweep, contact score", float("nan"), float("nan")),
+    "cvae": ({"planner": "cvae"}, "DVGG-like conditional VAE (grasping/dex_cvae.py, dvgg-small)", 0.2889, 19.62),
+}
+SEED_HGC = (0.70, 19.86)  # the seed's HGC-Net row of Table V, which has no counterpart here
+
+
+def _trials_for(rows: dict[str, tuple[dict[str, Any] | None, str, float, float]]):
+    def trials(n: int):
+        for variant, (changes, *_rest) in rows.items():
+            if changes is None:
+                continue
+            for obj in NOVEL:
+                for seed in range(n):
+                    yield Trial(f"{variant}/{obj}/{seed}", POLICY, obj, seed, {}, condition=variant)
+    return trials
+
+
+def run_variant_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
+    rows = {**ABLATION, **COMPARE}
+    changes = rows[trial.condition][0]
+    if changes is None:
+        raise ConfigError(f"the {trial.condition} variant cannot run here: {rows[trial.condition][1]}")
+    hold = hold_for(trial.object, POSITION)  # registers the novel objects in this (worker) process
+    if hold is None:
+        raise SceneError(f"{trial.object} fits none of the giver's holds ({', '.join(HOLDS)}) at the {POSITION} position")
+    from handoverkit.sim.scenes import compose
+
+    scene = SCENES_BY_POSITION[POSITION]
+    entry = POLICIES.get(trial.policy)
+    config = replace(entry.default_config(), **changes)
+    outcome = run_episode(EpisodeSpec(scene_name=scene, scene=compose(scene, object=trial.object, hold=hold),
+                                      seed=trial.seed, max_sim_s=max(max_sim_s, 30.0)), lambda: entry.build(config))
+    released = next((t for t, e in outcome.events if e == "release sensed"), None)
+    return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "variant": trial.condition,
+                                     "position": POSITION, "hold": hold, "time_to_handover_s": released})
+
+
+def _with(outcomes: list[EpisodeOutcome], phase: str) -> int:
+    """Episodes that reached a phase of the spine (approach: a grasp was planned; lift: it closed)."""
+    return sum(any(e[1] == phase for e in o.events) for o in outcomes)
+
+
+def _table_for(rows: dict[str, tuple[dict[str, Any] | None, str, float, float]], extra: list[str]):
+    def table(outcomes: list[EpisodeOutcome]) -> list[str]:
+        by: defaultdict[str, list[EpisodeOutcome]] = defaultdict(list)
+        for o in outcomes:
+            by[str(o.metrics.get("variant", ""))].append(o)
+        lines = ["| variant | set-up | objects | success | time to handover (s) | approached | lifted | statuses | "
+                 "seed: success | seed: time (s) |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for variant, (changes, what, seed_rate, seed_time) in rows.items():
+            sel = by[variant]
+            seed_cells = (f"{100 * seed_rate:.2f} %" if seed_rate == seed_rate else "-",
+                          f"{seed_time:.2f}" if seed_time == seed_time else "-")
+            if changes is None or not sel:
+                lines.append(f"| {variant} | {what} | - | {'not run' if changes is None else '-'} | - | - | - | - | "
+                             f"{seed_cells[0]} | {seed_cells[1]} |")
+                continue
+            ok = [o for o in sel if o.status is EpisodeStatus.SUCCESS]
+            times = [float(o.metrics["time_to_handover_s"]) for o in ok if o.metrics.get("time_to_handover_s") is not None]
+            statuses: defaultdict[str, int] = defaultdict(int)
+            for o in sel:
+                statuses[o.status.value] += 1
+            objects = len({o.metrics.get("object") or o.metrics.get("trial", "").split("/")[1] for o in sel})
+            lines.append(f"| {variant} | {what} | {objects} | {len(ok)}/{len(sel)} ({100 * len(ok) / len(sel):.0f} %) | "
+                         f"{f'{np.mean(times):.2f} +- {np.std(times):.2f}' if times else '-'} | "
+                         f"{_with(sel, 'approach')}/{len(sel)} | {_with(sel, 'lift')}/{len(sel)} | "
+                         f"{', '.join(f'{k} {v}' for k, v in sorted(statuses.items()))} | {seed_cells[0]} | {seed_cells[1]} |")
+        return lines + extra
+    return table
+
+
+def _no_figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
+    return None
+
+
+register_experiment(Experiment("dex-ablation", "dexterous seed, Table IV: dexterous-ahg variants (cameras, taxonomies, "
+                               "planner), novel objects, frontal", _trials_for(ABLATION), 6,
+                               _table_for(ABLATION, []), _no_figure, run=run_variant_trial))
+register_experiment(Experiment("dex-compare", "dexterous seed, Table V: AHG-Net against an analytic grasp planner, "
+                               "novel objects, frontal", _trials_for(COMPARE), 6,
+                               _table_for(COMPARE, ["", f"The seed's HGC-Net row: {100 * SEED_HGC[0]:.2f} %, "
+                                                    f"{SEED_HGC[1]:.2f} s (no counterpart here)."]),
+                               _no_figure, run=run_variant_trial))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs one of the two experiments on the first `--objects` novel objects (the CLI runs all)."""
+    from handoverkit.bench.batch import run_batch
+    from handoverkit.bench.experiments import EXPERIMENTS, done_keys, record, run_trial, write_report
+
+    p = argparse.ArgumentParser(prog="experiment_dex_ablation")
+    p.add_argument("name", choices=("dex-ablation", "dex-compare"))
+    p.add_argument("--trials", type=int, default=1)
+    p.add_argument("--objects", default="", help="comma-separated novel objects (default: all 15)")
+    p.add_argument("--variants", default="", help="comma-separated rows (default: every runnable one)")
+    p.add_argument("--out")
+    p.add_argument("--jobs", type=int, default=1)
+    args = p.parse_args(argv)
+    objects = tuple(o for o in args.objects.split(",") if o) or NOVEL
+    if args.trials < 1 or not set(objects) <= set(NOVEL):
+        raise SystemExit(f"error: --trials must be >= 1 and --objects among {', '.join(NOVEL)}")
+    variants = tuple(v for v in args.variants.split(",") if v)
+    trials = [replace(t, experiment=args.name) for t in EXPERIMENTS.get(args.name).trials(args.trials)
+              if t.object in objects and (not variants or t.condition in variants)]
+    out = Path(args.out or f"runs/experiments/{args.name}")
+    results = out / "episodes.jsonl"
+    done = done_keys(results)
+    # Seed by seed over every variant: a run stopped early still compares the rows on equal counts.
+    todo = sorted((t for t in trials if t.key not in done), key=lambda t: t.seed)
+    print(f"{args.name}: {len(trials)} episodes, {len(trials) - len(todo)} already in {results}", flush=True)
+    for outcome in run_batch(run_trial, todo, workers=args.jobs, desc=args.name, kwargs={"max_sim_s": 30.0}):
+        record(results, outcome)
+        print(f"{outcome.metrics.get('trial')}: {outcome.status.value} ({outcome.reason})", flush=True)
+    print(f"report: {write_report(args.name, results, out)}")
+    return 0
+
+
+__all__ = ["ABLATION", "COMPARE", "THREE_TAX", "main", "run_variant_trial"]
