@@ -33,8 +33,10 @@ from typing import Any
 
 import numpy as np
 
+from handoverkit.bench import (
+    experiment_dex as dex,  # a module, not its names: the two import each other through bench.experiments
+)
 from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiment_dex import HOLDS, NOVEL, SCENES_BY_POSITION, hold_for
 from handoverkit.bench.experiments import Experiment, Trial, register_experiment
 from handoverkit.bench.policies import POLICIES
 from handoverkit.core.errors import ConfigError, SceneError
@@ -64,7 +66,7 @@ def _trials_for(rows: dict[str, tuple[dict[str, Any] | None, str, float, float]]
         for variant, (changes, *_rest) in rows.items():
             if changes is None:
                 continue
-            for obj in NOVEL:
+            for obj in dex.NOVEL:
                 for seed in range(n):
                     yield Trial(f"{variant}/{obj}/{seed}", POLICY, obj, seed, {}, condition=variant)
     return trials
@@ -75,12 +77,12 @@ def run_variant_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     changes = rows[trial.condition][0]
     if changes is None:
         raise ConfigError(f"the {trial.condition} variant cannot run here: {rows[trial.condition][1]}")
-    hold = hold_for(trial.object, POSITION)  # registers the novel objects in this (worker) process
+    hold = dex.hold_for(trial.object, POSITION)  # registers the novel objects in this (worker) process
     if hold is None:
-        raise SceneError(f"{trial.object} fits none of the giver's holds ({', '.join(HOLDS)}) at the {POSITION} position")
+        raise SceneError(f"{trial.object} fits none of the giver's holds ({', '.join(dex.HOLDS)}) at the {POSITION} position")
     from handoverkit.sim.scenes import compose
 
-    scene = SCENES_BY_POSITION[POSITION]
+    scene = dex.SCENES_BY_POSITION[POSITION]
     entry = POLICIES.get(trial.policy)
     config = replace(entry.default_config(), **changes)
     outcome = run_episode(EpisodeSpec(scene_name=scene, scene=compose(scene, object=trial.object, hold=hold),
@@ -151,9 +153,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out")
     p.add_argument("--jobs", type=int, default=1)
     args = p.parse_args(argv)
-    objects = tuple(o for o in args.objects.split(",") if o) or NOVEL
-    if args.trials < 1 or not set(objects) <= set(NOVEL):
-        raise SystemExit(f"error: --trials must be >= 1 and --objects among {', '.join(NOVEL)}")
+    objects = tuple(o for o in args.objects.split(",") if o) or dex.NOVEL
+    if args.trials < 1 or not set(objects) <= set(dex.NOVEL):
+        raise SystemExit(f"error: --trials must be >= 1 and --objects among {', '.join(dex.NOVEL)}")
     variants = tuple(v for v in args.variants.split(",") if v)
     trials = [replace(t, experiment=args.name) for t in EXPERIMENTS.get(args.name).trials(args.trials)
               if t.object in objects and (not variants or t.condition in variants)]
