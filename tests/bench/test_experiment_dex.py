@@ -1,9 +1,16 @@
 """The dexterous seed's Table II as `dex-1`: its trials, the novel objects as scene objects, and the
 report's table (episodes themselves run in tests/pipelines/test_dexterous_ahg.py)."""
+import pytest
+
 from handoverkit.bench.experiment_dex import NOVEL, hold_for, table
 from handoverkit.bench.experiments import EXPERIMENTS, plan
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
 from handoverkit.sim.objects import OBJECTS
+
+
+@pytest.fixture(autouse=True)
+def _novel_objects_do_not_outlive_the_test(isolated_registries):
+    """The trials register the 15 novel objects as scene objects; other tests count the registry."""
 
 
 def test_the_trials_are_15_novel_objects_by_two_positions():

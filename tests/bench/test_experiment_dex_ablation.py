@@ -13,6 +13,11 @@ from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
 from handoverkit.pipelines.dexterous_config import DexterousAhgConfig
 
 
+@pytest.fixture(autouse=True)
+def _novel_objects_do_not_outlive_the_test(isolated_registries):
+    """The trials register the 15 novel objects as scene objects; other tests count the registry."""
+
+
 def test_both_experiments_are_registered_with_the_seeds_six_deliveries():
     assert EXPERIMENTS.get("dex-ablation").default_trials == 6
     assert EXPERIMENTS.get("dex-compare").default_trials == 6
