@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from handoverkit.bench.benchmark import eligible
 from handoverkit.bench.faults import FAULTS, FaultyRobot
 from handoverkit.bench.suite import SMOKE_KEYS, BenchScene, suite_scenes
@@ -76,8 +78,6 @@ def run_fault_job(job: FaultJob) -> dict[str, Any]:
     limit = job.scene.config.contact_force_limit_n
     state: dict[str, Any] = {}
     over = {"periods": 0, "run": 0, "longest": 0}
-    import numpy as np
-
     rng = np.random.default_rng([31, job.seed])
 
     def on_step(world: Any) -> None:
@@ -94,8 +94,7 @@ def run_fault_job(job: FaultJob) -> dict[str, Any]:
             os._exit(137)  # as the out-of-memory killer would
 
     def wrap(robot: Any) -> Any:
-        return robot if fault is None or not (fault.frame or fault.wrench_noise_n or fault.wrench_bias_n
-                                               or fault.planner_fail_p) else FaultyRobot(robot, fault, job.seed)
+        return FaultyRobot(robot, fault, job.seed) if fault is not None and fault.wraps_robot else robot
 
     t0 = time.perf_counter()
     record: dict[str, Any] = {"key": job.key, "fault": job.fault, "policy": job.policy, "scene": job.scene.key,

@@ -32,6 +32,11 @@ class Fault:
     world: Callable[[Any, np.random.Generator, dict], None] | None = None  # per period, on the SimWorld
     needs_giver: bool = False  # only in human-to-robot scenes
 
+    @property
+    def wraps_robot(self) -> bool:
+        """Whether the fault acts through the robot (its cameras, wrist sensor or planner)."""
+        return bool(self.frame or self.wrench_noise_n or self.wrench_bias_n or self.planner_fail_p)
+
 
 # ---- camera faults ----------------------------------------------------------------------------
 
