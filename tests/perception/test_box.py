@@ -116,3 +116,22 @@ def test_completion_deepens_the_box_away_from_the_camera_but_not_through_the_pal
     near = cloud.select(cloud.points_m[:, 2] < 0.51)
     box = box_on_hand_plane(near, high_palm, complete_hidden_side=True)
     assert box.center_m[2] + box.extent_m[2] / 2 == pytest.approx(0.51, abs=1e-9)
+
+
+def test_stability_monitor_for_thin_objects_steady_sides_and_missing_frames():
+    # a marker whose 1.2 cm height reads 0.9 or 1.2 cm: a third in volume, 3 mm in its side
+    seq = [_box([0, 0, 0.7], extent=(0.12, 0.02, 0.012 if k % 2 else 0.009)) for k in range(8)]
+    strict = BoxStabilityMonitor(StabilityConfig(window=5))
+    assert not any(strict.update(b) for b in seq)
+    mon = BoxStabilityMonitor(StabilityConfig(window=5, max_extent_change_m=0.005, missing_frames=1))
+    flags = []
+    for k, b in enumerate(seq):
+        flags.append(mon.update(b))
+        if k == 2:
+            assert not mon.update(None)  # one frame without a box: the count goes on
+    assert flags[:4] == [False] * 4 and all(flags[4:])
+    mon.update(None)
+    mon.update(None)  # two in a row: the window restarts
+    assert not mon.update(seq[0])
+    with pytest.raises(ConfigError):
+        StabilityConfig(missing_frames=-1)

@@ -76,3 +76,22 @@ def test_rendered_scene_object_masks_points_and_model_free_option(open_palm):
     free = model_free_object_mask(frame, hand)
     precision, recall = (free & ball).sum() / free.sum(), (free & ball).sum() / ball.sum()
     assert precision > 0.9 and recall > 0.5
+
+
+def test_a_skin_coloured_object_keeps_its_pixels_high_above_the_palm(open_palm):
+    from dataclasses import replace
+
+    from handoverkit.perception.object_mask import ModelFreeConfig
+    from handoverkit.perception.skin import skin_mask
+
+    view = open_palm["front"]
+    hand = estimate_hand_pose(view.detection, view.frame)
+    ball = view.mask("object")
+    rgb = view.frame.rgb.copy()
+    rgb[ball] = (205, 150, 125)  # a brown plush toy's colour: skin in YCbCr
+    assert skin_mask(rgb)[ball].all()
+    frame = replace(view.frame, rgb=rgb)
+    seed_rule = model_free_object_mask(frame, hand, ModelFreeConfig(skin_max_height_m=0.5))
+    kept = model_free_object_mask(frame, hand)
+    assert (seed_rule & ball).sum() == 0  # every skin-coloured pixel taken for hand
+    assert (kept & ball).sum() > 50 and (kept & ~ball).sum() < 0.1 * kept.sum()

@@ -135,12 +135,20 @@ class StabilityConfig:
     `median_of` > 1 judges the running median of the last `median_of` boxes (centre per axis and
     volume) instead of each raw box: single noisy frames (a Kinect v1 box on a small object jumps
     by 30-50 % in volume from frame to frame) no longer restart the count, while a real change
-    (the object moved or was swapped) still moves the median and keeps the box unstable."""
+    (the object moved or was swapped) still moves the median and keeps the box unstable.
+
+    `max_extent_change_m` > 0 also accepts a window whose volume spread is larger, if no side of
+    the box spreads by more than that: a marker 1.5 cm thick whose height reads 9 or 12 mm changes
+    its volume by a third while the box is as steady as a depth camera can make it.
+    `missing_frames`: frames in a row without a box that do not restart the window (a thin object
+    gives too few points on some frames); they add nothing to it either."""
 
     window: int = 10
     max_position_change_m: float = 0.01
     max_volume_change: float = 0.2
     median_of: int = 1
+    max_extent_change_m: float = 0.0
+    missing_frames: int = 0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.window, int) and self.window >= 2):
@@ -151,6 +159,10 @@ class StabilityConfig:
             raise ConfigError(f"max_volume_change must be positive, got {self.max_volume_change}")
         if not (isinstance(self.median_of, int) and self.median_of >= 1):
             raise ConfigError(f"median_of must be an integer >= 1, got {self.median_of!r}")
+        if not 0.0 <= self.max_extent_change_m <= 0.1:
+            raise ConfigError(f"max_extent_change_m must be in [0, 0.1] m, got {self.max_extent_change_m}")
+        if not (isinstance(self.missing_frames, int) and 0 <= self.missing_frames <= 100):
+            raise ConfigError(f"missing_frames must be an integer in [0, 100], got {self.missing_frames!r}")
 
 
 class BoxStabilityMonitor:
@@ -160,20 +172,28 @@ class BoxStabilityMonitor:
         self.config = config
         self._centers: deque[NDArray] = deque(maxlen=config.window)
         self._volumes: deque[float] = deque(maxlen=config.window)
+        self._extents: deque[NDArray] = deque(maxlen=config.window)
         self._raw: deque[OrientedBox] = deque(maxlen=config.median_of)
         self._frame: str | None = None
+        self._missing = 0
 
     def reset(self) -> None:
         self._centers.clear()
         self._volumes.clear()
+        self._extents.clear()
         self._raw.clear()
         self._frame = None
+        self._missing = 0
 
     def update(self, box: OrientedBox | None) -> bool:
-        """Add this frame's box; `None` (no box this frame) restarts the window."""
+        """Add this frame's box; `None` (no box this frame) restarts the window, unless it is one
+        of at most `missing_frames` in a row."""
         if box is None:
-            self.reset()
+            self._missing += 1
+            if self._missing > self.config.missing_frames:
+                self.reset()
             return False
+        self._missing = 0
         if self._frame is not None and box.frame != self._frame:
             raise ConfigError(f"boxes must stay in one frame, got {box.frame!r} after {self._frame!r}")
         self._frame = box.frame
@@ -182,6 +202,7 @@ class BoxStabilityMonitor:
             return False
         self._centers.append(np.median([b.center_m for b in self._raw], axis=0))
         self._volumes.append(float(np.median([b.volume_m3 for b in self._raw])))
+        self._extents.append(np.median([b.extent_m for b in self._raw], axis=0))
         return self.is_stable
 
     @property
@@ -204,7 +225,9 @@ class BoxStabilityMonitor:
         vol = np.array(self._volumes)
         med = float(np.median(vol))
         spread = float(vol.max() - vol.min()) / med if med > 0 else np.inf
-        return drift <= c.max_position_change_m and spread <= c.max_volume_change
+        ext = np.array(self._extents)
+        steady_sides = c.max_extent_change_m > 0 and float((ext.max(axis=0) - ext.min(axis=0)).max()) <= c.max_extent_change_m
+        return drift <= c.max_position_change_m and (spread <= c.max_volume_change or steady_sides)
 
 
 __all__ = ["BOX_METHODS", "BoxStabilityMonitor", "MIN_BOX_POINTS", "StabilityConfig", "box_on_hand_plane"]

@@ -154,8 +154,13 @@ class ModelFreeConfig:
     """What counts as hand in the model-free object mask; each test can be switched off."""
 
     cube_side_m: float = CUBE_SIDE_M
-    above_plane_m: float = 0.012  # object points lie this far on the camera's side of the hand plane
+    # Points this far on the camera's side of the hand plane may be object (8 mm: 12 mm lost the
+    # marker and the badge holder lying flat on the palm; the skin test and the keypoints keep the hand out).
+    above_plane_m: float = 0.008
     use_skin: bool = True
+    # Skin-coloured pixels this far above the hand plane are kept: an open hand does not reach so
+    # high, and a brown plush toy or a cardboard box would otherwise vanish with the skin.
+    skin_max_height_m: float = 0.03
     skin: SkinThresholds = SkinThresholds()
     keypoint_radius_m: float = 0.012  # points this close to a 3D hand keypoint are hand; 0 = off
 
@@ -164,6 +169,8 @@ class ModelFreeConfig:
             raise ConfigError(f"cube_side_m must be in (0, 2] m, got {self.cube_side_m}")
         if not 0.0 <= self.above_plane_m <= 0.1:
             raise ConfigError(f"above_plane_m must be in [0, 0.1] m, got {self.above_plane_m}")
+        if not 0.0 <= self.skin_max_height_m <= 0.5:
+            raise ConfigError(f"skin_max_height_m must be in [0, 0.5] m, got {self.skin_max_height_m}")
         if not 0.0 <= self.keypoint_radius_m <= 0.05:
             raise ConfigError(f"keypoint_radius_m must be in [0, 0.05] m, got {self.keypoint_radius_m}")
 
@@ -173,12 +180,14 @@ def model_free_object_mask(frame: RGBDFrame, hand: HandObservation,
     """H x W mask of depth pixels inside the hand's cube that are not hand (see the module docstring)."""
     region = cube_region(hand, frame.intrinsics, config.cube_side_m)
     roi = region.to_mask(frame.depth_m.shape)
-    if config.use_skin:  # on the region's crop only: the rest of the image is outside the cube anyway
-        roi[region.slices] &= ~skin_mask(np.ascontiguousarray(frame.rgb[region.slices]), config.skin)
     pts, rows, cols = depth_to_points(frame.depth_m, frame.intrinsics, roi)
     T = hand.T_camera_hand
     height = (pts - np.asarray(T.position_m)) @ T.rotation[:, 2]
     keep = inside_cube(pts, hand, config.cube_side_m) & (height > config.above_plane_m)
+    if config.use_skin:  # on the region's crop only: the rest of the image is outside the cube anyway
+        skin = np.zeros(frame.depth_m.shape, dtype=bool)
+        skin[region.slices] = skin_mask(np.ascontiguousarray(frame.rgb[region.slices]), config.skin)
+        keep &= ~skin[rows, cols] | (height > config.skin_max_height_m)
     if config.keypoint_radius_m > 0 and hand.keypoint_valid.any():  # queried for the survivors only: fast
         idx = np.nonzero(keep)[0]
         keep[idx[near_mask(pts[idx], hand.keypoints_camera_m[hand.keypoint_valid], config.keypoint_radius_m)]] = False

@@ -53,6 +53,7 @@ from handoverkit.core.geometry import Pose, Vec3
 from handoverkit.core.observations import HandObservation, OrientedBox
 from handoverkit.perception.box import BoxStabilityMonitor, StabilityConfig
 from handoverkit.perception.chain import ChainConfig, run_chain
+from handoverkit.perception.hand_search import HandSearch, HandSearchConfig
 from handoverkit.perception.segmenter import SEGMENTERS, make_segmenter
 from handoverkit.pipelines.registry import register_pipeline
 from handoverkit.pipelines.soft_grasp import (
@@ -74,13 +75,18 @@ PREFERRED_CAMERAS = ("palm-kinect", "side")  # the seed's Kinect v1 above the pa
 class SoftHandoverConfig:
     camera: str | None = None  # None: the first of PREFERRED_CAMERAS the scene has
     segmenter: str = "model-free"  # a name in perception.segmenter.SEGMENTERS
+    # MediaPipe on the whole frame, then zoomed windows, then the last hand for a few frames
+    # (perception/hand_search.py); HandSearchConfig(window_px=(), mirror=False, carry_frames=0): single images.
+    hand_search: HandSearchConfig = HandSearchConfig()
     perception_period_s: float = 0.05  # simulated time between frames (render + chain ~50-80 ms wall)
     # 6 s: on a Kinect v1 the first stable box of a small object takes 1-4 s of frames.
     perception_timeout_s: float = 6.0
     # The seed's "volume and position stop changing" on the running median of 5 boxes (a quarter
     # of a second at the 20 Hz frame rate here): 10 smoothed boxes within 1 cm of their mean and
     # within 20 % in volume (perception/box.py's defaults; the seed gives no numbers).
-    stability: StabilityConfig = StabilityConfig(median_of=5)
+    # Thin objects: sides steady within 5 mm pass as steady though their volume is not, and up to
+    # two frames in a row without a box (too few points) do not restart the count.
+    stability: StabilityConfig = StabilityConfig(median_of=5, max_extent_change_m=0.005, missing_frames=2)
     # Boxes whose minor in-plane side is at least this fraction of the major one are "round": the
     # seed's "y along the shortest side" is then arbitrary, and the fingers are laid along the
     # giver's hand instead (wrist to middle knuckle, from the keypoints), pointing to its wrist.
@@ -157,6 +163,7 @@ class _SoftHandover(HandoverStrategy):
         from handoverkit.perception.hands_mediapipe import MediaPipeHands
 
         self.detector = MediaPipeHands(max_num_hands=2)
+        self.hands = HandSearch(self.detector.detect, cfg.hand_search)
         self.segmenter = make_segmenter(cfg.segmenter)
         self.monitor = BoxStabilityMonitor(cfg.stability)
         self.last_failure = "no frame yet"
@@ -176,13 +183,15 @@ class _SoftHandover(HandoverStrategy):
     def observe(self, robot: Robot) -> bool:
         # both set by start()
         frame = robot.camera(cast(str, self.camera)).read()
-        res = run_chain(frame, cast("MediaPipeHands", self.detector).detect, self.segmenter, ChainConfig())
+        res = run_chain(frame, self.hands.detect, self.segmenter, ChainConfig())
         if res.box is not None:
             self.last_perception = (frame, res)  # what the grasp was planned from, for reports
         box = None if res.box is None else box_to_world(res.box, frame.T_world_camera)
         stable = self.monitor.update(box)
         if box is None:
             failure = cast(tuple[str, str], res.failure)  # set when there is no box
+            if failure[0] == "object_mask":  # nothing on that hand: a zoomed window's false hand
+                self.hands.reject()
             self.last_failure = f"{failure[0]}: {failure[1]}"
             return False
         self.trace.append({"t_s": frame.timestamp_s, "box_center_m": [float(v) for v in box.center_m],
