@@ -125,3 +125,24 @@ def test_round_boxes_lay_the_fingers_along_the_given_direction():
     assert R[:, 0] @ [1.0, 0.2, 0.0] > 0.9
     plan = plan_soft_grasp(box, offset_m=0.08, below_plane_m=0.02, rotation=R)
     assert np.allclose(plan.above.rotation, R, atol=1e-9)
+
+
+@pytest.mark.parametrize("height_m", [0.02, 0.064, 0.12])
+def test_the_approach_pose_clears_a_tall_box_with_the_whole_hand(height_m):
+    from handoverkit.control.robots.sim import SimRobot
+    from handoverkit.pipelines.soft_open_palm import SoftHandoverConfig, SoftOpenPalm
+    from handoverkit.sim.scene import build_scene
+    from handoverkit.sim.world import SimWorld
+
+    robot = SimRobot(SimWorld(build_scene(compose("open-palm-golf-ball")), seed=0))
+    strategy, cfg = SoftOpenPalm(), SoftHandoverConfig()
+    flat = _tilted_box(tilt_deg=0.0)
+    strategy.box = OrientedBox(center_m=np.array([0.55, 0.0, 0.90 + height_m / 2]), R_frame_box=flat.R_frame_box,
+                               extent_m=np.array([0.06, 0.03, height_m]), frame="world")
+    strategy.hand_x_world = np.array([1.0, 0.0, 0.0])
+    plan = strategy._plan_grasp(robot)
+    top_z = 0.90 + height_m
+    lowest_z = plan.above.position_m[2] - robot.effector.closing_reach_m  # palm down: the tool z is world -z
+    assert lowest_z >= top_z + cfg.approach_clearance_m - 1e-9
+    assert plan.above.position_m[2] >= strategy.box.center_m[2] + cfg.offset_m - 1e-9  # never below the seed's offset
+    assert plan.deepest.position_m[2] == pytest.approx(0.90 - cfg.below_plane_m)  # the descent still ends past the plane

@@ -92,6 +92,12 @@ class SoftHandoverConfig:
     # giver's hand instead (wrist to middle knuckle, from the keypoints), pointing to its wrist.
     round_ratio: float = 0.75
     offset_m: float = 0.08  # the seed's "fixed offset" above the box centre (not given there)
+    # ... raised where the hand would not clear the object there: the soft hand's fingers and
+    # thumb reach up to `Robot.effector.closing_reach_m` (6.5 cm) past the tool point, so over a
+    # tall box (a standing Lego brick, a cup) the seed's offset put the thumb into the object or
+    # the giver's fingers at the end of the transit (232 N once, on a pitched hand). The approach
+    # pose keeps every part of the hand `approach_clearance_m` above the box top.
+    approach_clearance_m: float = 0.02
     below_plane_m: float = 0.02  # the descent may end this far past the estimated hand plane
     dwell_s: float = 0.4  # a descent that reached its end waits this long for the compliant hand to settle
     preshape: float = 0.35  # synergy closure during the approach (0 open, 1 closed)
@@ -120,7 +126,8 @@ class SoftHandoverConfig:
     def __post_init__(self) -> None:
         for name in ("perception_period_s", "perception_timeout_s", "offset_m", "descent_speed_mps",
                      "force_threshold_n", "z_stiffness_n_per_m", "stiff_n_per_m", "transit_speed_mps",
-                     "close_duration_s", "release_timeout_s", "lift_m", "lift_speed_mps", "carry_speed_mps"):
+                     "close_duration_s", "release_timeout_s", "lift_m", "lift_speed_mps", "carry_speed_mps",
+                     "approach_clearance_m"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")
         if not 0.0 <= self.preshape < 1.0:
@@ -234,7 +241,8 @@ class _SoftHandover(HandoverStrategy):
         end), each tried from several IK seeds (each of the seed's two signs is the other turned
         a half turn about the normal)."""
         cfg, box = self.config, cast(OrientedBox, self.box)  # planned from a box
-        plans = [plan_soft_grasp(box, offset_m=cfg.offset_m, below_plane_m=cfg.below_plane_m, rotation=R)
+        offset = max(cfg.offset_m, 0.5 * float(box.extent_m[2]) + robot.effector.closing_reach_m + cfg.approach_clearance_m)
+        plans = [plan_soft_grasp(box, offset_m=offset, below_plane_m=cfg.below_plane_m, rotation=R)
                  for R in self._grasp_rotations()]
         q_home = robot.home_joints_rad
         lo, hi = robot.joint_limits_rad
