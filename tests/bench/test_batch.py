@@ -166,3 +166,40 @@ def test_the_speed_report():
         measure_batch_speed(episodes=0)
     with pytest.raises(ConfigError, match="start with serial"):
         measure_batch_speed(modes=("local",))
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as f:
+                    if int(f.read().rsplit(")", 1)[1].split()[1]) == pid:
+                        out.append(int(d))
+            except (OSError, IndexError, ValueError):
+                pass
+    return out
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
+def test_local_workers_end_when_the_run_is_killed():
+    import signal
+    import subprocess
+
+    code = "import time; from handoverkit.bench.batch import run_batch; list(run_batch(time.sleep, [60, 60], workers=2))"
+    parent = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        deadline = time.monotonic() + 60
+        while len(workers := [c for c in _children(parent.pid) if "spawn" in open(f"/proc/{c}/cmdline").read()]) < 2:
+            assert time.monotonic() < deadline, "the workers did not start"
+            time.sleep(0.2)
+        time.sleep(3.0)  # past the workers' start-up, sleeping in their jobs
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+        deadline = time.monotonic() + 15
+        while any(os.path.exists(f"/proc/{w}") and "spawn" in open(f"/proc/{w}/cmdline").read() for w in workers):
+            assert time.monotonic() < deadline, "workers outlived their killed parent"
+            time.sleep(0.2)
+    finally:
+        if parent.poll() is None:
+            parent.kill()

@@ -74,11 +74,11 @@ def _run_local(fn: Callable[..., R], jobs: list[J], workers: int, kwargs: dict[s
     # An executor, not multiprocessing.Pool: when a worker dies the Pool waits forever for its
     # job, the executor raises BrokenProcessPool. Spawned workers: MuJoCo's renderers and
     # MediaPipe's threads do not survive a fork.
-    from handoverkit.plugins import load_plugins, loaded_plugins
+    from handoverkit.plugins import loaded_plugins
 
     # Spawned workers start with the built-in registries: they load the same user plugins first.
-    pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=load_plugins,
-                               initargs=(list(loaded_plugins()),))
+    pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_start_worker,
+                               initargs=(list(loaded_plugins()), os.getpid()))
     finished = False
     try:
         with _one_thread_each():  # the workers are spawned by the submits
@@ -93,6 +93,25 @@ def _run_local(fn: Callable[..., R], jobs: list[J], workers: int, kwargs: dict[s
         # A clean end joins the workers (an executor left running prints a traceback at exit);
         # after an error nothing more is waited for.
         pool.shutdown(wait=finished, cancel_futures=not finished)
+
+
+def _start_worker(plugins: list[str], parent_pid: int) -> None:
+    """A worker loads the parent's plugins and ends itself when the parent is gone: a run stopped
+    with SIGTERM or SIGKILL gives the executor no chance to stop its workers, which would otherwise
+    go on with their episodes and take the machine's cores from the next run."""
+    import threading
+    import time
+
+    from handoverkit.plugins import load_plugins
+
+    load_plugins(plugins)
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
 @contextlib.contextmanager
