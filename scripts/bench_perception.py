@@ -1,6 +1,7 @@
 """Time per 640x480 frame of the whole perception chain on this machine.
 
     .venv/bin/python scripts/bench_perception.py [--frames 100] [--segmenter model-free] [--camera kinect-v1]
+        [--model-complexity 1]   # 0: MediaPipe's lite landmark model
 
 What is measured and how: `handoverkit.bench.measure.perception_speed`.
 """
@@ -20,9 +21,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--segmenter", default="model-free")
     ap.add_argument("--camera", default="kinect-v1")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--model-complexity", type=int, choices=(0, 1), default=1,
+                    help="MediaPipe's landmark model: 1 full (the pipelines'), 0 lite")
     args = ap.parse_args(argv)
     try:
-        result = measure_perception_speed(args.frames, args.segmenter, args.camera, args.seed)
+        result = measure_perception_speed(args.frames, args.segmenter, args.camera, args.seed, args.model_complexity)
     except HandoverkitError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -56,5 +56,7 @@ def test_the_script_passes_its_flags(result, monkeypatch, capsys):
     calls = []
     monkeypatch.setattr(script, "measure_perception_speed", lambda *a: calls.append(a) or result)
     assert script.main(["--frames", "100", "--segmenter", "learned"]) == 0
-    assert calls == [(100, "learned", "kinect-v1", 1)]
-    assert capsys.readouterr().out == "\n".join(result.summary_lines()) + "\n"
+    assert calls == [(100, "learned", "kinect-v1", 1, 1)]
+    assert script.main(["--frames", "3", "--model-complexity", "0"]) == 0
+    assert calls[-1] == (3, "model-free", "kinect-v1", 1, 0)
+    assert capsys.readouterr().out == ("\n".join(result.summary_lines()) + "\n") * 2

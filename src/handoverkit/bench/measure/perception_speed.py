@@ -83,8 +83,9 @@ class PerceptionSpeed:
 
 
 def measure_perception_speed(frames: int = 100, segmenter: str = "model-free", camera: str = "kinect-v1",
-                             seed: int = 1) -> PerceptionSpeed:
-    """Time the chain per stage on `frames` seeded frames (see the module docstring), after one warm-up."""
+                             seed: int = 1, model_complexity: int = 1) -> PerceptionSpeed:
+    """Time the chain per stage on `frames` seeded frames (see the module docstring), after one warm-up.
+    `model_complexity`: MediaPipe's landmark model, 1 the full one the pipelines use, 0 the lite one."""
     if frames < 1:
         raise ConfigError(f"frames must be at least 1, got {frames}")
     seg = make_segmenter(segmenter)
@@ -92,7 +93,7 @@ def measure_perception_speed(frames: int = 100, segmenter: str = "model-free", c
     k = images[0].intrinsics
     r = PerceptionSpeed(frames=len(images), width_px=k.width_px, height_px=k.height_px, camera=camera,
                         segmenter=segmenter)
-    with MediaPipeHands(max_num_hands=1) as hands:
+    with MediaPipeHands(max_num_hands=1, model_complexity=model_complexity) as hands:
         run_chain(images[0], hands.detect, seg)  # warm-up
         for f in images:
             res = run_chain(f, hands.detect, seg)
