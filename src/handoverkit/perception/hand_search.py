@@ -56,8 +56,9 @@ class HandSearchConfig:
             raise ConfigError(f"carry_frames must be in [0, 100], got {self.carry_frames}")
 
 
-def _shifted(d: HandDetection, x0: int, y0: int) -> HandDetection:
-    return replace(d, keypoints_px=d.keypoints_px + np.array([x0, y0], dtype=np.float64))
+def from_crop(d: HandDetection, x0: int, y0: int = 0) -> HandDetection:
+    """A detection made in the crop whose top-left corner is pixel (x0, y0), in the full image."""
+    return replace(d, keypoints_px=np.asarray(d.keypoints_px, dtype=np.float64) + np.array([x0, y0], dtype=np.float64))
 
 
 def tiles(height: int, width: int, side: int) -> Iterator[tuple[int, int, int]]:
@@ -120,7 +121,7 @@ class HandSearch:
         crop = np.ascontiguousarray(rgb[y0:y0 + side_h, x0:x0 + side_w])
         if crop.shape[0] < 16 or crop.shape[1] < 16:
             return []
-        return [_shifted(d, x0, y0) for d in self._detect(crop)]
+        return [from_crop(d, x0, y0) for d in self._detect(crop)]
 
     def _track_window(self, h: int, w: int) -> tuple[int, int, int, int] | None:
         if self.last is None:
@@ -160,4 +161,4 @@ class HandSearch:
         return []
 
 
-__all__ = ["HandSearch", "HandSearchConfig", "tiles"]
+__all__ = ["HandSearch", "HandSearchConfig", "from_crop", "tiles"]

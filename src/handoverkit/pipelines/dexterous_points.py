@@ -23,7 +23,7 @@ with the reason (the pipeline then waits for the next frame).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -33,6 +33,7 @@ from handoverkit.core.camera import RGBDFrame
 from handoverkit.core.errors import HandoverkitError, PerceptionError
 from handoverkit.core.observations import PointCloud
 from handoverkit.perception.hand_pose import estimate_hand_pose
+from handoverkit.perception.hand_search import from_crop
 from handoverkit.perception.handover_points import Box2D, coarse_points, giving_hand, object_box
 from handoverkit.perception.pointcloud import cloud_from_frame, extract_object_points, icp
 from handoverkit.perception.skin import SkinThresholds
@@ -78,12 +79,6 @@ def roi_columns(frame: RGBDFrame, look_at_m: NDArray[np.float64], fraction: floa
     return u0, u0 + keep
 
 
-def _shifted(det: Any, du: int) -> Any:
-    kp = np.asarray(det.keypoints_px, float).copy()
-    kp[:, 0] += du
-    return replace(det, keypoints_px=kp)
-
-
 def _strided(cloud: PointCloud, n: int) -> PointCloud:
     """At most `n` points, evenly strided: ICP on a few thousand points converges as on all of them."""
     if len(cloud) <= n:
@@ -106,7 +101,7 @@ def perceive(low: RGBDFrame, high: RGBDFrame, detect: Any, segmenter: Any, setti
     keep = roi_columns(low, look_at_m, s.roi_fraction)
     detections: list[Any] = []
     for u0, u1 in dict.fromkeys([keep, (0, keep[1] - keep[0]), (w - (keep[1] - keep[0]), w)]):
-        detections = [_shifted(d, u0) for d in detect(np.ascontiguousarray(low.rgb[:, u0:u1]))]
+        detections = [from_crop(d, u0) for d in detect(np.ascontiguousarray(low.rgb[:, u0:u1]))]
         if detections:
             break
     if not detections:
