@@ -2,6 +2,7 @@
 
     .venv/bin/python scripts/bench_perception.py [--frames 100] [--segmenter model-free] [--camera kinect-v1]
         [--model-complexity 1]   # 0: MediaPipe's lite landmark model
+        [--clip-frames 10]       # frames per world at 30 Hz, MediaPipe tracking; 1: single images
 
 What is measured and how: `handoverkit.bench.measure.perception_speed`.
 """
@@ -23,9 +24,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--model-complexity", type=int, choices=(0, 1), default=1,
                     help="MediaPipe's landmark model: 1 full (the pipelines'), 0 lite")
+    ap.add_argument("--clip-frames", type=int, default=10,
+                    help="frames per world, 1/30 s apart, MediaPipe in tracking mode (the pipelines' stream); "
+                         "1: single images")
     args = ap.parse_args(argv)
     try:
-        result = measure_perception_speed(args.frames, args.segmenter, args.camera, args.seed, args.model_complexity)
+        result = measure_perception_speed(args.frames, args.segmenter, args.camera, args.seed, args.model_complexity,
+                                          args.clip_frames)
     except HandoverkitError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -30,8 +30,14 @@ from numpy.typing import NDArray
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.errors import ConfigError, PerceptionError
 from handoverkit.core.observations import HandObservation, PointCloud
-from handoverkit.perception.pointcloud import depth_to_points, largest_cluster, near_mask, remove_statistical_outliers
-from handoverkit.perception.skin import SkinThresholds, skin_mask
+from handoverkit.perception.pointcloud import (
+    deproject_pixels,
+    depth_to_points,
+    largest_cluster,
+    near_mask,
+    remove_statistical_outliers,
+)
+from handoverkit.perception.skin import SkinThresholds, is_skin, skin_mask
 
 CUBE_SIDE_M = 0.30
 MIN_HAND_KEYPOINTS = 15  # seed 004, Algorithm 1, line 5
@@ -177,22 +183,44 @@ class ModelFreeConfig:
 
 def model_free_object_mask(frame: RGBDFrame, hand: HandObservation,
                            config: ModelFreeConfig = ModelFreeConfig()) -> NDArray[np.bool_]:
-    """H x W mask of depth pixels inside the hand's cube that are not hand (see the module docstring)."""
+    """H x W mask of depth pixels inside the hand's cube that are not hand (see the module docstring).
+
+    Worked out on the cube's image region without deprojecting it: a pixel's coordinate along a
+    hand axis a is depth * (a . ray(u, v)) - a . p, and a . ray is a sum of a column and a row
+    term, so each test is a few array operations on the crop; the skin test and the keypoints then
+    run on the few pixels left (a tenth of the time of deprojecting ~100 000 points)."""
     region = cube_region(hand, frame.intrinsics, config.cube_side_m)
-    roi = region.to_mask(frame.depth_m.shape)
-    pts, rows, cols = depth_to_points(frame.depth_m, frame.intrinsics, roi)
+    k = frame.intrinsics
+    z = np.asarray(frame.depth_m, dtype=np.float64)[region.slices]
+    valid = np.isfinite(z) & (z > 0)
+    z = np.where(valid, z, 0.0)
+    ray_u = (np.arange(region.u0, region.u1, dtype=np.float64) - k.cx_px) / k.fx_px
+    ray_v = (np.arange(region.v0, region.v1, dtype=np.float64) - k.cy_px) / k.fy_px
     T = hand.T_camera_hand
-    height = (pts - np.asarray(T.position_m)) @ T.rotation[:, 2]
-    keep = inside_cube(pts, hand, config.cube_side_m) & (height > config.above_plane_m)
-    if config.use_skin:  # on the region's crop only: the rest of the image is outside the cube anyway
-        skin = np.zeros(frame.depth_m.shape, dtype=bool)
-        skin[region.slices] = skin_mask(np.ascontiguousarray(frame.rgb[region.slices]), config.skin)
-        keep &= ~skin[rows, cols] | (height > config.skin_max_height_m)
-    if config.keypoint_radius_m > 0 and hand.keypoint_valid.any():  # queried for the survivors only: fast
-        idx = np.nonzero(keep)[0]
-        keep[idx[near_mask(pts[idx], hand.keypoints_camera_m[hand.keypoint_valid], config.keypoint_radius_m)]] = False
+    R, p = T.rotation, np.asarray(T.position_m, dtype=np.float64)
+    half = config.cube_side_m / 2
+
+    def along(j: int) -> NDArray[np.float64]:
+        return z * (R[0, j] * ray_u[None, :] + R[1, j] * ray_v[:, None] + R[2, j]) - float(R[:, j] @ p)
+
+    height = along(2)
+    keep = valid & (height > config.above_plane_m) & (height <= half)
+    for j in (0, 1):
+        keep &= np.abs(along(j)) <= half
+    if config.use_skin:
+        if config.skin.opening_px > 1:  # the opening needs the pixels' neighbours: the whole crop
+            skin = skin_mask(np.ascontiguousarray(frame.rgb[region.slices]), config.skin)
+            keep &= ~skin | (height > config.skin_max_height_m)
+        else:
+            low = np.nonzero(keep & (height <= config.skin_max_height_m))
+            keep[low] = ~is_skin(frame.rgb[region.slices][low], config.skin)
+    rows, cols = np.nonzero(keep)
+    if config.keypoint_radius_m > 0 and hand.keypoint_valid.any() and len(rows):
+        pts = deproject_pixels(cols + region.u0, rows + region.v0, z[rows, cols], k)
+        near = near_mask(pts, hand.keypoints_camera_m[hand.keypoint_valid], config.keypoint_radius_m)
+        rows, cols = rows[~near], cols[~near]
     mask = np.zeros(frame.depth_m.shape, dtype=bool)
-    mask[rows[keep], cols[keep]] = True
+    mask[rows + region.v0, cols + region.u0] = True
     return mask
 
 

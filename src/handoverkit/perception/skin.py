@@ -45,16 +45,22 @@ def rgb_to_ycbcr(rgb: NDArray[np.uint8]) -> NDArray[np.float64]:
     return np.stack([y, 0.564 * (f[..., 2] - y) + 128.0, 0.713 * (f[..., 0] - y) + 128.0], axis=-1)
 
 
+def is_skin(colors_rgb: NDArray[np.uint8], thresholds: SkinThresholds = SkinThresholds()) -> NDArray[np.bool_]:
+    """Which of the colours (any shape ... x 3, uint8 RGB) are skin-coloured; no opening (a per-pixel test)."""
+    ycc = rgb_to_ycbcr(colors_rgb)
+    t = thresholds
+    return ((ycc[..., 0] >= t.y_min) & (ycc[..., 0] <= t.y_max) & (ycc[..., 1] >= t.cb_min) & (ycc[..., 1] <= t.cb_max)
+            & (ycc[..., 2] >= t.cr_min) & (ycc[..., 2] <= t.cr_max))
+
+
 def skin_mask(rgb: NDArray[np.uint8], thresholds: SkinThresholds = SkinThresholds(),
               roi: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
     """H x W mask of skin-coloured pixels (inside `roi` if given)."""
     if not isinstance(rgb, np.ndarray) or rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
         raise SensorError(f"skin segmentation needs an H x W x 3 uint8 RGB image, got "
                           f"{getattr(rgb, 'shape', None)} {getattr(rgb, 'dtype', type(rgb).__name__)}")
-    ycc = rgb_to_ycbcr(rgb)
+    m = is_skin(rgb, thresholds)
     t = thresholds
-    m = ((ycc[..., 0] >= t.y_min) & (ycc[..., 0] <= t.y_max) & (ycc[..., 1] >= t.cb_min) & (ycc[..., 1] <= t.cb_max)
-         & (ycc[..., 2] >= t.cr_min) & (ycc[..., 2] <= t.cr_max))
     if t.opening_px > 1:
         m = ndimage.binary_opening(m, structure=np.ones((t.opening_px, t.opening_px), dtype=bool))
     if roi is not None:
@@ -64,4 +70,4 @@ def skin_mask(rgb: NDArray[np.uint8], thresholds: SkinThresholds = SkinThreshold
     return m
 
 
-__all__ = ["SkinThresholds", "rgb_to_ycbcr", "skin_mask"]
+__all__ = ["SkinThresholds", "is_skin", "rgb_to_ycbcr", "skin_mask"]
