@@ -103,3 +103,12 @@ def test_mirrored_detections_come_back_in_the_original_image():
 def test_config_is_validated(bad):
     with pytest.raises(ConfigError):
         HandSearchConfig(**bad)
+
+
+def test_whole_frames_and_windows_may_go_to_different_detectors():
+    """A stream's tracker sees only whole frames; crops go to the single-image detector."""
+    full, windows = ZoomOnly(), ZoomOnly()
+    search = HandSearch(full, window_detect=windows)
+    found = search.detect(_frame())
+    assert search.source == "tile" and len(found) == 1
+    assert full.calls == [(H, W)] and windows.calls and all(s != (H, W) for s in windows.calls)

@@ -17,6 +17,11 @@ holds the hand still while offering.
 and when all of them miss, it returns the last detection again, for at most `carry_frames`
 frames in a row, marked `carried` (a hand held still for a quarter of a second does not vanish
 because one frame was hard). Keypoints found in a window are mapped back to full-image pixels.
+
+The whole image and the windows may go to different detectors: the whole frames of a stream to
+MediaPipe in its tracking mode (which skips the palm detector while it follows a hand: 12 against
+25 ms per frame here), the windows and the mirrored image to a single-image detector, because a
+tracker fed crops of changing places would follow the wrong thing.
 """
 from __future__ import annotations
 
@@ -78,8 +83,12 @@ class HandSearch:
     """A hand detector for a stream of frames from one camera (see the module docstring).
     `detect` has MediaPipeHands.detect's signature, so it drops into the perception chain."""
 
-    def __init__(self, detect: Detect, config: HandSearchConfig = HandSearchConfig()) -> None:
-        self._detect = detect
+    def __init__(self, detect: Detect, config: HandSearchConfig = HandSearchConfig(), *,
+                 window_detect: Detect | None = None) -> None:
+        """`detect` runs on every whole frame; `window_detect` (default `detect`) on the windows and
+        the mirrored image."""
+        self._detect_full = detect
+        self._detect = window_detect if window_detect is not None else detect
         self.config = config
         self.last: HandDetection | None = None
         self.carried = 0
@@ -136,7 +145,7 @@ class HandSearch:
 
     def detect(self, rgb: NDArray[np.uint8]) -> list[HandDetection]:
         h, w = rgb.shape[:2]
-        found, source = self._detect(rgb), "full"
+        found, source = self._detect_full(rgb), "full"
         if not found:
             win = self._track_window(h, w)
             if win is not None and (win[2] < w or win[3] < h):

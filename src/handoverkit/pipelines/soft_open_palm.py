@@ -78,6 +78,9 @@ class SoftHandoverConfig:
     # MediaPipe on the whole frame, then zoomed windows, then the last hand for a few frames
     # (perception/hand_search.py); HandSearchConfig(window_px=(), mirror=False, carry_frames=0): single images.
     hand_search: HandSearchConfig = HandSearchConfig()
+    # MediaPipe's tracking mode on the whole frames (the palm detector runs only while no hand is
+    # followed: about half the keypoint time); False: every frame as a single image, as before.
+    mediapipe_tracking: bool = True
     perception_period_s: float = 0.05  # simulated time between frames (render + chain ~50-80 ms wall)
     # 6 s: on a Kinect v1 the first stable box of a small object takes 1-4 s of frames.
     perception_timeout_s: float = 6.0
@@ -157,6 +160,7 @@ class _SoftHandover(HandoverStrategy):
         self.config = config or SoftHandoverConfig()
         self.spine = self.config.spine_config()
         self.detector: MediaPipeHands | None = None
+        self.tracker: MediaPipeHands | None = None
 
     # ---- perception ------------------------------------------------------------------------
     def start(self, robot: Robot, task: HandoverTask) -> None:
@@ -170,7 +174,10 @@ class _SoftHandover(HandoverStrategy):
         from handoverkit.perception.hands_mediapipe import MediaPipeHands
 
         self.detector = MediaPipeHands(max_num_hands=2)
-        self.hands = HandSearch(self.detector.detect, cfg.hand_search)
+        # One hand followed: with two, MediaPipe looks for the second with the palm detector on every frame.
+        self.tracker = MediaPipeHands(max_num_hands=1, static_image_mode=False) if cfg.mediapipe_tracking else None
+        full = self.tracker.detect if self.tracker is not None else self.detector.detect
+        self.hands = HandSearch(full, cfg.hand_search, window_detect=self.detector.detect)
         self.segmenter = make_segmenter(cfg.segmenter)
         self.monitor = BoxStabilityMonitor(cfg.stability)
         self.last_failure = "no frame yet"
@@ -183,9 +190,11 @@ class _SoftHandover(HandoverStrategy):
     def shutdown(self) -> None:
         # MediaPipe's graph keeps threads and ~100 MB alive until closed; an experiment runs
         # hundreds of episodes in one process.
-        detector, self.detector = self.detector, None
-        if detector is not None:
-            detector.close()
+        for name in ("detector", "tracker"):
+            detector = getattr(self, name, None)
+            setattr(self, name, None)
+            if detector is not None:
+                detector.close()
 
     def observe(self, robot: Robot) -> bool:
         # both set by start()
