@@ -52,7 +52,7 @@ def plan_bench(suite: str, pipelines: list[str] | None = None, seeds: int = 2, m
         # A robot-to-human episode picks, carries and presents: it needs a longer limit than a take.
         limit = max(max_sim_s, 40.0) if POLICIES.get(name).strategy.robot_to_human else max_sim_s
         jobs += [EpisodeJob(spec=EpisodeSpec(scene_name=s.key, scene=s.config, seed=seed, max_sim_s=limit), policy=name)
-                 for s in mine for seed in range(seeds)]
+                 for s in mine for seed in (range(seeds) if s.seeds is None else s.seeds[:seeds])]
     return BenchPlan(suite, tuple(jobs), tuple(skipped))
 
 

@@ -8,8 +8,11 @@ file from another version is refused rather than mixed in.
 """
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import cache
+from pathlib import Path
 from typing import cast
 
 from handoverkit.core.registry import Registry
@@ -18,6 +21,9 @@ from handoverkit.sim.receiver import ReceiverConfig
 from handoverkit.sim.scenes import compose
 
 SUITE_VERSION = "1"
+# v2's seeds: those of each v1 scene whose offer holds 2 s with nobody taking it (bench/offers.py),
+# written by scripts/check_offers.py --write.
+OFFERS_FILE = Path(__file__).with_name("suite_offers.json")
 
 
 @dataclass(frozen=True)
@@ -25,6 +31,7 @@ class BenchScene:
     key: str  # "family/object/hold/pose": stable across runs, the results' scene name
     family: str  # which end-effector's scenes (parallel-jaw, soft, dexterous, robot-to-human)
     config: SceneConfig
+    seeds: tuple[int, ...] | None = None  # the seeds this scene runs with; None: 0, 1, ... as asked
 
 
 @dataclass(frozen=True)
@@ -112,8 +119,26 @@ def _smoke() -> list[BenchScene]:
     return [scenes[k] for k in SMOKE_KEYS]
 
 
+@cache
+def _offers() -> dict[str, list[int]]:
+    return json.loads(OFFERS_FILE.read_text())["offers"]
+
+
+def _checked() -> list[BenchScene]:
+    """v1's scenes with the seeds whose offers hold; a scene none of whose seeds holds is left out."""
+    offers = _offers()
+    out = []
+    for s in _full():
+        if s.config.giver is None:
+            out.append(s)
+        elif offers.get(s.key):
+            out.append(replace(s, seeds=tuple(offers[s.key])))
+    return out
+
+
 SUITES: Registry[Callable[[], list[BenchScene]]] = Registry("bench suite")
 SUITES.add("v1", _full)
+SUITES.add("v2", _checked)
 SUITES.add("smoke", _smoke)
 
 
@@ -121,4 +146,4 @@ def suite_scenes(name: str) -> list[BenchScene]:
     return SUITES.get(name)()
 
 
-__all__ = ["FAMILIES", "OPEN_PALM_ONLY", "POSES", "RECEIVERS", "SUITES", "SUITE_VERSION", "BenchScene", "suite_scenes"]
+__all__ = ["FAMILIES", "OFFERS_FILE", "OPEN_PALM_ONLY", "POSES", "RECEIVERS", "SUITES", "SUITE_VERSION", "BenchScene", "suite_scenes"]

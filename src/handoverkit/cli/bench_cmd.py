@@ -93,7 +93,8 @@ def add_bench_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="every registered pipeline on a fixed suite of scenes: a leaderboard",
                        description=__doc__)
     p.add_argument("--suite", default="smoke", choices=SUITES.names(),
-                   help="v1: 155 scenes (objects x holds x giver poses, both directions); smoke: 5 (default)")
+                   help="v1: 155 scenes (objects x holds x giver poses, both directions); v2: v1 with only the offers "
+                        "that hold (seeds per scene from bench/suite_offers.json); smoke: 5 (default)")
     p.add_argument("--pipelines", help="comma-separated names (default every registered pipeline; "
                                       "baselines such as oracle-parallel-jaw may be named)")
     p.add_argument("--seeds", type=int, help="seeds per scene (default 2; with --faults 10)")
