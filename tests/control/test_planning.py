@@ -106,3 +106,25 @@ def test_the_checkers_collision_filter_changes_no_answer(world, monkeypatch):
     answers = [(fast.is_valid(q), full.is_valid(q)) for q in qs]
     assert all(a == b for a, b in answers)
     assert 0 < sum(a for a, _ in answers) < len(answers)  # both kinds of answer were asked for
+
+
+@pytest.mark.parametrize("simplify_s", [0.0, 0.05])
+def test_a_searched_path_is_collision_free_with_either_simplifier(world, monkeypatch, simplify_s):
+    checker = _checker(world)
+    planner = RRTConnectPlanner(checker, PlannerConfig(time_budget_s=1.0, simplify_s=simplify_s))
+    q_home = world.data.qpos[world.arm_qpos].copy()
+    q_goal = _config_near_hand(world, checker, margin_free=True)
+    edge = planner._edge_valid
+    calls = []
+    # the straight line is refused once, so that OMPL searches and the simplifier runs
+    monkeypatch.setattr(planner, "_edge_valid", lambda a, b: bool(calls.append(1) or len(calls) > 1) and edge(a, b))
+    plan = planner.plan(q_home, q_goal)
+    assert plan.solved, plan.reason
+    assert np.allclose(plan.path_rad[0], q_home) and np.allclose(plan.path_rad[-1], q_goal)
+    for a, b in zip(plan.path_rad[:-1], plan.path_rad[1:]):
+        assert all(checker.is_valid(a + (b - a) * s) for s in np.linspace(0, 1, 50))
+
+
+def test_the_simplifier_budget_is_checked():
+    with pytest.raises(ConfigError, match="simplify_s"):
+        PlannerConfig(simplify_s=-1.0)

@@ -1,9 +1,11 @@
 """Whether a scene's offer holds: the giver keeps the object in its hand while nobody takes it.
 
 A benchmark episode in which the object rolls off the giver's palm before the robot has moved
-measures the scene, not the pipeline: suite v1 had 31 of its 280 human-to-robot offers (seeds 0
-and 1) fall or slide off within a second (a ball on a tilted or jittered flat palm, a long box on
-the palm), and 30 episodes ended as object drops before 0.5 simulated seconds. This check runs
+measures the scene, not the pipeline: in suite v1, 63 of 700 human-to-robot offers (seeds 0-4)
+do not hold for 2 s (on a tilted open palm, 15-30 deg with the seed's jitter, every object rolls
+or slides off already while the world settles before t = 0; a tennis ball rolls off a flat palm
+jittered by 10 deg; the long box tips off the palm; objects slide off a palm moving in a figure
+eight), and 30 v1 episodes ended as object drops before 0.5 simulated seconds. This check runs
 the offer alone, the arm held at home, for `settle_s`, and fails it when the object ends up more
 than `max_shift_m` from where it sat in the giver's hand (in the palm's frame, so a moving hand
 carrying its object passes) or no longer touching the hand in its last `touch_window_s`. It
