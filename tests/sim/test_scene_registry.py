@@ -37,6 +37,8 @@ def test_registered_scene_steps_and_renders(name):
         assert frame.rgb.std() > 5, f"camera {cam.mount.name} renders a blank image"
         assert (frame.depth_m > 0).mean() > 0.3
         assert (seg >= 0).any()
+    cam = world.scene.cameras[0].mount.name
+    np.testing.assert_array_equal(world.render_rgb(cam), world.render(cam, noise=False)[0].rgb)  # the video's frame
     world.close()
 
 

@@ -50,8 +50,7 @@ class Recorder:
         self.grip_force_n.append(world.grasp_contacts()[1])
         self.wrist_force_n.append(float(np.linalg.norm(world.data.sensor("wrist_force").data)))
         if t >= self._next_frame_s:
-            frame, _ = world.render(self.video_camera, noise=False)
-            self.frames.append(frame.rgb)
+            self.frames.append(world.render_rgb(self.video_camera))
             self._next_frame_s += 1.0 / VIDEO_FPS
         phase = self.phase_source()
         if phase not in self.phases_seen:

@@ -338,6 +338,13 @@ class SimWorld:
         T[:3, 3] = self.data.cam_xpos[cid]
         return Pose.from_matrix(T)
 
+    def render_rgb(self, name: str) -> NDArray[np.uint8]:
+        """The colour image alone (a video frame): no depth pass and no noise, about half of `render`'s time."""
+        cam = self.camera(name)
+        r = self._renderer(cam.intrinsics.width_px, cam.intrinsics.height_px)
+        r.update_scene(self.data, camera=cam.mj_name)
+        return r.render().copy()
+
     @overload
     def render(self, name: str, *, noise: bool = ..., segmentation: Literal[True]) -> tuple[RGBDFrame, NDArray[np.int32]]:
         ...
