@@ -1,5 +1,8 @@
-"""The main job writes its whole report folder."""
+"""The main job writes its whole report folder, and recording it does not change the episode."""
 from handoverkit.bench.demo import run_demo
+from handoverkit.bench.episode import EpisodeSpec, run_episode
+from handoverkit.bench.policies import POLICIES
+from handoverkit.sim.scenes import SCENES
 
 
 def test_the_main_job_writes_a_report_with_video_images_and_outcomes(tmp_path):
@@ -9,3 +12,7 @@ def test_the_main_job_writes_a_report_with_video_images_and_outcomes(tmp_path):
     assert len(list((tmp_path / "images").glob("*.png"))) >= 4
     text = (tmp_path / "report.md").read_text()
     assert outcome.status.value in text and "perception_overlay.png" in text
+    # The same seed without the recorder: the report's snapshots draw their sensor noise apart.
+    plain = run_episode(EpisodeSpec(scene_name="open-palm-golf-ball", scene=SCENES.get("open-palm-golf-ball"), seed=0),
+                        POLICIES.get("soft-open-palm").build)
+    assert (plain.status, plain.events) == (outcome.status, outcome.events)

@@ -42,6 +42,8 @@ class Recorder:
     phases_seen: set = field(default_factory=set)
     phase_source: Callable[[], str] = lambda: "running"
     _next_frame_s: float = 0.0
+    # the snapshots' sensor noise: drawn from the world's generator, it would change the episode
+    _rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(12345))
 
     def __call__(self, world: SimWorld) -> None:
         t = world.time_s
@@ -58,7 +60,7 @@ class Recorder:
             self.snapshot(world, f"{len(self.phases_seen):02d}_{phase}")
 
     def snapshot(self, world: SimWorld, tag: str) -> None:
-        frame, seg = world.render(self.snapshot_camera, noise=True, segmentation=True)
+        frame, seg = world.render(self.snapshot_camera, noise=True, segmentation=True, rng=self._rng)
         mask = instance_mask(world, seg)
         near, far = depth_range(frame.depth_m)
         w = frame.rgb.shape[1]

@@ -346,18 +346,21 @@ class SimWorld:
         return r.render().copy()
 
     @overload
-    def render(self, name: str, *, noise: bool = ..., segmentation: Literal[True]) -> tuple[RGBDFrame, NDArray[np.int32]]:
+    def render(self, name: str, *, noise: bool = ..., segmentation: Literal[True],
+               rng: np.random.Generator | None = ...) -> tuple[RGBDFrame, NDArray[np.int32]]:
         ...
 
     @overload
-    def render(self, name: str, *, noise: bool = ..., segmentation: bool = ...
-               ) -> tuple[RGBDFrame, NDArray[np.int32] | None]:
+    def render(self, name: str, *, noise: bool = ..., segmentation: bool = ...,
+               rng: np.random.Generator | None = ...) -> tuple[RGBDFrame, NDArray[np.int32] | None]:
         ...
 
-    def render(self, name: str, *, noise: bool = True, segmentation: bool = False
-               ) -> tuple[RGBDFrame, NDArray[np.int32] | None]:
+    def render(self, name: str, *, noise: bool = True, segmentation: bool = False,
+               rng: np.random.Generator | None = None) -> tuple[RGBDFrame, NDArray[np.int32] | None]:
         """Colour and depth from a camera (depth with the camera model's noise), and optionally
-        the ground-truth segmentation (geom id per pixel, -1 for background)."""
+        the ground-truth segmentation (geom id per pixel, -1 for background). `rng` draws the
+        noise (default the world's own): an observer's frames (a report's snapshots) pass their
+        own, so that watching an episode does not change the noise its robot sees."""
         cam = self.camera(name)
         intr = cam.intrinsics
         r = self._renderer(intr.width_px, intr.height_px)
@@ -379,7 +382,7 @@ class SimWorld:
         depth[depth > cam.model.depth_max_m * 2] = 0.0  # the far plane is no reading
         if noise:
             dark = np.isin(cast(NDArray[np.int32], seg), [g for g in self.object_geoms]) if self.scene.obj.dark_or_shiny else None
-            depth = apply_depth_noise(depth, cam.model.noise, self.rng, dark_or_shiny_mask=dark,
+            depth = apply_depth_noise(depth, cam.model.noise, self.rng if rng is None else rng, dark_or_shiny_mask=dark,
                                       depth_min_m=cam.model.depth_min_m, depth_max_m=cam.model.depth_max_m)
         frame = RGBDFrame(rgb=rgb, depth_m=depth, intrinsics=intr, T_world_camera=self.camera_pose(name),
                           timestamp_s=self.time_s, camera_name=name)
