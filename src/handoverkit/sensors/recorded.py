@@ -27,6 +27,7 @@ import numpy as np
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.errors import SensorError
 from handoverkit.core.geometry import Pose
+from handoverkit.core.jsonfile import read_format_json
 
 FORMAT_NAME = "handoverkit-recorded-frame"
 FORMAT_VERSION = 1
@@ -67,14 +68,7 @@ def write_recorded_frame(folder: Path | str, frame: RGBDFrame, index: int) -> tu
 
 
 def _load_json(path: Path) -> dict:
-    if not path.is_file():
-        raise SensorError(f"missing camera file {path}")
-    try:
-        meta = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise SensorError(f"{path} is not valid JSON: {exc}") from None
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
-        raise SensorError(f"{path} is not a {FORMAT_NAME} file (its 'format' must be {FORMAT_NAME!r})")
+    meta = read_format_json(path, FORMAT_NAME, SensorError, what="camera file")
     if meta.get("version") != FORMAT_VERSION:
         raise SensorError(f"{path}: format version {meta.get('version')!r} is not supported; accepted: {FORMAT_VERSION}")
     return meta

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from handoverkit.core.errors import ConfigError
+from handoverkit.core.jsonfile import read_format_json
 
 __all__ = ["FORMAT", "FRAMES", "NUM_JOINTS", "NUM_POINTS", "TAXONOMIES", "DexDataFormatError", "DexSamples",
            "load_dex_dir", "read_dex_manifest", "validate_dex_dir", "validate_dex_shard", "write_dex_dir"]
@@ -114,13 +115,7 @@ def read_dex_manifest(folder: str | Path) -> dict:
     path = Path(folder) / "manifest.json"
     if not path.is_file():
         raise DexDataFormatError(f"{folder} has no manifest.json (a {FORMAT} folder holds shard_NNN.npz and manifest.json)")
-    try:
-        m = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise DexDataFormatError(f"{path} is not valid JSON ({exc})") from None
-    if not isinstance(m, dict) or m.get("format") != FORMAT:
-        got = m.get("format") if isinstance(m, dict) else type(m).__name__
-        raise DexDataFormatError(f"{path}: format {got!r}, expected {FORMAT!r}")
+    m = read_format_json(path, FORMAT, DexDataFormatError)
     for key in ("count", "taxonomies", "frame"):
         if key not in m:
             raise DexDataFormatError(f"{path} lacks {key!r} (needs format, count, taxonomies, frame)")

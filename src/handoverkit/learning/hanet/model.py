@@ -20,6 +20,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from handoverkit.core.errors import ConfigError, UnknownNameError
+from handoverkit.core.jsonfile import read_format_json
 
 __all__ = ["BACKBONES", "DEPTH_CLIP_M", "THETAS_DEG", "BackboneSpec", "HANet", "HANetConfig", "build_hanet",
            "graspable_logits", "load_hanet", "preprocess", "save_hanet"]
@@ -192,13 +193,7 @@ def load_hanet(path: str | Path) -> HANet:
     if not path.is_file() or not sidecar.is_file():
         raise ConfigError(f"HANet weights need {path} and its sidecar {sidecar}; missing: "
                           + ", ".join(str(p) for p in (path, sidecar) if not p.is_file()))
-    try:
-        meta = json.loads(sidecar.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{sidecar} is not valid JSON ({exc})") from None
-    if not isinstance(meta, dict) or meta.get("format") != "handoverkit-hanet-weights/1":
-        got = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
-        raise ConfigError(f"{sidecar}: format {got!r}, expected 'handoverkit-hanet-weights/1'")
+    meta = read_format_json(sidecar, "handoverkit-hanet-weights/1", ConfigError, what="weights sidecar")
     cfg = meta.get("config")
     if not isinstance(cfg, dict) or not {"backbone", "depth_only", "thetas_deg"} <= set(cfg):
         raise ConfigError(f"{sidecar}: 'config' needs backbone, depth_only and thetas_deg")
