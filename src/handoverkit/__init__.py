@@ -16,6 +16,11 @@ from importlib import import_module
 # before MuJoCo is first imported.
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+# numpy's OpenBLAS runs the control loop's 7 x 7 inverses and solves on a thread pool of its own;
+# with other work on the cores those threads wait for each other: one episode of the soft
+# strategy took 33 s of wall time instead of 5.6 s beside a two-worker run (docs/scaling.md).
+# Set before numpy is first imported; a user's own setting wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 __version__ = "0.1.0"
 
