@@ -13,6 +13,6 @@ def test_the_main_job_writes_a_report_with_video_images_and_outcomes(tmp_path):
     text = (tmp_path / "report.md").read_text()
     assert outcome.status.value in text and "perception_overlay.png" in text
     # The same seed without the recorder: the report's snapshots draw their sensor noise apart.
-    plain = run_episode(EpisodeSpec(scene_name="open-palm-golf-ball", scene=SCENES.get("open-palm-golf-ball"), seed=0),
+    plain = run_episode(EpisodeSpec(scene_name="open-palm-tennis-ball", scene=SCENES.get("open-palm-tennis-ball"), seed=0),
                         POLICIES.get("soft-open-palm").build)
     assert (plain.status, plain.events) == (outcome.status, outcome.events)

@@ -114,7 +114,7 @@ class Recorder:
         plt.close(fig)
 
 
-def run_demo(out: Path, scene_name: str = "open-palm-golf-ball", policy: str = "soft-open-palm", seed: int = 0,
+def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str = "soft-open-palm", seed: int = 0,
              rerun_path: Path | str | None = None) -> EpisodeOutcome:
     """Run one episode with recording and write its report folder; with `rerun_path`, also a rerun
     recording of it (bench/rerun_log.py, the viewer extra)."""

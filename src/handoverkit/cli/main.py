@@ -379,7 +379,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("demo", help="the main job: one recorded handover and its report")
-    p.add_argument("--scene", default="open-palm-golf-ball", help="a registered scene (default open-palm-golf-ball)")
+    p.add_argument("--scene", default="open-palm-tennis-ball", help="a registered scene (default open-palm-tennis-ball)")
     p.add_argument("--policy", default="soft-open-palm",
                    help="a registered policy (default soft-open-palm; oracle-parallel-jaw on pinch-banana is the oracle)")
     p.add_argument("--seed", type=int, default=0)

@@ -33,6 +33,9 @@ SCENES.add("pinch-banana", SceneConfig(object="banana", giver=GiverConfig(hold=H
 SCENES.add("multi-finger-marker", SceneConfig(object="marker", giver=GiverConfig(hold=HoldType.MULTI_FINGER)))
 SCENES.add("open-palm-golf-ball", SceneConfig(effector="soft-hand", object="golf-ball", cameras=DEFAULT_CAMERAS + (PALM_KINECT,),
                                               giver=GiverConfig(hold=HoldType.OPEN_PALM, object_position_m=(0.55, 0.0, 0.95))))
+# The main job's scene (`handoverkit demo`): the same set-up with a tennis ball, which the soft
+# strategy takes far more often than the golf ball above (soft-1: docs/soft_handover.md).
+SCENES.add("open-palm-tennis-ball", replace(SCENES.get("open-palm-golf-ball"), object="tennis-ball"))
 SCENES.add("dexterous-tennis-ball", SceneConfig(effector="dexterous-hand", object="tennis-ball",
                                                 giver=GiverConfig(hold=HoldType.MULTI_FINGER)))
 SCENES.add("side-box", SceneConfig(object="side-box-flat", giver=GiverConfig(hold=HoldType.OPEN_PALM,
