@@ -16,3 +16,11 @@ def test_the_main_job_writes_a_report_with_video_images_and_outcomes(tmp_path):
     plain = run_episode(EpisodeSpec(scene_name="open-palm-tennis-ball", scene=SCENES.get("open-palm-tennis-ball"), seed=0),
                         POLICIES.get("soft-open-palm").build)
     assert (plain.status, plain.events) == (outcome.status, outcome.events)
+
+
+def test_a_scene_without_the_default_cameras_records_with_its_own(tmp_path):
+    """The dexterous scene has only its two handover cameras; its pipeline keeps no soft chain result."""
+    outcome = run_demo(tmp_path, scene_name="dexterous-ur5e-tennis-ball", policy="dexterous-ahg")
+    assert (tmp_path / "episode.mp4").stat().st_size > 100 and not (tmp_path / "perception_overlay.png").exists()
+    text = (tmp_path / "report.md").read_text()
+    assert outcome.status.value in text and "The dex-high camera" in text

@@ -20,6 +20,7 @@ from handoverkit.bench.visuals import (
     side_by_side,
     titled,
 )
+from handoverkit.core.errors import ConfigError
 from handoverkit.core.outcomes import EpisodeOutcome, append_outcome
 from handoverkit.sim.scenes import SCENES
 from handoverkit.sim.world import SimWorld, instance_mask
@@ -127,7 +128,13 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
         holder["policy"] = make_policy()
         return holder["policy"]
 
-    recorder = Recorder(out=out, phase_source=lambda: holder["policy"].report.phase)
+    names = [c.name for c in spec.scene.cameras]
+    if not names:
+        raise ConfigError(f"scene {scene_name!r} has no camera to record the demo with")
+    # a scene of its own (the dexterous one has only its two handover cameras) records with what it has
+    recorder = Recorder(out=out, phase_source=lambda: holder["policy"].report.phase,
+                        video_camera="overview" if "overview" in names else names[0],
+                        snapshot_camera="front" if "front" in names else names[-1])
     if rerun_path is None:
         outcome = run_episode(spec, make_and_keep, on_step=recorder)
     else:
@@ -146,22 +153,28 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
     (out / "outcome.json").write_text(json.dumps(json.loads(outcome.to_json()), indent=2))
     recorder.write_video(out / "episode.mp4")
     recorder.plot_timeline(out / "timeline.png", outcome, spec.scene.contact_force_limit_n)
+    from handoverkit.perception.chain import ChainResult
+
     perception = holder["policy"].last_perception
-    if perception is not None:  # a perception-based pipeline: what it saw when it planned
+    # the soft pipelines keep (frame, chain result): what they saw when they planned; others keep their own
+    if perception is not None and len(perception) == 2 and isinstance(perception[1], ChainResult):
         from handoverkit.perception.overlay import draw_overlay
 
         save_png(out / "perception_overlay.png", draw_overlay(*perception))
+    else:
+        perception = None
     images = sorted(p.name for p in (out / "images").glob("*.png"))
     lines = [f"# Handover report: {scene_name}", "",
              f"Policy `{policy}`, seed {seed}: **{outcome.status.value}** ({outcome.reason}).", "",
              format_markdown(summarize([outcome])), "",
              f"Simulated {outcome.timings.sim_time_s:.1f} s in {outcome.timings.total_s:.1f} s of wall time (the "
              "video and the per-phase images are rendered on the way; `handoverkit episode` runs the same "
-             "episode without them in about a fifth of that); "
+             "episode, with the same outcome, without them); "
              f"largest contact force on the human {outcome.max_human_force_n:.1f} N "
              f"(limit {spec.scene.contact_force_limit_n:.0f} N).", "",
              "Video: [episode.mp4](episode.mp4)", "", "![timeline](timeline.png)", "",
-             "Front camera (colour, simulated depth with sensor noise, ground-truth segmentation) at each phase:", ""]
+             f"The {recorder.snapshot_camera} camera (colour, simulated depth with sensor noise, ground-truth "
+             "segmentation) at each phase:", ""]
     lines += [f"![{name}](images/{name})" for name in images]
     if perception is not None:
         lines += ["", f"What the pipeline saw when it planned ({perception[0].camera_name} camera: keypoints, hand "
