@@ -3,6 +3,7 @@ sidecar: the command, the data, the training time and the validation metrics).
 
     .venv/bin/python scripts/train_ahg.py                    # ahg-small: synthetic labels (13 min + 1-4 min data)
     .venv/bin/python scripts/train_ahg.py --preset sim       # ahg-sim: the simulator's hold-tested grasps
+    .venv/bin/python scripts/train_ahg.py --preset noise     # ahg-small-noise: ahg-small's data, points jittered 2 mm
     .venv/bin/python scripts/train_ahg.py --epochs 4 --out runs/ahg/try.pt     # any train option passes on
     .venv/bin/python scripts/train_ahg.py --full --out runs/ahg/full.pt       # the seed-sized net
 
@@ -37,14 +38,14 @@ def _weights(name: str) -> str:
     return str(out.relative_to(Path.cwd()) if out.is_relative_to(Path.cwd()) else out)  # a portable command line
 
 
-def default_args() -> list[str]:
+def default_args(name: str = "ahg-small") -> list[str]:
     try:
         real = read_dex_manifest(REAL)["count"] >= MIN_REAL_SAMPLES
     except Exception:  # absent or not (yet) in the format: fall back, as the docstring says
         real = False
     data = ["--data", str(REAL)] if real else ["--synthetic", "2000", "--synthetic-rotate", "--synthetic-dir",
                                                "runs/ahg_synth_rot"]
-    return [*data, "--quat-frame", "normal", "--epochs", "30", "--time-limit-s", "780", "--out", _weights("ahg-small")]
+    return [*data, "--quat-frame", "normal", "--epochs", "30", "--time-limit-s", "780", "--out", _weights(name)]
 
 
 def sim_args() -> list[str]:
@@ -70,8 +71,13 @@ if __name__ == "__main__":
         i = extra.index("--preset")
         preset = extra[i + 1] if i + 1 < len(extra) else ""
         del extra[i:i + 2]
-    if preset not in ("small", "sim"):
-        sys.exit(f"error: --preset {preset!r}; accepted: small, sim")
-    args = sim_args() if preset == "sim" else default_args()
+    if preset not in ("small", "sim", "noise"):
+        sys.exit(f"error: --preset {preset!r}; accepted: small, sim, noise")
+    if preset == "sim":
+        args = sim_args()
+    elif preset == "noise":  # the seed's "w. noise": 2 mm, about the Azure Kinect model's depth noise at 1 m
+        args = default_args("ahg-small-noise") + ["--noise-m", "0.002"]
+    else:
+        args = default_args()
     # later options win in argparse, so the caller's --epochs / --out / --data override the defaults
     sys.exit(main(args + extra, command=f"scripts/train_ahg.py --preset {preset}"))

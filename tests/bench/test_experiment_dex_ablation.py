@@ -25,8 +25,8 @@ def test_both_experiments_are_registered_with_the_seeds_six_deliveries():
 
 def test_the_ablation_plans_the_runnable_variants_on_every_novel_object():
     trials = plan("dex-ablation", 2)
-    assert {t.condition for t in trials} == {"full", "low-camera", "3-tax", "rrt-star"}  # w-noise has no weights
-    assert len(trials) == 4 * len(NOVEL) * 2 and len({t.key for t in trials}) == len(trials)
+    assert {t.condition for t in trials} == {"full", "low-camera", "3-tax", "w-noise", "low-camera-w-noise", "rrt-star"}
+    assert len(trials) == 6 * len(NOVEL) * 2 and len({t.key for t in trials}) == len(trials)
     assert {t.object for t in trials} == set(NOVEL) and {t.seed for t in trials} == {0, 1}
     assert all(t.experiment == "dex-ablation" and t.policy == "dexterous-ahg" for t in trials)
     compare = plan("dex-compare", 1)
@@ -40,9 +40,12 @@ def test_every_variants_changes_make_a_valid_configuration():
     assert abl.ABLATION["3-tax"][0] == {"taxonomies": ("parallel-extension", "pen-pinch", "precision-sphere")}
 
 
-def test_a_variant_that_cannot_run_says_why():
-    with pytest.raises(ConfigError, match="noise"):
-        abl.run_variant_trial(Trial("w-noise/novel-ball/0", "dexterous-ahg", "novel-ball", 0, {}, condition="w-noise"), 30.0)
+def test_a_variant_that_cannot_run_says_why(monkeypatch):
+    monkeypatch.setitem(abl.ABLATION, "hgc", (None, "no HGC-Net weights here", 0.7, 19.86))
+    with pytest.raises(ConfigError, match="no HGC-Net weights"):
+        abl.run_variant_trial(Trial("hgc/novel-ball/0", "dexterous-ahg", "novel-ball", 0, {}, condition="hgc"), 30.0)
+    row = next(line for line in EXPERIMENTS.get("dex-ablation").table([]) if line.startswith("| hgc |"))
+    assert "not run" in row
 
 
 def _outcome(variant, obj, status, released=None, events=()):
@@ -61,7 +64,7 @@ def test_the_tables_give_each_row_beside_the_seeds():
     assert "| 1/2 | 1/2 |" in row["full"]  # approached, lifted
     assert "1/2 (50 %)" in row["full"] and "12.00 +- 0.00" in row["full"] and "83.33 %" in row["full"]
     assert "0/1 (0 %)" in row["low-camera"] and "perception_failure 1" in row["low-camera"] and "64.44 %" in row["low-camera"]
-    assert "not run" in row["w-noise"] and "70.00 %" in row["rrt-star"] and "| - |" in row["rrt-star"]
+    assert "82.22 %" in row["w-noise"] and "70.00 %" in row["rrt-star"] and "| - |" in row["rrt-star"]
     assert "| - |" in row["3-tax"]  # planned, no episode yet
     lines = EXPERIMENTS.get("dex-compare").table([replace(o, metrics={**o.metrics, "variant": "analytic"})
                                                   for o in outcomes[:2]])

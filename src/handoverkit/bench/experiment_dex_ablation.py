@@ -12,7 +12,9 @@ dex-ablation rows (DexterousAhgConfig changes):
               precision-sphere in some cases; the seed retrains, here the five-taxonomy net's
               candidates are restricted (the question asked is the same: do the two extra
               taxonomies add successes)
-  w-noise     AHG-Net trained on noisy clouds: no such weights exist here: listed, never run
+  w-noise     AHG-Net trained on noisy clouds (`model=ahg-small-noise`: ahg-small's data with the
+              points jittered by 2 mm, scripts/train_ahg.py --preset noise)
+  low-camera-w-noise  both changes: the seed's best Kinect-only row
   rrt-star    RRT* in place of RRT-Connect (`joint_planner=rrt-star`, OMPL's RRTstar through
               Robot.plan_joint_path's `algorithm`)
 dex-compare rows: AHG-Net (`planner=ahg`) against the analytic planner (`planner=analytic`,
@@ -50,7 +52,9 @@ ABLATION: dict[str, tuple[dict[str, Any] | None, str, float, float]] = {
     "full": ({}, "both cameras, AHG-Net, 5 taxonomies, RRT-Connect", 0.8333, 19.42),
     "low-camera": ({"object_cloud": "low"}, "low-precision camera only", 0.6444, 19.82),
     "3-tax": ({"taxonomies": THREE_TAX}, "3 taxonomies (no palmar-pinch, large-wrap)", 0.7222, 19.22),
-    "w-noise": (None, "AHG-Net trained with noise: no noise-trained weights; not run", 0.8222, 19.66),
+    "w-noise": ({"model": "ahg-small-noise"}, "AHG-Net trained with noise (ahg-small-noise)", 0.8222, 19.66),
+    "low-camera-w-noise": ({"object_cloud": "low", "model": "ahg-small-noise"},
+                           "low-precision camera only, AHG-Net trained with noise", 0.7667, 19.79),
     "rrt-star": ({"joint_planner": "rrt-star"}, "RRT* in place of RRT-Connect", 0.7000, 19.43),
 }
 COMPARE: dict[str, tuple[dict[str, Any] | None, str, float, float]] = {

@@ -118,3 +118,15 @@ def test_normal_frame_orientation_head_starts_from_the_approach():
     w, x, y, z = q.unbind(-1)
     z_axis = torch.stack([2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)], -1)
     assert torch.allclose(z_axis, -nrm[0][:, None, :].expand_as(z_axis), atol=1e-5)
+
+
+def test_noise_jitters_the_points_only_and_keeps_their_order(mixed_sample):
+    """The seed's "w. noise": the input points move by about sigma; targets and normals do not."""
+    idx = np.array([0])
+    clean, nrm0, t0 = batch_tensors(mixed_sample, idx, AhgConfig())
+    noisy, nrm1, t1 = batch_tensors(mixed_sample, idx, AhgConfig(), np.random.default_rng(0), noise_m=0.002, shuffle=False)
+    d = (noisy - clean).numpy()
+    assert 0.0015 < d.std() < 0.0025 and np.abs(d.mean()) < 0.0005
+    assert torch.equal(nrm0, nrm1) and torch.equal(t0.graspable, t1.graspable) and torch.equal(t0.joints_rad, t1.joints_rad)
+    model = build_ahg(AhgConfig())
+    assert len(train_steps(model, mixed_sample, steps=2, batch_size=1, noise_m=0.002)) == 2

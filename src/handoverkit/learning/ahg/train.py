@@ -27,15 +27,18 @@ from handoverkit.learning.ahg.train_options import MIN_REAL_SAMPLES, train_parse
 
 __all__ = ["MIN_REAL_SAMPLES", "batch_tensors", "evaluate", "main", "split", "train_steps"]
 
-def batch_tensors(data: DexSamples, idx: np.ndarray, config: AhgConfig,
-                  rng: np.random.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor, Targets]:
+def batch_tensors(data: DexSamples, idx: np.ndarray, config: AhgConfig, rng: np.random.Generator | None = None,
+                  noise_m: float = 0.0, shuffle: bool = True) -> tuple[torch.Tensor, torch.Tensor, Targets]:
     """Inputs and targets of samples idx; with rng the points of each cloud are shuffled (FPS in the
-    backbone starts at point 0, so this varies its centres)."""
+    backbone starts at point 0, so this varies its centres) and, with `noise_m`, jittered by
+    Gaussian noise of that sigma per coordinate (the seed's "w. noise" variant)."""
     arrays = [data.points[idx], data.normals[idx], data.graspable[idx], data.depth_m[idx], data.quat_wxyz[idx],
               data.joints_rad[idx]]
-    if rng is not None:
+    if rng is not None and shuffle:
         perm = np.stack([rng.permutation(arrays[0].shape[1]) for _ in idx])
         arrays = [np.take_along_axis(a, perm.reshape(perm.shape + (1,) * (a.ndim - 2)), axis=1) for a in arrays]
+    if rng is not None and noise_m > 0:
+        arrays[0] = (arrays[0] + rng.normal(0.0, noise_m, arrays[0].shape)).astype(arrays[0].dtype)
     pts, nrm, g, d, q, j = (torch.from_numpy(np.ascontiguousarray(a)) for a in arrays)
     t = Targets(graspable=g.long(), depth_m=d, quat_wxyz=q, joints_rad=j)
     return pts, nrm, (t if config.per_taxonomy else collapse_taxonomies(t))
@@ -43,10 +46,11 @@ def batch_tensors(data: DexSamples, idx: np.ndarray, config: AhgConfig,
 
 def train_steps(model: AhgNet, data: DexSamples, *, steps: int, batch_size: int = 8, lr: float = 1e-3,
                 seed: int = 0, optimizer: torch.optim.Optimizer | None = None,
-                shuffle_points: bool = True) -> list[dict[str, float]]:
+                shuffle_points: bool = True, noise_m: float = 0.0) -> list[dict[str, float]]:
     """`steps` Adam steps on random batches (with replacement across epochs); the loss parts per step.
     Pass `optimizer` to keep Adam's moments across calls (its learning rate is set to `lr`);
-    `shuffle_points` varies the backbone's FPS centres from step to step (an augmentation)."""
+    `shuffle_points` varies the backbone's FPS centres from step to step (an augmentation);
+    `noise_m` jitters the input points (batch_tensors)."""
     rng = np.random.default_rng(seed)
     opt = optimizer or torch.optim.Adam(model.parameters(), lr=lr)
     for group in opt.param_groups:
@@ -55,7 +59,7 @@ def train_steps(model: AhgNet, data: DexSamples, *, steps: int, batch_size: int 
     history = []
     for _ in range(steps):
         idx = rng.choice(len(data), size=min(batch_size, len(data)), replace=False)
-        pts, nrm, t = batch_tensors(data, idx, model.config, rng if shuffle_points else None)
+        pts, nrm, t = batch_tensors(data, idx, model.config, rng, noise_m=noise_m, shuffle=shuffle_points)
         loss, parts = ahg_loss(model(pts, nrm), t)
         opt.zero_grad()
         loss.backward()
@@ -108,6 +112,8 @@ def _pick_data(a: argparse.Namespace) -> tuple[DexSamples, str]:
 
 
 def run(a: argparse.Namespace, argv: Sequence[str], command: str = "python -m handoverkit.learning.ahg.train") -> Path:
+    if not 0.0 <= a.noise_m <= 0.05:
+        raise ConfigError(f"--noise-m must be in [0, 0.05] m, got {a.noise_m}")
     if a.epochs < 1 or a.batch_size < 1 or a.threads < 1 or a.lr <= 0 or a.time_limit_s <= 0:
         raise ConfigError(f"epochs, batch-size and threads must be >= 1, lr and time-limit-s > 0; got epochs={a.epochs}, "
                           f"batch-size={a.batch_size}, threads={a.threads}, lr={a.lr}, time-limit-s={a.time_limit_s}")
@@ -141,7 +147,7 @@ def run(a: argparse.Namespace, argv: Sequence[str], command: str = "python -m ha
         hist = []
         for chunk in range(0, steps_per_epoch, 25):  # check the time limit every 25 steps
             hist += train_steps(model, train, steps=min(25, steps_per_epoch - chunk), batch_size=a.batch_size, lr=lr,
-                                seed=a.seed + 1000 * epoch + chunk, optimizer=opt)
+                                seed=a.seed + 1000 * epoch + chunk, optimizer=opt, noise_m=a.noise_m)
             if time.perf_counter() - t0 > a.time_limit_s:
                 break
         epochs_done = epoch + 1

@@ -31,6 +31,9 @@ def train_parser(prog: str = "python -m handoverkit.learning.ahg.train", add_hel
     ap.add_argument("--val-data", help="a handoverkit-dex/1 folder to validate on (other objects) instead of a "
                     "random --val-fraction of --data, whose views of one object would leak into both")
     ap.add_argument("--time-limit-s", type=float, default=840.0, help="stop training after this (default 14 min)")
+    ap.add_argument("--noise-m", type=float, default=0.0,
+                    help="train on points jittered by Gaussian noise of this sigma (m) per coordinate: the seed's "
+                         "AHG-Net (w. noise); 0 (default): none")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     return ap
