@@ -49,6 +49,11 @@ def jitter_giver(config: SceneConfig, seed: int) -> SceneConfig:
     return replace(config, giver=giver)
 
 
+def episode_world(config: SceneConfig, seed: int) -> SimWorld:
+    """The world an episode of `seed` runs in: the scene with the seed's offer (`jitter_giver`)."""
+    return SimWorld(build_scene(jitter_giver(config, seed)), seed=seed)
+
+
 def task_of(config: SceneConfig) -> HandoverTask:
     return HandoverTask(goal_position_m=cast(Vec3, tuple(config.goal_position_m)), goal_radius_m=config.goal_radius_m,
                         contact_force_limit_n=config.contact_force_limit_n)
@@ -64,8 +69,7 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
     the robot's side of the episode is recorded there for `handoverkit replay` (the policy's
     name and `overrides` are stored with it, so that the replay builds the same policy)."""
     t_start = time.perf_counter()
-    scene = build_scene(jitter_giver(spec.scene, spec.seed))
-    world = SimWorld(scene, seed=spec.seed)
+    world = episode_world(spec.scene, spec.seed)
     robot = SimRobot(world)
     if on_robot is not None:
         robot = on_robot(robot)

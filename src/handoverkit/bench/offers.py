@@ -17,10 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handoverkit.bench.episode import jitter_giver
+from handoverkit.bench.episode import episode_world
 from handoverkit.core.errors import SceneError
 from handoverkit.sim.config import SceneConfig
-from handoverkit.sim.scene import build_scene
 from handoverkit.sim.world import SimWorld
 
 SETTLE_S = 2.0
@@ -35,30 +34,30 @@ class OfferCheck:
     reason: str
 
 
-def _object_in_palm(world: SimWorld) -> np.ndarray:
-    m, d = world.model, world.data
-    palm = m.body("giver/palm").id
+def _object_in_palm(world: SimWorld, palm: int) -> np.ndarray:
+    d = world.data
     R = d.xmat[palm].reshape(3, 3)
     return R.T @ (d.xpos[world.object_body] - d.xpos[palm])
 
 
 def check_offer(config: SceneConfig, seed: int, *, settle_s: float = SETTLE_S, max_shift_m: float = MAX_SHIFT_M,
                 touch_window_s: float = TOUCH_WINDOW_S) -> OfferCheck:
-    """Run the seed's offer (`jitter_giver`, as the episode would) for `settle_s` with nobody taking it."""
+    """Run the seed's offer (the world `run_episode` would build) for `settle_s` with nobody taking it."""
     if config.giver is None:
         return OfferCheck(holds=True, shift_m=0.0, reason="no giver: a robot-to-human scene")
     try:
-        world = SimWorld(build_scene(jitter_giver(config, seed)), seed=seed)
+        world = episode_world(config, seed)
     except SceneError as exc:
         return OfferCheck(holds=False, shift_m=float("nan"), reason=f"the scene cannot be built: {exc}")
     try:
         q = world.data.qpos[world.arm_qpos].copy()
-        start = _object_in_palm(world)
+        palm = world.model.body("giver/palm").id
+        start = _object_in_palm(world, palm)
         shift, last_touch = 0.0, 0.0
         for _ in range(int(round(settle_s / world.dt))):
             world.apply_joint_servo(q)
             world.step()
-            shift = max(shift, float(np.linalg.norm(_object_in_palm(world) - start)))
+            shift = max(shift, float(np.linalg.norm(_object_in_palm(world, palm) - start)))
             if shift > max_shift_m:
                 return OfferCheck(holds=False, shift_m=shift,
                                   reason=f"the object left the giver's hand ({100 * shift:.1f} cm) at {world.time_s:.2f} s")

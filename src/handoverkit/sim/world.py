@@ -364,8 +364,7 @@ class SimWorld:
         cam = self.camera(name)
         intr = cam.intrinsics
         r = self._renderer(intr.width_px, intr.height_px)
-        r.update_scene(self.data, camera=cam.mj_name)
-        rgb = r.render().copy()
+        rgb = self.render_rgb(name)
         r.enable_depth_rendering()
         r.update_scene(self.data, camera=cam.mj_name)
         depth = r.render().astype(np.float32)
