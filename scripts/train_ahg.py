@@ -4,6 +4,7 @@ sidecar: the command, the data, the training time and the validation metrics).
     .venv/bin/python scripts/train_ahg.py                    # ahg-small: synthetic labels (13 min + 1-4 min data)
     .venv/bin/python scripts/train_ahg.py --preset sim       # ahg-sim: the simulator's hold-tested grasps
     .venv/bin/python scripts/train_ahg.py --preset noise     # ahg-small-noise: ahg-small's data, points jittered 2 mm
+    .venv/bin/python scripts/train_ahg.py --preset sim200    # ahg-sim200: the seed-sized data set (200 objects, 5000 scenes)
     .venv/bin/python scripts/train_ahg.py --epochs 4 --out runs/ahg/try.pt     # any train option passes on
     .venv/bin/python scripts/train_ahg.py --full --out runs/ahg/full.pt       # the seed-sized net
 
@@ -18,10 +19,16 @@ sim: the simulator's data (docs/dexterous_data.md), made when absent (about 30 c
 runs/dex_sim_ahg/val (validation on objects never trained on; `experiment dex-sim` evaluates the
 same ones as its validation split). Both: the orientation head relative to each point's approach
 frame (--quat-frame normal).
+
+sim200: the same settings at the seed's scale (issue: >= 200 training objects, >= 5000 scenes): 220
+objects x 25 scenes (about 60 core-minutes), `handoverkit dataset dexterous --objects 220 --views 25
+--points 16 --depths 0.02 --rotations 2 --out runs/dex_data_220/train`; objects 0-199 (5000 scenes,
+20,000 partial clouds) train, 200-219 validate; 2 torch threads for 40 minutes.
 """
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 from handoverkit.learning.ahg.dataset import read_dex_manifest
@@ -48,20 +55,39 @@ def default_args(name: str = "ahg-small") -> list[str]:
     return [*data, "--quat-frame", "normal", "--epochs", "30", "--time-limit-s", "780", "--out", _weights(name)]
 
 
-def sim_args() -> list[str]:
-    """Make (if absent) and export the simulator's data set; the training options of ahg-sim."""
+@dataclass(frozen=True)
+class SimPreset:
+    raw: Path  # the generator's shards
+    exported: Path  # handoverkit-dex/1 samples, train/ and val/
+    objects: int
+    train_objects: int
+    views: int
+    weights: str
+    extra: tuple[str, ...]
+
+
+SIM_PRESETS = {
+    "sim": SimPreset(SIM_RAW, SIM, SIM_OBJECTS, SIM_TRAIN_OBJECTS, 5, "ahg-sim",
+                     ("--epochs", "40", "--time-limit-s", "840")),
+    "sim200": SimPreset(Path("runs/dex_data_220/train"), Path("runs/dex_sim200_ahg"), 220, 200, 25, "ahg-sim200",
+                        ("--epochs", "40", "--time-limit-s", "2400", "--threads", "2")),
+}
+
+
+def sim_args(preset: SimPreset) -> list[str]:
+    """Make (if absent) and export the simulator's data set; the training options of the preset."""
     from handoverkit.learning.dex_data.annotate import AnnotationConfig
     from handoverkit.learning.dex_data.export import export_ahg
     from handoverkit.learning.dex_data.generate import DexDataConfig, generate
 
-    cfg = DexDataConfig(objects=SIM_OBJECTS, views=5, annotation=AnnotationConfig(points=16, depths_m=(0.02,),
-                                                                                 rotations=2))
-    generate(SIM_RAW, cfg)  # resumable: keeps every shard already there
-    for part, objects in (("train", range(SIM_TRAIN_OBJECTS)), ("val", range(SIM_TRAIN_OBJECTS, SIM_OBJECTS))):
-        if not (SIM / part / "manifest.json").is_file():
-            export_ahg(SIM_RAW, SIM / part, objects=list(objects))
-    return ["--data", str(SIM / "train"), "--val-data", str(SIM / "val"), "--quat-frame", "normal", "--epochs", "40",
-            "--time-limit-s", "840", "--out", _weights("ahg-sim")]
+    cfg = DexDataConfig(objects=preset.objects, views=preset.views,
+                        annotation=AnnotationConfig(points=16, depths_m=(0.02,), rotations=2))
+    generate(preset.raw, cfg)  # resumable: keeps every shard already there
+    for part, objects in (("train", range(preset.train_objects)), ("val", range(preset.train_objects, preset.objects))):
+        if not (preset.exported / part / "manifest.json").is_file():
+            export_ahg(preset.raw, preset.exported / part, objects=list(objects))
+    return ["--data", str(preset.exported / "train"), "--val-data", str(preset.exported / "val"), "--quat-frame",
+            "normal", *preset.extra, "--out", _weights(preset.weights)]
 
 
 if __name__ == "__main__":
@@ -71,10 +97,10 @@ if __name__ == "__main__":
         i = extra.index("--preset")
         preset = extra[i + 1] if i + 1 < len(extra) else ""
         del extra[i:i + 2]
-    if preset not in ("small", "sim", "noise"):
-        sys.exit(f"error: --preset {preset!r}; accepted: small, sim, noise")
-    if preset == "sim":
-        args = sim_args()
+    if preset not in ("small", "noise", *SIM_PRESETS):
+        sys.exit(f"error: --preset {preset!r}; accepted: small, noise, {', '.join(SIM_PRESETS)}")
+    if preset in SIM_PRESETS:
+        args = sim_args(SIM_PRESETS[preset])
     elif preset == "noise":  # the seed's "w. noise": 2 mm, about the Azure Kinect model's depth noise at 1 m
         args = default_args("ahg-small-noise") + ["--noise-m", "0.002"]
     else:

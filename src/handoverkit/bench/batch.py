@@ -35,7 +35,7 @@ class WorkerDied(HandoverkitError):
 
 def run_batch(fn: Callable[..., R], jobs: Iterable[J], *, workers: int = 1, desc: str = "",
               kwargs: dict[str, Any] | None = None, progress: bool = True, backend: str = "local",
-              address: str | None = None) -> Iterator[R]:
+              address: str | None = None, unit: str = "episode") -> Iterator[R]:
     """Yield `fn(job, **kwargs)` for every job, in the order they finish. `fn` and the jobs must
     pickle when `workers > 1` or on Ray (a module-level function). Raises WorkerDied naming what to rerun.
 
@@ -52,7 +52,7 @@ def run_batch(fn: Callable[..., R], jobs: Iterable[J], *, workers: int = 1, desc
         raise HandoverkitError(f"workers (--jobs) must be at least 1, got {workers}")
     jobs = list(jobs)
     kwargs = kwargs or {}
-    bar = tqdm(total=len(jobs), desc=desc, unit="episode", disable=not progress)
+    bar = tqdm(total=len(jobs), desc=desc, unit=unit, disable=not progress)
     try:
         if backend == "ray":
             yield from _run_ray(fn, jobs, workers, kwargs, address, bar)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -9,33 +10,24 @@ from pathlib import Path
 import numpy as np
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
+from handoverkit.bench.painter import VIDEO_FPS, Painter, PainterProcess, ReportPainter
 from handoverkit.bench.policies import POLICIES
 from handoverkit.bench.report import format_markdown, summarize
-from handoverkit.bench.visuals import (
-    colorize_depth,
-    colorize_entities,
-    depth_colorbar,
-    depth_range,
-    save_png,
-    side_by_side,
-    titled,
-)
+from handoverkit.bench.visuals import save_png
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.outcomes import EpisodeOutcome, append_outcome
 from handoverkit.sim.scenes import SCENES
-from handoverkit.sim.world import SimWorld, instance_mask
-
-VIDEO_FPS = 20
+from handoverkit.sim.world import SimWorld
 
 
 @dataclass
 class Recorder:
-    """Collects video frames, forces and snapshots while an episode runs."""
+    """Collects forces and phases while an episode runs, and hands the video frames (20 Hz) and a
+    snapshot at each new phase to its painter."""
 
     out: Path
-    video_camera: str = "overview"
-    snapshot_camera: str = "front"
-    frames: list = field(default_factory=list)
+    painter: Painter | None = None
+    frames: int = 0
     times_s: list = field(default_factory=list)
     human_force_n: list = field(default_factory=list)
     grip_force_n: list = field(default_factory=list)
@@ -43,8 +35,6 @@ class Recorder:
     phases_seen: set = field(default_factory=set)
     phase_source: Callable[[], str] = lambda: "running"
     _next_frame_s: float = 0.0
-    # the snapshots' sensor noise: drawn from the world's generator, it would change the episode
-    _rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(12345))
 
     def __call__(self, world: SimWorld) -> None:
         t = world.time_s
@@ -52,30 +42,15 @@ class Recorder:
         self.human_force_n.append(world.human_contact_force_n())
         self.grip_force_n.append(world.grasp_contacts()[1])
         self.wrist_force_n.append(float(np.linalg.norm(world.data.sensor("wrist_force").data)))
+        if self.painter is None:
+            return
         if t >= self._next_frame_s:
-            self.frames.append(world.render_rgb(self.video_camera))
+            self.painter.frame(world)
             self._next_frame_s += 1.0 / VIDEO_FPS
         phase = self.phase_source()
         if phase not in self.phases_seen:
             self.phases_seen.add(phase)
-            self.snapshot(world, f"{len(self.phases_seen):02d}_{phase}")
-
-    def snapshot(self, world: SimWorld, tag: str) -> None:
-        frame, seg = world.render(self.snapshot_camera, noise=True, segmentation=True, rng=self._rng)
-        mask = instance_mask(world, seg)
-        near, far = depth_range(frame.depth_m)
-        w = frame.rgb.shape[1]
-        save_png(self.out / "images" / f"{tag}.png", side_by_side(
-            titled(frame.rgb, f"{self.snapshot_camera} camera, colour ({tag[3:]})"),
-            titled(colorize_depth(frame.depth_m, near, far), "simulated depth with sensor noise", depth_colorbar(w, near, far)),
-            titled(colorize_entities(mask), "ground-truth segmentation (for the report only)")))
-
-    def write_video(self, path: Path) -> None:
-        import imageio.v2 as imageio
-
-        with imageio.get_writer(path, fps=VIDEO_FPS, codec="libx264", quality=7, macro_block_size=8) as w:
-            for f in self.frames:
-                w.append_data(f)  # type: ignore[attr-defined]  # a v2 Writer
+            self.painter.snapshot(world, f"{len(self.phases_seen):02d}_{phase}")
 
     def plot_timeline(self, path: Path, outcome: EpisodeOutcome, limit_n: float) -> None:
         import matplotlib
@@ -116,9 +91,11 @@ class Recorder:
 
 
 def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str = "soft-open-palm", seed: int = 0,
-             rerun_path: Path | str | None = None) -> EpisodeOutcome:
+             rerun_path: Path | str | None = None, paint_apart: bool = True) -> EpisodeOutcome:
     """Run one episode with recording and write its report folder; with `rerun_path`, also a rerun
-    recording of it (bench/rerun_log.py, the viewer extra)."""
+    recording of it (bench/rerun_log.py, the viewer extra). `paint_apart` renders the video and the
+    snapshots in a second process (the same pictures; False renders them in this one)."""
+    t_start = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     make_policy = POLICIES.get(policy)
     spec = EpisodeSpec(scene_name=scene_name, scene=SCENES.get(scene_name), seed=seed)
@@ -132,48 +109,57 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
     if not names:
         raise ConfigError(f"scene {scene_name!r} has no camera to record the demo with")
     # a scene of its own (the dexterous one has only its two handover cameras) records with what it has
-    recorder = Recorder(out=out, phase_source=lambda: holder["policy"].report.phase,
-                        video_camera="overview" if "overview" in names else names[0],
-                        snapshot_camera="front" if "front" in names else names[-1])
-    if rerun_path is None:
-        outcome = run_episode(spec, make_and_keep, on_step=recorder)
-    else:
-        from handoverkit.bench.rerun_log import EpisodeRerun, RerunLogger
+    cameras = ("overview" if "overview" in names else names[0], "front" if "front" in names else names[-1])
+    painter: Painter = (PainterProcess(spec.scene, seed, out, out / "episode.mp4", *cameras) if paint_apart
+                        else ReportPainter(out, out / "episode.mp4", *cameras))
+    recorder = Recorder(out=out, painter=painter, phase_source=lambda: holder["policy"].report.phase)
+    try:
+        if rerun_path is None:
+            outcome = run_episode(spec, make_and_keep, on_step=recorder)
+        else:
+            from handoverkit.bench.rerun_log import EpisodeRerun, RerunLogger
 
-        with RerunLogger(rerun_path, name=f"demo {scene_name}/{policy}/{seed}") as rerun:
-            hook = EpisodeRerun(rerun, lambda: holder.get("policy"))
+            with RerunLogger(rerun_path, name=f"demo {scene_name}/{policy}/{seed}") as rerun:
+                hook = EpisodeRerun(rerun, lambda: holder.get("policy"))
 
-            def both(world: SimWorld) -> None:
-                recorder(world)
-                hook(world)
+                def both(world: SimWorld) -> None:
+                    recorder(world)
+                    hook(world)
 
-            outcome = run_episode(spec, make_and_keep, on_step=both)
-            rerun.log_outcome(outcome)
+                outcome = run_episode(spec, make_and_keep, on_step=both)
+                rerun.log_outcome(outcome)
+    except BaseException:
+        painter.abort()
+        raise
     append_outcome(out / "episodes.jsonl", outcome)
     (out / "outcome.json").write_text(json.dumps(json.loads(outcome.to_json()), indent=2))
-    recorder.write_video(out / "episode.mp4")
-    recorder.plot_timeline(out / "timeline.png", outcome, spec.scene.contact_force_limit_n)
-    from handoverkit.perception.chain import ChainResult
+    # the timeline and the overlay are drawn here while the painter finishes the video
+    try:
+        recorder.plot_timeline(out / "timeline.png", outcome, spec.scene.contact_force_limit_n)
+        from handoverkit.perception.chain import ChainResult
 
-    perception = holder["policy"].last_perception
-    # the soft pipelines keep (frame, chain result): what they saw when they planned; others keep their own
-    if perception is not None and len(perception) == 2 and isinstance(perception[1], ChainResult):
-        from handoverkit.perception.overlay import draw_overlay
+        perception = holder["policy"].last_perception
+        # the soft pipelines keep (frame, chain result): what they saw when they planned; others keep their own
+        if perception is not None and len(perception) == 2 and isinstance(perception[1], ChainResult):
+            from handoverkit.perception.overlay import draw_overlay
 
-        save_png(out / "perception_overlay.png", draw_overlay(*perception))
-    else:
-        perception = None
+            save_png(out / "perception_overlay.png", draw_overlay(*perception))
+        else:
+            perception = None
+    finally:
+        recorder.frames = painter.close()
     images = sorted(p.name for p in (out / "images").glob("*.png"))
     lines = [f"# Handover report: {scene_name}", "",
              f"Policy `{policy}`, seed {seed}: **{outcome.status.value}** ({outcome.reason}).", "",
              format_markdown(summarize([outcome])), "",
-             f"Simulated {outcome.timings.sim_time_s:.1f} s in {outcome.timings.total_s:.1f} s of wall time (the "
-             "video and the per-phase images are rendered on the way; `handoverkit episode` runs the same "
+             f"Simulated {outcome.timings.sim_time_s:.1f} s in {outcome.timings.total_s:.1f} s of wall time; the "
+             f"report with its video and images was complete {time.perf_counter() - t_start:.1f} s after the start "
+             "(they are rendered beside the episode, in a second process; `handoverkit episode` runs the same "
              "episode, with the same outcome, without them); "
              f"largest contact force on the human {outcome.max_human_force_n:.1f} N "
              f"(limit {spec.scene.contact_force_limit_n:.0f} N).", "",
              "Video: [episode.mp4](episode.mp4)", "", "![timeline](timeline.png)", "",
-             f"The {recorder.snapshot_camera} camera (colour, simulated depth with sensor noise, ground-truth "
+             f"The {cameras[1]} camera (colour, simulated depth with sensor noise, ground-truth "
              "segmentation) at each phase:", ""]
     lines += [f"![{name}](images/{name})" for name in images]
     if perception is not None:

@@ -48,6 +48,14 @@ class GroundTruth:
     palm_pose: Pose
 
 
+@dataclass(frozen=True)
+class _ContactTable:
+    version: int
+    geom1: NDArray[np.int32]
+    geom2: NDArray[np.int32]
+    normal_force_n: NDArray[np.float64]
+
+
 class SimWorld:
     """One episode's simulation state. Deterministic for a given scene and seed."""
 
@@ -69,6 +77,11 @@ class SimWorld:
         self.giver_geoms = {g for g, n in enumerate(body_names) if n.startswith("giver/")}
         self.object_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == self.object_body}
         self.grasp_geoms = {m.geom(f"ee/{n}").id for n in scene.effector.contact_geoms}
+        self._is_robot, self._is_human, self._is_giver, self._is_object, self._is_grasp = (
+            np.isin(np.arange(m.ngeom), sorted(g)) for g in (self.robot_geoms, self.human_geoms, self.giver_geoms,
+                                                             self.object_geoms, self.grasp_geoms))
+        self._version = 0  # bumped by every change of state: the contact table is made once per state
+        self._contact_table: _ContactTable | None = None
         self._object_weight_n = float(m.body_subtreemass[self.object_body] * np.linalg.norm(m.opt.gravity))
         self.giver_state = GiverState.HOLDING
         # Fault injection (bench/faults.py): the giver's hand displaced from its offer (a jerk, a
@@ -128,6 +141,7 @@ class SimWorld:
             self.apply_joint_servo(q_home)
             mujoco.mj_step(self.model, self.data)
         self.data.time = 0.0
+        self._version += 1
         self.max_human_force_n = 0.0
 
     def apply_joint_servo(self, q_target: NDArray, qd_target: NDArray | None = None,
@@ -156,6 +170,7 @@ class SimWorld:
         if self.receiver is not None:
             self._update_receiver()
         mujoco.mj_step(self.model, self.data)
+        self._version += 1
         force = self.human_contact_force_n()
         self.max_human_force_n = max(self.max_human_force_n, force)
         if not np.all(np.isfinite(self.data.qpos)) or np.abs(self.data.qvel).max() > 1e3:
@@ -249,29 +264,37 @@ class SimWorld:
         return self._release_time_s
 
     # ---- contacts ---------------------------------------------------------------------------
-    def _contact_pairs(self):
-        f6 = np.zeros(6)
-        for i in range(self.data.ncon):
-            c = self.data.contact[i]
-            mujoco.mj_contactForce(self.model, self.data, i, f6)
-            yield c.geom1, c.geom2, abs(f6[0])
+    def _contacts(self) -> _ContactTable:
+        """This instant's contacts as arrays, made once per state: a step's judge, robot and
+        giver ask a dozen questions of the same contacts."""
+        if self._contact_table is None or self._contact_table.version != self._version:
+            con, n = self.data.contact, self.data.ncon
+            adr = con.efc_address[:n]
+            # With elliptic cones (sim/scene.py) a contact's normal force is its first efc row,
+            # which is what mj_contactForce returns first; an excluded contact (-1) has none.
+            fn = np.where(adr >= 0, np.abs(self.data.efc_force[np.maximum(adr, 0)]), 0.0) if n else np.zeros(0)
+            self._contact_table = _ContactTable(self._version, con.geom1[:n].copy(), con.geom2[:n].copy(), fn)
+        return self._contact_table
+
+    def _pair_force_n(self, a: NDArray[np.bool_], b: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], float]:
+        """Which contacts join a geom of class `a` to one of class `b` (either way round), and their
+        total normal force (summed in contact order)."""
+        c = self._contacts()
+        hit = (a[c.geom1] & b[c.geom2]) | (b[c.geom1] & a[c.geom2])
+        return hit, float(sum(c.normal_force_n[hit].tolist()))
 
     def human_contact_force_n(self) -> float:
         """Total normal force between the robot and any human body."""
-        total = 0.0
-        for g1, g2, fn in self._contact_pairs():
-            if (g1 in self.robot_geoms and g2 in self.human_geoms) or (g2 in self.robot_geoms and g1 in self.human_geoms):
-                total += fn
-        return total
+        return self._pair_force_n(self._is_robot, self._is_human)[1]
 
     def grasp_contacts(self) -> tuple[set[int], float]:
         """Grasping-surface geoms that touch the object, and their total normal force."""
-        touching, force = set(), 0.0
-        for g1, g2, fn in self._contact_pairs():
-            for a, b in ((g1, g2), (g2, g1)):
-                if a in self.grasp_geoms and b in self.object_geoms:
-                    touching.add(a)
-                    force += fn
+        c = self._contacts()
+        one = self._is_grasp[c.geom1] & self._is_object[c.geom2]
+        two = self._is_grasp[c.geom2] & self._is_object[c.geom1]
+        touching = {int(g) for g in c.geom1[one]} | {int(g) for g in c.geom2[two]}
+        # a grasp geom that is also an object geom would count twice, as the pairwise loop did
+        force = float(sum((c.normal_force_n * (one.astype(np.int64) + two)).tolist()))
         return touching, force
 
     def robot_holds_object(self) -> bool:
@@ -286,21 +309,17 @@ class SimWorld:
         return force >= HOLD_FORCE_N or (not self._object_touches_other() and force >= 0.5 * self._object_weight_n)
 
     def _object_touches_other(self) -> bool:
-        return any((g1 in self.object_geoms and g2 not in self.robot_geoms) or
-                   (g2 in self.object_geoms and g1 not in self.robot_geoms)
-                   for g1, g2, _ in self._contact_pairs() if g1 in self.object_geoms or g2 in self.object_geoms)
+        return bool(self._pair_force_n(self._is_object, ~self._is_robot)[0].any())
 
     def object_touches_human(self) -> bool:
-        return any((g1 in self.object_geoms and g2 in self.human_geoms) or (g2 in self.object_geoms and g1 in self.human_geoms)
-                   for g1, g2, _ in self._contact_pairs())
+        return bool(self._pair_force_n(self._is_object, self._is_human)[0].any())
 
     def giver_holds_object(self) -> bool:
         """Whether the giver still holds the object: it has not let go, and its hand still touches
         the object (an object lifted off an open palm is no longer held, whatever the giver intends)."""
         if self.giver_state is GiverState.RELEASED:
             return False
-        return any((g1 in self.object_geoms and g2 in self.giver_geoms) or (g2 in self.object_geoms and g1 in self.giver_geoms)
-                   for g1, g2, _ in self._contact_pairs())
+        return bool(self._pair_force_n(self._is_object, self._is_giver)[0].any())
 
     # ---- state ------------------------------------------------------------------------------
     def tcp_pose(self) -> Pose:
@@ -325,6 +344,24 @@ class SimWorld:
             if cam.mount.name == name:
                 return cam
         raise UnknownNameError("camera", name, [c.mount.name for c in self.scene.cameras])
+
+    def physics_state(self) -> NDArray[np.float64]:
+        """The integration state (time, joints, velocities, mocap bodies, active constraints): a copy of
+        this world built elsewhere shows the same instant after `set_physics_state` (a report's renderer
+        in another process)."""
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        state = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, state, spec)
+        return state
+
+    def set_physics_state(self, state: NDArray[np.float64]) -> None:
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        if state.shape != (mujoco.mj_stateSize(self.model, spec),):
+            raise SimulationError(f"a physics state of shape {state.shape}; this world's has "
+                                  f"{mujoco.mj_stateSize(self.model, spec)} values")
+        mujoco.mj_setState(self.model, self.data, state, spec)
+        mujoco.mj_forward(self.model, self.data)
+        self._version += 1
 
     def _renderer(self, w: int, h: int) -> mujoco.Renderer:
         if (w, h) not in self._renderers:

@@ -122,7 +122,7 @@ def generate(out: str | os.PathLike[str], cfg: DexDataConfig, *, jobs: int = 1, 
     stats = {s["index"]: s for s in old.get("shards", []) if _shard_ok(shard_path(outdir, s["index"]))}
     todo = [i for i in range(cfg.objects) if i not in stats]
     t0 = time.perf_counter()
-    for s in run_batch(make_shard, todo, workers=jobs, desc="dexterous objects", kwargs={"cfg": cfg, "out": str(outdir)},
+    for s in run_batch(make_shard, todo, workers=jobs, desc="dexterous objects", unit="object", kwargs={"cfg": cfg, "out": str(outdir)},
                        progress=progress, backend=backend, address=address):
         stats[s["index"]] = s
         _write_manifest(mfile, conf, stats, old.get("wall_seconds", 0.0) + time.perf_counter() - t0, jobs)

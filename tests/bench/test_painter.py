@@ -1,0 +1,52 @@
+"""The report's painter: a copy of the episode's world in another process shows the same instant,
+and a failing painter is a one-line error after the episode's results are on disk."""
+import mujoco
+import numpy as np
+import pytest
+
+from handoverkit.bench.episode import episode_world
+from handoverkit.bench.painter import PainterProcess
+from handoverkit.core.errors import HandoverkitError, SimulationError
+from handoverkit.sim.scenes import SCENES
+
+
+def _moved_world():
+    world = episode_world(SCENES.get("open-palm-tennis-ball"), 3)
+    world.data.ctrl[world.arm_actuators] += 0.3
+    for _ in range(150):
+        world.step()
+    mujoco.mj_forward(world.model, world.data)  # the kinematics of the state, as the copy computes them
+    return world
+
+
+def test_a_copy_set_to_the_physics_state_renders_the_same_picture():
+    world = _moved_world()
+    copy = episode_world(SCENES.get("open-palm-tennis-ball"), 3)
+    assert not np.array_equal(copy.render_rgb("overview"), world.render_rgb("overview"))
+    copy.set_physics_state(world.physics_state())
+    assert copy.time_s == world.time_s
+    assert np.array_equal(copy.render_rgb("overview"), world.render_rgb("overview"))
+    with pytest.raises(SimulationError, match="physics state of shape"):
+        copy.set_physics_state(np.zeros(3))
+
+
+def test_the_painter_process_writes_the_video_and_snapshots(tmp_path):
+    import imageio.v3 as iio
+
+    world = _moved_world()
+    painter = PainterProcess(SCENES.get("open-palm-tennis-ball"), 3, tmp_path, tmp_path / "v.mp4", "overview", "front")
+    for _ in range(4):
+        world.step()
+        painter.frame(world)
+    painter.snapshot(world, "01_reach")
+    assert painter.close() == 4
+    assert iio.imread(tmp_path / "v.mp4").shape[0] == 4
+    assert iio.imread(tmp_path / "images" / "01_reach.png").shape[1] == 3 * 640
+
+
+def test_a_painter_that_fails_says_why(tmp_path):
+    world = _moved_world()
+    painter = PainterProcess(SCENES.get("open-palm-tennis-ball"), 3, tmp_path, tmp_path / "v.mp4", "no-such-camera", "front")
+    painter.frame(world)
+    with pytest.raises(HandoverkitError, match="the report's renderer failed: .*no-such-camera"):
+        painter.close()
