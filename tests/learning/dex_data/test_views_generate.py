@@ -61,6 +61,10 @@ def test_generate_writes_shards_and_resume_keeps_them(tmp_path):
     assert m2["objects_done"] == 2 and json.loads((tmp_path / "manifest.json").read_text())["attempts"] == 2
     with np.load(first) as z:
         assert z["view_graspable"].shape == (4, 1024, 5) and z["view_points_m"].shape == (4, 1024, 3)
+    # a complete data set asked for again (a training preset does) keeps the manifest of the run that made it
+    made = (tmp_path / "manifest.json").read_text()
+    assert generate(tmp_path, TINY, jobs=2, progress=False) == json.loads(made)
+    assert (tmp_path / "manifest.json").read_text() == made
 
 
 def _cli(argv):

@@ -121,6 +121,8 @@ def generate(out: str | os.PathLike[str], cfg: DexDataConfig, *, jobs: int = 1, 
         raise ConfigError(f"{outdir} holds a data set made with other settings; use another --out or the same options")
     stats = {s["index"]: s for s in old.get("shards", []) if _shard_ok(shard_path(outdir, s["index"]))}
     todo = [i for i in range(cfg.objects) if i not in stats]
+    if not todo and old.get("objects_done") == cfg.objects:
+        return old  # complete: its manifest keeps the run that made it (jobs, wall time)
     t0 = time.perf_counter()
     for s in run_batch(make_shard, todo, workers=jobs, desc="dexterous objects", unit="object", kwargs={"cfg": cfg, "out": str(outdir)},
                        progress=progress, backend=backend, address=address):
