@@ -37,7 +37,7 @@ def cmd_dataset_dexterous(args: argparse.Namespace) -> int:
             from handoverkit.learning.dex_data.export import export_ahg, parse_range
 
             objects = parse_range(args.export_objects) if args.export_objects else None
-            e = export_ahg(args.out, args.export_ahg, objects=objects, seed=args.seed)
+            e = export_ahg(args.out, args.export_ahg, objects=objects, seed=args.seed, progress=not args.quiet)
             print(f"{args.export_ahg}: {e['count']} handoverkit-dex/1 samples (camera frame) from "
                   f"{len(e['objects'])} objects")
     except HandoverkitError as exc:

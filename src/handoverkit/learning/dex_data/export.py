@@ -93,7 +93,7 @@ def _object_shards(src: Path, objects: Sequence[int] | None) -> list[Path]:
 
 
 def export_ahg(src: str | Path, out: str | Path, *, objects: Sequence[int] | None = None, seed: int = 0,
-               shard_size: int = 64) -> dict:
+               shard_size: int = 64, progress: bool = True) -> dict:
     """Convert the generator's folder `src` (all its objects, or the indices `objects`) into a
     handoverkit-dex/1 folder `out` (camera frame), checked by validate_dex_dir; returns its manifest."""
     src = Path(src)
@@ -106,7 +106,10 @@ def export_ahg(src: str | Path, out: str | Path, *, objects: Sequence[int] | Non
     rng = np.random.default_rng(seed)
     samples: list[dict[str, NDArray]] = []
     used: list[str] = []
-    for shard in _object_shards(src, objects):
+    from tqdm import tqdm
+
+    shards = _object_shards(src, objects)
+    for shard in tqdm(shards, desc=f"export to {Path(out).name}", unit="object", disable=not progress or len(shards) < 2):
         with np.load(shard, allow_pickle=False) as npz:
             z = {k: npz[k] for k in npz.files}
         if "view_count" not in z:
