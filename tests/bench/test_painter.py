@@ -50,3 +50,37 @@ def test_a_painter_that_fails_says_why(tmp_path):
     painter.frame(world)
     with pytest.raises(HandoverkitError, match="the report's renderer failed: .*no-such-camera"):
         painter.close()
+
+
+def test_a_painter_whose_episode_was_killed_ends_itself(tmp_path):
+    """Killed with SIGKILL, the episode's process cannot stop its painter: the painter notices."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    script = (
+        "import os, signal, sys\n"
+        "from pathlib import Path\n"
+        "from handoverkit.bench.painter import PainterProcess\n"
+        "from handoverkit.sim.scenes import SCENES\n"
+        "if __name__ == '__main__':\n"
+        f"    out = Path({str(tmp_path)!r})\n"
+        "    p = PainterProcess(SCENES.get('open-palm-tennis-ball'), 0, out, out / 'v.mp4', 'overview', 'front')\n"
+        "    print(p._proc.pid, flush=True)\n"
+        "    os.kill(os.getpid(), signal.SIGKILL)\n")
+    (tmp_path / "episode.py").write_text(script)
+    run = subprocess.run([sys.executable, str(tmp_path / "episode.py")], capture_output=True, text=True, timeout=120)
+    child = int(run.stdout.split()[0])
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            return
+        # a zombie of a reaped-by-init child also counts as ended
+        with open(f"/proc/{child}/stat") as f:
+            if f.read().split()[2] == "Z":
+                return
+        time.sleep(0.5)
+    raise AssertionError(f"painter {child} still runs a minute after its episode was killed")

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.painter import VIDEO_FPS, Painter, PainterProcess, ReportPainter
+from handoverkit.bench.painter import VIDEO_FPS, Painter, start_painter
 from handoverkit.bench.policies import POLICIES
 from handoverkit.bench.report import format_markdown, summarize
 from handoverkit.bench.visuals import save_png
@@ -110,8 +110,7 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
         raise ConfigError(f"scene {scene_name!r} has no camera to record the demo with")
     # a scene of its own (the dexterous one has only its two handover cameras) records with what it has
     cameras = ("overview" if "overview" in names else names[0], "front" if "front" in names else names[-1])
-    painter: Painter = (PainterProcess(spec.scene, seed, out, out / "episode.mp4", *cameras) if paint_apart
-                        else ReportPainter(out, out / "episode.mp4", *cameras))
+    painter = start_painter(spec.scene, seed, out, out / "episode.mp4", *cameras, apart=paint_apart)
     recorder = Recorder(out=out, painter=painter, phase_source=lambda: holder["policy"].report.phase)
     try:
         if rerun_path is None:

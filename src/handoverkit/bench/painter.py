@@ -8,6 +8,7 @@ perception, so on two cores the two run side by side instead of one after the ot
 from __future__ import annotations
 
 import multiprocessing
+import os
 import queue
 from pathlib import Path
 from typing import Any, Protocol
@@ -78,7 +79,7 @@ class ReportPainter:
 
 
 def _paint(scene: SceneConfig, seed: int, args: tuple[Path, Path, str, str], plugins: list[str],
-           inbox: Any, result: Any) -> None:
+           inbox: Any, result: Any, parent: int) -> None:
     """The second process: a copy of the episode's world, set to each state it receives."""
     try:
         from handoverkit.bench.episode import episode_world
@@ -90,13 +91,35 @@ def _paint(scene: SceneConfig, seed: int, args: tuple[Path, Path, str, str], plu
         # a little jagged); the episode's own cameras keep it, so what its robot sees is unchanged.
         world.model.vis.quality.offsamples = 0
         painter = ReportPainter(*args)
-        while (msg := inbox.get()) is not None:
+        while True:
+            try:
+                msg = inbox.get(timeout=2.0)
+            except (queue.Empty, EOFError, OSError):
+                if os.getppid() != parent:  # the episode's process was killed: nobody waits for pictures
+                    painter.close()
+                    return
+                continue
+            if msg is None:
+                break
             kind, tag, state = msg
             world.set_physics_state(state)
             painter.frame(world) if kind == "frame" else painter.snapshot(world, tag)
         result.put(("ok", painter.close()))
     except BaseException as e:  # the parent turns it into one line
         result.put(("error", f"{type(e).__name__}: {e}"))
+
+
+def start_painter(scene: SceneConfig, seed: int, out: Path, video_path: Path, video_camera: str,
+                  snapshot_camera: str, apart: bool = True) -> Painter:
+    """A painter in a second process, or in this one when `apart` is False or no process can start."""
+    if apart:
+        try:
+            return PainterProcess(scene, seed, out, video_path, video_camera, snapshot_camera)
+        except (OSError, RuntimeError, TypeError, AttributeError, ValueError) as e:  # cannot spawn or pickle
+            import warnings
+
+            warnings.warn(f"the report's pictures are rendered in this process ({type(e).__name__}: {e})", stacklevel=2)
+    return ReportPainter(out, video_path, video_camera, snapshot_camera)
 
 
 class PainterProcess:
@@ -110,7 +133,7 @@ class PainterProcess:
         self._inbox, self._result = ctx.Queue(), ctx.Queue()
         self._proc = ctx.Process(target=_paint, name="report-painter", daemon=True,
                                  args=(scene, seed, (out, video_path, video_camera, snapshot_camera),
-                                       list(loaded_plugins()), self._inbox, self._result))
+                                       list(loaded_plugins()), self._inbox, self._result, os.getpid()))
         self._proc.start()
 
     def frame(self, world: SimWorld) -> None:
