@@ -3,6 +3,7 @@ safety reaction when the robot is sent into the giver's palm, and hand-in mode."
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode, task_of
 from handoverkit.bench.oracle import OracleParallelJaw
@@ -10,7 +11,7 @@ from handoverkit.control.handover import GraspPlan, HandoverSpine, HandoverStrat
 from handoverkit.control.robots.base import Indicator
 from handoverkit.control.robots.sim import SimRobot
 from handoverkit.core.effector import EffectorKind, SetClosure
-from handoverkit.core.errors import UnreachableError
+from handoverkit.core.errors import ConfigError, UnreachableError
 from handoverkit.core.geometry import Pose, matrix_to_quat
 from handoverkit.core.outcomes import EpisodeStatus
 from handoverkit.sim.scene import build_scene
@@ -135,3 +136,52 @@ def test_an_unreachable_grasp_in_hand_in_mode_waits_at_the_closest_pose_then_end
     assert np.linalg.norm(np.subtract(robot.tool_pose().position_m, strategy.closest.position_m)) < 0.02
     assert spine.report.failure is EpisodeStatus.PLANNING_FAILURE and "nothing was handed in" in spine.report.reason
     world.close()
+
+
+class _MissesFirst(OracleParallelJaw):
+    """The oracle, but its first grasp closes 12 cm above the object, on nothing."""
+
+    name = "misses-first"
+    spine = replace(OracleParallelJaw.spine, max_attempts=2)
+    plans = 0
+
+    def plan(self, robot):
+        plan = super().plan(robot)
+        self.plans += 1
+        self.frozen = None  # the approach freezes its goal anew on each try
+        if self.plans == 1:
+            obj = self.world.ground_truth().object_pose.matrix
+            up = np.eye(4)
+            up[2, 3] = 0.12
+            self.offset_obj = np.linalg.inv(obj) @ up @ obj @ self.offset_obj
+        return plan
+
+
+class _NeverPlans(OracleParallelJaw):
+    name = "never-plans"
+    spine = replace(OracleParallelJaw.spine, max_attempts=3)
+
+    def plan(self, robot):
+        from handoverkit.core.errors import PlanningError
+
+        raise PlanningError("no grasp on purpose")
+
+
+def test_a_grasp_that_holds_nothing_is_tried_again_from_perception():
+    spec = EpisodeSpec(scene_name="pinch-banana", scene=SCENES.get("pinch-banana"), seed=0)
+    out = run_episode(spec, _MissesFirst)
+    assert out.status is EpisodeStatus.SUCCESS, out.reason
+    names = [e[1] for e in out.events]
+    assert names.count("approach") == 2 and names.count("perceive") == 2
+    failed = names.index("try 1 failed: the hand closed but senses no object in it")
+    assert names[failed + 1] == "retry" and names.index("retry") < names.index("perceive", failed) < names.index("carry")
+
+
+def test_tries_are_counted_and_the_last_failure_ends_the_run():
+    spec = EpisodeSpec(scene_name="pinch-banana", scene=SCENES.get("pinch-banana"), seed=0)
+    out = run_episode(spec, _NeverPlans)
+    assert out.status is EpisodeStatus.PLANNING_FAILURE and out.reason == "no grasp on purpose (try 3 of 3)"
+    names = [e[1] for e in out.events]
+    assert names.count("try 1 failed: no grasp on purpose") == 1 and names.count("perceive") == 3
+    with pytest.raises(ConfigError, match="max_attempts"):
+        SpineConfig(max_attempts=0)

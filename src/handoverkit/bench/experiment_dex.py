@@ -6,8 +6,8 @@ handed over N times (the seed: 20) from the frontal and from the lateral positio
 
 Per object and position the report gives the success rate, the time to the handover (simulated
 seconds from the start to the sensed release, successes only) and the attempts (approaches per
-episode: the pipeline approaches once, or never when planning fails), beside the seed's 83 %
-(frontal) and 84 % (lateral).
+episode, the seed's count: a failed try is tried again up to `max_attempts`, default 3; 0 when
+no approach started), beside the seed's 83 % (frontal) and 84 % (lateral).
 
 The novel objects are registered as scene objects under their `novel-*` names when a trial runs
 (not on import: the object registry's own tests expect only the built-in objects). Each is held
@@ -83,7 +83,7 @@ def run_dex_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     outcome = run_episode(EpisodeSpec(scene_name=SCENES_BY_POSITION[position], scene=config, seed=trial.seed,
                                       max_sim_s=max(max_sim_s, 30.0)), lambda: entry.build())
     released = next((t for t, e in outcome.events if e == "release sensed"), None)
-    attempts = int(any(e == "approach" for _, e in outcome.events))
+    attempts = sum(e == "approach" for _, e in outcome.events)  # the seed's count: approaches per delivery
     return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "position": position, "hold": hold,
                                      "time_to_handover_s": released, "attempts": attempts})
 

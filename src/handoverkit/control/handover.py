@@ -76,6 +76,7 @@ class Phase(str, Enum):
     OPEN = "open"
     HAND_IN = "hand_in"
     BACK_OFF = "back_off"
+    RETRY = "retry"
     ENDED = "ended"
 
 
@@ -121,6 +122,10 @@ class SpineConfig:
     take_timeout_s: float = 10.0
     open_wait_s: float = 0.4  # after the jaws open, before backing out: the receiver's hand takes the load
     sensor_timeout_s: float = 1.0  # a sensor read failing this long, outside PERCEIVE: perception failure
+    # Tries per delivery (the dexterous seed counts 1.26-1.94 approaches per delivery): a grasp that
+    # holds nothing, one lost before the release, or a plan that finds no grasp is tried again from
+    # perception (the hand opened, backed out and home first), up to this many tries in all.
+    max_attempts: int = 1
     hold: HoldSensingConfig = field(default_factory=HoldSensingConfig)
     release: ReleaseSensingConfig = field(default_factory=ReleaseSensingConfig)
 
@@ -136,6 +141,8 @@ class SpineConfig:
         for name in ("settle_s", "lift_m", "let_go_wait_s", "home_hold_s", "take_confirm_s", "open_wait_s"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"{name} must be at least 0, got {getattr(self, name)!r}")
+        if not (isinstance(self.max_attempts, int) and self.max_attempts >= 1):
+            raise ConfigError(f"max_attempts must be an integer >= 1, got {self.max_attempts!r}")
         if self.retreat not in ("home", "back_out"):
             raise ConfigError(f"retreat must be 'home' or 'back_out', got {self.retreat!r}")
         if not 0.0 < self.safety_fraction <= 1.0:
@@ -313,6 +320,9 @@ class HandoverSpine:
         self.believed_released: bool | None = None
         self._pull = Debounced(self.config.take_confirm_s)  # robot-to-human: the receiver's pull
         self._sensor_failing_since: float | None = None
+        self.tries = 0  # failed tries so far (max_attempts)
+        self._perceive_since_s = robot.time_s
+        self._retry_stage = ""
         self.phase = Phase.PERCEIVE
         self.report.enter(robot.time_s, Phase.PERCEIVE.value)
         robot.show(Indicator.READY)
@@ -388,7 +398,7 @@ class HandoverSpine:
         cfg, r, s = self.config, self.report, self.strategy
         robot.servo_joints(robot.home_joints_rad)
         t = robot.time_s
-        if t > cfg.perception_timeout_s:
+        if t - self._perceive_since_s > cfg.perception_timeout_s:
             self._fail(EpisodeStatus.PERCEPTION_FAILURE, f"nothing to plan from within {cfg.perception_timeout_s:.1f} s "
                                                          f"(last frame: {s.last_failure})")
             return
@@ -420,7 +430,7 @@ class HandoverSpine:
             return
         except PlanningError as exc:
             self.report.planning_s += time.perf_counter() - t0
-            self._fail(EpisodeStatus.PLANNING_FAILURE, str(exc))
+            self._retry_or_fail(robot, EpisodeStatus.PLANNING_FAILURE, str(exc))
             return
         self.report.planning_s += time.perf_counter() - t0
         self._enter(Phase.REACH)
@@ -471,14 +481,14 @@ class HandoverSpine:
             self.release_sensor.reset()
             self._enter(Phase.WAIT_RELEASE)
         elif self.motion.elapsed_s > self.config.confirm_timeout_s:
-            self._fail(EpisodeStatus.GRASP_FAILURE, "the hand closed but senses no object in it")
+            self._retry_or_fail(robot, EpisodeStatus.GRASP_FAILURE, "the hand closed but senses no object in it")
 
     def _on_wait_release(self, robot: Robot) -> None:
         cfg = self.config
         if self.motion.move is not None:
             self.motion.hold()
         if self.believed_held is False:
-            self._fail(EpisodeStatus.GRASP_FAILURE, "the grasp was lost before the giver let go")
+            self._retry_or_fail(robot, EpisodeStatus.GRASP_FAILURE, "the grasp was lost before the giver let go")
         elif self.believed_released:
             self._event("release sensed")
             self._enter(Phase.LET_GO)
@@ -506,6 +516,43 @@ class HandoverSpine:
         away = np.asarray(self.strategy.back_out_direction(robot), dtype=float)
         p = np.asarray(tcp.position_m) + away / np.linalg.norm(away) * self.config.back_out_m
         self.motion.start(Pose(position_m=tuple(p), quat_wxyz=tcp.quat_wxyz), self.config.back_out_speed_mps)
+
+    # ---- another try ------------------------------------------------------------------------------
+    def _retry_or_fail(self, robot: Robot, status: EpisodeStatus, reason: str) -> None:
+        """A failed try ends the run once `max_attempts` tries are spent; before that the robot
+        opens, backs out of the grasp, goes home and perceives again."""
+        self.tries += 1
+        if self.tries >= self.config.max_attempts:
+            self._fail(status, reason if self.tries == 1 else f"{reason} (try {self.tries} of {self.config.max_attempts})")
+            return
+        self._event(f"try {self.tries} failed: {reason}")
+        if self.phase is Phase.PERCEIVE:  # nothing was moved: look again
+            self._perceive_again(robot)
+            return
+        self._enter(Phase.RETRY)
+        self.believed_held = None
+        self._retry_stage = "open"
+        robot.command_effector(cast(GraspPlan, self.plan).preshape)  # a plan led to the grasp
+
+    def _on_retry(self, robot: Robot) -> None:
+        m = self.motion
+        if self._retry_stage == "open":
+            m.hold()
+            if m.elapsed_s >= self.config.open_wait_s:
+                self._retry_stage = "back_out"
+                self._start_back_out(robot)
+        elif self._retry_stage == "back_out":
+            if m.follow():
+                self._retry_stage = "home"
+                m.start(self.home_pose, self.config.transit_speed_mps)
+        elif m.follow():
+            self._perceive_again(robot)
+
+    def _perceive_again(self, robot: Robot) -> None:
+        self.plan = None
+        self._perceive_since_s = robot.time_s
+        self._next_frame_s = robot.time_s
+        self._enter(Phase.PERCEIVE)
 
     # ---- robot-to-human ---------------------------------------------------------------------------
     def _start_present(self, robot: Robot) -> None:

@@ -81,6 +81,9 @@ class DexterousAhgConfig:
     perception_timeout_s: float = 6.0
     release_timeout_s: float = 5.0
     safety_fraction: float = 0.5
+    # Tries per delivery: the seed retries (1.26-1.94 approaches per delivery in its Table II) and
+    # names no limit; three fit the experiments' 30 s episodes (a try takes 8-10 s).
+    max_attempts: int = 3
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, str) or not self.model:
@@ -120,6 +123,8 @@ class DexterousAhgConfig:
             raise ConfigError(f"max_planning_failures must be a positive integer, got {self.max_planning_failures!r}")
         if not 0.0 < self.safety_fraction <= 1.0:
             raise ConfigError(f"safety_fraction must be in (0, 1], got {self.safety_fraction}")
+        if not (isinstance(self.max_attempts, int) and self.max_attempts >= 1):
+            raise ConfigError(f"max_attempts must be a positive integer, got {self.max_attempts!r}")
         if self.low_camera is not None and self.low_camera == self.high_camera:
             raise ConfigError("low_camera and high_camera must be two different cameras")
         if self.segmenter not in SEGMENTERS:
@@ -133,7 +138,8 @@ class DexterousAhgConfig:
                            lift_m=self.lift_m, lift_speed_mps=0.05,
                            release_timeout_s=self.release_timeout_s, let_go_wait_s=0.2, retreat="home",
                            carry_speed_mps=0.2, planning_budget_s=self.planning_budget_s,
-                           safety_fraction=self.safety_fraction, hold=HoldSensingConfig(commanded_above=0.2))
+                           safety_fraction=self.safety_fraction, hold=HoldSensingConfig(commanded_above=0.2),
+                           max_attempts=self.max_attempts)
 
 
 __all__ = ["GIVER_SIDES", "HIGH_CAMERAS", "LOW_CAMERAS", "MODULES", "OBJECT_CLOUDS", "TOWARD_ROBOT", "WEIGHTS_DIR", "DexterousAhgConfig"]
