@@ -123,8 +123,9 @@ class SpineConfig:
     open_wait_s: float = 0.4  # after the jaws open, before backing out: the receiver's hand takes the load
     sensor_timeout_s: float = 1.0  # a sensor read failing this long, outside PERCEIVE: perception failure
     # Tries per delivery (the dexterous seed counts 1.26-1.94 approaches per delivery): a grasp that
-    # holds nothing, one lost before the release, or a plan that finds no grasp is tried again from
-    # perception (the hand opened, backed out and home first), up to this many tries in all.
+    # holds nothing, one lost before the release or too loose for the giver to let go, or a plan
+    # that finds no grasp is tried again from perception (the hand opened, backed out and home
+    # first), up to this many tries in all.
     max_attempts: int = 1
     hold: HoldSensingConfig = field(default_factory=HoldSensingConfig)
     release: ReleaseSensingConfig = field(default_factory=ReleaseSensingConfig)
@@ -493,8 +494,8 @@ class HandoverSpine:
             self._event("release sensed")
             self._enter(Phase.LET_GO)
         elif self.motion.elapsed_s > cfg.release_timeout_s:
-            self._fail(EpisodeStatus.GRASP_FAILURE,
-                       f"the giver did not let go within {cfg.release_timeout_s:.0f} s: the grasp did not feel firm")
+            self._retry_or_fail(robot, EpisodeStatus.GRASP_FAILURE,
+                                f"the giver did not let go within {cfg.release_timeout_s:.0f} s: the grasp did not feel firm")
 
     def _on_let_go(self, robot: Robot) -> None:
         if self.motion.move is not None:
