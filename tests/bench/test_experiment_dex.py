@@ -44,3 +44,6 @@ def test_the_table_gives_success_time_and_attempts_beside_the_seed():
     assert "1/2 (50 %) | 10.00 +- 0.00 | 1.00" in ball and "0/1 (0 %) | - | 0.00" in ball
     assert any("83 %" in line and "84 %" in line for line in lines)
     assert any(line.startswith("Statuses:") and "planning_failure 1" in line for line in lines)
+    assert not any("before the robot's first approach" in line for line in lines)
+    fell = table([*outcomes, _outcome("novel-box", "frontal", EpisodeStatus.OBJECT_DROP, attempts=0)])
+    assert any("1 fell before the robot's first approach" in line and "novel-box" in line for line in fell)

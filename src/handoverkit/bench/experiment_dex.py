@@ -114,6 +114,10 @@ def table(outcomes: list[EpisodeOutcome]) -> list[str]:
     for o in outcomes:
         statuses[o.status.value] += 1
     lines += ["", "Statuses: " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))]
+    fell = [o for o in outcomes if o.status is EpisodeStatus.OBJECT_DROP and not o.metrics.get("attempts")]
+    if fell:  # the giver's hold, not the robot: no approach had begun
+        lines.append(f"Of the drops, {len(fell)} fell before the robot's first approach (the simulated giver's offer did "
+                     f"not hold: {', '.join(sorted({str(o.metrics.get('object', '')) for o in fell}))}).")
     return lines
 
 
