@@ -30,7 +30,8 @@ def test_the_ablation_plans_the_runnable_variants_on_every_novel_object():
     assert {t.object for t in trials} == set(NOVEL) and {t.seed for t in trials} == {0, 1}
     assert all(t.experiment == "dex-ablation" and t.policy == "dexterous-ahg" for t in trials)
     compare = plan("dex-compare", 1)
-    assert {t.condition for t in compare} == {"ahg", "analytic", "cvae"} and len(compare) == 3 * len(NOVEL)
+    assert {t.condition for t in compare} == {"ahg", "analytic", "cvae", "ahg-sim", "ahg-sim200"}
+    assert len(compare) == 5 * len(NOVEL)
 
 
 def test_every_variants_changes_make_a_valid_configuration():

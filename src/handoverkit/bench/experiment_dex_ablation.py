@@ -17,7 +17,8 @@ dex-ablation rows (DexterousAhgConfig changes):
   low-camera-w-noise  both changes: the seed's best Kinect-only row
   rrt-star    RRT* in place of RRT-Connect (`joint_planner=rrt-star`, OMPL's RRTstar through
               Robot.plan_joint_path's `algorithm`)
-dex-compare rows: AHG-Net (`planner=ahg`) against the analytic planner (`planner=analytic`,
+dex-compare rows: AHG-Net (`planner=ahg`; also with the weights trained on simulated grasps,
+`ahg-sim` and `ahg-sim200`) against the analytic planner (`planner=analytic`,
 grasping/dex_analytic.py) and a small DVGG-like conditional VAE (`planner=cvae`, grasping/dex_cvae.py:
 no point completion; the seed's DVGG row); the seed's HGC-Net has no counterpart here.
 
@@ -61,6 +62,11 @@ COMPARE: dict[str, tuple[dict[str, Any] | None, str, float, float]] = {
     "ahg": ({}, "AHG-Net (the seed's method)", 0.8333, 19.42),
     "analytic": ({"planner": "analytic"}, "analytic: principal axes, approach sweep, contact score", float("nan"), float("nan")),
     "cvae": ({"planner": "cvae"}, "DVGG-like conditional VAE (grasping/dex_cvae.py, dvgg-small)", 0.2889, 19.62),
+    # AHG-Net itself, trained on the simulator's hold-tested grasps instead of synthetic labels: the
+    # 100-object set and the seed-sized one (200 objects, 5,000 scenes; docs/dexterous_data.md)
+    "ahg-sim": ({"model": "ahg-sim"}, "AHG-Net trained on 90 simulated objects (ahg-sim)", float("nan"), float("nan")),
+    "ahg-sim200": ({"model": "ahg-sim200"}, "AHG-Net trained on 200 simulated objects, 5,000 scenes (ahg-sim200)",
+                   float("nan"), float("nan")),
 }
 SEED_HGC = (0.70, 19.86)  # the seed's HGC-Net row of Table V, which has no counterpart here
 

@@ -7,17 +7,16 @@ import pytest
 
 from handoverkit.learning.ahg.predict import SHIPPED_WEIGHTS, WEIGHTS_DIR, load_model, predict_grasps
 
-PATH = WEIGHTS_DIR / SHIPPED_WEIGHTS["ahg-sim"]
 
-
-@pytest.mark.skipif(not PATH.is_file(), reason="ahg-sim not trained yet")
-def test_ahg_sim_loads_and_predicts_on_a_camera_frame_cloud():
+@pytest.mark.parametrize("name, data, preset", [("ahg-sim", "dex_sim_ahg", "sim"),
+                                                ("ahg-sim200", "dex_sim200_ahg", "sim200")])
+def test_the_simulator_trained_weights_load_and_predict_on_a_camera_frame_cloud(name, data, preset):
     import torch
 
     torch.set_num_threads(1)
-    side = json.loads(PATH.with_suffix(".pt.json").read_text())
-    assert "dex_sim_ahg" in side["data"] and side["command"].startswith("scripts/train_ahg.py --preset sim")
-    model = load_model("ahg-sim")
+    side = json.loads((WEIGHTS_DIR / SHIPPED_WEIGHTS[name]).with_suffix(".pt.json").read_text())
+    assert data in side["data"] and side["command"].startswith(f"scripts/train_ahg.py --preset {preset} ")
+    model = load_model(name)
     assert model.config.per_taxonomy and model.config.quat_frame == "normal"
     rng = np.random.default_rng(0)
     d = rng.normal(size=(400, 3))

@@ -26,8 +26,10 @@ __all__ = ["MIN_POINTS", "SHIPPED_WEIGHTS", "WEIGHTS_DIR", "AhgPrediction", "Dex
 WEIGHTS_DIR = Path(__file__).with_name("weights")
 # made by scripts/train_ahg.py: ahg-small on synthetic rule-made labels, ahg-sim (--preset sim) on the
 # simulator's hold-tested grasps (docs/dexterous_net.md)
-# ahg-small-noise (--preset noise): ahg-small's data with the points jittered 2 mm, the seed's "w. noise"
-SHIPPED_WEIGHTS = {"ahg-small": "ahg-small.pt", "ahg-sim": "ahg-sim.pt", "ahg-small-noise": "ahg-small-noise.pt"}
+# ahg-small-noise (--preset noise): ahg-small's data with the points jittered 2 mm, the seed's "w. noise";
+# ahg-sim200 (--preset sim200): the seed-sized simulated data set, 200 objects and 5,000 scenes
+SHIPPED_WEIGHTS = {"ahg-small": "ahg-small.pt", "ahg-sim": "ahg-sim.pt", "ahg-small-noise": "ahg-small-noise.pt",
+                   "ahg-sim200": "ahg-sim200.pt"}
 MIN_POINTS = 16  # fewer cannot fill the first set abstraction's neighbourhoods or fit a normal
 NORMAL_NEIGHBOURS = 12
 FPS_MAX_INPUT = 4096  # larger clouds are strided down to this before farthest point sampling
