@@ -27,7 +27,6 @@ class Recorder:
 
     out: Path
     painter: Painter | None = None
-    frames: int = 0
     times_s: list = field(default_factory=list)
     human_force_n: list = field(default_factory=list)
     grip_force_n: list = field(default_factory=list)
@@ -146,7 +145,7 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
         else:
             perception = None
     finally:
-        recorder.frames = painter.close()
+        painter.close()
     images = sorted(p.name for p in (out / "images").glob("*.png"))
     lines = [f"# Handover report: {scene_name}", "",
              f"Policy `{policy}`, seed {seed}: **{outcome.status.value}** ({outcome.reason}).", "",
