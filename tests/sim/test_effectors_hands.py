@@ -5,10 +5,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from handoverkit.sim.effectors import dexterous, soft
+from handoverkit.sim.effectors import dexterous, soft, soft19
 from handoverkit.sim.effectors.base import EFFECTORS, EffectorKind, EffectorModel
 
-HANDS = {"dexterous-hand": dexterous, "soft-hand": soft}
+HANDS = {"dexterous-hand": dexterous, "soft-hand": soft, "soft-hand-19": soft19}
 
 
 def _mount(model: EffectorModel, gravity: bool = True, extra=None):
@@ -115,7 +115,9 @@ def test_soft_hand_has_one_actuator_pulling_one_synergy_tendon():
     assert m.actuator_ctrlrange[0, 1] == soft.SOFT_HAND.ctrl_close[0] > 0
 
 
-@pytest.mark.parametrize("name", HANDS)
+# soft-hand-19's tool point is where its fingertips meet the thumb, for small objects: a 6 cm box
+# there is not wrapped (docs/soft_handover.md).
+@pytest.mark.parametrize("name", ["dexterous-hand", "soft-hand"])
 def test_closing_on_a_free_6cm_box_grasps_it(name):
     model = EFFECTORS.get(name)
     tcp = _tcp_world(model)

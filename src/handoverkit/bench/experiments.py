@@ -62,6 +62,7 @@ class Trial:
     cell: tuple[int, int] | None = None
     condition: str = ""
     segmenter: str = "model-free"  # the pipelines' object mask (perception.segmenter.SEGMENTERS)
+    effector: str = ""  # a soft hand in place of the scene's (sim.effectors.EFFECTORS); "" keeps it
     experiment: str = ""  # set by `plan`: whose `run` runs the trial
     extra: tuple[tuple[str, Any], ...] = ()  # experiment-specific settings (the robot-to-human scene's layout)
 
@@ -191,31 +192,38 @@ def _policy(trial: Trial):
     return lambda: entry.build(config)
 
 
-def plan(name: str, trials: int | None = None, segmenter: str = "model-free") -> list[Trial]:
+def plan(name: str, trials: int | None = None, segmenter: str = "model-free", effector: str = "") -> list[Trial]:
     from handoverkit.perception.segmenter import SEGMENTERS
+    from handoverkit.sim.effectors import EFFECTORS, EffectorKind
 
     if name not in EXPERIMENTS:
         raise UnknownNameError("experiment", name, EXPERIMENTS.names() + OFFLINE_EXPERIMENTS.names())
     experiment = EXPERIMENTS.get(name)
     SEGMENTERS.get(segmenter)  # so does an unknown segmenter
+    if effector:
+        if name not in ("soft-1", "soft-2", "soft-givers"):
+            raise ConfigError(f"--effector swaps the soft hand of the soft seed's experiments, not of {name}")
+        if EFFECTORS.get(effector).kind is not EffectorKind.SOFT:
+            soft = [e for e in EFFECTORS.names() if EFFECTORS.get(e).kind is EffectorKind.SOFT]
+            raise ConfigError(f"{effector} is not a soft hand; the soft experiments take one of: {', '.join(soft)}")
     n = experiment.default_trials if trials is None else trials
     if n < 1:
         raise ConfigError(f"trials must be at least 1, got {n}")
-    return [replace(t, segmenter=segmenter, experiment=name) for t in experiment.trials(n)]
+    return [replace(t, segmenter=segmenter, effector=effector, experiment=name) for t in experiment.trials(n)]
 
 
 def run_trial(trial: Trial, max_sim_s: float = 25.0) -> EpisodeOutcome:
     run = EXPERIMENTS.get(trial.experiment).run if trial.experiment else None
     if run is not None:
         return run(trial, max_sim_s)
-    config = compose(SCENE, object=trial.object)
+    config = compose(SCENE, object=trial.object, effector=trial.effector or None)
     if trial.giver_changes:
         config = replace(config, giver=replace(cast(GiverConfig, config.giver), **trial.giver_changes))  # the scene has a giver
     outcome = run_episode(EpisodeSpec(scene_name=SCENE, scene=config, seed=trial.seed, max_sim_s=max_sim_s),
                           _policy(trial))
     metrics = {**outcome.metrics, "trial": trial.key, "center_error_m": list(trial.center_error_m),
                "cell": list(trial.cell) if trial.cell else None, "condition": trial.condition,
-               "segmenter": trial.segmenter}
+               "segmenter": trial.segmenter, "effector": config.effector}
     return replace(outcome, metrics=metrics)
 
 

@@ -266,8 +266,8 @@ def cmd_pipeline_list(args: argparse.Namespace) -> int:
 def cmd_experiment(args: argparse.Namespace) -> int:
     from handoverkit.bench.experiments import done_keys, plan, record, run_trial, write_report
 
-    trials = plan(args.name, args.trials, args.segmenter)
-    suffix = "" if args.segmenter == "model-free" else f"-{args.segmenter}"
+    trials = plan(args.name, args.trials, args.segmenter, args.effector or "")
+    suffix = ("" if args.segmenter == "model-free" else f"-{args.segmenter}") + (f"-{args.effector}" if args.effector else "")
     out = Path(args.out or f"runs/experiments/{args.name}{suffix}")
     results = out / "episodes.jsonl"
     done = done_keys(results)
@@ -419,6 +419,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_backend_args(p)
     p.add_argument("--segmenter", default="model-free",
                    help="the pipelines' object mask: model-free (default, as measured in docs/soft_handover.md) or learned")
+    p.add_argument("--effector", help="soft experiments: another soft hand in place of the scene's soft-hand "
+                   "(soft-hand-19: the SoftHand's layout with a pinch synergy, docs/soft_handover.md)")
     p.set_defaults(func=cmd_experiment)
 
     p = sub.add_parser("report", help="tables and a figure from results files (never re-runs episodes)")

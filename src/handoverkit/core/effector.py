@@ -28,6 +28,11 @@ class EffectorInfo:
     # Soft hands: how far past the tool point, along the tool z axis, the fingers reach while
     # closing from open to closed in free air (m); 0 for hands that do not sweep below the tool.
     closing_reach_m: float = 0.0
+    # Soft hands with a second, thumb-index synergy (SetPinch): where the two tips meet when it
+    # closes in free air, in the tool frame (m), and how far past the tool point along the tool z
+    # axis any part of the hand reaches while it closes (m). None / 0: no pinch synergy.
+    pinch_point_tool_m: tuple[float, float, float] | None = None
+    pinch_reach_m: float = 0.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -81,6 +86,18 @@ class SetJoints:
             raise ConfigError(f"a dexterous-hand configuration is 20 finite joint angles, got {len(self.q_rad)}")
 
 
-EffectorCommand = SetClosure | Grip | SetJoints
+@dataclass(frozen=True)
+class SetPinch:
+    """Soft hand with a pinch synergy (EffectorInfo.pinch_point_tool_m set): close thumb and index
+    to `closure` (0 open, 1 tips together), the other fingers open."""
 
-__all__ = ["EffectorCommand", "EffectorInfo", "EffectorKind", "EffectorState", "Grip", "SetClosure", "SetJoints"]
+    closure: float
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.closure <= 1.0:
+            raise ConfigError(f"pinch closure must be in [0, 1], got {self.closure}")
+
+
+EffectorCommand = SetClosure | Grip | SetJoints | SetPinch
+
+__all__ = ["EffectorCommand", "EffectorInfo", "EffectorKind", "EffectorState", "Grip", "SetClosure", "SetJoints", "SetPinch"]

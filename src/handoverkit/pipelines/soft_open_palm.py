@@ -47,7 +47,7 @@ from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, Sp
 from handoverkit.control.impedance import GuardedMove, GuardStatus, compliant_z
 from handoverkit.control.motion import CartesianMove
 from handoverkit.control.robots.base import HandoverTask, Robot
-from handoverkit.core.effector import EffectorKind, SetClosure
+from handoverkit.core.effector import EffectorKind, SetClosure, SetPinch
 from handoverkit.core.errors import ConfigError, HandoverkitError, PlanningError
 from handoverkit.core.geometry import Pose, Vec3
 from handoverkit.core.observations import HandObservation, OrientedBox
@@ -94,6 +94,10 @@ class SoftHandoverConfig:
     # seed's "y along the shortest side" is then arbitrary, and the fingers are laid along the
     # giver's hand instead (wrist to middle knuckle, from the keypoints), pointing to its wrist.
     round_ratio: float = 0.75
+    # Which way the fingers point first on a round object: "wrist" (the giver's wrist) or
+    # "fingers" (the giver's fingertips; the robot's thumb then lies over the giver's little-finger
+    # side instead of its thumb).
+    round_fingers_toward: str = "wrist"
     offset_m: float = 0.08  # the seed's "fixed offset" above the box centre (not given there)
     # ... raised where the hand would not clear the object there: the soft hand's fingers and
     # thumb reach up to `Robot.effector.closing_reach_m` (6.5 cm) past the tool point, so over a
@@ -135,6 +139,8 @@ class SoftHandoverConfig:
                 raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")
         if not 0.0 <= self.preshape < 1.0:
             raise ConfigError(f"preshape must be in [0, 1), got {self.preshape}")
+        if self.round_fingers_toward not in ("wrist", "fingers"):
+            raise ConfigError(f"round_fingers_toward must be 'wrist' or 'fingers', got {self.round_fingers_toward!r}")
         if not 0.0 < self.safety_fraction <= 1.0:
             raise ConfigError(f"safety_fraction must be in (0, 1], got {self.safety_fraction}")
         SEGMENTERS.get(self.segmenter)
@@ -184,6 +190,7 @@ class _SoftHandover(HandoverStrategy):
         self.last_perception = None
         self.box: OrientedBox | None = None
         self.hand_x_world: NDArray[np.float64] | None = None
+        self.hand_points_world: list[NDArray[np.float64]] = []  # the hand frame's origin, on the palm, per frame with a box
         self.soft_plan: SoftGraspPlan | None = None
         self.trace: list[Any] = []
 
@@ -214,7 +221,9 @@ class _SoftHandover(HandoverStrategy):
                            "box_extent_m": [float(v) for v in box.extent_m]})
         # a box found: the monitor has one to smooth, and the chain a hand
         self.box = _with_center_error(cast(OrientedBox, self.monitor.smoothed_box), self.config.center_error_m)
-        self.hand_x_world = frame.T_world_camera.rotation @ cast(HandObservation, res.hand).T_camera_hand.rotation[:, 0]
+        hand = cast(HandObservation, res.hand)
+        self.hand_x_world = frame.T_world_camera.rotation @ hand.T_camera_hand.rotation[:, 0]
+        self.hand_points_world = (self.hand_points_world + [frame.T_world_camera.transform_points(np.asarray(hand.T_camera_hand.position_m))])[-10:]
         self.last_failure = "box found, not yet stable"
         return stable
 
@@ -236,7 +245,8 @@ class _SoftHandover(HandoverStrategy):
         swapped = [grasp_rotation(swapped_box, np.array([sign, 0.0, 0.0])) for sign in (1.0, -1.0)]
         along_hand: list[NDArray[np.float64]] = []
         if self.hand_x_world is not None:
-            for sign in (-1.0, 1.0):  # fingers toward the giver's wrist first, then toward its fingers
+            signs = (-1.0, 1.0) if self.config.round_fingers_toward == "wrist" else (1.0, -1.0)
+            for sign in signs:  # -1: fingers toward the giver's wrist, +1: toward its fingers
                 try:
                     along_hand.append(rotation_with_fingers_along(box, sign * self.hand_x_world))
                 except HandoverkitError:
@@ -337,14 +347,37 @@ class SoftBaselinePinch(_SoftHandover):
     name = "soft-baseline-pinch"
 
     def descent_end(self, robot: Robot, plan: SoftGraspPlan) -> Pose:
-        """The tool stops where the hand's whole closing motion stays `palm_clearance_m` above the
-        estimated hand plane (the box's bottom face)."""
-        n = np.asarray(plan.hand_normal)
-        plane = np.asarray(plan.box_center_m) - 0.5 * float(cast(OrientedBox, self.box).extent_m[2]) * n
-        p = plane + (robot.effector.closing_reach_m + self.config.palm_clearance_m) * n
+        """Where the tool stops before it closes.
+
+        A hand with a thumb-index synergy (`EffectorInfo.pinch_point_tool_m`) pinches: its pinch
+        point goes over the box centre, at the centre's height or, if that is lower, as low as
+        keeps every part of the closing pinch `palm_clearance_m` above the estimated hand plane.
+        A one-synergy hand closes whole: the tool stops where the hand's whole closing motion
+        stays `palm_clearance_m` above the plane (the box's bottom face)."""
+        n, c = np.asarray(plan.hand_normal), np.asarray(plan.box_center_m)
+        half_height = 0.5 * float(cast(OrientedBox, self.box).extent_m[2])
+        # The palm under the object: the box's bottom face sits on the points seen above the
+        # palm, which for a ball or a brick on its side miss its lower part (points 8 mm above the
+        # plane, the sides the camera does not see), so the palm is taken from the hand frames
+        # of the last frames (median distance along the normal) unless they disagree with the box.
+        below = [float((c - np.asarray(q)) @ n) for q in self.hand_points_world]
+        height = float(np.median(below)) if below else half_height
+        if not half_height <= height <= half_height + 0.04:
+            height = half_height
+        plane = c - height * n
+        half_height = height
+        e, clearance = robot.effector, self.config.palm_clearance_m
+        if e.pinch_point_tool_m is not None:
+            pp = np.asarray(e.pinch_point_tool_m)
+            R = plan.above.rotation
+            # the tool z axis points into the plane: the tool sits pp[2] above the pinch point
+            pinch_height = max(half_height, e.pinch_reach_m + clearance - float(pp[2]))
+            p = plane + pinch_height * n - R @ pp
+        else:
+            p = plane + (e.closing_reach_m + clearance) * n
         above = np.asarray(plan.above.position_m)
         if (p - above) @ n > 0:  # the pinch point must not be above the start of the approach
-            p = above
+            p = above + (p - above) - ((p - above) @ n) * n
         return Pose(position_m=tuple(p), quat_wxyz=plan.above.quat_wxyz)
 
     def begin_approach(self, robot: Robot, motion: Motion) -> None:
@@ -354,6 +387,15 @@ class SoftBaselinePinch(_SoftHandover):
 
     def approach(self, robot: Robot, motion: Motion) -> bool:
         return motion.follow() and motion.elapsed_s > cast(CartesianMove, motion.move).duration_s + self.config.settle_s
+
+    def close_hand(self, robot: Robot, motion: Motion) -> bool:
+        if robot.effector.pinch_point_tool_m is None:
+            return super().close_hand(robot, motion)
+        cfg = self.config
+        s = min(1.0, motion.elapsed_s / cfg.close_duration_s)
+        robot.command_effector(SetPinch(closure=s))
+        robot.track_tool(self.pinch_pose)
+        return motion.elapsed_s >= cfg.close_duration_s + cfg.settle_s
 
     def hold_during_close(self, robot: Robot) -> None:
         robot.track_tool(self.pinch_pose)

@@ -10,8 +10,10 @@ here: the judge in bench reads it from the world it built.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import cast
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
@@ -28,6 +30,7 @@ from handoverkit.core.effector import (
     Grip,
     SetClosure,
     SetJoints,
+    SetPinch,
 )
 from handoverkit.core.errors import ConfigError, PlanningError, UnknownNameError
 from handoverkit.core.geometry import Pose
@@ -50,8 +53,11 @@ class SimRobot(Robot):
         self._ik = SiteIK(m, w.tcp_site, w.arm_joints)
         self._home = w.data.qpos[w.arm_qpos].copy()
         self._free_closed = _free_closed_joints(w)
+        self._pinch = _pinch(w)
         self.effector = EffectorInfo(name=e.name, kind=e.kind, max_aperture_m=e.max_aperture_m,
-                                     closing_reach_m=_closing_reach(w) if e.kind is EffectorKind.SOFT else 0.0)
+                                     closing_reach_m=_closing_reach(w) if e.kind is EffectorKind.SOFT else 0.0,
+                                     pinch_point_tool_m=None if self._pinch is None else self._pinch.point_tool_m,
+                                     pinch_reach_m=0.0 if self._pinch is None else self._pinch.reach_m)
         self._cameras = {c.mount.name: SimCameraSource(w, c.mount.name, noise=camera_noise) for c in w.scene.cameras}
         self._tare = np.zeros(3)
         self._planner: RRTConnectPlanner | None = None  # built on the first plan_joint_path
@@ -196,8 +202,17 @@ class SimRobot(Robot):
             self._closure_cmd = float(np.clip(np.divide(q, free, out=np.zeros_like(q), where=np.abs(free) > 1e-6),
                                               0.0, 1.5).mean()) if len(free) == len(q) else float("nan")
             self._joint_targets = q if len(free) == len(q) else None
+        elif isinstance(command, SetPinch):
+            if self._pinch is None:
+                raise ConfigError(f"{self.effector.name} has no pinch synergy; it takes SetClosure")
+            w.data.ctrl[w.ee_actuators] = 0.0
+            w.data.ctrl[self._pinch.actuator] = command.closure * self._pinch.force_n
+            self._closure_cmd = command.closure
+            # Hold sensing reads each joint against where the pinch takes it; the fingers it
+            # leaves open read 1 (cannot be blocked).
+            self._joint_targets = np.array([self._pinch.angles.get(j, 0.0) for j in self._free_closed])
         else:
-            raise ConfigError(f"unknown effector command {command!r}; accepted: SetClosure, Grip, SetJoints")
+            raise ConfigError(f"unknown effector command {command!r}; accepted: SetClosure, Grip, SetJoints, SetPinch")
 
     def servo_joints(self, q_rad: NDArray[np.float64]) -> None:
         self._mode, self._q_target = "servo", np.asarray(q_rad, float).copy()
@@ -245,19 +260,36 @@ def _free_closed_joints(world: SimWorld) -> dict[int, float]:
     command. Parallel jaw: none (its closure is read from the jaw width)."""
     m, e = world.model, world.scene.effector
     if e.kind is EffectorKind.SOFT:
-        tid = m.tendon("ee/synergy").id
-        adr, num = m.tendon_adr[tid], m.tendon_num[tid]
-        f_max = float(e.ctrl_close[0])
-        out = {}
-        for k in range(num):
-            j, coef = int(m.wrap_objid[adr + k]), float(m.wrap_prm[adr + k])
-            stiff = float(m.jnt_stiffness[j])
-            lo, hi = m.jnt_range[j]
-            out[j] = float(np.clip(coef * f_max / stiff if stiff > 0 else hi, lo, hi))
-        return out
+        from handoverkit.sim.effectors.soft import free_angles
+
+        return free_angles(m, "ee/synergy", float(e.ctrl_close[0]))
     if e.kind is EffectorKind.DEXTEROUS:
         return {int(m.actuator_trnid[a, 0]): float(c) for a, c in zip(world.ee_actuators, e.ctrl_close)}
     return {}
+
+
+@dataclass(frozen=True)
+class _PinchSynergy:
+    actuator: int
+    force_n: float
+    angles: dict[int, float]  # joint id -> where the full pinch pull takes it in free air
+    point_tool_m: tuple[float, float, float]
+    reach_m: float
+
+
+def _pinch(world: SimWorld) -> _PinchSynergy | None:
+    """The soft hand's second synergy, if its model has a tendon "pinch" with an actuator."""
+    m = world.model
+    if world.scene.effector.kind is not EffectorKind.SOFT or mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, "ee/pinch") < 0:
+        return None
+    from handoverkit.sim.effectors.soft import _tendon_actuator, closing_reach_m, free_angles, pinch_meeting
+
+    act = _tendon_actuator(m, m.tendon("ee/pinch").id)
+    f = float(m.actuator_ctrlrange[act, 1])
+    meet, point = pinch_meeting(m, world.tcp_site)
+    # the pinch sweeps the hand only until the tips meet (on the object, or each other)
+    return _PinchSynergy(actuator=act, force_n=f, angles=free_angles(m, "ee/pinch", f), point_tool_m=point,
+                         reach_m=closing_reach_m(m, world.tcp_site, np.linspace(0.0, meet, 11), tendon="ee/pinch"))
 
 
 def _closing_reach(world: SimWorld) -> float:

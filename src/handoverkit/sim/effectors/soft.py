@@ -48,7 +48,7 @@ CLOSE_FORCE_N = 60.0  # full tendon pull: holds 0.5 kg wrapped against the palm
 
 
 @dataclass(frozen=True)
-class _Joint:
+class SynergyJoint:
     range: tuple[float, float]
     pulley_m: float  # moment arm of the synergy tendon: torque = pulley_m * tendon force
     closed: float  # where the spring balances the full closing force with nothing in the way
@@ -62,10 +62,10 @@ class _Joint:
 # joint goes for it: together they are the synergy, the shape the hand closes to when nothing is
 # in the way. The thumb's base flexion has the largest pulley and a stiff spring: it must push
 # back against all four fingers, from under the object, without folding away.
-FLEX = (_Joint((0.0, 1.6), 0.010, 1.1), _Joint((0.0, 1.7), 0.007, 1.25),
-        _Joint((0.0, 1.4), 0.005, 0.85))
-THUMB = (_Joint((0.0, 0.8), 0.009, 0.35), _Joint((0.0, 1.2), 0.018, 0.35),
-         _Joint((0.0, 1.2), 0.012, 0.4), _Joint((0.0, 1.3), 0.007, 0.55))
+FLEX = (SynergyJoint((0.0, 1.6), 0.010, 1.1), SynergyJoint((0.0, 1.7), 0.007, 1.25),
+        SynergyJoint((0.0, 1.4), 0.005, 0.85))
+THUMB = (SynergyJoint((0.0, 0.8), 0.009, 0.35), SynergyJoint((0.0, 1.2), 0.018, 0.35),
+         SynergyJoint((0.0, 1.2), 0.012, 0.4), SynergyJoint((0.0, 1.3), 0.007, 0.55))
 # Without it the springs (0.3-3 Nm/rad on ~1e-5 kg m^2 links) ring too fast for a 2 ms step.
 ARMATURE = 5e-4
 DAMPING_RATIO = 0.9
@@ -101,7 +101,7 @@ def flexion_joint_names() -> tuple[str, ...]:
                               for k in (1, 2, 3))
 
 
-def _add_joint(body: mujoco.MjsBody, tendon: mujoco.MjsTendon, name: str, axis, j: _Joint) -> None:
+def _add_joint(body: mujoco.MjsBody, tendon: mujoco.MjsTendon, name: str, axis, j: SynergyJoint) -> None:
     k = j.stiffness
     body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis),
                    range=list(j.range), limited=mujoco.mjtLimited.mjLIMITED_TRUE,
@@ -141,7 +141,8 @@ def _thumb_rest_frame() -> np.ndarray:
     return Rz @ flat
 
 
-def build() -> mujoco.MjSpec:
+def palm_spec(tcp_pos_m: tuple[float, float, float]) -> tuple[mujoco.MjSpec, mujoco.MjsBody]:
+    """A soft hand's spec with its body "base": wrist, palm and the tool point at `tcp_pos_m`."""
     spec = mujoco.MjSpec()
     spec.modelname = "soft_hand"
     spec.compiler.degree = False
@@ -153,8 +154,13 @@ def build() -> mujoco.MjSpec:
                   size=list(PALM_HALF), mass=PALM_MASS, rgba=list(DARK), condim=4, priority=1,
                   friction=list(PAD_FRICTION), solref=list(PAD_SOLREF), solimp=list(PAD_SOLIMP),
                   contype=HAND_CONTYPE, conaffinity=HAND_CONAFFINITY)
-    base.add_site(name="tcp", pos=list(TCP_POS), quat=list(TCP_QUAT), size=[0.005, 0, 0],
+    base.add_site(name="tcp", pos=list(tcp_pos_m), quat=list(TCP_QUAT), size=[0.005, 0, 0],
                   rgba=[1, 0.2, 0.2, 0.5])
+    return spec, base
+
+
+def build() -> mujoco.MjSpec:
+    spec, base = palm_spec(TCP_POS)
 
     tendon = spec.add_tendon(name="synergy")
     rest = _thumb_rest_frame()
@@ -187,18 +193,37 @@ SOFT_HAND = EFFECTORS.add("soft-hand", EffectorModel(
 ))
 
 
+def _tendon_actuator(m: mujoco.MjModel, tendon_id: int) -> int:
+    """The actuator pulling the tendon (in a scene, the arm's joint actuators share the ids)."""
+    return next(a for a in range(m.nu) if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_TENDON
+                and m.actuator_trnid[a, 0] == tendon_id)
+
+
+def free_angles(model: mujoco.MjModel, tendon: str, force_n: float) -> dict[int, float]:
+    """Joint id -> where each joint the tendon wraps rests when the tendon pulls `force_n` with
+    nothing in the way and the other tendons slack: its spring (from its reference, which a
+    preload puts below the joint's lower limit) balances pulley x force, within the joint's range."""
+    m = model
+    tid = m.tendon(tendon).id
+    adr, num = m.tendon_adr[tid], m.tendon_num[tid]
+    out = {}
+    for k in range(num):
+        j, coef = int(m.wrap_objid[adr + k]), float(m.wrap_prm[adr + k])
+        stiff, lo, hi = float(m.jnt_stiffness[j]), float(m.jnt_range[j][0]), float(m.jnt_range[j][1])
+        ref = float(m.qpos_spring[m.jnt_qposadr[j]])
+        out[j] = float(np.clip(coef * force_n / stiff + ref if stiff > 0 else hi, lo, hi))
+    return out
+
+
 def closing_reach_m(model: mujoco.MjModel, tcp_site: int, closures: NDArray, tendon: str = "ee/synergy") -> float:
     """How far past the tool point, along the tool z axis, any part of the soft hand reaches while
     the synergy closes through `closures` with nothing in the way (capsule ends plus radius).
 
-    Computed from the model alone: each tendon joint rests where its spring balances its share of
-    the tendon force (angle = pulley x force / stiffness, clipped to the joint's range)."""
+    Computed from the model alone (free_angles)."""
     m = model
     d = mujoco.MjData(m)
     tid = m.tendon(tendon).id
-    adr, num = m.tendon_adr[tid], m.tendon_num[tid]
-    wraps = [(int(m.wrap_objid[adr + k]), float(m.wrap_prm[adr + k])) for k in range(num)]
-    act = [a for a in range(m.nu) if m.actuator_trnid[a, 0] == tid][0]
+    act = _tendon_actuator(m, tid)
     f_max = float(m.actuator_ctrlrange[act, 1])
     geoms = [g for g in range(m.ngeom) if m.body_rootid[m.geom_bodyid[g]] == m.body_rootid[m.site_bodyid[tcp_site]]
              and m.geom_bodyid[g] != 0 and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE
@@ -207,11 +232,8 @@ def closing_reach_m(model: mujoco.MjModel, tcp_site: int, closures: NDArray, ten
         raise SceneError("the end-effector has no finger capsules to compute a closing envelope from")
     reach = -np.inf
     for c in np.atleast_1d(closures):
-        for j, coef in wraps:
-            k = float(m.jnt_stiffness[j])
-            angle = coef * c * f_max / k if k > 0 else 0.0
-            lo, hi = m.jnt_range[j]
-            d.qpos[m.jnt_qposadr[j]] = np.clip(angle, lo, hi)
+        for j, angle in free_angles(m, tendon, float(c) * f_max).items():
+            d.qpos[m.jnt_qposadr[j]] = angle
         mujoco.mj_kinematics(m, d)
         R, p = d.site_xmat[tcp_site].reshape(3, 3), d.site_xpos[tcp_site]
         for g in geoms:
@@ -219,3 +241,26 @@ def closing_reach_m(model: mujoco.MjModel, tcp_site: int, closures: NDArray, ten
             for end in (d.geom_xpos[g] + axis, d.geom_xpos[g] - axis):
                 reach = max(reach, float((end - p) @ R[:, 2]) + float(m.geom_size[g, 0]))
     return reach
+
+
+def pinch_meeting(model: mujoco.MjModel, tcp_site: int, tendon: str = "ee/pinch",
+                  steps: int = 60) -> tuple[float, tuple[float, float, float]]:
+    """(fraction of the pinch tendon's full pull, point in the tool frame (m)) where the thumb and
+    index tips first touch as the pull grows with nothing in the way; the tips' closest ends'
+    midpoint. A pull that never brings them together gives the full pull's posture."""
+    m = model
+    d = mujoco.MjData(m)
+    f_max = float(m.actuator_ctrlrange[_tendon_actuator(m, m.tendon(tendon).id), 1])
+    prefix = tendon.removesuffix("pinch")
+    geoms = [m.geom(prefix + name).id for name in ("th_tip", "ff_tip")]
+    radii = float(m.geom_size[geoms[0], 0] + m.geom_size[geoms[1], 0])
+    for frac in np.linspace(0.0, 1.0, steps + 1):
+        for j, angle in free_angles(m, tendon, float(frac) * f_max).items():
+            d.qpos[m.jnt_qposadr[j]] = angle
+        mujoco.mj_kinematics(m, d)
+        ends = [d.geom_xpos[g] + d.geom_xmat[g].reshape(3, 3)[:, 2] * m.geom_size[g, 1] for g in geoms]
+        if np.linalg.norm(ends[0] - ends[1]) <= radii or frac == 1.0:
+            R, p = d.site_xmat[tcp_site].reshape(3, 3), d.site_xpos[tcp_site]
+            v = R.T @ ((ends[0] + ends[1]) / 2 - p)
+            return float(frac), (float(v[0]), float(v[1]), float(v[2]))
+    raise AssertionError("unreachable: the last step returns")

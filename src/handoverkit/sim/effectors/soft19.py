@@ -1,0 +1,211 @@
+"""A second procedural soft hand, "soft-hand-19", with the Pisa/IIT SoftHand's layout.
+
+The SoftHand has 19 joints and one motor. Here: four fingers with a compliant abduction joint
+(passive: a spring only, so a finger pushed sideways gives way) and three flexions (MCP, PIP,
+DIP), and a thumb with an opposition joint and two flexions: 4 x 4 + 3 = 19 hinges. ONE actuator
+pulls a fixed tendon that couples every flexion joint and the thumb's opposition, each with its own
+pulley radius (the adaptive synergy): every coupled joint gets radius x force of torque whatever
+the others do, so a finger stopped by contact stops while the rest keep closing, and the hand
+wraps around objects it was never told the shape of. Springs open it again.
+
+As on the SoftHand, the open thumb lies beside the palm, splayed from the fingers, instead of
+pointing out of the palm as the one-synergy hand's pre-opposed thumb does: in the pre-shapes the
+soft pipeline uses (synergy 0.35-0.5) the thumb tip reaches 1-2 cm further along the approach than
+the fingertips (the one-synergy hand's thumb: about 6 cm), so the fingers touch the giver's hand
+about when the thumb does, which is what the soft-handover seed's surface-constrained grasp relies
+on ("the robotic fingers first enter in contact with the human hand and then close around the
+object by sliding on the human palm").
+
+A second actuator, "pinch", pulls a second tendon over the thumb and the index only: the
+thumb-index pinch of the SoftHand 2's second synergy, which the seed's baseline uses ("the thumb
+and index fingers of the soft hand are closed avoiding contact with the human palm"). Its pulleys
+are chosen so that at half its pull, with nothing in the way, the two tips meet (see PINCH); the
+other half squeezes.
+
+Frame, palm, pads and mass as soft.py's hand (its "soft-hand" is the default of every soft
+scene; this one is chosen with `--effector soft-hand-19`). Site "tcp" lies between where the closed
+fingertips and thumb tip end, 4.5 cm in front of the palm; its z axis is the palm normal (the
+approach direction) and its x axis points along the fingers. Actuators, in order: "synergy" and
+"pinch", tendon forces in newtons, 0 (open) to CLOSE_FORCE_N / PINCH_FORCE_N (closed).
+
+Joints: th_j0 (thumb opposition), th_j1, th_j2 (thumb MCP and IP flexion); ff/mf/rf/lf_j0
+(abduction, passive) and _j1.._j3 (MCP, PIP, DIP flexion) of index, middle, ring and little.
+Positive angles close.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from handoverkit.core.geometry import matrix_to_quat
+from handoverkit.sim.effectors.base import EFFECTORS, EffectorKind, EffectorModel
+from handoverkit.sim.effectors.soft import (
+    ARMATURE,
+    CLOSE_FORCE_N,
+    DAMPING_RATIO,
+    FINGER_LINKS,
+    FLEX,
+    HAND_CONAFFINITY,
+    HAND_CONTYPE,
+    LIGHT,
+    LINK_MASS,
+    PAD_FRICTION,
+    PAD_SOLIMP,
+    PAD_SOLREF,
+    PALM_HALF,
+    PALM_MASS,
+    PALM_TOP_Z,
+    THUMB_LINKS,
+    WRIST_MASS,
+    SynergyJoint,
+    palm_spec,
+)
+
+# Between where the closed fingertips and the thumb tip end, 4.5 cm in front of the palm: where a
+# small object is caged when the hand closes on it, so the point to put over the object's centre.
+TCP_POS = (PALM_HALF[0] + 0.045, 0.015, 0.10)
+# The pinch tendon brings the tips together at PINCH_MEET_N; the rest of its pull up to
+# PINCH_FORCE_N is what squeezes an object between them (about 10 N at the index tip).
+PINCH_MEET_N, PINCH_FORCE_N = 30.0, 60.0
+
+
+# The fingers' synergy joints are soft.py's (FLEX); the thumb's three close as far as the
+# one-synergy hand's four together.
+THUMB = (SynergyJoint((0.0, 1.6), 0.012, 1.2), SynergyJoint((0.0, 1.2), 0.018, 0.45), SynergyJoint((0.0, 1.3), 0.010, 0.6))
+ABDUCTION_RANGE, ABDUCTION_STIFFNESS = (-0.25, 0.25), 0.4  # rad, Nm/rad: passive and soft
+
+
+@dataclass(frozen=True)
+class _Finger:
+    prefix: str
+    y: float
+    z_drop: float
+    lengths: tuple[float, float, float]
+    radius: float
+    splay: float  # rad about the palm normal at rest, toward +y
+
+
+FINGERS = (
+    _Finger("ff", 0.0285, 0.000, (0.045, 0.026, 0.022), 0.009, 0.06),
+    _Finger("mf", 0.0095, -0.002, (0.048, 0.028, 0.023), 0.009, 0.0),
+    _Finger("rf", -0.0095, 0.000, (0.045, 0.026, 0.022), 0.0088, -0.05),
+    _Finger("lf", -0.0285, 0.006, (0.040, 0.023, 0.020), 0.0082, -0.1),
+)
+THUMB_LENGTHS, THUMB_RADIUS = (0.045, 0.034, 0.028), 0.0098
+THUMB_POS = (0.008, 0.026, 0.028)  # the thumb's base joint, at the palm's thumb-side edge near the wrist
+THUMB_SPLAY = 1.15  # rad between the open thumb and the fingers, in the palm plane
+# Opposition turns the thumb about this axis (base frame): about the palm's long axis (-z) it
+# would swing in front of the palm and turn its pad toward the fingers; tilted toward the palm's
+# back and the little finger's side, as the human thumb's carpometacarpal joint is, it also moves
+# the tip toward the fingertips, so that thumb and index meet closer to head-on in the pinch.
+OPPOSITION_AXIS = (-0.218, -0.521, -0.825)
+THUMB_REST_OPPOSITION = 0.75  # rad about OPPOSITION_AXIS at rest
+
+# The pinch synergy: the angle each thumb and index joint reaches at PINCH_MEET_N of pinch pull,
+# with nothing in the way, the synergy tendon slack; the pulleys follow from the shared springs.
+# Chosen with the opposition axis, the splay and the rest angle by a search over the hand's
+# kinematics: tips touching, the two tips moving toward each other as near head-on as this
+# thumb allows (118 deg apart), the pinch point as near as possible to the lowest point the
+# closing hand sweeps (1.8 cm above it).
+PINCH = {"th_j0": 1.45, "th_j1": 0.16, "th_j2": 1.3, "ff_j1": 1.58, "ff_j2": 0.42, "ff_j3": 1.4}
+
+
+def flexion_joint_names() -> tuple[str, ...]:
+    """The joints the synergy tendon wraps, thumb opposition first."""
+    return ("th_j0", "th_j1", "th_j2") + tuple(f"{f.prefix}_j{k}" for f in FINGERS for k in (1, 2, 3))
+
+
+def joint_spec(name: str) -> SynergyJoint:
+    if name.startswith("th_"):
+        return THUMB[int(name[-1])]
+    return FLEX[int(name[-1]) - 1]
+
+
+def _hinge(body: mujoco.MjsBody, name: str, axis, rng, k: float) -> None:
+    body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis),
+                   range=list(rng), limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                   stiffness=[k, 0, 0], springref=0.0,
+                   armature=ARMATURE, damping=[2 * DAMPING_RATIO * np.sqrt(k * ARMATURE), 0, 0])
+
+
+def _add_joint(body: mujoco.MjsBody, tendon: mujoco.MjsTendon, name: str, axis, j: SynergyJoint) -> None:
+    _hinge(body, name, axis, j.range, j.stiffness)
+    tendon.wrap_joint(name, j.pulley_m)
+
+
+def _link(body: mujoco.MjsBody, name: str, length: float, radius: float, mass: float) -> None:
+    body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, 0, 0, length],
+                  size=[radius, 0, 0], mass=mass, rgba=list(LIGHT), contype=HAND_CONTYPE,
+                  conaffinity=HAND_CONAFFINITY, condim=4, priority=1, friction=list(PAD_FRICTION),
+                  solref=list(PAD_SOLREF), solimp=list(PAD_SOLIMP))
+
+
+def _axis_angle(axis, angle: float) -> np.ndarray:
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * K @ K
+
+
+def _thumb_rest_frame() -> np.ndarray:
+    """Columns x, y, z of the open thumb in base: z along it, x the way it curls, y its flexion axis.
+
+    Flat, the thumb lies in the palm plane THUMB_SPLAY from the fingers and curls toward the palm
+    normal; at rest it is turned THUMB_REST_OPPOSITION about the opposition axis."""
+    s, c = np.sin(THUMB_SPLAY), np.cos(THUMB_SPLAY)
+    flat = np.stack([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]], axis=1)
+    return _axis_angle(OPPOSITION_AXIS, THUMB_REST_OPPOSITION) @ flat
+
+
+def build() -> mujoco.MjSpec:
+    spec, base = palm_spec(TCP_POS)
+
+    tendon = spec.add_tendon(name="synergy")
+    rest = _thumb_rest_frame()
+    body = base.add_body(name="th_meta", pos=list(THUMB_POS), quat=list(matrix_to_quat(rest)))
+    _add_joint(body, tendon, "th_j0", rest.T @ np.asarray(OPPOSITION_AXIS), THUMB[0])
+    _link(body, "th_meta", THUMB_LENGTHS[0], THUMB_RADIUS, LINK_MASS[0])
+    for k, link in ((1, "prox"), (2, "tip")):
+        body = body.add_body(name=f"th_{link}", pos=[0, 0, THUMB_LENGTHS[k - 1]])
+        _add_joint(body, tendon, f"th_j{k}", (0, 1, 0), THUMB[k])
+        _link(body, f"th_{link}", THUMB_LENGTHS[k] - (THUMB_RADIUS if k == 2 else 0), THUMB_RADIUS, LINK_MASS[k])
+    for f in FINGERS:
+        splay = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(f.splay), -np.sin(f.splay)],
+                          [0.0, np.sin(f.splay), np.cos(f.splay)]]).T  # about +x: the tip toward +y
+        body = base.add_body(name=f"{f.prefix}_prox", pos=[0, f.y, PALM_TOP_Z - f.z_drop],
+                             quat=list(matrix_to_quat(splay)))
+        _hinge(body, f"{f.prefix}_j0", (1, 0, 0), ABDUCTION_RANGE, ABDUCTION_STIFFNESS)
+        for k, link in enumerate(FINGER_LINKS):
+            if k > 0:
+                body = body.add_body(name=f"{f.prefix}_{link}", pos=[0, 0, f.lengths[k - 1]])
+            _add_joint(body, tendon, f"{f.prefix}_j{k + 1}", (0, 1, 0), FLEX[k])
+            _link(body, f"{f.prefix}_{link}", f.lengths[k] - (f.radius if k == 2 else 0), f.radius, LINK_MASS[k])
+
+    pinch = spec.add_tendon(name="pinch")
+    for name, angle in PINCH.items():
+        j = joint_spec(name)
+        # the pinch tendon alone brings the joint to `angle` at PINCH_MEET_N
+        pinch.wrap_joint(name, j.stiffness * angle / PINCH_MEET_N)
+
+    for name, f_max in (("synergy", CLOSE_FORCE_N), ("pinch", PINCH_FORCE_N)):
+        act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_TENDON)
+        act.set_to_motor()
+        act.ctrlrange, act.ctrllimited = [0.0, f_max], mujoco.mjtLimited.mjLIMITED_TRUE
+    return spec
+
+
+TIP_GEOMS = tuple(f"{p}_tip" for p in ("th",) + tuple(f.prefix for f in FINGERS))
+CONTACT_GEOMS = ("palm",) + tuple(f"th_{link}" for link in THUMB_LINKS) + tuple(
+    f"{f.prefix}_{link}" for f in FINGERS for link in FINGER_LINKS)
+
+SOFT_HAND_19 = EFFECTORS.add("soft-hand-19", EffectorModel(
+    name="soft-hand-19",
+    kind=EffectorKind.SOFT,
+    build=build,
+    ctrl_open=(0.0, 0.0),
+    ctrl_close=(CLOSE_FORCE_N, 0.0),
+    contact_geoms=CONTACT_GEOMS,
+    max_aperture_m=0.11,
+    mass_kg=PALM_MASS + WRIST_MASS + 5 * sum(LINK_MASS),
+))
