@@ -27,6 +27,17 @@ def test_the_plans_follow_the_seeds_protocol():
         plan("soft-1", 1, "yolo")
 
 
+def test_the_soft_experiments_take_another_soft_hand_and_only_a_soft_one():
+    assert {t.effector for t in plan("soft-1", 1)} == {""}  # the scene's own
+    assert {t.effector for t in plan("soft-givers", 1, effector="soft-hand-19")} == {"soft-hand-19"}
+    with pytest.raises(ConfigError, match="soft-hand, soft-hand-19"):
+        plan("soft-1", 1, effector="parallel-jaw")
+    with pytest.raises(ConfigError, match="soft seed's experiments"):
+        plan("dex-1", 1, effector="soft-hand-19")
+    with pytest.raises(UnknownNameError):
+        plan("soft-2", 1, effector="softhand")
+
+
 def test_a_report_is_written_from_the_results_file(tmp_path):
     results = tmp_path / "episodes.jsonl"
     for k, trial in enumerate(plan("soft-2", 1)[:6]):

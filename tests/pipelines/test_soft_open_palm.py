@@ -146,3 +146,32 @@ def test_the_approach_pose_clears_a_tall_box_with_the_whole_hand(height_m):
     assert lowest_z >= top_z + cfg.approach_clearance_m - 1e-9
     assert plan.above.position_m[2] >= strategy.box.center_m[2] + cfg.offset_m - 1e-9  # never below the seed's offset
     assert plan.deepest.position_m[2] == pytest.approx(0.90 - cfg.below_plane_m)  # the descent still ends past the plane
+
+
+def test_the_baseline_puts_a_pinching_hands_pinch_point_over_the_box_clear_of_the_palm():
+    from handoverkit.control.robots.sim import SimRobot
+    from handoverkit.pipelines.soft_open_palm import SoftBaselinePinch, SoftHandoverConfig
+    from handoverkit.sim.scene import build_scene
+    from handoverkit.sim.world import SimWorld
+
+    robot = SimRobot(SimWorld(build_scene(compose("open-palm-golf-ball", effector="soft-hand-19")), seed=0))
+    strategy, cfg = SoftBaselinePinch(), SoftHandoverConfig()
+    flat = _tilted_box(tilt_deg=0.0)
+    palm_z, height = 0.90, 0.03
+    strategy.box = OrientedBox(center_m=np.array([0.55, 0.0, palm_z + height / 2]), R_frame_box=flat.R_frame_box,
+                               extent_m=np.array([0.06, 0.03, height]), frame="world")
+    strategy.hand_x_world = np.array([1.0, 0.0, 0.0])
+    # the hand keypoints saw the palm 1 cm lower than the box's bottom face
+    strategy.hand_points_world = [np.array([0.5, 0.0, palm_z - 0.01])] * 3
+    plan = strategy._plan_grasp(robot)
+    pose = strategy.descent_end(robot, plan)
+    R = pose.rotation
+    pinch_w = np.asarray(pose.position_m) + R @ np.asarray(robot.effector.pinch_point_tool_m)
+    assert np.allclose(pinch_w[:2], strategy.box.center_m[:2], atol=1e-9)  # over the box centre
+    seen_palm_z = palm_z - 0.01
+    e = robot.effector
+    # at the box centre's height, or higher where the closing pinch would come within the clearance of the palm
+    expected = max(palm_z + height / 2, seen_palm_z + e.pinch_reach_m + cfg.palm_clearance_m - e.pinch_point_tool_m[2])
+    assert pinch_w[2] == pytest.approx(expected)
+    lowest_z = pose.position_m[2] - e.pinch_reach_m  # palm down: the tool z is world -z
+    assert lowest_z >= seen_palm_z + cfg.palm_clearance_m - 1e-9

@@ -22,10 +22,13 @@ tool z: it stops when the force passes `force_threshold_n` or the deepest point 
 synergy then closes fully while the impedance keeps the (compliant) contact, so the fingers slide
 over the giver's palm under the object.
 
-soft-baseline-pinch: position control only (IK + joint servo, no impedance, no force guard). The
-hand, open, stops at the height where nothing of it, over the whole closing motion, comes nearer
-than `palm_clearance_m` to the estimated hand plane, and closes there: the one-synergy hand
-cannot close thumb and index alone, so the palm-avoiding pinch is realised by the height.
+soft-baseline-pinch: position control only (IK + joint servo, no impedance, no force guard). A
+hand with a thumb-index synergy (soft-hand-19) puts its pinch point over the box centre, at the
+object's middle or as low as keeps the closing pinch `palm_clearance_m` above the palm, and
+pinches; the one-synergy hand (soft-hand) cannot close thumb and index alone, so it stops where
+nothing of it, over its whole closing motion, comes nearer than the clearance to the palm, and
+closes whole there. The palm is the hand plane through the hand keypoints (the box's bottom
+face lies higher where the camera sees only an object's top).
 
 Safety (the spine's rule): no motion goes on while the contact force on the human exceeds the
 limit; every motion runs on a clock that stops while the force is above `safety_fraction` of the
