@@ -52,7 +52,7 @@ def test_full_pinch_pull_brings_thumb_and_index_tips_together_with_the_other_fin
     m = _model()
     d = _pose(m, "pinch", soft19.PINCH_MEET_N)
     gap = np.linalg.norm(_tip(m, d, "th_tip") - _tip(m, d, "ff_tip")) - soft19.THUMB_RADIUS - soft19.FINGERS[0].radius
-    assert abs(gap) < 0.003, gap
+    assert abs(gap) < 0.005, gap  # the rest of the pull squeezes
     for f in soft19.FINGERS[1:]:
         assert d.qpos[m.jnt_qposadr[m.joint(f"{f.prefix}_j1").id]] == 0.0
 

@@ -33,6 +33,8 @@ class EffectorInfo:
     # axis any part of the hand reaches while it closes (m). None / 0: no pinch synergy.
     pinch_point_tool_m: tuple[float, float, float] | None = None
     pinch_reach_m: float = 0.0
+    # ... and the gap between the thumb and index pads at pinch closures 0, 0.1, ..., 1 (m)
+    pinch_gaps_m: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, kw_only=True)

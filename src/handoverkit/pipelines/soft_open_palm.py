@@ -50,7 +50,7 @@ from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, Sp
 from handoverkit.control.impedance import GuardedMove, GuardStatus, compliant_z
 from handoverkit.control.motion import CartesianMove
 from handoverkit.control.robots.base import HandoverTask, Robot
-from handoverkit.core.effector import EffectorKind, SetClosure, SetPinch
+from handoverkit.core.effector import EffectorCommand, EffectorKind, SetClosure, SetPinch
 from handoverkit.core.errors import ConfigError, HandoverkitError, PlanningError
 from handoverkit.core.geometry import Pose, Vec3
 from handoverkit.core.observations import HandObservation, OrientedBox
@@ -119,6 +119,7 @@ class SoftHandoverConfig:
     z_stiffness_n_per_m: float = 200.0  # compliant_z's defaults: 200 N/m on z, 2000 N/m elsewhere
     stiff_n_per_m: float = 2000.0
     palm_clearance_m: float = 0.01  # baseline: the closing hand stays this far above the hand plane
+    pinch_margin_m: float = 0.015  # baseline, pinching hand: the pads' clearance on each side of the object before closing
     transit_speed_mps: float = 0.45
     settle_s: float = 0.25
     close_duration_s: float = 1.0  # the synergy ramps from the pre-shape to closed (the SoftHand's motor takes ~1 s)
@@ -234,7 +235,7 @@ class _SoftHandover(HandoverStrategy):
     def plan(self, robot: Robot) -> GraspPlan:
         self.soft_plan = self._plan_grasp(robot)
         p = self.soft_plan
-        return GraspPlan(pregrasp=p.above, preshape=SetClosure(closure=self.preshape_closure),
+        return GraspPlan(pregrasp=p.above, preshape=self.preshape_command(robot),
                          object_center_m=cast(Vec3, tuple(float(v) for v in p.box_center_m)),
                          lift_direction=cast(Vec3, tuple(float(v) for v in p.hand_normal)))
 
@@ -284,6 +285,10 @@ class _SoftHandover(HandoverStrategy):
 
     # ---- to override -------------------------------------------------------------------------
     preshape_closure = 0.0
+
+    def preshape_command(self, robot: Robot) -> EffectorCommand:
+        return SetClosure(closure=self.preshape_closure)
+
     _close_from: float | None
 
     def descent_end(self, robot: Robot, plan: SoftGraspPlan) -> Pose:
@@ -391,12 +396,26 @@ class SoftBaselinePinch(_SoftHandover):
     def approach(self, robot: Robot, motion: Motion) -> bool:
         return motion.follow() and motion.elapsed_s > cast(CartesianMove, motion.move).duration_s + self.config.settle_s
 
+    def preshape_command(self, robot: Robot) -> EffectorCommand:
+        """A pinching hand approaches with thumb and index already about the object: the most
+        closed pinch whose pads stay `pinch_margin_m` clear of each side of the box's shorter
+        in-plane side (like a gripper opened a little wider than the object)."""
+        gaps = robot.effector.pinch_gaps_m
+        if robot.effector.pinch_point_tool_m is None or not gaps:
+            return super().preshape_command(robot)
+        need = float(cast(OrientedBox, self.box).extent_m[1]) + 2 * self.config.pinch_margin_m
+        closures = np.linspace(0.0, 1.0, len(gaps))
+        wide = [c for c, g in zip(closures, gaps) if g >= need]
+        return SetPinch(closure=float(max(wide)) if wide else 0.0)
+
     def close_hand(self, robot: Robot, motion: Motion) -> bool:
         if robot.effector.pinch_point_tool_m is None:
             return super().close_hand(robot, motion)
         cfg = self.config
+        if self._close_from is None:
+            self._close_from = float(np.clip(robot.effector_state().command, 0.0, 1.0))
         s = min(1.0, motion.elapsed_s / cfg.close_duration_s)
-        robot.command_effector(SetPinch(closure=s))
+        robot.command_effector(SetPinch(closure=self._close_from + s * (1.0 - self._close_from)))
         robot.track_tool(self.pinch_pose)
         return motion.elapsed_s >= cfg.close_duration_s + cfg.settle_s
 

@@ -57,7 +57,8 @@ class SimRobot(Robot):
         self.effector = EffectorInfo(name=e.name, kind=e.kind, max_aperture_m=e.max_aperture_m,
                                      closing_reach_m=_closing_reach(w) if e.kind is EffectorKind.SOFT else 0.0,
                                      pinch_point_tool_m=None if self._pinch is None else self._pinch.point_tool_m,
-                                     pinch_reach_m=0.0 if self._pinch is None else self._pinch.reach_m)
+                                     pinch_reach_m=0.0 if self._pinch is None else self._pinch.reach_m,
+                                     pinch_gaps_m=() if self._pinch is None else self._pinch.gaps_m)
         self._cameras = {c.mount.name: SimCameraSource(w, c.mount.name, noise=camera_noise) for c in w.scene.cameras}
         self._tare = np.zeros(3)
         self._planner: RRTConnectPlanner | None = None  # built on the first plan_joint_path
@@ -275,6 +276,7 @@ class _PinchSynergy:
     angles: dict[int, float]  # joint id -> where the full pinch pull takes it in free air
     point_tool_m: tuple[float, float, float]
     reach_m: float
+    gaps_m: tuple[float, ...]  # pad gap at closures 0, 0.1, ..., 1
 
 
 def _pinch(world: SimWorld) -> _PinchSynergy | None:
@@ -282,14 +284,21 @@ def _pinch(world: SimWorld) -> _PinchSynergy | None:
     m = world.model
     if world.scene.effector.kind is not EffectorKind.SOFT or mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, "ee/pinch") < 0:
         return None
-    from handoverkit.sim.effectors.soft import _tendon_actuator, closing_reach_m, free_angles, pinch_meeting
+    from handoverkit.sim.effectors.soft import (
+        closing_reach_m,
+        free_angles,
+        pinch_gaps_m,
+        pinch_meeting,
+        tendon_actuator,
+    )
 
-    act = _tendon_actuator(m, m.tendon("ee/pinch").id)
+    act = tendon_actuator(m, m.tendon("ee/pinch").id)
     f = float(m.actuator_ctrlrange[act, 1])
     meet, point = pinch_meeting(m, world.tcp_site)
     # the pinch sweeps the hand only until the tips meet (on the object, or each other)
     return _PinchSynergy(actuator=act, force_n=f, angles=free_angles(m, "ee/pinch", f), point_tool_m=point,
-                         reach_m=closing_reach_m(m, world.tcp_site, np.linspace(0.0, meet, 11), tendon="ee/pinch"))
+                         reach_m=closing_reach_m(m, world.tcp_site, np.linspace(0.0, meet, 11), tendon="ee/pinch"),
+                         gaps_m=pinch_gaps_m(m, np.linspace(0.0, 1.0, 11)))
 
 
 def _closing_reach(world: SimWorld) -> float:

@@ -193,7 +193,7 @@ SOFT_HAND = EFFECTORS.add("soft-hand", EffectorModel(
 ))
 
 
-def _tendon_actuator(m: mujoco.MjModel, tendon_id: int) -> int:
+def tendon_actuator(m: mujoco.MjModel, tendon_id: int) -> int:
     """The actuator pulling the tendon (in a scene, the arm's joint actuators share the ids)."""
     return next(a for a in range(m.nu) if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_TENDON
                 and m.actuator_trnid[a, 0] == tendon_id)
@@ -223,7 +223,7 @@ def closing_reach_m(model: mujoco.MjModel, tcp_site: int, closures: NDArray, ten
     m = model
     d = mujoco.MjData(m)
     tid = m.tendon(tendon).id
-    act = _tendon_actuator(m, tid)
+    act = tendon_actuator(m, tid)
     f_max = float(m.actuator_ctrlrange[act, 1])
     geoms = [g for g in range(m.ngeom) if m.body_rootid[m.geom_bodyid[g]] == m.body_rootid[m.site_bodyid[tcp_site]]
              and m.geom_bodyid[g] != 0 and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE
@@ -243,6 +243,29 @@ def closing_reach_m(model: mujoco.MjModel, tcp_site: int, closures: NDArray, ten
     return reach
 
 
+def _tip_ends(m: mujoco.MjModel, d: mujoco.MjData, geoms: list[int]) -> list[NDArray[np.float64]]:
+    return [d.geom_xpos[g] + d.geom_xmat[g].reshape(3, 3)[:, 2] * m.geom_size[g, 1] for g in geoms]
+
+
+def pinch_gaps_m(model: mujoco.MjModel, closures: NDArray, tendon: str = "ee/pinch") -> tuple[float, ...]:
+    """The gap between the thumb and index tip pads (negative: past touching) at each pinch
+    closure (fraction of the full pull), nothing in the way."""
+    m = model
+    d = mujoco.MjData(m)
+    f_max = float(m.actuator_ctrlrange[tendon_actuator(m, m.tendon(tendon).id), 1])
+    prefix = tendon.removesuffix("pinch")
+    geoms = [m.geom(prefix + name).id for name in ("th_tip", "ff_tip")]
+    radii = float(m.geom_size[geoms[0], 0] + m.geom_size[geoms[1], 0])
+    out = []
+    for frac in np.atleast_1d(closures):
+        for j, angle in free_angles(m, tendon, float(frac) * f_max).items():
+            d.qpos[m.jnt_qposadr[j]] = angle
+        mujoco.mj_kinematics(m, d)
+        a, b = _tip_ends(m, d, geoms)
+        out.append(float(np.linalg.norm(a - b)) - radii)
+    return tuple(out)
+
+
 def pinch_meeting(model: mujoco.MjModel, tcp_site: int, tendon: str = "ee/pinch",
                   steps: int = 60) -> tuple[float, tuple[float, float, float]]:
     """(fraction of the pinch tendon's full pull, point in the tool frame (m)) where the thumb and
@@ -250,7 +273,7 @@ def pinch_meeting(model: mujoco.MjModel, tcp_site: int, tendon: str = "ee/pinch"
     midpoint. A pull that never brings them together gives the full pull's posture."""
     m = model
     d = mujoco.MjData(m)
-    f_max = float(m.actuator_ctrlrange[_tendon_actuator(m, m.tendon(tendon).id), 1])
+    f_max = float(m.actuator_ctrlrange[tendon_actuator(m, m.tendon(tendon).id), 1])
     prefix = tendon.removesuffix("pinch")
     geoms = [m.geom(prefix + name).id for name in ("th_tip", "ff_tip")]
     radii = float(m.geom_size[geoms[0], 0] + m.geom_size[geoms[1], 0])
@@ -258,7 +281,7 @@ def pinch_meeting(model: mujoco.MjModel, tcp_site: int, tendon: str = "ee/pinch"
         for j, angle in free_angles(m, tendon, float(frac) * f_max).items():
             d.qpos[m.jnt_qposadr[j]] = angle
         mujoco.mj_kinematics(m, d)
-        ends = [d.geom_xpos[g] + d.geom_xmat[g].reshape(3, 3)[:, 2] * m.geom_size[g, 1] for g in geoms]
+        ends = _tip_ends(m, d, geoms)
         if np.linalg.norm(ends[0] - ends[1]) <= radii or frac == 1.0:
             R, p = d.site_xmat[tcp_site].reshape(3, 3), d.site_xpos[tcp_site]
             v = R.T @ ((ends[0] + ends[1]) / 2 - p)

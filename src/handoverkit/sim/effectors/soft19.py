@@ -94,22 +94,22 @@ FINGERS = (
     _Finger("lf", -0.0285, 0.006, (0.040, 0.023, 0.020), 0.0082, -0.1),
 )
 THUMB_LENGTHS, THUMB_RADIUS = (0.045, 0.034, 0.028), 0.0098
-THUMB_POS = (0.008, 0.026, 0.028)  # the thumb's base joint, at the palm's thumb-side edge near the wrist
-THUMB_SPLAY = 1.15  # rad between the open thumb and the fingers, in the palm plane
+THUMB_POS = (0.005, 0.011, 0.06)  # the thumb's base joint, in front of the palm's middle, toward its thumb side
+THUMB_SPLAY = 1.36  # rad between the open thumb and the fingers, in the palm plane
 # Opposition turns the thumb about this axis (base frame): about the palm's long axis (-z) it
 # would swing in front of the palm and turn its pad toward the fingers; tilted toward the palm's
 # back and the little finger's side, as the human thumb's carpometacarpal joint is, it also moves
 # the tip toward the fingertips, so that thumb and index meet closer to head-on in the pinch.
-OPPOSITION_AXIS = (-0.218, -0.521, -0.825)
-THUMB_REST_OPPOSITION = 0.75  # rad about OPPOSITION_AXIS at rest
+OPPOSITION_AXIS = (-0.251, -0.730, -0.636)
+THUMB_REST_OPPOSITION = 0.85  # rad about OPPOSITION_AXIS at rest
 
 # The pinch synergy: the angle each thumb and index joint reaches at PINCH_MEET_N of pinch pull,
 # with nothing in the way, the synergy tendon slack; the pulleys follow from the shared springs.
 # Chosen with the opposition axis, the splay and the rest angle by a search over the hand's
 # kinematics: tips touching, the two tips moving toward each other as near head-on as this
-# thumb allows (118 deg apart), the pinch point as near as possible to the lowest point the
-# closing hand sweeps (1.8 cm above it).
-PINCH = {"th_j0": 1.45, "th_j1": 0.16, "th_j2": 1.3, "ff_j1": 1.58, "ff_j2": 0.42, "ff_j3": 1.4}
+# thumb allows (144 deg apart), the pinch point as near as possible to the lowest point the
+# closing hand sweeps (1.7 cm above it).
+PINCH = {"th_j0": 1.6, "th_j1": 0.085, "th_j2": 1.3, "ff_j1": 1.17, "ff_j2": 0.37, "ff_j3": 1.4}
 
 
 def flexion_joint_names() -> tuple[str, ...]:
