@@ -97,10 +97,6 @@ class SoftHandoverConfig:
     # seed's "y along the shortest side" is then arbitrary, and the fingers are laid along the
     # giver's hand instead (wrist to middle knuckle, from the keypoints), pointing to its wrist.
     round_ratio: float = 0.75
-    # Which way the fingers point first on a round object: "wrist" (the giver's wrist) or
-    # "fingers" (the giver's fingertips; the robot's thumb then lies over the giver's little-finger
-    # side instead of its thumb).
-    round_fingers_toward: str = "wrist"
     offset_m: float = 0.08  # the seed's "fixed offset" above the box centre (not given there)
     # ... raised where the hand would not clear the object there: the soft hand's fingers and
     # thumb reach up to `Robot.effector.closing_reach_m` (6.5 cm) past the tool point, so over a
@@ -143,8 +139,6 @@ class SoftHandoverConfig:
                 raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")
         if not 0.0 <= self.preshape < 1.0:
             raise ConfigError(f"preshape must be in [0, 1), got {self.preshape}")
-        if self.round_fingers_toward not in ("wrist", "fingers"):
-            raise ConfigError(f"round_fingers_toward must be 'wrist' or 'fingers', got {self.round_fingers_toward!r}")
         if not 0.0 < self.safety_fraction <= 1.0:
             raise ConfigError(f"safety_fraction must be in (0, 1], got {self.safety_fraction}")
         SEGMENTERS.get(self.segmenter)
@@ -249,8 +243,7 @@ class _SoftHandover(HandoverStrategy):
         swapped = [grasp_rotation(swapped_box, np.array([sign, 0.0, 0.0])) for sign in (1.0, -1.0)]
         along_hand: list[NDArray[np.float64]] = []
         if self.hand_x_world is not None:
-            signs = (-1.0, 1.0) if self.config.round_fingers_toward == "wrist" else (1.0, -1.0)
-            for sign in signs:  # -1: fingers toward the giver's wrist, +1: toward its fingers
+            for sign in (-1.0, 1.0):  # fingers toward the giver's wrist first, then toward its fingers
                 try:
                     along_hand.append(rotation_with_fingers_along(box, sign * self.hand_x_world))
                 except HandoverkitError:
