@@ -282,6 +282,9 @@ class _SoftHandover(HandoverStrategy):
     def preshape_command(self, robot: Robot) -> EffectorCommand:
         return SetClosure(closure=self.preshape_closure)
 
+    def closing_command(self, robot: Robot, closure: float) -> EffectorCommand:
+        return SetClosure(closure=closure)
+
     _close_from: float | None
 
     def descent_end(self, robot: Robot, plan: SoftGraspPlan) -> Pose:
@@ -291,12 +294,12 @@ class _SoftHandover(HandoverStrategy):
         raise NotImplementedError
 
     def close_hand(self, robot: Robot, motion: Motion) -> bool:
-        """The synergy ramps from where the approach left it to closed, the arm kept in place."""
+        """The hand ramps from where the approach left it to closed, the arm kept in place."""
         cfg = self.config
         if self._close_from is None:
             self._close_from = float(np.clip(robot.effector_state().command, 0.0, 1.0))
         s = min(1.0, motion.elapsed_s / cfg.close_duration_s)
-        robot.command_effector(SetClosure(closure=self._close_from + s * (1.0 - self._close_from)))
+        robot.command_effector(self.closing_command(robot, self._close_from + s * (1.0 - self._close_from)))
         self.hold_during_close(robot)
         return motion.elapsed_s >= cfg.close_duration_s + cfg.settle_s
 
@@ -354,7 +357,7 @@ class SoftBaselinePinch(_SoftHandover):
         point goes over the box centre, at the centre's height or, if that is lower, as low as
         keeps every part of the closing pinch `palm_clearance_m` above the estimated hand plane.
         A one-synergy hand closes whole: the tool stops where the hand's whole closing motion
-        stays `palm_clearance_m` above the plane (the box's bottom face)."""
+        stays `palm_clearance_m` above the plane."""
         n, c = np.asarray(plan.hand_normal), np.asarray(plan.box_center_m)
         half_height = 0.5 * float(cast(OrientedBox, self.box).extent_m[2])
         # The palm under the object: the box's bottom face sits on the points seen above the
@@ -362,17 +365,16 @@ class SoftBaselinePinch(_SoftHandover):
         # plane, the sides the camera does not see), so the palm is taken from the hand frames
         # of the last frames (median distance along the normal) unless they disagree with the box.
         below = [float((c - np.asarray(q)) @ n) for q in self.hand_points_world]
-        height = float(np.median(below)) if below else half_height
-        if not half_height <= height <= half_height + 0.04:
-            height = half_height
-        plane = c - height * n
-        half_height = height
+        center_height = float(np.median(below)) if below else half_height
+        if not half_height <= center_height <= half_height + 0.04:
+            center_height = half_height
+        plane = c - center_height * n
         e, clearance = robot.effector, self.config.palm_clearance_m
         if e.pinch_point_tool_m is not None:
             pp = np.asarray(e.pinch_point_tool_m)
             R = plan.above.rotation
             # the tool z axis points into the plane: the tool sits pp[2] above the pinch point
-            pinch_height = max(half_height, e.pinch_reach_m + clearance - float(pp[2]))
+            pinch_height = max(center_height, e.pinch_reach_m + clearance - float(pp[2]))
             p = plane + pinch_height * n - R @ pp
         else:
             p = plane + (e.closing_reach_m + clearance) * n
@@ -401,16 +403,9 @@ class SoftBaselinePinch(_SoftHandover):
         wide = [c for c, g in zip(closures, gaps) if g >= need]
         return SetPinch(closure=float(max(wide)) if wide else 0.0)
 
-    def close_hand(self, robot: Robot, motion: Motion) -> bool:
-        if robot.effector.pinch_point_tool_m is None:
-            return super().close_hand(robot, motion)
-        cfg = self.config
-        if self._close_from is None:
-            self._close_from = float(np.clip(robot.effector_state().command, 0.0, 1.0))
-        s = min(1.0, motion.elapsed_s / cfg.close_duration_s)
-        robot.command_effector(SetPinch(closure=self._close_from + s * (1.0 - self._close_from)))
-        robot.track_tool(self.pinch_pose)
-        return motion.elapsed_s >= cfg.close_duration_s + cfg.settle_s
+    def closing_command(self, robot: Robot, closure: float) -> EffectorCommand:
+        """A pinching hand closes its pinch; the one-synergy hand its synergy."""
+        return super().closing_command(robot, closure) if robot.effector.pinch_point_tool_m is None else SetPinch(closure=closure)
 
     def hold_during_close(self, robot: Robot) -> None:
         robot.track_tool(self.pinch_pose)

@@ -101,31 +101,39 @@ def flexion_joint_names() -> tuple[str, ...]:
                               for k in (1, 2, 3))
 
 
-def _add_joint(body: mujoco.MjsBody, tendon: mujoco.MjsTendon, name: str, axis, j: SynergyJoint) -> None:
-    k = j.stiffness
+def hinge(body: mujoco.MjsBody, name: str, axis, joint_range: tuple[float, float], stiffness: float) -> None:
+    """A sprung hinge of a soft hand, damped near critically on the shared armature."""
     body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis),
-                   range=list(j.range), limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                   stiffness=[k, 0, 0], springref=0.0,
-                   armature=ARMATURE, damping=[2 * DAMPING_RATIO * np.sqrt(k * ARMATURE), 0, 0])
+                   range=list(joint_range), limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                   stiffness=[stiffness, 0, 0], springref=0.0, armature=ARMATURE,
+                   damping=[2 * DAMPING_RATIO * np.sqrt(stiffness * ARMATURE), 0, 0])
+
+
+def synergy_hinge(body: mujoco.MjsBody, tendon: mujoco.MjsTendon, name: str, axis, j: SynergyJoint) -> None:
+    """A hinge the synergy tendon wraps with the joint's pulley."""
+    hinge(body, name, axis, j.range, j.stiffness)
     tendon.wrap_joint(name, j.pulley_m)
+
+
+def capsule_link(body: mujoco.MjsBody, name: str, length_m: float, radius_m: float, mass_kg: float) -> None:
+    """A phalanx along the body's z axis, with the silicone pads' contact parameters."""
+    body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, 0, 0, length_m],
+                  size=[radius_m, 0, 0], mass=mass_kg, rgba=list(LIGHT), contype=HAND_CONTYPE,
+                  conaffinity=HAND_CONAFFINITY, condim=4, priority=1, friction=list(PAD_FRICTION),
+                  solref=list(PAD_SOLREF), solimp=list(PAD_SOLIMP))
 
 
 def _add_chain(parent: mujoco.MjsBody, tendon: mujoco.MjsTendon, prefix: str, links, pos, quat,
                joints, lengths, radius: float, first_axis=None) -> None:
     body = parent.add_body(name=f"{prefix}_{links[0]}", pos=list(pos), quat=list(quat))
     if first_axis is not None:
-        _add_joint(body, tendon, f"{prefix}_j0", first_axis, joints[0])
+        synergy_hinge(body, tendon, f"{prefix}_j0", first_axis, joints[0])
         joints = joints[1:]
     for k in range(3):
         if k > 0:
             body = body.add_body(name=f"{prefix}_{links[k]}", pos=[0, 0, lengths[k - 1]])
-        _add_joint(body, tendon, f"{prefix}_j{k + 1}", (0, 1, 0), joints[k])
-        end = lengths[k] - radius if k == 2 else lengths[k]
-        body.add_geom(name=f"{prefix}_{links[k]}", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                      fromto=[0, 0, 0, 0, 0, end], size=[radius, 0, 0], mass=LINK_MASS[k],
-                      rgba=list(LIGHT), contype=HAND_CONTYPE, conaffinity=HAND_CONAFFINITY,
-                      condim=4, priority=1, friction=list(PAD_FRICTION), solref=list(PAD_SOLREF),
-                      solimp=list(PAD_SOLIMP))
+        synergy_hinge(body, tendon, f"{prefix}_j{k + 1}", (0, 1, 0), joints[k])
+        capsule_link(body, f"{prefix}_{links[k]}", lengths[k] - radius if k == 2 else lengths[k], radius, LINK_MASS[k])
 
 
 def _thumb_rest_frame() -> np.ndarray:
@@ -201,8 +209,8 @@ def tendon_actuator(m: mujoco.MjModel, tendon_id: int) -> int:
 
 def free_angles(model: mujoco.MjModel, tendon: str, force_n: float) -> dict[int, float]:
     """Joint id -> where each joint the tendon wraps rests when the tendon pulls `force_n` with
-    nothing in the way and the other tendons slack: its spring (from its reference, which a
-    preload puts below the joint's lower limit) balances pulley x force, within the joint's range."""
+    nothing in the way and the other tendons slack: its spring, from its reference angle,
+    balances pulley x force, within the joint's range."""
     m = model
     tid = m.tendon(tendon).id
     adr, num = m.tendon_adr[tid], m.tendon_num[tid]
@@ -243,27 +251,26 @@ def closing_reach_m(model: mujoco.MjModel, tcp_site: int, closures: NDArray, ten
     return reach
 
 
-def _tip_ends(m: mujoco.MjModel, d: mujoco.MjData, geoms: list[int]) -> list[NDArray[np.float64]]:
-    return [d.geom_xpos[g] + d.geom_xmat[g].reshape(3, 3)[:, 2] * m.geom_size[g, 1] for g in geoms]
-
-
-def pinch_gaps_m(model: mujoco.MjModel, closures: NDArray, tendon: str = "ee/pinch") -> tuple[float, ...]:
-    """The gap between the thumb and index tip pads (negative: past touching) at each pinch
-    closure (fraction of the full pull), nothing in the way."""
-    m = model
+def _pinch_sweep(m: mujoco.MjModel, tendon: str, fractions: NDArray):
+    """Per fraction of the pinch tendon's full pull, nothing in the way: (fraction, the data posed
+    there, the thumb and index tip ends, their summed radii)."""
     d = mujoco.MjData(m)
     f_max = float(m.actuator_ctrlrange[tendon_actuator(m, m.tendon(tendon).id), 1])
     prefix = tendon.removesuffix("pinch")
     geoms = [m.geom(prefix + name).id for name in ("th_tip", "ff_tip")]
     radii = float(m.geom_size[geoms[0], 0] + m.geom_size[geoms[1], 0])
-    out = []
-    for frac in np.atleast_1d(closures):
+    for frac in np.atleast_1d(fractions):
         for j, angle in free_angles(m, tendon, float(frac) * f_max).items():
             d.qpos[m.jnt_qposadr[j]] = angle
         mujoco.mj_kinematics(m, d)
-        a, b = _tip_ends(m, d, geoms)
-        out.append(float(np.linalg.norm(a - b)) - radii)
-    return tuple(out)
+        ends = [d.geom_xpos[g] + d.geom_xmat[g].reshape(3, 3)[:, 2] * m.geom_size[g, 1] for g in geoms]
+        yield float(frac), d, ends, radii
+
+
+def pinch_gaps_m(model: mujoco.MjModel, closures: NDArray, tendon: str = "ee/pinch") -> tuple[float, ...]:
+    """The gap between the thumb and index tip pads (negative: past touching) at each pinch
+    closure (fraction of the full pull), nothing in the way."""
+    return tuple(float(np.linalg.norm(a - b)) - radii for _, _, (a, b), radii in _pinch_sweep(model, tendon, closures))
 
 
 def pinch_meeting(model: mujoco.MjModel, tcp_site: int, tendon: str = "ee/pinch",
@@ -271,19 +278,9 @@ def pinch_meeting(model: mujoco.MjModel, tcp_site: int, tendon: str = "ee/pinch"
     """(fraction of the pinch tendon's full pull, point in the tool frame (m)) where the thumb and
     index tips first touch as the pull grows with nothing in the way; the tips' closest ends'
     midpoint. A pull that never brings them together gives the full pull's posture."""
-    m = model
-    d = mujoco.MjData(m)
-    f_max = float(m.actuator_ctrlrange[tendon_actuator(m, m.tendon(tendon).id), 1])
-    prefix = tendon.removesuffix("pinch")
-    geoms = [m.geom(prefix + name).id for name in ("th_tip", "ff_tip")]
-    radii = float(m.geom_size[geoms[0], 0] + m.geom_size[geoms[1], 0])
-    for frac in np.linspace(0.0, 1.0, steps + 1):
-        for j, angle in free_angles(m, tendon, float(frac) * f_max).items():
-            d.qpos[m.jnt_qposadr[j]] = angle
-        mujoco.mj_kinematics(m, d)
-        ends = _tip_ends(m, d, geoms)
-        if np.linalg.norm(ends[0] - ends[1]) <= radii or frac == 1.0:
+    for frac, d, (a, b), radii in _pinch_sweep(model, tendon, np.linspace(0.0, 1.0, steps + 1)):
+        if np.linalg.norm(a - b) <= radii or frac == 1.0:
             R, p = d.site_xmat[tcp_site].reshape(3, 3), d.site_xpos[tcp_site]
-            v = R.T @ ((ends[0] + ends[1]) / 2 - p)
-            return float(frac), (float(v[0]), float(v[1]), float(v[2]))
+            v = R.T @ ((a + b) / 2 - p)
+            return frac, (float(v[0]), float(v[1]), float(v[2]))
     raise AssertionError("unreachable: the last step returns")

@@ -39,28 +39,23 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from handoverkit.core.geometry import matrix_to_quat
+from handoverkit.core.geometry import axis_angle_to_quat, matrix_to_quat, quat_to_matrix
 from handoverkit.sim.effectors.base import EFFECTORS, EffectorKind, EffectorModel
 from handoverkit.sim.effectors.soft import (
-    ARMATURE,
     CLOSE_FORCE_N,
-    DAMPING_RATIO,
     FINGER_LINKS,
     FLEX,
-    HAND_CONAFFINITY,
-    HAND_CONTYPE,
-    LIGHT,
     LINK_MASS,
-    PAD_FRICTION,
-    PAD_SOLIMP,
-    PAD_SOLREF,
     PALM_HALF,
     PALM_MASS,
     PALM_TOP_Z,
     THUMB_LINKS,
     WRIST_MASS,
     SynergyJoint,
+    capsule_link,
+    hinge,
     palm_spec,
+    synergy_hinge,
 )
 
 # Between where the closed fingertips and the thumb tip end, 4.5 cm in front of the palm: where a
@@ -123,31 +118,6 @@ def joint_spec(name: str) -> SynergyJoint:
     return FLEX[int(name[-1]) - 1]
 
 
-def _hinge(body: mujoco.MjsBody, name: str, axis, rng, k: float) -> None:
-    body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis),
-                   range=list(rng), limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                   stiffness=[k, 0, 0], springref=0.0,
-                   armature=ARMATURE, damping=[2 * DAMPING_RATIO * np.sqrt(k * ARMATURE), 0, 0])
-
-
-def _add_joint(body: mujoco.MjsBody, tendon: mujoco.MjsTendon, name: str, axis, j: SynergyJoint) -> None:
-    _hinge(body, name, axis, j.range, j.stiffness)
-    tendon.wrap_joint(name, j.pulley_m)
-
-
-def _link(body: mujoco.MjsBody, name: str, length: float, radius: float, mass: float) -> None:
-    body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, 0, 0, length],
-                  size=[radius, 0, 0], mass=mass, rgba=list(LIGHT), contype=HAND_CONTYPE,
-                  conaffinity=HAND_CONAFFINITY, condim=4, priority=1, friction=list(PAD_FRICTION),
-                  solref=list(PAD_SOLREF), solimp=list(PAD_SOLIMP))
-
-
-def _axis_angle(axis, angle: float) -> np.ndarray:
-    a = np.asarray(axis, float) / np.linalg.norm(axis)
-    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * K @ K
-
-
 def _thumb_rest_frame() -> np.ndarray:
     """Columns x, y, z of the open thumb in base: z along it, x the way it curls, y its flexion axis.
 
@@ -155,7 +125,7 @@ def _thumb_rest_frame() -> np.ndarray:
     normal; at rest it is turned THUMB_REST_OPPOSITION about the opposition axis."""
     s, c = np.sin(THUMB_SPLAY), np.cos(THUMB_SPLAY)
     flat = np.stack([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]], axis=1)
-    return _axis_angle(OPPOSITION_AXIS, THUMB_REST_OPPOSITION) @ flat
+    return quat_to_matrix(axis_angle_to_quat(OPPOSITION_AXIS, THUMB_REST_OPPOSITION)) @ flat
 
 
 def build() -> mujoco.MjSpec:
@@ -164,23 +134,23 @@ def build() -> mujoco.MjSpec:
     tendon = spec.add_tendon(name="synergy")
     rest = _thumb_rest_frame()
     body = base.add_body(name="th_meta", pos=list(THUMB_POS), quat=list(matrix_to_quat(rest)))
-    _add_joint(body, tendon, "th_j0", rest.T @ np.asarray(OPPOSITION_AXIS), THUMB[0])
-    _link(body, "th_meta", THUMB_LENGTHS[0], THUMB_RADIUS, LINK_MASS[0])
+    synergy_hinge(body, tendon, "th_j0", rest.T @ np.asarray(OPPOSITION_AXIS), THUMB[0])
+    capsule_link(body, "th_meta", THUMB_LENGTHS[0], THUMB_RADIUS, LINK_MASS[0])
     for k, link in ((1, "prox"), (2, "tip")):
         body = body.add_body(name=f"th_{link}", pos=[0, 0, THUMB_LENGTHS[k - 1]])
-        _add_joint(body, tendon, f"th_j{k}", (0, 1, 0), THUMB[k])
-        _link(body, f"th_{link}", THUMB_LENGTHS[k] - (THUMB_RADIUS if k == 2 else 0), THUMB_RADIUS, LINK_MASS[k])
+        synergy_hinge(body, tendon, f"th_j{k}", (0, 1, 0), THUMB[k])
+        capsule_link(body, f"th_{link}", THUMB_LENGTHS[k] - (THUMB_RADIUS if k == 2 else 0), THUMB_RADIUS, LINK_MASS[k])
     for f in FINGERS:
         splay = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(f.splay), -np.sin(f.splay)],
                           [0.0, np.sin(f.splay), np.cos(f.splay)]]).T  # about +x: the tip toward +y
         body = base.add_body(name=f"{f.prefix}_prox", pos=[0, f.y, PALM_TOP_Z - f.z_drop],
                              quat=list(matrix_to_quat(splay)))
-        _hinge(body, f"{f.prefix}_j0", (1, 0, 0), ABDUCTION_RANGE, ABDUCTION_STIFFNESS)
+        hinge(body, f"{f.prefix}_j0", (1, 0, 0), ABDUCTION_RANGE, ABDUCTION_STIFFNESS)
         for k, link in enumerate(FINGER_LINKS):
             if k > 0:
                 body = body.add_body(name=f"{f.prefix}_{link}", pos=[0, 0, f.lengths[k - 1]])
-            _add_joint(body, tendon, f"{f.prefix}_j{k + 1}", (0, 1, 0), FLEX[k])
-            _link(body, f"{f.prefix}_{link}", f.lengths[k] - (f.radius if k == 2 else 0), f.radius, LINK_MASS[k])
+            synergy_hinge(body, tendon, f"{f.prefix}_j{k + 1}", (0, 1, 0), FLEX[k])
+            capsule_link(body, f"{f.prefix}_{link}", f.lengths[k] - (f.radius if k == 2 else 0), f.radius, LINK_MASS[k])
 
     pinch = spec.add_tendon(name="pinch")
     for name, angle in PINCH.items():
