@@ -2,7 +2,7 @@
 report's table (episodes themselves run in tests/pipelines/test_dexterous_ahg.py)."""
 import pytest
 
-from handoverkit.bench.experiment_dex import NOVEL, hold_for, table
+from handoverkit.bench.experiment_dex import NOVEL, hold_for, table, trial_scene
 from handoverkit.bench.experiments import EXPERIMENTS, plan
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
 from handoverkit.sim.objects import OBJECTS
@@ -27,6 +27,24 @@ def test_each_object_gets_a_hold_it_fits(isolated_registries):
     assert hold_for("novel-ball", "frontal") == "multi-finger"
     assert hold_for("novel-box", "frontal") == "open-palm"  # too large for the giver's fingertips
     assert all(name in OBJECTS for name in NOVEL)
+
+
+def test_a_box_or_book_on_the_open_palm_lies_flat_and_stays_there(isolated_registries):
+    import numpy as np
+
+    from handoverkit.bench.offers import check_offer
+    from handoverkit.core.geometry import quat_to_matrix
+    from handoverkit.sim.scene import build_scene
+
+    for obj in ("novel-box", "novel-book"):
+        config, hold = trial_scene(obj, "frontal")
+        assert hold == "open-palm" and config.giver is not None and config.giver.lay_flat
+        R = quat_to_matrix(np.asarray(build_scene(config).placement.object_quat_wxyz, float))
+        # the object's shortest extent (its x: 7 cm of the box, 2.4 cm of the book) stands vertical
+        assert abs(R[2, 0]) > 0.95, obj
+        assert check_offer(config, 0).holds, obj  # stood on end, every seed's offer fell off the palm
+    config, _ = trial_scene("novel-ball", "frontal")
+    assert config.giver is not None and not config.giver.lay_flat
 
 
 def _outcome(obj, position, status, t=None, attempts=1):

@@ -92,3 +92,33 @@ def test_the_collision_check_finds_a_giver_hand_in_the_palm_and_not_far_away():
     back = g.position_m + g.rotation @ (hand_shape(np.zeros(20)).palm_center_m - np.array([0, 0, 0.0125 + 0.01]))
     assert not collides_with_hand(g, back[None], margin_m=0.005)
     assert collides_with_hand(g, back[None], margin_m=0.02)
+
+
+def test_the_approach_sweep_finds_a_finger_that_passes_through_the_object():
+    from handoverkit.grasping.dex_filter import sweep_penetration_m
+
+    grasp = _grasp([1.0, 0.0, 0.0], position=(0.5, 0.0, 1.0))  # the hand moves along +x
+    shape = hand_shape(np.zeros(20))
+    # A tip of the flat hand, put back in the world: at the grasp it lies ahead of the palm.
+    tip = grasp.position_m + grasp.rotation @ shape.capsule_b_m[shape.capsule_names.index("mf_2")]
+    wall = tip + np.array([-0.04, 0.0, 0.0]) + np.stack(np.meshgrid([0.0], np.linspace(-0.01, 0.01, 5),
+                                                                     np.linspace(-0.01, 0.01, 5)), -1).reshape(-1, 3)
+    # The finger sweeps 4 cm into a wall of points that it ends beyond: caught while still 2 cm short.
+    assert sweep_penetration_m(grasp, wall, np.zeros(20), travel_m=0.15, start_m=0.02) > 0.005
+    # Points the hand never reaches on its way, and no points at all: clear.
+    far = wall + np.array([0.0, 0.3, 0.0])
+    assert sweep_penetration_m(grasp, far, np.zeros(20), travel_m=0.15) == 0.0
+    assert sweep_penetration_m(grasp, np.zeros((0, 3)), np.zeros(20), travel_m=0.15) == 0.0
+    with pytest.raises(ConfigError):
+        sweep_penetration_m(grasp, wall, np.zeros(20), travel_m=0.01, start_m=0.02)
+
+
+def test_the_unseen_side_of_an_object_lies_behind_its_points_along_the_camera_rays():
+    from handoverkit.grasping.dex_filter import with_shadow
+
+    seen = np.array([[0.5, 0.0, 1.0], [0.5, 0.1, 1.0]])
+    solid = with_shadow(seen, viewpoint_m=[0.5, 0.0, 2.0], depth_m=0.03)
+    assert len(solid) == 2 + 2 * 3 and np.allclose(solid[:2], seen)
+    below = solid[2::2]  # behind the first point: straight down from a camera above it
+    assert np.allclose(below[:, :2], [0.5, 0.0]) and np.allclose(np.sort(below[:, 2]), [0.97, 0.98, 0.99])
+    assert len(with_shadow(seen, [0.5, 0.0, 2.0], depth_m=0.0)) == 2

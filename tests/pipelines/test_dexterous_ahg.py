@@ -18,7 +18,7 @@ from handoverkit.sim.scenes import SCENES
 def test_registered_for_the_dexterous_hand():
     entry = PIPELINES.get("dexterous-ahg")
     assert entry.effector_kind is EffectorKind.DEXTEROUS
-    assert entry.default_config().model == "ahg-small"
+    assert entry.default_config().model == "ahg-sim"
 
 
 @pytest.mark.parametrize("override", ["model=no-such-weights", "giver_side=behind", "approach_filter_deg=200",
@@ -43,6 +43,30 @@ def test_the_region_of_interest_is_half_the_image_around_the_offer():
     assert roi_columns(frame, np.array([-0.5, 0.0, 1.0]), 0.5) == (0, 320)
 
 
+def test_a_hand_missed_in_the_whole_crop_is_looked_for_in_windows_per_region():
+    """The low camera's stream goes through perception/hand_search.py, one memory per region of
+    interest: a hand the detector misses at the crop's scale is found in a zoomed window."""
+    from handoverkit.perception.hands_mediapipe import HandDetection
+    from handoverkit.pipelines.dexterous_ahg import DexterousAhg
+
+    calls = []
+
+    def small_crops_only(rgb):
+        calls.append(rgb.shape[:2])
+        if rgb.shape[1] > 320:
+            return []
+        kp = np.tile([[20.0, 30.0]], (21, 1))
+        return [HandDetection(keypoints_px=kp, keypoints_norm_z=np.zeros(21), handedness="Right", score=0.9)]
+
+    strategy = DexterousAhg()
+    strategy.detector = type("D", (), {"detect": staticmethod(small_crops_only)})()
+    strategy.searches = {}
+    crop = np.zeros((576, 320 + 1, 3), np.uint8)
+    found = strategy._detect(crop, (0, 321))
+    assert found and calls[0] == (576, 321) and len(calls) >= 2  # the whole crop, then a window
+    assert strategy._detect(crop, (300, 621)) and set(strategy.searches) == {(0, 321), (300, 621)}
+
+
 def test_one_episode_perceives_plans_approaches_and_closes_on_the_ball():
     """Rendered frames of both cameras, AHG-Net, RRT-Connect, the taxonomy's closure on the ball,
     the hold sensed, the release, the carry to the goal: the whole handover."""
@@ -50,7 +74,9 @@ def test_one_episode_perceives_plans_approaches_and_closes_on_the_ball():
     spine = {}
 
     def make():
-        spine["policy"] = PIPELINES.get("dexterous-ahg").build()
+        # ahg-small: on a ball inside the giver's fist the synthetic-label net took seeds 0-5 of this
+        # scene, the default ahg-sim one of them (docs/dexterous.md); this test is the chain, not the net
+        spine["policy"] = PIPELINES.get("dexterous-ahg").build(overrides=("model=ahg-small",))
         return spine["policy"]
 
     out = run_episode(EpisodeSpec(scene_name=scene, scene=SCENES.get(scene), seed=2, max_sim_s=25.0), make)

@@ -90,13 +90,19 @@ class Recorder:
 
 
 def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str = "soft-open-palm", seed: int = 0,
-             rerun_path: Path | str | None = None, paint_apart: bool = True) -> EpisodeOutcome:
+             rerun_path: Path | str | None = None, paint_apart: bool = True,
+             overrides: tuple[str, ...] = ()) -> EpisodeOutcome:
     """Run one episode with recording and write its report folder; with `rerun_path`, also a rerun
     recording of it (bench/rerun_log.py, the viewer extra). `paint_apart` renders the video and the
-    snapshots in a second process (the same pictures; False renders them in this one)."""
+    snapshots in a second process (the same pictures; False renders them in this one).
+    `overrides`: FIELD=VALUE changes of the policy's config, as `episode --set` takes them."""
     t_start = time.perf_counter()
+    entry = POLICIES.get(policy)
+    entry.build(overrides=overrides).close()  # bad values fail before anything is written
     out.mkdir(parents=True, exist_ok=True)
-    make_policy = POLICIES.get(policy)
+
+    def make_policy():
+        return entry.build(overrides=overrides)
     spec = EpisodeSpec(scene_name=scene_name, scene=SCENES.get(scene_name), seed=seed)
     holder: dict = {}
 

@@ -28,6 +28,7 @@ from handoverkit.bench.experiments import Experiment, Trial, register_experiment
 from handoverkit.bench.policies import POLICIES
 from handoverkit.core.errors import SceneError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
+from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.objects import OBJECTS
 from handoverkit.sim.procedural_objects import novel_objects
 from handoverkit.sim.scene import build_scene
@@ -73,12 +74,24 @@ def _trials(n: int):
                 yield Trial(f"{POLICY}/{obj}/{position}/{seed}", POLICY, obj, seed, {}, condition=position)
 
 
+def trial_scene(obj: str, position: str) -> tuple[SceneConfig, str]:
+    """The scene of a delivery of `obj` from `position`, and the giver's hold. On the open palm an
+    object that would stand on end lies on its largest face instead: the box and the book stood on
+    end fell off the palm before the robot moved (every seed's offer failed the offer check,
+    bench/offers.py)."""
+    hold = hold_for(obj, position)  # registers the novel objects in this (worker) process
+    if hold is None:
+        raise SceneError(f"{obj} fits none of the giver's holds ({', '.join(HOLDS)}) at the {position} position")
+    config = compose(SCENES_BY_POSITION[position], object=obj, hold=hold)
+    size = OBJECTS.get(obj).size_m
+    if config.giver is not None and hold == "open-palm" and size[2] > min(size):  # it would stand on end
+        config = replace(config, giver=replace(config.giver, lay_flat=True))
+    return config, hold
+
+
 def run_dex_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     position = trial.condition
-    hold = hold_for(trial.object, position)  # registers the novel objects in this (worker) process
-    if hold is None:
-        raise SceneError(f"{trial.object} fits none of the giver's holds ({', '.join(HOLDS)}) at the {position} position")
-    config = compose(SCENES_BY_POSITION[position], object=trial.object, hold=hold)
+    config, hold = trial_scene(trial.object, position)
     entry = POLICIES.get(trial.policy)
     outcome = run_episode(EpisodeSpec(scene_name=SCENES_BY_POSITION[position], scene=config, seed=trial.seed,
                                       max_sim_s=max(max_sim_s, 30.0)), lambda: entry.build())

@@ -42,7 +42,7 @@ from handoverkit.bench import (
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.experiments import Experiment, Trial, register_experiment
 from handoverkit.bench.policies import POLICIES
-from handoverkit.core.errors import ConfigError, SceneError
+from handoverkit.core.errors import ConfigError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 
 POLICY = "dexterous-ahg"
@@ -87,15 +87,11 @@ def run_variant_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     changes = rows[trial.condition][0]
     if changes is None:
         raise ConfigError(f"the {trial.condition} variant cannot run here: {rows[trial.condition][1]}")
-    hold = dex.hold_for(trial.object, POSITION)  # registers the novel objects in this (worker) process
-    if hold is None:
-        raise SceneError(f"{trial.object} fits none of the giver's holds ({', '.join(dex.HOLDS)}) at the {POSITION} position")
-    from handoverkit.sim.scenes import compose
-
+    scene_config, hold = dex.trial_scene(trial.object, POSITION)
     scene = dex.SCENES_BY_POSITION[POSITION]
     entry = POLICIES.get(trial.policy)
     config = replace(entry.default_config(), **changes)
-    outcome = run_episode(EpisodeSpec(scene_name=scene, scene=compose(scene, object=trial.object, hold=hold),
+    outcome = run_episode(EpisodeSpec(scene_name=scene, scene=scene_config,
                                       seed=trial.seed, max_sim_s=max(max_sim_s, 30.0)), lambda: entry.build(config))
     released = next((t for t, e in outcome.events if e == "release sensed"), None)
     return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "variant": trial.condition,

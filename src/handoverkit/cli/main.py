@@ -147,7 +147,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from handoverkit.bench.demo import run_demo
 
-    outcome = run_demo(Path(args.out), scene_name=args.scene, policy=args.policy, seed=args.seed, rerun_path=args.rerun)
+    outcome = run_demo(Path(args.out), scene_name=args.scene, policy=args.policy, seed=args.seed, rerun_path=args.rerun,
+                       overrides=tuple(args.set))
     print(f"{outcome.episode_id}: {outcome.status.value} ({outcome.reason})")
     print(f"report: {Path(args.out) / 'report.md'}")
     if args.rerun:
@@ -385,6 +386,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="reports/demo", help="report folder (default reports/demo)")
     p.add_argument("--rerun", metavar="FILE.rrd", help="also write a rerun recording of the episode (needs the viewer extra)")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a field of the policy's config (repeatable), as for `episode`")
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("perceive", help="hand, object mask, points and box from one RGB-D frame, with overlays")

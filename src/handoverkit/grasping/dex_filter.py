@@ -101,5 +101,40 @@ def collides_with_hand(grasp: DexGrasp, hand_points_m: ArrayLike, *, margin_m: f
     return any(hand_clearance_m(grasp, hand_points_m, q) < margin_m for q in shapes)
 
 
+def with_shadow(points_m: ArrayLike, viewpoint_m: ArrayLike, depth_m: float, step_m: float = 0.01) -> NDArray[np.float64]:
+    """The seen points and, behind each, points every `step_m` up to `depth_m` further along its
+    camera ray: the part of a solid object the camera cannot see (its far side, its underside)."""
+    pts = np.atleast_2d(np.asarray(points_m, float))
+    if pts.size == 0 or depth_m <= 0:
+        return pts
+    rays = pts - np.asarray(viewpoint_m, float)
+    rays /= np.maximum(np.linalg.norm(rays, axis=1, keepdims=True), 1e-9)
+    steps = np.arange(1, int(np.floor(depth_m / step_m + 1e-9)) + 1) * step_m
+    return np.concatenate([pts, (pts[None] + steps[:, None, None] * rays[None]).reshape(-1, 3)])
+
+
+def sweep_penetration_m(grasp: DexGrasp, object_points_m: ArrayLike, joints_rad: ArrayLike, *,
+                        travel_m: float, start_m: float = 0.0, step_m: float = 0.01) -> float:
+    """How deep (m, 0 when clear) the points lie inside the robot hand in `joints_rad` (the
+    taxonomy's initial shape) anywhere along the straight approach, from `travel_m` to `start_m`
+    back along the approach from the grasp, every `step_m`. A finger sticking out ahead of the palm
+    that passes through the object pushes it out of the giver's hand before the closure starts."""
+    pts = np.atleast_2d(np.asarray(object_points_m, float))
+    if pts.size == 0:
+        return 0.0
+    if not (0 <= start_m <= travel_m and step_m > 0):
+        raise ConfigError(f"need 0 <= start_m <= travel_m and step_m > 0, got {start_m}, {travel_m}, {step_m}")
+    local = (pts - grasp.position_m) @ grasp.rotation  # tcp frame at the grasp
+    shape = hand_shape(joints_rad)
+    deepest = 0.0
+    for back in np.arange(start_m, travel_m + 1e-9, step_m):
+        # the hand `back` metres before the grasp sees the points `back` further along its z
+        shifted = local + np.array([0.0, 0.0, back])
+        near = shifted[np.linalg.norm(shifted, axis=1) < 0.2]
+        if len(near):
+            deepest = max(deepest, -float(signed_distance(shape, near).min()))
+    return deepest
+
+
 __all__ = ["APPROACH_FILTER_DEG", "DexGrasp", "approach_allowed", "collides_with_hand", "filter_and_sort",
-           "grasps_from_prediction", "hand_clearance_m"]
+           "grasps_from_prediction", "hand_clearance_m", "sweep_penetration_m", "with_shadow"]

@@ -8,6 +8,7 @@ from pathlib import Path
 from handoverkit.control.handover import SpineConfig
 from handoverkit.control.sensing import HoldSensingConfig
 from handoverkit.core.errors import ConfigError
+from handoverkit.perception.hand_search import HandSearchConfig
 from handoverkit.perception.segmenter import SEGMENTERS
 from handoverkit.pipelines.dexterous_points import DexPerceptionSettings
 
@@ -24,9 +25,10 @@ HIGH_CAMERAS = ("dex-high", "front")
 
 @dataclass(frozen=True, kw_only=True)
 class DexterousAhgConfig:
-    # AHG-Net weights: a name in learning/ahg/weights (ahg-small: trained on synthetic labels,
-    # shipped; ahg-sim: trained on simulator grasps, once shipped) or a path to a .pt file.
-    model: str = "ahg-small"
+    # AHG-Net weights: a name in learning/ahg/weights or a path to a .pt file. ahg-sim (trained on
+    # simulator grasps of 90 objects) since 2026-12-23: in dex-1 it took 15 of 60 deliveries where
+    # ahg-small (synthetic labels, the default before) took 7 (docs/dexterous.md).
+    model: str = "ahg-sim"
     # The grasp planner: a name in grasping.dex_planners.DEX_PLANNERS (ahg: AHG-Net with `model`;
     # analytic: the model-free search of grasping/dex_analytic.py), the seed's Table V comparison.
     planner: str = "ahg"
@@ -47,6 +49,12 @@ class DexterousAhgConfig:
     segmenter: str = "learned"
     search_point_m: tuple[float, float, float] = (0.55, 0.0, 1.0)  # world: where offers are made (ROI centre)
     perception: DexPerceptionSettings = field(default_factory=DexPerceptionSettings)
+    # The giver's hand in the low camera's stream, as the soft pipelines find it
+    # (perception/hand_search.py): MediaPipe on the region of interest, then zoomed windows and the
+    # mirrored crop, the last hand carried over a few missed frames. A book or a mug over the hand
+    # hides it from MediaPipe on the whole crop. HandSearchConfig(window_px=(), mirror=False,
+    # carry_frames=0): single images, as before 2026-12-23.
+    hand_search: HandSearchConfig = field(default_factory=HandSearchConfig)
     approach_filter_deg: float = 85.0  # the seed's angle to the giver-to-robot direction
     # The giver's side for the approach filter: auto (beyond the object as seen from the robot),
     # frontal (the giver at +x: the filter axis is -x) or lateral (the giver at +y: -y).
@@ -54,6 +62,16 @@ class DexterousAhgConfig:
     # The robot hand at the grasp must keep this clear of the giver's hand points (0: the seed's
     # "any collision": a negative signed distance).
     collision_margin_m: float = 0.0
+    # A grasp whose hand, in its taxonomy's initial shape, would pass deeper than
+    # `approach_penetration_m` into what the cameras see (object and giver's hand, and
+    # `shadow_depth_m` behind it) while still `approach_clear_m` or more short of the grasp is
+    # skipped: a finger ahead of the palm then pushes the object out of the giver's hand before the
+    # closure (a can lifted 5 cm by the thumb). The last centimetres are the grasp's own contact
+    # (the data set allows 1 cm of initial penetration there). 1 (a metre) turns the check off.
+    approach_penetration_m: float = 0.003
+    approach_clear_m: float = 0.02
+    # The cameras look down: a thumb sweeping under the object meets its unseen underside.
+    shadow_depth_m: float = 0.03
     max_candidates: int = 200  # grasps tried (collision check and IK) before giving up
     pregrasp_m: float = 0.15  # the seed: the path ends 15 cm back along the approach
     planning_budget_s: float = 1.0  # the seed's 1 s for RRT-Connect
@@ -71,7 +89,10 @@ class DexterousAhgConfig:
     # hand's position servos, measured on the hand alone: 0.3-0.4 s).
     contact_lag_rad: float = 0.15
     servo_lag_s: float = 0.4
-    squeeze_rad: float = 0.1  # a stopped finger presses this much further (as the data set's closing)
+    # A stopped finger presses this much further: near the finger joints' force limit (0.2-0.4 Nm at
+    # kp 0.5-1.1 Nm/rad). 0.1 (the data set's closing) left grips under the 5 N the simulated giver
+    # waits for before letting go (dex-1: 9 of 60 deliveries timed out waiting, 4 with 0.3).
+    squeeze_rad: float = 0.3
     close_settle_s: float = 0.2
     # After closing, lift this far (world up) before waiting for the release: the giver lets go
     # once the grip feels firm, which may be before the closure ends, and only a lifted object's
@@ -114,7 +135,8 @@ class DexterousAhgConfig:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"{name} must be a positive number, got {value!r}")
-        for name in ("collision_margin_m", "squeeze_rad", "close_settle_s", "lift_m", "servo_lag_s"):
+        for name in ("collision_margin_m", "approach_penetration_m", "approach_clear_m", "shadow_depth_m", "squeeze_rad",
+                     "close_settle_s", "lift_m", "servo_lag_s"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"{name} must be at least 0, got {getattr(self, name)!r}")
         if not (isinstance(self.max_candidates, int) and self.max_candidates >= 1):

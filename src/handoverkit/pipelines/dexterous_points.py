@@ -92,7 +92,9 @@ def _in_cube(points: NDArray[np.float64], center: NDArray[np.float64], side_m: f
 
 def perceive(low: RGBDFrame, high: RGBDFrame, detect: Any, segmenter: Any, settings: DexPerceptionSettings,
              look_at_m: NDArray[np.float64], timings_s: dict[str, float]) -> DexObservation:
-    """The points and filter modules on one pair of frames (the input module read them)."""
+    """The points and filter modules on one pair of frames (the input module read them).
+    `detect(crop, (u0, u1))` finds hands in the crop of the low image's columns [u0, u1) (the
+    columns name the crop, so that a stream detector keeps one memory per region of interest)."""
     s = settings
     t0 = time.perf_counter()
     # The half around where offers are expected first; a giver elsewhere (the lateral position)
@@ -101,7 +103,7 @@ def perceive(low: RGBDFrame, high: RGBDFrame, detect: Any, segmenter: Any, setti
     keep = roi_columns(low, look_at_m, s.roi_fraction)
     detections: list[Any] = []
     for u0, u1 in dict.fromkeys([keep, (0, keep[1] - keep[0]), (w - (keep[1] - keep[0]), w)]):
-        detections = [from_crop(d, u0) for d in detect(np.ascontiguousarray(low.rgb[:, u0:u1]))]
+        detections = [from_crop(d, u0) for d in detect(np.ascontiguousarray(low.rgb[:, u0:u1]), (u0, u1))]
         if detections:
             break
     if not detections:

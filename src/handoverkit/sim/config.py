@@ -72,6 +72,9 @@ class GiverConfig:
     pitch_deg: float = 0.0  # fingers up (+) or down (-)
     motion: MotionConfig = field(default_factory=MotionConfig)
     release_after_s: float = 0.3  # the robot must hold the object this long before the giver lets go
+    # Open palm only: the object lies on its largest face, longest side along the fingers (a book,
+    # a box), instead of standing on its own z axis (a cup).
+    lay_flat: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hold", HoldType(self.hold))

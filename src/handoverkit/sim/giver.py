@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from handoverkit.core.errors import SceneError
 from handoverkit.core.geometry import Vec3, euler_xyz_to_quat, matrix_to_quat, quat_to_matrix
 from handoverkit.sim.config import GiverConfig, HoldType, Presentation
 from handoverkit.sim.giver_hand import build_giver_hand
@@ -85,21 +86,49 @@ def _roll_about_fingers(roll_deg: float) -> NDArray[np.float64]:
     return quat_to_matrix(np.array([np.cos(np.radians(roll_deg) / 2), 0, 0, np.sin(np.radians(roll_deg) / 2)]))
 
 
-def object_in_palm(hold: HoldType, object_size_m: tuple[float, float, float], bottom_offset_m: float
+# The open palm's object frame in the palm frame: x along the fingers, z out of the palm (up).
+_ON_PALM = np.column_stack([[0, 0, 1], [-1, 0, 0], [0, -1, 0]]).astype(float)
+
+
+def flat_layout(bounds_lo_m: NDArray[np.float64], bounds_hi_m: NDArray[np.float64]
+                ) -> tuple[NDArray[np.float64], tuple[float, float, float], float, NDArray[np.float64]]:
+    """The object turned onto its largest face: (P, extents, bottom offset, box centre) where P
+    maps object coordinates to a layout frame whose x is the longest extent and z the shortest
+    (a rotation), and the rest are the bounding box's in that frame."""
+    lo, hi = np.asarray(bounds_lo_m, float), np.asarray(bounds_hi_m, float)
+    order = np.argsort(hi - lo)[::-1]
+    P = np.zeros((3, 3))
+    P[np.arange(3), order] = 1.0
+    if np.linalg.det(P) < 0:
+        P[1] *= -1.0
+    corners = np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    laid = corners @ P.T
+    ext = laid.max(axis=0) - laid.min(axis=0)
+    return P, (float(ext[0]), float(ext[1]), float(ext[2])), float(-laid[:, 2].min()), (laid.max(axis=0) + laid.min(axis=0)) / 2
+
+
+def object_in_palm(hold: HoldType, object_size_m: tuple[float, float, float], bottom_offset_m: float,
+                   bounds_m: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Pose of the object frame in the palm frame: (position, rotation matrix).
 
     Grasp holds put the object's x axis along the fingers and leave all but its far end free, so
     that a robot can take the free part; the open palm lays the object's z axis along the palm
-    normal and rests it on the palm.
+    normal and rests it on the palm, or, given the object's bounding box (`bounds_m`, low and high
+    corners in the object frame), lays it on its largest face with its longest side along the
+    fingers, as a person hands over a book or a box lying on the palm.
     """
     g = np.array(grip_point_palm_m(hold))
     if hold is HoldType.OPEN_PALM:
-        R = np.column_stack([[0, 0, 1], [-1, 0, 0], [0, -1, 0]]).astype(float)
+        R = _ON_PALM
+        shift = np.zeros(3)  # a laid object's box centre off its origin, along and across the palm
+        if bounds_m is not None:
+            P, object_size_m, bottom_offset_m, centre = flat_layout(*bounds_m)
+            R, shift = _ON_PALM @ P, _ON_PALM @ np.array([centre[0], centre[1], 0.0])
         # Long objects lie from the heel of the palm out over the fingers. The object is let go
         # of just above the palm (clear of the thumb's ball) and settles onto it.
         along = max(g[2], 0.5 * object_size_m[0] + 0.005)
-        return np.array([g[0] - 0.012, g[1] - (bottom_offset_m + OPEN_PALM_DROP_M), along]), R
+        return np.array([g[0] - 0.012, g[1] - (bottom_offset_m + OPEN_PALM_DROP_M), along]) - shift, R
     R = np.column_stack([[0, 0, 1], [0, -1, 0], [1, 0, 0]]).astype(float)
     half_x = 0.5 * object_size_m[0]
     return g + np.array([0, 0, half_x - min(GRIP_DEPTH_M, GRIP_FRACTION * 2 * half_x)]), R
@@ -115,9 +144,14 @@ class GiverPlacement:
     object_quat_wxyz: NDArray[np.float64]
 
 
-def place_giver(config: GiverConfig, object_size_m, bottom_offset_m: float) -> GiverPlacement:
+def place_giver(config: GiverConfig, object_size_m, bottom_offset_m: float,
+                bounds_m: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> GiverPlacement:
+    """`bounds_m` (the object's bounding box) is needed for `config.lay_flat`."""
     R_world_palm = hand_rotation(config)
-    p_palm_obj, R_palm_obj = object_in_palm(config.hold, object_size_m, bottom_offset_m)
+    laid = config.lay_flat and config.hold is HoldType.OPEN_PALM
+    if laid and bounds_m is None:
+        raise SceneError("lay_flat needs the object's bounding box")
+    p_palm_obj, R_palm_obj = object_in_palm(config.hold, object_size_m, bottom_offset_m, bounds_m if laid else None)
     # The requested offer point is the object's centre; the hand is placed to hold it there.
     obj_world = np.asarray(config.object_position_m, float)
     palm_world = obj_world - R_world_palm @ p_palm_obj

@@ -163,6 +163,11 @@ class ObjectModel:
         return lo, hi
 
     @property
+    def bounds_m(self) -> tuple[np.ndarray, np.ndarray]:
+        """The low and high corners of the axis-aligned bounding box of all parts (object frame)."""
+        return self._bounds()
+
+    @property
     def size_m(self) -> Vec3:
         """Extents of the axis-aligned bounding box of all parts in the object frame."""
         lo, hi = self._bounds()
