@@ -48,6 +48,10 @@ from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 POLICY = "dexterous-ahg"
 POSITION = "frontal"  # the seed's ablation and comparison: frontal deliveries only
 THREE_TAX = ("parallel-extension", "pen-pinch", "precision-sphere")
+# Every row starts from the pipeline's defaults with these weights: ahg-small, whose training data
+# the noise-trained ahg-small-noise shares (the w-noise rows then differ from `full` by the noise
+# alone), and which these tables were first measured with. The pipeline's default is ahg-sim.
+BASE_CHANGES: dict[str, Any] = {"model": "ahg-small"}
 # name -> (DexterousAhgConfig changes, or None when it cannot run here, why; the seed's success, time)
 ABLATION: dict[str, tuple[dict[str, Any] | None, str, float, float]] = {
     "full": ({}, "both cameras, AHG-Net, 5 taxonomies, RRT-Connect", 0.8333, 19.42),
@@ -90,7 +94,7 @@ def run_variant_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     scene_config, hold = dex.trial_scene(trial.object, POSITION)
     scene = dex.SCENES_BY_POSITION[POSITION]
     entry = POLICIES.get(trial.policy)
-    config = replace(entry.default_config(), **changes)
+    config = replace(entry.default_config(), **{**BASE_CHANGES, **changes})
     outcome = run_episode(EpisodeSpec(scene_name=scene, scene=scene_config,
                                       seed=trial.seed, max_sim_s=max(max_sim_s, 30.0)), lambda: entry.build(config))
     released = next((t for t, e in outcome.events if e == "release sensed"), None)

@@ -5,11 +5,13 @@ handover spine (control/handover.py), which runs every shared phase and senses h
             (pipelines/dexterous_points.py) give the giver's hand points and the precise object
             points; a frame pair without enough object points waits for the next one
   plan      the grasp planner (`planner`: grasping/dex_planners.py; default AHG-Net with
-            `model`, the shipped `ahg-small`) predicts per point and taxonomy a
+            `model`, the shipped `ahg-sim`) predicts per point and taxonomy a
             graspable score, tcp pose and 20 joints; the approach filter drops grasps within 85 deg
             of the giver-to-robot direction (grasping/dex_filter.py, `giver_side`); the rest by
             score; each grasp in turn: skipped when the hand at its joints (or at its taxonomy's initial joints) comes
-            within `collision_margin_m` of the giver's hand points (the seed's SDF check) or when
+            within `collision_margin_m` of the giver's hand points (the seed's SDF check), when
+            its pre-shape would sweep through what the cameras saw on the straight approach
+            (grasping/dex_filter.py `sweep_penetration_m`; not in the seed), or when
             the arm reaches neither its pre-grasp (15 cm back along the approach) nor the straight
             line to it (IK); else RRT-Connect plans a joint path to the pre-grasp within 1 s
             (Robot.plan_joint_path); the third path that is not found ends the attempt
