@@ -20,7 +20,19 @@ def test_the_main_job_writes_a_report_with_video_images_and_outcomes(tmp_path):
 
 def test_a_scene_without_the_default_cameras_records_with_its_own(tmp_path):
     """The dexterous scene has only its two handover cameras; its pipeline keeps no soft chain result."""
-    outcome = run_demo(tmp_path, scene_name="dexterous-ur5e-tennis-ball", policy="dexterous-ahg")
+    outcome = run_demo(tmp_path, scene_name="dexterous-ur5e-tennis-ball", policy="dexterous-ahg",
+                       overrides=("model=ahg-small",))  # as the README runs it
     assert (tmp_path / "episode.mp4").stat().st_size > 100 and not (tmp_path / "perception_overlay.png").exists()
     text = (tmp_path / "report.md").read_text()
     assert outcome.status.value in text and "The dex-high camera" in text
+
+
+def test_the_demo_takes_config_overrides_and_refuses_bad_ones_before_writing(tmp_path):
+    import pytest
+
+    from handoverkit.core.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="squeeze_rad"):
+        run_demo(tmp_path / "bad", scene_name="dexterous-ur5e-tennis-ball", policy="dexterous-ahg",
+                 overrides=("squeeze_rad=-1",))
+    assert not (tmp_path / "bad").exists()
