@@ -29,13 +29,20 @@ def _scene_for(entry):
     pytest.skip(f"no registered scene has a {entry.effector_kind} hand for {entry.name}")
 
 
+# The first dexterous scene offers a tennis ball inside the giver's fist, where every grasp of the
+# default ahg-sim weights collides with the giver's hand and the three tries end within these
+# periods (a measured weakness, docs/dexterous.md); the contract is the chain's, so it runs with
+# the weights that plan there.
+OVERRIDES = {"dexterous-ahg": ("model=ahg-small",)}
+
+
 @pytest.mark.parametrize("name", PIPELINES.names())
 def test_every_pipeline_builds_resets_and_runs_a_few_periods(name):
     entry = PIPELINES.get(name)
     cfg = _scene_for(entry)
     world = SimWorld(build_scene(cfg), seed=0)
     robot = SimRobot(world)
-    policy = entry.build()
+    policy = entry.build(overrides=OVERRIDES.get(name, ()))
     try:
         policy.reset(robot, task_of(cfg))
         for _ in range(60):
