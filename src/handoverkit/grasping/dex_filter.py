@@ -29,9 +29,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import quat_to_matrix
-from handoverkit.grasping.dex_hand_model import hand_shape, signed_distance
+from handoverkit.grasping.dex_hand_model import HandShape, hand_shape, signed_distance
 
 APPROACH_FILTER_DEG = 85.0  # the seed's angle
+HAND_BALL_M = 0.2  # the robot hand, open or closed, lies within this distance of its tcp
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -83,12 +84,14 @@ def hand_clearance_m(grasp: DexGrasp, hand_points_m: ArrayLike, joints_rad: Arra
     if pts.size == 0:
         return float("inf")
     local = (pts - grasp.position_m) @ grasp.rotation  # into the tcp frame
-    # Only points near the hand can touch it: the hand fits in a 20 cm ball around the tcp.
-    local = local[np.linalg.norm(local, axis=1) < 0.2]
-    if len(local) == 0:
-        return float("inf")
-    shape = hand_shape(grasp.joints_rad if joints_rad is None else joints_rad)
-    return float(signed_distance(shape, local).min())
+    return _nearest_m(hand_shape(grasp.joints_rad if joints_rad is None else joints_rad), local)
+
+
+def _nearest_m(shape: HandShape, local_m: NDArray[np.float64]) -> float:
+    """The smallest signed distance from points in the tcp frame to the hand; +inf when none is near.
+    Only points near the hand can touch it: the hand fits in a 20 cm ball around the tcp."""
+    near = local_m[np.linalg.norm(local_m, axis=1) < HAND_BALL_M]
+    return float(signed_distance(shape, near).min()) if len(near) else float("inf")
 
 
 def collides_with_hand(grasp: DexGrasp, hand_points_m: ArrayLike, *, margin_m: float = 0.005,
@@ -126,14 +129,10 @@ def sweep_penetration_m(grasp: DexGrasp, object_points_m: ArrayLike, joints_rad:
         raise ConfigError(f"need 0 <= start_m <= travel_m and step_m > 0, got {start_m}, {travel_m}, {step_m}")
     local = (pts - grasp.position_m) @ grasp.rotation  # tcp frame at the grasp
     shape = hand_shape(joints_rad)
-    deepest = 0.0
-    for back in np.arange(start_m, travel_m + 1e-9, step_m):
-        # the hand `back` metres before the grasp sees the points `back` further along its z
-        shifted = local + np.array([0.0, 0.0, back])
-        near = shifted[np.linalg.norm(shifted, axis=1) < 0.2]
-        if len(near):
-            deepest = max(deepest, -float(signed_distance(shape, near).min()))
-    return deepest
+    # the hand `back` metres before the grasp sees the points `back` further along its z
+    nearest = min(_nearest_m(shape, local + np.array([0.0, 0.0, back]))
+                  for back in np.arange(start_m, travel_m + 1e-9, step_m))
+    return max(0.0, -nearest)
 
 
 __all__ = ["APPROACH_FILTER_DEG", "DexGrasp", "approach_allowed", "collides_with_hand", "filter_and_sort",
