@@ -9,7 +9,6 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.core.errors import SceneError
 from handoverkit.core.geometry import Vec3, euler_xyz_to_quat, matrix_to_quat, quat_to_matrix
 from handoverkit.sim.config import GiverConfig, HoldType, Presentation
 from handoverkit.sim.giver_hand import build_giver_hand
@@ -107,23 +106,25 @@ def flat_layout(bounds_lo_m: NDArray[np.float64], bounds_hi_m: NDArray[np.float6
     return P, (float(ext[0]), float(ext[1]), float(ext[2])), float(-laid[:, 2].min()), (laid.max(axis=0) + laid.min(axis=0)) / 2
 
 
-def object_in_palm(hold: HoldType, object_size_m: tuple[float, float, float], bottom_offset_m: float,
-                   bounds_m: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+def object_in_palm(hold: HoldType, bounds_m: tuple[NDArray[np.float64], NDArray[np.float64]], lay_flat: bool = False
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Pose of the object frame in the palm frame: (position, rotation matrix).
+    """Pose of the object frame in the palm frame: (position, rotation matrix), from the object's
+    bounding box (`bounds_m`: low and high corners in the object frame).
 
     Grasp holds put the object's x axis along the fingers and leave all but its far end free, so
     that a robot can take the free part; the open palm lays the object's z axis along the palm
-    normal and rests it on the palm, or, given the object's bounding box (`bounds_m`, low and high
-    corners in the object frame), lays it on its largest face with its longest side along the
-    fingers, as a person hands over a book or a box lying on the palm.
+    normal and rests it on the palm, or, with `lay_flat`, lays it on its largest face with its
+    longest side along the fingers, as a person hands over a book or a box lying on the palm.
     """
+    lo, hi = np.asarray(bounds_m[0], float), np.asarray(bounds_m[1], float)
+    object_size_m, bottom_offset_m = hi - lo, float(-lo[2])
     g = np.array(grip_point_palm_m(hold))
     if hold is HoldType.OPEN_PALM:
         R = _ON_PALM
         shift = np.zeros(3)  # a laid object's box centre off its origin, along and across the palm
-        if bounds_m is not None:
-            P, object_size_m, bottom_offset_m, centre = flat_layout(*bounds_m)
+        if lay_flat:
+            P, laid_size_m, bottom_offset_m, centre = flat_layout(lo, hi)
+            object_size_m = np.asarray(laid_size_m)
             R, shift = _ON_PALM @ P, _ON_PALM @ np.array([centre[0], centre[1], 0.0])
         # Long objects lie from the heel of the palm out over the fingers. The object is let go
         # of just above the palm (clear of the thumb's ball) and settles onto it.
@@ -144,14 +145,10 @@ class GiverPlacement:
     object_quat_wxyz: NDArray[np.float64]
 
 
-def place_giver(config: GiverConfig, object_size_m, bottom_offset_m: float,
-                bounds_m: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> GiverPlacement:
-    """`bounds_m` (the object's bounding box) is needed for `config.lay_flat`."""
+def place_giver(config: GiverConfig, bounds_m: tuple[NDArray[np.float64], NDArray[np.float64]]) -> GiverPlacement:
+    """The giver and its object for an object of this bounding box (`ObjectModel.bounds_m`)."""
     R_world_palm = hand_rotation(config)
-    laid = config.lay_flat and config.hold is HoldType.OPEN_PALM
-    if laid and bounds_m is None:
-        raise SceneError("lay_flat needs the object's bounding box")
-    p_palm_obj, R_palm_obj = object_in_palm(config.hold, object_size_m, bottom_offset_m, bounds_m if laid else None)
+    p_palm_obj, R_palm_obj = object_in_palm(config.hold, bounds_m, config.lay_flat and config.hold is HoldType.OPEN_PALM)
     # The requested offer point is the object's centre; the hand is placed to hold it there.
     obj_world = np.asarray(config.object_position_m, float)
     palm_world = obj_world - R_world_palm @ p_palm_obj
