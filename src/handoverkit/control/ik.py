@@ -1,6 +1,8 @@
 """Damped least-squares inverse kinematics of a site on the MuJoCo model, within joint limits."""
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
@@ -26,34 +28,43 @@ class SiteIK:
         self.dofs = np.array([model.jnt_dofadr[j] for j in joint_ids])
         self.lo, self.hi = model.jnt_range[joint_ids].T
         self._d = mujoco.MjData(model)
+        self._jp, self._jr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
 
     def solve(self, target: Pose, q_init: NDArray[np.float64], qpos_full: NDArray[np.float64] | None = None, *,
               max_iters: int = 150, tol_pos_m: float = 1e-3, tol_rot_rad: float = 1e-2,
               damping: float = 1e-2, position_only: bool = False) -> IKSolution:
+        # Called every control period by the tool tracker: the Jacobian's buffers are reused and
+        # the centre-of-mass pass runs only when a step is taken. The arithmetic is the one of a
+        # plain damped least-squares step, so that episodes come out the same to the last bit.
         m, d = self.model, self._d
         if qpos_full is not None:
             d.qpos[:] = qpos_full
         q = np.clip(np.asarray(q_init, float).copy(), self.lo, self.hi)
-        jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        rows = 3 if position_only else 6
+        # column-major, as NumPy lays out `jp[:, dofs]`: BLAS rounds the products by layout
+        jp, jr, J = self._jp, self._jr, np.empty((len(self.dofs), rows)).T
+        reg = damping * np.eye(rows)
         target_p, target_q = np.array(target.position_m), np.array(target.quat_wxyz)
         site_q = np.zeros(4)
+        pos_err = rot_err = float("inf")
         for _ in range(max_iters):
             d.qpos[self.qadr] = q
             mujoco.mj_kinematics(m, d)
-            mujoco.mj_comPos(m, d)
             ep = target_p - d.site_xpos[self.site_id]
             mujoco.mju_mat2Quat(site_q, d.site_xmat[self.site_id])
             er = np.zeros(3) if position_only else _rotation_error(target_q, site_q)
-            if np.linalg.norm(ep) < tol_pos_m and np.linalg.norm(er) < tol_rot_rad:
-                return IKSolution(q_rad=q, position_error_m=float(np.linalg.norm(ep)),
-                                rotation_error_rad=float(np.linalg.norm(er)), converged=True)
+            pos_err, rot_err = math.sqrt(ep.dot(ep)), math.sqrt(er.dot(er))  # np.linalg.norm's own sums
+            if pos_err < tol_pos_m and rot_err < tol_rot_rad:
+                return IKSolution(q_rad=q, position_error_m=pos_err, rotation_error_rad=rot_err, converged=True)
+            mujoco.mj_comPos(m, d)
             mujoco.mj_jacSite(m, d, jp, jr, self.site_id)
-            J = np.vstack([jp[:, self.dofs], jr[:, self.dofs]]) if not position_only else jp[:, self.dofs]
-            e = np.concatenate([ep, er]) if not position_only else ep
-            dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(J.shape[0]), e)
-            step = np.linalg.norm(dq)
+            J[:3] = jp[:, self.dofs]
+            if not position_only:
+                J[3:] = jr[:, self.dofs]
+            e = ep if position_only else np.concatenate([ep, er])
+            dq = J.T @ np.linalg.solve(J @ J.T + reg, e)
+            step = math.sqrt(dq.dot(dq))
             if step > 0.3:  # keep steps small so the solver follows the nearest branch
                 dq *= 0.3 / step
             q = np.clip(q + dq, self.lo, self.hi)
-        return IKSolution(q_rad=q, position_error_m=float(np.linalg.norm(ep)),
-                        rotation_error_rad=float(np.linalg.norm(er)), converged=False)
+        return IKSolution(q_rad=q, position_error_m=pos_err, rotation_error_rad=rot_err, converged=False)

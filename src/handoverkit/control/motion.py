@@ -1,7 +1,7 @@
 """Straight-line tool motions tracked through IK and the arm's computed-torque joint servo."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import cast
 
 import numpy as np
@@ -19,20 +19,34 @@ def min_jerk(s: float) -> float:
     return 10 * s**3 - 15 * s**4 + 6 * s**5
 
 
-def slerp_matrix(Ra: NDArray[np.float64], Rb: NDArray[np.float64], s: float) -> NDArray[np.float64]:
-    qa, qb = matrix_to_quat(Ra), matrix_to_quat(Rb)
-    if np.dot(qa, qb) < 0:
-        qb = -qb
-    theta = np.arccos(np.clip(np.dot(qa, qb), -1.0, 1.0))
-    if theta < 1e-6:
-        return Ra
-    q = (np.sin((1 - s) * theta) * qa + np.sin(s * theta) * qb) / np.sin(theta)
-    return quat_to_matrix(q)
+class PoseLine:
+    """The straight tool line from `a` to `b` (positions interpolated, orientations slerped),
+    with what does not depend on the fraction worked out once: a move evaluates its line every
+    control period. `at(s)` is `interpolate_pose(a, b, s)` to the last bit."""
+
+    def __init__(self, a: Pose, b: Pose) -> None:
+        self.a, self.b = a, b
+        self._pa, self._pb = np.array(a.position_m), np.array(b.position_m)
+        Ra = a.rotation
+        qa, qb = matrix_to_quat(Ra), matrix_to_quat(b.rotation)
+        if np.dot(qa, qb) < 0:
+            qb = -qb
+        self._qa, self._qb = qa, qb
+        self._theta = np.arccos(np.clip(np.dot(qa, qb), -1.0, 1.0))
+        self._sin_theta = np.sin(self._theta)
+        self._quat_a = tuple(matrix_to_quat(Ra))  # the orientation when the two barely differ
+
+    def at(self, s: float) -> Pose:
+        p = (1 - s) * self._pa + s * self._pb
+        if self._theta < 1e-6:
+            return Pose(position_m=tuple(p), quat_wxyz=self._quat_a)
+        theta = self._theta
+        q = (np.sin((1 - s) * theta) * self._qa + np.sin(s * theta) * self._qb) / self._sin_theta
+        return Pose(position_m=tuple(p), quat_wxyz=tuple(matrix_to_quat(quat_to_matrix(q))))
 
 
 def interpolate_pose(a: Pose, b: Pose, s: float) -> Pose:
-    p = (1 - s) * np.array(a.position_m) + s * np.array(b.position_m)
-    return Pose(position_m=tuple(p), quat_wxyz=tuple(matrix_to_quat(slerp_matrix(a.rotation, b.rotation, s))))
+    return PoseLine(a, b).at(s)
 
 
 @dataclass
@@ -43,9 +57,13 @@ class CartesianMove:
     goal: Pose
     t0_s: float
     duration_s: float
+    _line: PoseLine | None = field(default=None, init=False, repr=False, compare=False)
 
     def pose_at(self, t_s: float) -> Pose:
-        return interpolate_pose(self.start, self.goal, min_jerk((t_s - self.t0_s) / self.duration_s))
+        line = self._line
+        if line is None or line.a != self.start or line.b != self.goal:  # start and goal may be reassigned
+            line = self._line = PoseLine(self.start, self.goal)
+        return line.at(min_jerk((t_s - self.t0_s) / self.duration_s))
 
     def done(self, t_s: float) -> bool:
         return t_s - self.t0_s >= self.duration_s

@@ -56,6 +56,20 @@ class _ContactTable:
     normal_force_n: NDArray[np.float64]
 
 
+def _dense_block_index(model: mujoco.MjModel, dofs: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Where each entry of the `dofs` x `dofs` block of the dense inertia matrix lies in the sparse
+    `MjData.M`: the servo reads its block every period without building the whole nv x nv matrix
+    (`mj_fullM` copies entries, so the values are the same)."""
+    scratch = mujoco.MjData(model)
+    scratch.M[:] = np.arange(1, scratch.M.size + 1)
+    dense = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, scratch, dense)
+    index = dense[np.ix_(dofs, dofs)].astype(np.int64) - 1
+    if (index < 0).any():
+        raise SimulationError("the arm's joints are not one serial chain: its inertia block has structural zeros")
+    return index
+
+
 class SimWorld:
     """One episode's simulation state. Deterministic for a given scene and seed."""
 
@@ -67,6 +81,7 @@ class SimWorld:
         self.arm_joints = [j for j in range(m.njnt) if m.joint(j).name.startswith("arm/")]
         self.arm_qpos = np.array([m.jnt_qposadr[j] for j in self.arm_joints])
         self.arm_dofs = np.array([m.jnt_dofadr[j] for j in self.arm_joints])
+        self._arm_inertia_index = _dense_block_index(m, self.arm_dofs)
         self.arm_actuators = np.array([a for a in range(m.nu) if m.actuator(a).name.startswith("arm/")])
         self.ee_actuators = np.array([a for a in range(m.nu) if m.actuator(a).name.startswith("ee/")])
         self.tcp_site = m.site("ee/tcp").id
@@ -150,9 +165,7 @@ class SimWorld:
         m, d = self.model, self.data
         q, qd = d.qpos[self.arm_qpos], d.qvel[self.arm_dofs]
         qd_ref = np.zeros_like(q) if qd_target is None else qd_target
-        M = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, d, M)
-        Ma = M[np.ix_(self.arm_dofs, self.arm_dofs)]
+        Ma = d.M[self._arm_inertia_index]  # the arm's block of the inertia, read from the sparse matrix
         tau = Ma @ (kp * (q_target - q) + kd * (qd_ref - qd)) + d.qfrc_bias[self.arm_dofs]
         lo, hi = m.actuator_ctrlrange[self.arm_actuators].T
         d.ctrl[self.arm_actuators] = np.clip(tau, lo, hi)
@@ -365,7 +378,17 @@ class SimWorld:
 
     def _renderer(self, w: int, h: int) -> mujoco.Renderer:
         if (w, h) not in self._renderers:
-            self._renderers[(w, h)] = mujoco.Renderer(self.model, height=h, width=w)
+            # The offscreen buffer sized to this renderer's images, not the model's largest
+            # (1920 x 1440, 4x multisampled): MuJoCo clears and allocates the whole buffer, which
+            # costs about 0.15 s per renderer and a fifth of each frame; the pictures are the same.
+            # No light casts shadows, so the shadow map is kept small.
+            g, quality = self.model.vis.global_, self.model.vis.quality
+            saved = g.offwidth, g.offheight, quality.shadowsize
+            g.offwidth, g.offheight, quality.shadowsize = w, h, 0 if not self.model.light_castshadow.any() else saved[2]
+            try:
+                self._renderers[(w, h)] = mujoco.Renderer(self.model, height=h, width=w)
+            finally:
+                g.offwidth, g.offheight, quality.shadowsize = saved
         return self._renderers[(w, h)]
 
     def camera_pose(self, name: str) -> Pose:

@@ -1,0 +1,43 @@
+"""The world's per-period shortcuts give MuJoCo's own answers: the arm's inertia block read from
+the sparse matrix, and renderers whose offscreen buffer is sized to their images."""
+import mujoco
+import numpy as np
+import pytest
+
+from handoverkit.bench.episode import episode_world
+from handoverkit.sim.scenes import SCENES
+
+
+@pytest.mark.parametrize("scene", ["open-palm-tennis-ball", "pinch-banana"])
+def test_the_servo_reads_the_same_inertia_block_as_mj_fullM(scene):
+    world = episode_world(SCENES.get(scene), 0)
+    m, d = world.model, world.data
+    for _ in range(30):
+        world.step()
+        dense = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, dense)
+        assert np.array_equal(d.M[world._arm_inertia_index], dense[np.ix_(world.arm_dofs, world.arm_dofs)])
+
+
+def test_a_renderer_sized_to_its_images_renders_the_same_pictures():
+    world = episode_world(SCENES.get("open-palm-tennis-ball"), 0)
+    for _ in range(50):
+        world.step()
+    for cam in world.scene.cameras:
+        name, intr = cam.mount.name, cam.intrinsics
+        frame, seg = world.render(name, noise=False, segmentation=True)
+        with mujoco.Renderer(world.model, height=intr.height_px, width=intr.width_px) as ref:  # the model's 1920 x 1440 buffer
+            ref.update_scene(world.data, camera=cam.mj_name)
+            rgb = ref.render().copy()
+            ref.enable_depth_rendering()
+            ref.update_scene(world.data, camera=cam.mj_name)
+            depth = ref.render().astype(np.float32)
+            ref.disable_depth_rendering()
+            ref.enable_segmentation_rendering()
+            ref.update_scene(world.data, camera=cam.mj_name)
+            raw = ref.render()
+        depth[depth > cam.model.depth_max_m * 2] = 0.0
+        assert np.array_equal(frame.rgb, rgb), name
+        assert np.array_equal(frame.depth_m, depth), name
+        assert np.array_equal(seg, np.where(raw[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), raw[..., 0], -1)), name
+    assert world.model.vis.global_.offwidth == 1920  # the model itself is left as it was
