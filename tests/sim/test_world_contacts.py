@@ -21,7 +21,7 @@ def test_contact_forces_match_mujoco_and_follow_each_step():
     world = episode_world(SCENES.get("open-palm-tennis-ball"), 0)
     assert world.data.ncon > 0 and world.giver_holds_object()  # the ball lies on the palm
     hits, total = _reference(world, world.object_geoms, world.giver_geoms)
-    hit, force = world._pair_force_n(world._is_object, world._is_giver)
+    hit, force = world._pair_force_n("object", "giver")
     assert hit.sum() == hits > 0 and force == total > 0
 
 

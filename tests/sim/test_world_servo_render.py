@@ -1,5 +1,6 @@
 """The world's per-period shortcuts give MuJoCo's own answers: the arm's inertia block read from
-the sparse matrix, and renderers whose offscreen buffer is sized to their images."""
+the sparse matrix, and renderers whose offscreen buffer is sized to their images (depth and
+segmentation without multisampling)."""
 import mujoco
 import numpy as np
 import pytest
@@ -40,4 +41,5 @@ def test_a_renderer_sized_to_its_images_renders_the_same_pictures():
         assert np.array_equal(frame.rgb, rgb), name
         assert np.array_equal(frame.depth_m, depth), name
         assert np.array_equal(seg, np.where(raw[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), raw[..., 0], -1)), name
-    assert world.model.vis.global_.offwidth == 1920  # the model itself is left as it was
+    g, quality = world.model.vis.global_, world.model.vis.quality  # the model itself is left as it was
+    assert (g.offwidth, g.offheight, quality.offsamples, quality.shadowsize) == (1920, 1440, 4, 4096)

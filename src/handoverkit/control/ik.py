@@ -12,7 +12,7 @@ from handoverkit.core.geometry import Pose, quat_multiply
 
 
 def _rotation_error(q_target: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
-    e = quat_multiply(q_target, np.array([q[0], -q[1], -q[2], -q[3]]))
+    e = quat_multiply(q_target, (q[0], -q[1], -q[2], -q[3]))
     if e[0] < 0:
         e = -e
     return 2.0 * e[1:]
@@ -66,5 +66,5 @@ class SiteIK:
             step = math.sqrt(dq.dot(dq))
             if step > 0.3:  # keep steps small so the solver follows the nearest branch
                 dq *= 0.3 / step
-            q = np.clip(q + dq, self.lo, self.hi)
+            q = np.minimum(np.maximum(q + dq, self.lo), self.hi)  # np.clip's result, without its dispatch
         return IKSolution(q_rad=q, position_error_m=pos_err, rotation_error_rad=rot_err, converged=False)

@@ -5,6 +5,7 @@ Quaternions are (w, x, y, z) everywhere in handoverkit, the order MuJoCo uses. A
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,9 +52,11 @@ def matrix_to_quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
     return quat_normalize(qa if qa[0] >= 0 else -qa)
 
 
-def quat_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
+def quat_multiply(a: NDArray[np.float64] | Sequence[float], b: NDArray[np.float64] | Sequence[float]) -> NDArray[np.float64]:
+    # In Python floats: the same IEEE products and sums as NumPy's scalars, several times faster
+    # (the IK tracker multiplies quaternions every control period).
+    w1, x1, y1, z1 = (float(v) for v in a)
+    w2, x2, y2, z2 = (float(v) for v in b)
     return np.array([
         w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
         w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
@@ -94,10 +97,11 @@ class Pose:
         q = np.asarray(self.quat_wxyz, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise ValueError(f"position_m must be 3 finite numbers, got {self.position_m}")
-        if q.shape != (4,) or not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-9:
+        n = np.linalg.norm(q) if q.shape == (4,) else 0.0
+        if q.shape != (4,) or not np.all(np.isfinite(q)) or n < 1e-9:
             raise ValueError(f"quat_wxyz must be 4 finite numbers, not all zero, got {self.quat_wxyz}")
-        object.__setattr__(self, "position_m", tuple(float(v) for v in p))
-        object.__setattr__(self, "quat_wxyz", tuple(float(v) for v in quat_normalize(q)))
+        object.__setattr__(self, "position_m", tuple(p.tolist()))
+        object.__setattr__(self, "quat_wxyz", tuple((q / n).tolist()))  # quat_normalize's division
 
     @staticmethod
     def from_matrix(T: NDArray[np.float64]) -> Pose:

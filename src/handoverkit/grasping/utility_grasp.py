@@ -72,17 +72,24 @@ def _part_to_hold(labels: NDArray, points: NDArray) -> tuple[NDArray[np.bool_], 
     return points[:, 2] > top - 0.03, "top"
 
 
-def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: UtilityGraspConfig,
-         extent_only: bool = False) -> tuple[float, float] | None:
-    """(width, offset of the object's middle along y) between jaws closing along y at `centre`, or
-    None; `extent_only`: the run's width whether or not the jaws could take it."""
+def _slab(points: NDArray, centre: NDArray, y: NDArray, cfg: UtilityGraspConfig) -> tuple[NDArray, NDArray, NDArray]:
+    """What `_fit` needs at every pad height of one closing line: the points' offsets from the
+    centre, the line's normal, and which points lie within the fingers' width of the line."""
     d = points[:, :2] - centre[:2]
     x = np.array([-y[1], y[0]])
-    # Only what reaches well into the pads' height is squeezed (a blade lying flat below them is not).
     # The fingers' width plus the margin: a point cloud samples a surface, and a handle corner the
     # samples happen to miss must not let a finger land on it.
-    in_slab = (np.abs(d @ x) < cfg.finger_half_width_m + cfg.margin_m) & \
-        (points[:, 2] > z_pad - cfg.pad_height_m / 2 + cfg.min_overlap_m)
+    return d, x, np.abs(d @ x) < cfg.finger_half_width_m + cfg.margin_m
+
+
+def _fit(points: NDArray, centre: NDArray, y: NDArray, z_pad: float, cfg: UtilityGraspConfig,
+         extent_only: bool = False, slab: tuple[NDArray, NDArray, NDArray] | None = None) -> tuple[float, float] | None:
+    """(width, offset of the object's middle along y) between jaws closing along y at `centre`, or
+    None; `extent_only`: the run's width whether or not the jaws could take it. `slab`: `_slab` of
+    the same points, centre and line, worked out once for several pad heights."""
+    d, x, near_line = _slab(points, centre, y, cfg) if slab is None else slab
+    # Only what reaches well into the pads' height is squeezed (a blade lying flat below them is not).
+    in_slab = near_line & (points[:, 2] > z_pad - cfg.pad_height_m / 2 + cfg.min_overlap_m)
     if in_slab.sum() < 3:
         return None
     s = d[in_slab] @ y[:2]
@@ -159,7 +166,8 @@ def plan_utility_grasp(points_m: NDArray, labels: NDArray, *, table_z_m: float,
                             reverse=True)
             for deg in yaws_deg:
                 y = np.array([np.cos(np.radians(deg)), np.sin(np.radians(deg)), 0.0])
-                fits = [(z, _fit(pts, c, y, z, cfg)) for z in levels]
+                slab = _slab(pts, c, y, cfg)
+                fits = [(z, _fit(pts, c, y, z, cfg, slab=slab)) for z in levels]
                 if fits[0][1] is None:
                     continue
                 # The pads close where the part is widest (a round head squeezed above its equator

@@ -42,6 +42,7 @@ from handoverkit.sim.depth_noise import apply_depth_noise
 from handoverkit.sim.effectors import EFFECTORS
 from handoverkit.sim.objects import ObjectModel, add_object_body
 from handoverkit.sim.randomize import RandomizationConfig, _random_colour, randomize_appearance
+from handoverkit.sim.rendering import sized_renderer
 from handoverkit.sim.scene import TABLE_TOP_M, _add_environment, _add_robot, look_at_quat
 from handoverkit.sim.scenes import TABLE_CAMERA
 
@@ -237,7 +238,7 @@ def scene_samples(data: AffordanceDataConfig, rng: np.random.Generator) -> list[
             cm = CAMERA_MODELS.get(cam_model).scaled(data.render_width_px)
             w, h = cm.intrinsics.width_px, cm.intrinsics.height_px
             if (w, h) not in renderers:
-                renderers[(w, h)] = mujoco.Renderer(model, height=h, width=w)
+                renderers[(w, h)] = sized_renderer(model, w, h)
             r = renderers[(w, h)]
             if k:
                 randomize_appearance(model, rng, relight)

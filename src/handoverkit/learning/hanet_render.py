@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from handoverkit.core.camera import CameraIntrinsics
 from handoverkit.sim.camera_models import CAMERA_MODELS, CameraModel
 from handoverkit.sim.depth_noise import apply_depth_noise
+from handoverkit.sim.rendering import sized_renderer
 
 CAMERA_NAME = "cam_hanet"
 _R_CAM_OPTICAL = np.diag([1.0, -1.0, -1.0])  # MuJoCo cameras look along -z with y up
@@ -64,7 +65,7 @@ class Viewer:
 
     def _renderer(self, w: int, h: int) -> mujoco.Renderer:
         if (w, h) not in self._renderers:
-            self._renderers[(w, h)] = mujoco.Renderer(self.model, height=h, width=w)
+            self._renderers[(w, h)] = sized_renderer(self.model, w, h)
         return self._renderers[(w, h)]
 
     def _place(self, T: NDArray, intr: CameraIntrinsics) -> mujoco.Renderer:

@@ -1,7 +1,7 @@
 """The running simulation: stepping, the giver's behaviour, contact forces, rendering, ground truth."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 from typing import Literal, cast, overload
 
@@ -18,6 +18,7 @@ from handoverkit.sim.giver import GiverPlacement, posture_vector
 from handoverkit.sim.laser import LaserScan, LaserScannerConfig, SimLaserScanner
 from handoverkit.sim.receiver import Receiver
 from handoverkit.sim.receiver_take import TakePoint, take_point
+from handoverkit.sim.rendering import sized_renderer
 from handoverkit.sim.scene import TABLE_TOP_M, BuiltScene, CameraHandle
 
 SETTLE_S = 0.4  # the giver closes its fingers on the object before an episode starts
@@ -54,6 +55,9 @@ class _ContactTable:
     geom1: NDArray[np.int32]
     geom2: NDArray[np.int32]
     normal_force_n: NDArray[np.float64]
+    # (class a, class b) -> _pair_force_n's answer: the step, the robot's safety check and the
+    # judge each ask for the force on the human of the same state
+    pairs: dict[tuple[str, str], tuple[NDArray[np.bool_], float]] = field(default_factory=dict)
 
 
 def _dense_block_index(model: mujoco.MjModel, dofs: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -87,6 +91,7 @@ class SimWorld:
         self.tcp_site = m.site("ee/tcp").id
         self.object_body = m.body("object").id
         body_names = [m.body(m.geom_bodyid[g]).name for g in range(m.ngeom)]
+        self._geom_names = [m.geom(g).name for g in range(m.ngeom)]
         self.robot_geoms = {g for g, n in enumerate(body_names) if n.startswith(("arm/", "ee/"))}
         self.human_geoms = {g for g, n in enumerate(body_names) if n.startswith(("giver/", "receiver/"))}
         self.giver_geoms = {g for g, n in enumerate(body_names) if n.startswith("giver/")}
@@ -95,6 +100,8 @@ class SimWorld:
         self._is_robot, self._is_human, self._is_giver, self._is_object, self._is_grasp = (
             np.isin(np.arange(m.ngeom), sorted(g)) for g in (self.robot_geoms, self.human_geoms, self.giver_geoms,
                                                              self.object_geoms, self.grasp_geoms))
+        self._geom_class = {"robot": self._is_robot, "not-robot": ~self._is_robot, "human": self._is_human,
+                            "giver": self._is_giver, "object": self._is_object}
         self._version = 0  # bumped by every change of state: the contact table is made once per state
         self._contact_table: _ContactTable | None = None
         self._object_weight_n = float(m.body_subtreemass[self.object_body] * np.linalg.norm(m.opt.gravity))
@@ -105,7 +112,7 @@ class SimWorld:
         self.giver_keeps_hold = False
         self._held_since_s: float | None = None
         self._release_time_s: float | None = None
-        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._renderers: dict[tuple[int, int, bool], mujoco.Renderer] = {}
         self.max_human_force_n = 0.0
         self.grip_eq = None
         if scene.placement is not None:
@@ -289,16 +296,19 @@ class SimWorld:
             self._contact_table = _ContactTable(self._version, con.geom1[:n].copy(), con.geom2[:n].copy(), fn)
         return self._contact_table
 
-    def _pair_force_n(self, a: NDArray[np.bool_], b: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], float]:
+    def _pair_force_n(self, a: str, b: str) -> tuple[NDArray[np.bool_], float]:
         """Which contacts join a geom of class `a` to one of class `b` (either way round), and their
         total normal force (summed in contact order)."""
         c = self._contacts()
-        hit = (a[c.geom1] & b[c.geom2]) | (b[c.geom1] & a[c.geom2])
-        return hit, float(sum(c.normal_force_n[hit].tolist()))
+        if (a, b) not in c.pairs:
+            ma, mb = self._geom_class[a], self._geom_class[b]
+            hit = (ma[c.geom1] & mb[c.geom2]) | (mb[c.geom1] & ma[c.geom2])
+            c.pairs[(a, b)] = (hit, float(sum(c.normal_force_n[hit].tolist())))
+        return c.pairs[(a, b)]
 
     def human_contact_force_n(self) -> float:
         """Total normal force between the robot and any human body."""
-        return self._pair_force_n(self._is_robot, self._is_human)[1]
+        return self._pair_force_n("robot", "human")[1]
 
     def grasp_contacts(self) -> tuple[set[int], float]:
         """Grasping-surface geoms that touch the object, and their total normal force."""
@@ -312,7 +322,7 @@ class SimWorld:
 
     def robot_holds_object(self) -> bool:
         touching, force = self.grasp_contacts()
-        names = {self.model.geom(g).name for g in touching}
+        names = {self._geom_names[g] for g in touching}
         two_sided = len(names) >= 2 and not (names <= {"ee/left_pad", "ee/left_finger"}
                                               or names <= {"ee/right_pad", "ee/right_finger"})
         if not two_sided:
@@ -322,17 +332,17 @@ class SimWorld:
         return force >= HOLD_FORCE_N or (not self._object_touches_other() and force >= 0.5 * self._object_weight_n)
 
     def _object_touches_other(self) -> bool:
-        return bool(self._pair_force_n(self._is_object, ~self._is_robot)[0].any())
+        return bool(self._pair_force_n("object", "not-robot")[0].any())
 
     def object_touches_human(self) -> bool:
-        return bool(self._pair_force_n(self._is_object, self._is_human)[0].any())
+        return bool(self._pair_force_n("object", "human")[0].any())
 
     def giver_holds_object(self) -> bool:
         """Whether the giver still holds the object: it has not let go, and its hand still touches
         the object (an object lifted off an open palm is no longer held, whatever the giver intends)."""
         if self.giver_state is GiverState.RELEASED:
             return False
-        return bool(self._pair_force_n(self._is_object, self._is_giver)[0].any())
+        return bool(self._pair_force_n("object", "giver")[0].any())
 
     # ---- state ------------------------------------------------------------------------------
     def tcp_pose(self) -> Pose:
@@ -376,20 +386,11 @@ class SimWorld:
         mujoco.mj_forward(self.model, self.data)
         self._version += 1
 
-    def _renderer(self, w: int, h: int) -> mujoco.Renderer:
-        if (w, h) not in self._renderers:
-            # The offscreen buffer sized to this renderer's images, not the model's largest
-            # (1920 x 1440, 4x multisampled): MuJoCo clears and allocates the whole buffer, which
-            # costs about 0.15 s per renderer and a fifth of each frame; the pictures are the same.
-            # No light casts shadows, so the shadow map is kept small.
-            g, quality = self.model.vis.global_, self.model.vis.quality
-            saved = g.offwidth, g.offheight, quality.shadowsize
-            g.offwidth, g.offheight, quality.shadowsize = w, h, 0 if not self.model.light_castshadow.any() else saved[2]
-            try:
-                self._renderers[(w, h)] = mujoco.Renderer(self.model, height=h, width=w)
-            finally:
-                g.offwidth, g.offheight, quality.shadowsize = saved
-        return self._renderers[(w, h)]
+    def _renderer(self, w: int, h: int, *, multisample: bool = True) -> mujoco.Renderer:
+        key = (w, h, multisample)
+        if key not in self._renderers:
+            self._renderers[key] = sized_renderer(self.model, w, h, multisample=multisample)
+        return self._renderers[key]
 
     def camera_pose(self, name: str) -> Pose:
         cid = self.model.camera(self.camera(name).mj_name).id
@@ -423,8 +424,8 @@ class SimWorld:
         own, so that watching an episode does not change the noise its robot sees."""
         cam = self.camera(name)
         intr = cam.intrinsics
-        r = self._renderer(intr.width_px, intr.height_px)
         rgb = self.render_rgb(name)
+        r = self._renderer(intr.width_px, intr.height_px, multisample=False)
         r.enable_depth_rendering()
         r.update_scene(self.data, camera=cam.mj_name)
         depth = r.render().astype(np.float32)

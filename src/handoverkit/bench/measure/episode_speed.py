@@ -11,7 +11,8 @@ prints the summed wall time over the summed simulated time (the issue's "episode
 perceiving (rendering the camera frames and the perception chain) and planning, and the rest
 (physics, control, the judge). The wall time includes building each episode's world and the
 pipeline (MediaPipe's graphs), as a benchmark run pays it, but not the first import of the
-pipeline's modules (a benchmark worker pays that once; it is done before the clock starts).
+pipeline's modules (a benchmark worker pays that once: a 0.2 s episode before the clock starts
+pays it here).
 `max_sim_s` cuts every episode short (tests). The machine's load average is printed before and
 after: other work on the machine raises every wall time.
 """
@@ -24,6 +25,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from handoverkit.core.errors import ConfigError
+
+WARM_UP_SIM_S = 0.2
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -83,7 +86,10 @@ def measure_episode_speed(pipelines: list[str], episodes: int = 4, suite: str = 
         chosen = jobs[::step][:episodes]
         if max_sim_s is not None:
             chosen = [replace(j, spec=replace(j.spec, max_sim_s=max_sim_s)) for j in chosen]
-        POLICIES.get(name).build().close()  # imports the pipeline's modules before the clock starts
+        # A benchmark worker imports the pipeline's modules (torch, MediaPipe) once for all its
+        # episodes: a short episode before the clock starts pays that here.
+        POLICIES.get(name).build().close()
+        run_job(replace(chosen[0], spec=replace(chosen[0].spec, max_sim_s=WARM_UP_SIM_S)))
         sim = wall = perc = plan_s = 0.0
         statuses: dict[str, int] = {}
         for i, job in enumerate(chosen):
