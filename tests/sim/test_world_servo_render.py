@@ -43,3 +43,27 @@ def test_a_renderer_sized_to_its_images_renders_the_same_pictures():
         assert np.array_equal(seg, np.where(raw[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), raw[..., 0], -1)), name
     g, quality = world.model.vis.global_, world.model.vis.quality  # the model itself is left as it was
     assert (g.offwidth, g.offheight, quality.offsamples, quality.shadowsize) == (1920, 1440, 4, 4096)
+
+
+def test_renderers_of_two_worlds_drawn_in_turn_keep_their_own_pictures():
+    # With EGL every renderer of the process shares one OpenGL context (sim/rendering.py): each
+    # must bind its own framebuffer, whoever drew last.
+    from handoverkit.sim.rendering import sized_renderer
+
+    worlds = [episode_world(SCENES.get(name), 0) for name in ("open-palm-tennis-ball", "pinch-banana")]
+    pairs = []
+    for world in worlds:
+        cam = world.scene.cameras[0]
+        w, h = cam.intrinsics.width_px, cam.intrinsics.height_px
+        pairs.append((world, cam, sized_renderer(world.model, w, h), mujoco.Renderer(world.model, height=h, width=w)))
+    for _ in range(2):
+        for world, cam, shared, own in pairs:
+            for r in (shared, own):
+                r.update_scene(world.data, camera=cam.mj_name)
+            assert np.array_equal(shared.render(), own.render())
+            world.step()
+    for _, _, shared, own in pairs:
+        shared.close()
+        own.close()
+    with pytest.raises(RuntimeError):
+        pairs[0][2].render()
