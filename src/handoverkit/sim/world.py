@@ -49,8 +49,9 @@ class GroundTruth:
     palm_pose: Pose
 
 
-@dataclass(frozen=True)
+@dataclass
 class _ContactTable:
+    """One state's contacts, and the answers already given about them (a memo: mutable)."""
     version: int
     geom1: NDArray[np.int32]
     geom2: NDArray[np.int32]
@@ -58,6 +59,8 @@ class _ContactTable:
     # (class a, class b) -> _pair_force_n's answer: the step, the robot's safety check and the
     # judge each ask for the force on the human of the same state
     pairs: dict[tuple[str, str], tuple[NDArray[np.bool_], float]] = field(default_factory=dict)
+    grasp: tuple[frozenset[int], float] | None = None  # grasp_contacts of this state, once asked
+    holds: bool | None = None  # robot_holds_object of this state, once asked
 
 
 def _dense_block_index(model: mujoco.MjModel, dofs: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -313,14 +316,23 @@ class SimWorld:
     def grasp_contacts(self) -> tuple[set[int], float]:
         """Grasping-surface geoms that touch the object, and their total normal force."""
         c = self._contacts()
+        if c.grasp is not None:
+            return set(c.grasp[0]), c.grasp[1]
         one = self._is_grasp[c.geom1] & self._is_object[c.geom2]
         two = self._is_grasp[c.geom2] & self._is_object[c.geom1]
         touching = {int(g) for g in c.geom1[one]} | {int(g) for g in c.geom2[two]}
         # a grasp geom that is also an object geom would count twice, as the pairwise loop did
         force = float(sum((c.normal_force_n * (one.astype(np.int64) + two)).tolist()))
+        c.grasp = (frozenset(touching), force)
         return touching, force
 
     def robot_holds_object(self) -> bool:
+        c = self._contacts()
+        if c.holds is None:  # asked by the giver, the judge and the robot's sensing at every step
+            c.holds = self._robot_holds_object()
+        return c.holds
+
+    def _robot_holds_object(self) -> bool:
         touching, force = self.grasp_contacts()
         names = {self._geom_names[g] for g in touching}
         two_sided = len(names) >= 2 and not (names <= {"ee/left_pad", "ee/left_finger"}

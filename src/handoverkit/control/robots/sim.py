@@ -53,6 +53,7 @@ class SimRobot(Robot):
         self._ik = SiteIK(m, w.tcp_site, w.arm_joints)
         self._home = w.data.qpos[w.arm_qpos].copy()
         self._free_closed = _free_closed_joints(w)
+        self._free_closed_qadr = np.array([w.model.jnt_qposadr[j] for j in self._free_closed], dtype=np.int64)
         self._pinch = _pinch(w)
         self.effector = EffectorInfo(name=e.name, kind=e.kind, max_aperture_m=e.max_aperture_m,
                                      closing_reach_m=_closing_reach(w) if e.kind is EffectorKind.SOFT else 0.0,
@@ -159,7 +160,7 @@ class SimRobot(Robot):
             width = ec.jaw_width_m(w)
             return EffectorState(command=self._closure_cmd, closure=float(1.0 - width / self.effector.max_aperture_m),
                                  jaw_width_m=width)
-        q = np.array([w.data.qpos[w.model.jnt_qposadr[j]] for j in self._free_closed])
+        q = w.data.qpos[self._free_closed_qadr]
         free = np.array(list(self._free_closed.values()))
         frac = np.clip(np.divide(q, free, out=np.zeros_like(q), where=np.abs(free) > 1e-6), -0.5, 1.5)
         if self._joint_targets is not None:
