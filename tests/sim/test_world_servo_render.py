@@ -67,3 +67,17 @@ def test_renderers_of_two_worlds_drawn_in_turn_keep_their_own_pictures():
         own.close()
     with pytest.raises(RuntimeError):
         pairs[0][2].render()
+
+
+def test_a_process_that_leaves_its_renderers_open_exits_without_noise():
+    # Renderers freed at interpreter exit, after EGL's display is gone, must not print tracebacks.
+    import subprocess
+    import sys
+
+    code = ("import handoverkit\nfrom handoverkit.bench.episode import episode_world\n"
+            "from handoverkit.sim.scenes import SCENES\n"
+            "w = episode_world(SCENES.get('open-palm-tennis-ball'), 0)\n"
+            "w.render(w.scene.cameras[0].mount.name, segmentation=True)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0
+    assert "Traceback" not in r.stderr and "Exception ignored" not in r.stderr, r.stderr[-2000:]

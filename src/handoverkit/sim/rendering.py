@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-from collections.abc import Iterator
 
 import mujoco
 import numpy as np
@@ -42,10 +41,9 @@ class _SharedContext:
     def make_current(self) -> None:
         self._gl.make_current()
 
-    @contextlib.contextmanager
-    def as_current(self) -> Iterator[None]:
-        self._gl.make_current()
-        yield
+    def as_current(self) -> contextlib.AbstractContextManager[None]:
+        # MuJoCo's own: it does nothing once the display is gone (a renderer freed at exit)
+        return self._gl.as_current()
 
     def free(self) -> None:
         pass
