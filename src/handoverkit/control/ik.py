@@ -8,14 +8,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.control.robots.base import IKSolution
-from handoverkit.core.geometry import Pose, quat_multiply
+from handoverkit.core.geometry import Pose
 
 
 def _rotation_error(q_target: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
-    e = quat_multiply(q_target, (q[0], -q[1], -q[2], -q[3]))
+    """2 x the vector part of q_target * conj(q): quat_multiply's products and sums, in Python floats
+    (the same IEEE operations as NumPy's scalars, several times faster, every control period)."""
+    w1, x1, y1, z1 = (float(v) for v in q_target)
+    w2, x2, y2, z2 = float(q[0]), -float(q[1]), -float(q[2]), -float(q[3])
+    e = [w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+         w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+         w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+         w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2]
     if e[0] < 0:
-        e = -e
-    return 2.0 * e[1:]
+        e = [-v for v in e]
+    return 2.0 * np.array(e[1:])
 
 
 class SiteIK:

@@ -5,7 +5,6 @@ Quaternions are (w, x, y, z) everywhere in handoverkit, the order MuJoCo uses. A
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,11 +51,10 @@ def matrix_to_quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
     return quat_normalize(qa if qa[0] >= 0 else -qa)
 
 
-def quat_multiply(a: NDArray[np.float64] | Sequence[float], b: NDArray[np.float64] | Sequence[float]) -> NDArray[np.float64]:
-    # In Python floats: the same IEEE products and sums as NumPy's scalars, several times faster
-    # (the IK tracker multiplies quaternions every control period).
-    w1, x1, y1, z1 = (float(v) for v in a)
-    w2, x2, y2, z2 = (float(v) for v in b)
+def quat_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Hamilton product; also of 4 x N arrays of quaternions (column by column)."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
     return np.array([
         w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
         w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
