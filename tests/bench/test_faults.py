@@ -50,7 +50,7 @@ class _Inner:
     def contact_force_n(self):
         return 0.0
 
-    def plan_joint_path(self, q, *, time_budget_s=1.0):
+    def plan_joint_path(self, q, *, time_budget_s=1.0, algorithm="rrt-connect"):
         return np.array([q])
 
 
@@ -94,3 +94,16 @@ def test_a_killed_worker_is_reported_and_its_episode_finished(tmp_path):
     assert events[0]["event"] == "worker_died" and (out / "killed.marker").exists()
     records = [json.loads(line) for line in (out / "faults.jsonl").read_text().splitlines()]
     assert len(records) == 1 and records[0]["fault"] == KILL and records[0]["status"] != "crash"
+
+
+def test_the_faulty_robot_takes_every_argument_the_robot_interface_does():
+    # A wrapper's method with fewer keywords than the interface crashed every dexterous-ahg
+    # episode that planned with a named algorithm (found by `handoverkit bench --faults`).
+    import inspect
+
+    from handoverkit.control.robots.base import Robot
+
+    for name, method in vars(FaultyRobot).items():
+        if callable(method) and not name.startswith("_") and hasattr(Robot, name):
+            wrapped = inspect.signature(getattr(Robot, name)).parameters
+            assert list(inspect.signature(method).parameters) == list(wrapped), name

@@ -211,10 +211,11 @@ class FaultyRobot:
         noise = self.rng.normal(scale=self.fault.wrench_noise_n) if self.fault.wrench_noise_n else 0.0
         return max(0.0, float(self.inner.contact_force_n()) + noise)
 
-    def plan_joint_path(self, q_goal_rad: np.ndarray, *, time_budget_s: float = 1.0) -> np.ndarray:
+    def plan_joint_path(self, q_goal_rad: np.ndarray, *, time_budget_s: float = 1.0,
+                        algorithm: str = "rrt-connect") -> np.ndarray:
         if self.rng.random() < self.fault.planner_fail_p:
             raise PlanningError(f"no path within {time_budget_s:.1f} s (injected planner timeout)")
-        return self.inner.plan_joint_path(q_goal_rad, time_budget_s=time_budget_s)
+        return self.inner.plan_joint_path(q_goal_rad, time_budget_s=time_budget_s, algorithm=algorithm)
 
 
 __all__ = ["FAULTS", "Fault", "FaultyRobot"]
