@@ -8,7 +8,7 @@
 A fingerprint is everything an episode's outcome records except wall-clock times: status, reason,
 simulated time, largest force on the human, release time, metrics and the event log (events that
 report wall-clock seconds are left out). Episodes are taken as scripts/bench_episode_speed.py
-takes them: evenly spread over each pipeline's plan of the suite.
+takes them (`bench.measure.episode_speed.spread_jobs`): every k-th job of each pipeline's plan.
 """
 from __future__ import annotations
 

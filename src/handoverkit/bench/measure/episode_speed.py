@@ -23,8 +23,13 @@ import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 from handoverkit.core.errors import ConfigError
+
+if TYPE_CHECKING:  # the benchmark's modules are imported when measuring, not with this one
+    from handoverkit.bench.benchmark import BenchPlan
+    from handoverkit.bench.episode import EpisodeJob
 
 WARM_UP_SIM_S = 0.2
 
@@ -65,11 +70,22 @@ class EpisodeSpeed:
         return lines
 
 
+def spread_jobs(plan: BenchPlan, name: str, suite: str, episodes: int, max_sim_s: float | None = None) -> list[EpisodeJob]:
+    """`episodes` of pipeline `name`'s jobs in a benchmark plan, every k-th (different objects,
+    poses and seeds), cut short at `max_sim_s` if given."""
+    jobs = [j for j in plan.jobs if j.policy == name]
+    if not jobs:
+        raise ConfigError(f"pipeline {name!r} has no scene in suite {suite!r}")
+    chosen = jobs[::max(1, len(jobs) // episodes)][:episodes]
+    if max_sim_s is not None:
+        chosen = [replace(j, spec=replace(j.spec, max_sim_s=max_sim_s)) for j in chosen]
+    return chosen
+
+
 def measure_episode_speed(pipelines: list[str], episodes: int = 4, suite: str = "v2", max_sim_s: float | None = None,
                           on_episode: Callable[[str, int, int], None] | None = None) -> EpisodeSpeed:
     from handoverkit.bench.benchmark import plan_bench
     from handoverkit.bench.episode import run_job
-    from handoverkit.bench.policies import POLICIES
 
     if episodes < 1:
         raise ConfigError(f"--episodes must be at least 1, got {episodes}")
@@ -79,16 +95,9 @@ def measure_episode_speed(pipelines: list[str], episodes: int = 4, suite: str = 
     load_before = os.getloadavg()
     rows = []
     for name in pipelines:
-        jobs = [j for j in plan.jobs if j.policy == name]
-        if not jobs:
-            raise ConfigError(f"pipeline {name!r} has no scene in suite {suite!r}")
-        step = max(1, len(jobs) // episodes)
-        chosen = jobs[::step][:episodes]
-        if max_sim_s is not None:
-            chosen = [replace(j, spec=replace(j.spec, max_sim_s=max_sim_s)) for j in chosen]
+        chosen = spread_jobs(plan, name, suite, episodes, max_sim_s)
         # A benchmark worker imports the pipeline's modules (torch, MediaPipe) once for all its
         # episodes: a short episode before the clock starts pays that here.
-        POLICIES.get(name).build().close()
         run_job(replace(chosen[0], spec=replace(chosen[0].spec, max_sim_s=WARM_UP_SIM_S)))
         sim = wall = perc = plan_s = 0.0
         statuses: dict[str, int] = {}

@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Callable
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +30,7 @@ def write_fingerprints(out: Path, pipelines: list[str], episodes: int = 2, suite
                        max_sim_s: float | None = None, on_episode: Callable[[str], None] | None = None) -> int:
     from handoverkit.bench.benchmark import plan_bench
     from handoverkit.bench.episode import run_job
+    from handoverkit.bench.measure.episode_speed import spread_jobs
 
     if episodes < 1:
         raise ConfigError(f"--episodes must be at least 1, got {episodes}")
@@ -41,12 +41,7 @@ def write_fingerprints(out: Path, pipelines: list[str], episodes: int = 2, suite
     n = 0
     with out.open("w") as f:
         for name in pipelines:
-            jobs = [j for j in plan.jobs if j.policy == name]
-            if not jobs:
-                raise ConfigError(f"pipeline {name!r} has no scene in suite {suite!r}")
-            for job in jobs[::max(1, len(jobs) // 4)][:episodes]:
-                if max_sim_s is not None:
-                    job = replace(job, spec=replace(job.spec, max_sim_s=max_sim_s))
+            for job in spread_jobs(plan, name, suite, episodes, max_sim_s):
                 fp = fingerprint(run_job(job))
                 f.write(json.dumps(fp, sort_keys=True) + "\n")
                 f.flush()  # a crash keeps the episodes already run
