@@ -339,6 +339,9 @@ def build_parser() -> argparse.ArgumentParser:
     from handoverkit.cli.train_cmd import add_parser as add_train_parser
 
     add_train_parser(sub)
+    from handoverkit.cli.evaluate_cmd import add_evaluate_parser
+
+    add_evaluate_parser(sub)
     from handoverkit.cli.bench_cmd import add_bench_parser
 
     add_bench_parser(sub)

@@ -1,0 +1,29 @@
+"""`handoverkit evaluate affordance|grasp|receiver ...`: a learned model's figures on a user's own
+real data (a folder of frames or laser bags), with a picture per frame.
+
+Each kind lives in its own module (`evaluate_<kind>_cmd.py`) with an `add_parser(subparsers)`; this
+one only gathers them under `evaluate`.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+
+_KINDS = ("affordance", "grasp", "receiver")
+
+
+def add_evaluate_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Add `evaluate <kind>` for every kind whose module is present."""
+    top = subparsers.add_parser("evaluate", help="a model's figures on your own real data, with a picture per frame")
+    sub = top.add_subparsers(dest="evaluate_cmd", required=True)
+    for kind in _KINDS:
+        try:
+            module = importlib.import_module(f"handoverkit.cli.evaluate_{kind}_cmd")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"handoverkit.cli.evaluate_{kind}_cmd":
+                raise
+            continue
+        module.add_parser(sub)
+
+
+__all__ = ["add_evaluate_parser"]
