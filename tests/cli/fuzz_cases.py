@@ -345,8 +345,7 @@ def _obs(name: str, value: Any, *expect: str) -> None:
         lambda tmp: _learn(tmp, {"cup/good.npy": np.eye(4), "cup/a.npy": value}))
 
 
-_scaled = np.eye(4)
-_scaled[:3, :3] *= 2
+_flat = np.diag([2.0, 1.0, 0.0, 1.0])  # scale alone is accepted (the nearest rotation); a collapse is not
 _mirror = np.diag([1.0, 1.0, -1.0, 1.0])
 _bottom = np.eye(4)
 _bottom[3, 0] = 1
@@ -355,7 +354,7 @@ for _name, _value, _why in [
     ("scalar", np.float64(1.0), "4 x 4"), ("empty", np.zeros((0, 4)), "4 x 4"), ("strings", np.full((4, 4), "a"), "real"),
     ("complex", np.eye(4) + 0j, "real"), ("bool", np.eye(4, dtype=bool), "real"), ("nan", np.full((4, 4), np.nan), "non-finite"),
     ("inf", np.where(np.eye(4) > 0, np.inf, 0.0), "non-finite"), ("huge", np.eye(4) * 1e308, "bottom row"),
-    ("huge-rotation", np.diag([1e308, 1e308, 1e308, 1.0]), "rotation"), ("scaled", _scaled, "rotation"),
+    ("huge-rotation", np.diag([1e308, -1e308, 1e308, 1.0]), "rotation"), ("flat", _flat, "rotation"),
     ("mirror", _mirror, "rotation"), ("bottom-row", _bottom, "bottom row"),
     ("object", np.array([np.eye(4)], dtype=object), "npy"),
 ]:

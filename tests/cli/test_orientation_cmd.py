@@ -58,12 +58,42 @@ def test_a_file_that_is_not_npy_names_the_file(obs, tmp_path, capsys):
     assert not (tmp_path / "o.json").exists()
 
 
-def test_a_non_rotation_names_the_file(obs, tmp_path, capsys):
+def test_a_scaled_and_sheared_transform_is_learned_and_reported(obs, tmp_path, capsys):
     T = np.eye(4)
-    T[:3, :3] = [[1, 0.3, 0], [0, 1, 0], [0, 0, 1]]
-    np.save(obs / "cup" / "sheared.npy", T)
+    T[:3, :3] = 1.5 * np.array([[1, 0.1, 0], [0, 1, 0], [0, 0, 1.2]])
+    with (obs / "cup" / "transformation.npy7").open("wb") as fh:  # the seed's authors' file names
+        np.save(fh, T)
+    out = tmp_path / "o.json"
+    assert _run("orientation", "learn", str(obs), "--out", str(out), "--restarts", "3") == 0
+    printed = capsys.readouterr().out
+    s = np.linalg.svd(T[:3, :3], compute_uv=False)
+    line = next(x for x in printed.splitlines() if x.startswith("cup/transformation.npy7"))
+    assert f"singular values {s[0]:.4f} {s[1]:.4f} {s[2]:.4f}" in line and f"max |s-1| {s[0] - 1:.4f}" in line
+    assert "median quat wxyz" in printed
+    doc = json.loads(out.read_text())
+    assert doc["method"] == "median" and doc["classes"]["cup"]["max_off_rotation"] == pytest.approx(s[0] - 1, abs=1e-6)
+    assert doc["observations"]["cup/transformation.npy7"]["singular_values"] == pytest.approx(s, abs=1e-6)
+    assert doc["observations"]["knife/obs_000.npy"]["off_rotation"] < 1e-9
+    assert _run("orientation", "learn", str(obs), "--out", str(out), "--method", "mean") == 0
+    assert json.loads(out.read_text())["method"] == "mean" and "mean quat wxyz" in capsys.readouterr().out
+
+
+def test_a_degenerate_transform_names_the_file(obs, tmp_path, capsys):
+    T = np.eye(4)
+    T[:3, :3] = [[1, 0.3, 0], [0, 1, 0], [0, 0, 0]]
+    np.save(obs / "cup" / "flat.npy", T)
     assert _run("orientation", "learn", str(obs), "--out", str(tmp_path / "o.json")) == 2
-    _one_error_line(capsys, "sheared.npy", "not a rotation")
+    _one_error_line(capsys, "flat.npy", "rank-deficient", "accepted: a rotation, possibly with scale")
+    (obs / "cup" / "flat.npy").unlink()
+    np.save(obs / "cup" / "mirror.npy", np.diag([1.0, -1.0, 1.0, 1.0]))
+    assert _run("orientation", "learn", str(obs), "--out", str(tmp_path / "o.json")) == 2
+    _one_error_line(capsys, "mirror.npy", "reflection")
+    assert not (tmp_path / "o.json").exists()
+
+
+def test_an_unknown_method_is_one_line(obs, tmp_path, capsys):
+    assert _run("orientation", "learn", str(obs), "--out", str(tmp_path / "o.json"), "--method", "avg") == 2
+    _one_error_line(capsys, "unknown orientation method 'avg'", "accepted: median, mean")
 
 
 def test_a_wrong_shape_names_the_file(obs, tmp_path, capsys):

@@ -1,5 +1,6 @@
-"""Handover orientations: the rule (handle towards the receiver, vessels upright), the seed's mean
-quaternion, the 1-NN on affordance one-hots, the random baseline, and the observation files."""
+"""Handover orientations: the rule (handle towards the receiver, vessels upright), the seed's median
+quaternion, the 1-NN on affordance one-hots, the random baseline, and the observation files
+(scaled and degenerate transforms: test_orientation_observations.py)."""
 import math
 
 import numpy as np
@@ -14,6 +15,7 @@ from handoverkit.grasping.orientation import (
     affordance_onehot,
     giver_frame,
     mean_quaternion,
+    median_quaternion,
     orientation_satisfies_rule,
     quaternion_distance,
     random_orientation,
@@ -85,17 +87,17 @@ def test_predicate_errors():
         orientation_satisfies_rule("cup", np.eye(2))
 
 
-def test_the_mean_of_a_symmetric_set_is_its_centre_whatever_the_signs():
+def test_median_and_mean_of_a_symmetric_set_are_its_centre_whatever_the_signs():
     q0 = nominal_orientation("knife")
     pairs = [(_turn(q0, axis, d), _turn(q0, axis, -d)) for axis in np.eye(3) for d in (8.0, 20.0)]
     quats = np.array([q for pair in pairs for q in pair])
     quats[::2] *= -1  # q and -q are one rotation
-    q = mean_quaternion(quats, restarts=20)
-    assert _deg(q, q0) < 0.01 and q[0] >= 0 and abs(np.linalg.norm(q) - 1) < 1e-12
+    for q in (median_quaternion(quats, restarts=20), mean_quaternion(quats)):
+        assert _deg(q, q0) < 0.01 and q[0] >= 0 and abs(np.linalg.norm(q) - 1) < 1e-12
     assert quaternion_distance(q0, -q0[None])[0] < 1e-12
 
 
-def test_mean_of_generated_observations_within_2_deg_of_their_known_mean(tmp_path):
+def test_the_median_of_generated_observations_within_2_deg_of_their_known_centre(tmp_path):
     known = generate_observations(tmp_path, per_class=200, seed=3, classes=["hammer", "mug"], noise_deg=6, yaw_spread_deg=8)
     doc = learn_orientations(tmp_path, restarts=10)
     for name, q0 in known.items():
@@ -106,11 +108,12 @@ def test_mean_of_generated_observations_within_2_deg_of_their_known_mean(tmp_pat
         assert np.allclose([w, x, y, z], entry["quat_wxyz"])
 
 
-def test_mean_quaternion_rejects_bad_input():
+@pytest.mark.parametrize("method", [median_quaternion, mean_quaternion])
+def test_both_methods_reject_bad_input(method):
     with pytest.raises(ConfigError, match="N x 4"):
-        mean_quaternion(np.zeros((3, 3)))
+        method(np.zeros((3, 3)))
     with pytest.raises(ConfigError, match="zero length"):
-        mean_quaternion(np.zeros((2, 4)))
+        method(np.zeros((2, 4)))
 
 
 def test_knn_picks_the_class_of_the_affordances_seen(tmp_path):
@@ -158,14 +161,11 @@ def test_random_orientations_are_uniform_on_so3():
 def test_read_observation_checks_the_transform(tmp_path):
     T = np.eye(4)
     np.save(tmp_path / "ok.npy", T)
-    assert np.array_equal(read_observation(tmp_path / "ok.npy"), T)
-    T[:3, :3] *= 1.01
-    np.save(tmp_path / "scaled.npy", T)
-    with pytest.raises(ConfigError, match="scaled.npy: the upper-left 3 x 3 is not a rotation"):
-        read_observation(tmp_path / "scaled.npy")
+    obs = read_observation(tmp_path / "ok.npy")
+    assert np.array_equal(obs.R_giver_object, np.eye(3)) and obs.singular_values == (1.0, 1.0, 1.0) and obs.off_rotation == 0
     mirror = np.diag([1.0, 1.0, -1.0, 1.0])
     np.save(tmp_path / "mirror.npy", mirror)
-    with pytest.raises(ConfigError, match="det = -1"):
+    with pytest.raises(ConfigError, match="mirror.npy: .* a reflection, not a rotation .det = -1"):
         read_observation(tmp_path / "mirror.npy")
     bottom = np.eye(4)
     bottom[3, 0] = 0.5

@@ -62,3 +62,37 @@ def test_one_episode_on_the_rendered_scene(name):
     phases = [e for _, e in out.events]
     assert "reach" in phases or out.status in (EpisodeStatus.PERCEPTION_FAILURE, EpisodeStatus.PLANNING_FAILURE)
     assert out.max_human_force_n <= scene.contact_force_limit_n
+
+
+def test_set_orientations_is_checked_before_any_episode_and_used(tmp_path, capsys, monkeypatch):
+    import json
+
+    from handoverkit.cli.main import main
+
+    entry = PIPELINES.get("r2h-observation")
+    good = tmp_path / "mine.json"
+    q = [0.5, 0.5, -0.5, 0.5]
+    good.write_text(json.dumps({"format": "handoverkit-orientations/1",
+                                "classes": {"hammer": {"quat_wxyz": q, "affordances": [1, 5]}}}))
+    policy = entry.build(overrides=(f"orientations={good}",))
+    strategy = policy.strategy
+    policy.close()
+    monkeypatch.setattr(RobotToHuman, "start", lambda self, robot, task: None)  # no robot needed to load the file
+    strategy.start(None, None)
+    assert strategy.observed.classes == ("hammer",) and np.allclose(strategy.observed.quats_wxyz[0], q)
+    for text, why in [("", "cannot read the orientation file"), ("{", "not JSON"), ('{"format": "x"}', "not a 'handoverkit")]:
+        bad = tmp_path / "bad.json"
+        bad.unlink(missing_ok=True)
+        if text:
+            bad.write_text(text)
+        with pytest.raises(ConfigError, match=f"bad.json: {why}"):
+            entry.build(overrides=(f"orientations={bad}",))
+        # From the command line: one line naming the file, exit 2, no episode run (no results file).
+        out = tmp_path / "runs"
+        assert main(["episode", "robot-to-human-hammer", "--policy", "r2h-observation", "--episodes", "1",
+                     "--set", f"orientations={bad}", "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "bad.json" in err and why in err and "Traceback" not in err, err
+        assert not (out / "episodes.jsonl").exists()
+    with pytest.raises(ConfigError, match="unknown field 'orientations' of RobotToHumanConfig"):
+        PIPELINES.get("r2h-rule").build(overrides=(f"orientations={good}",))

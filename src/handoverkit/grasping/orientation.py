@@ -12,9 +12,12 @@ x with the handle at -x and the utility part at +x; vessels stand with their ope
   bottle's grasp (its neck and cap) is no handle: with wrap-grasp seen the object is a vessel
   only. With the handle at -x every rule comes out as the same rotation (a half turn about z);
   what differs is what `orientation_satisfies_rule` checks.
-- Observation-based: per class the mean of observed human handover orientations
-  (`mean_quaternion`, Hartley et al.'s distance min(|q - q_i|, |q + q_i|), 50 restarts), looked up
-  by 1-nearest neighbour on the one-hot vector of affordances seen (`ObservationOrientation`).
+- Observation-based: per class one orientation from observed human handovers, looked up by
+  1-nearest neighbour on the one-hot vector of affordances seen (`ObservationOrientation`). The
+  seed's (`median_quaternion`, the default) minimises the sum of Hartley et al.'s distances
+  min(|q - q_i|, |q + q_i|), Nelder-Mead from 50 random starts: a geometric median, which a few
+  odd handovers do not drag. The seed calls it a mean; `mean_quaternion` is the least-squares
+  one (Markley et al.'s eigenvector average), kept as `method="mean"` for comparison.
   Classes with the same affordances (hammer and mallet, knife and scissors, scoop and spoon, bowl
   and cup) tie; the first class of the file (sorted names) wins, as a 1-NN would.
 - Random baseline: uniform on SO(3).
@@ -108,17 +111,26 @@ def quaternion_distance(q: NDArray, quats: NDArray) -> NDArray[np.float64]:
     return d
 
 
-def mean_quaternion(quats: NDArray, restarts: int = 50, seed: int = 0) -> NDArray[np.float64]:
-    """The seed's mean orientation: argmin over unit q of the sum of `quaternion_distance` to the
-    observations (N x 4, any order as long as it is consistent), by scipy.optimize from `restarts`
-    random unit quaternions, the best kept; returned normalised with a non-negative first entry."""
+def _unit_rows(quats: NDArray) -> NDArray[np.float64]:
     Q = np.asarray(quats, dtype=float)
     if Q.ndim != 2 or Q.shape[1] != 4 or len(Q) == 0 or not np.all(np.isfinite(Q)):
         raise ConfigError(f"need N x 4 finite quaternions (N >= 1), got shape {Q.shape}")
     norms = np.linalg.norm(Q, axis=1)
     if norms.min() < 1e-9:
         raise ConfigError("a quaternion of zero length has no orientation")
-    Q = Q / norms[:, None]
+    return Q / norms[:, None]
+
+
+def _canonical(q: NDArray) -> NDArray[np.float64]:
+    q = quat_normalize(np.asarray(q, dtype=float))
+    return q if q[0] >= 0 else -q
+
+
+def median_quaternion(quats: NDArray, restarts: int = 50, seed: int = 0) -> NDArray[np.float64]:
+    """The seed's class orientation: argmin over unit q of the SUM of `quaternion_distance` to the
+    observations (N x 4, one consistent order), Nelder-Mead from `restarts` random unit quaternions,
+    the best kept; normalised, first entry >= 0."""
+    Q = _unit_rows(quats)
     if restarts < 1:
         raise ConfigError(f"restarts must be at least 1, got {restarts}")
 
@@ -129,13 +141,37 @@ def mean_quaternion(quats: NDArray, restarts: int = 50, seed: int = 0) -> NDArra
     rng = np.random.default_rng(seed)
     best_q, best_f = Q[0], math.inf
     for _ in range(restarts):
-        x0 = rng.normal(size=4)
+        x0 = rng.normal(size=4)  # a uniform start on the unit sphere, as the seed's "valid quaternion"
+        # Tighter than scipy's defaults (1e-4): the sum has kinks at the observations, where the
+        # default simplex can stop a few tenths of a degree short.
         res = minimize(total, x0 / np.linalg.norm(x0), method="Nelder-Mead",
                        options={"xatol": 1e-7, "fatol": 1e-10, "maxiter": 4000})
         if res.fun < best_f:
             best_f, best_q = float(res.fun), res.x / np.linalg.norm(res.x)
-    q = quat_normalize(best_q)
-    return q if q[0] >= 0 else -q
+    return _canonical(best_q)
+
+
+def mean_quaternion(quats: NDArray, restarts: int = 50, seed: int = 0) -> NDArray[np.float64]:
+    """The least-squares average (Markley et al. 2007): the unit q maximising sum (q . q_i)^2, the
+    principal eigenvector of sum q_i q_i^T; q and -q count alike. Closed form: `restarts` and
+    `seed` are accepted only so that every method takes the same arguments."""
+    del restarts, seed
+    Q = _unit_rows(quats)
+    _, vectors = np.linalg.eigh(Q.T @ Q)
+    return _canonical(vectors[:, -1])
+
+
+# How a class's observations become its one orientation (`orientation learn --method`).
+ORIENTATION_METHODS = {"median": median_quaternion, "mean": mean_quaternion}
+DEFAULT_METHOD = "median"
+
+
+def class_orientation(quats: NDArray, method: str = DEFAULT_METHOD, restarts: int = 50, seed: int = 0
+                      ) -> NDArray[np.float64]:
+    """One class's orientation (w, x, y, z) from its observed quaternions by `method`."""
+    if method not in ORIENTATION_METHODS:
+        raise ConfigError(f"unknown orientation method {method!r}; accepted: {', '.join(ORIENTATION_METHODS)}")
+    return ORIENTATION_METHODS[method](quats, restarts=restarts, seed=seed)
 
 
 def affordance_onehot(labels_present: Iterable[int]) -> NDArray[np.float64]:
@@ -148,7 +184,7 @@ def affordance_onehot(labels_present: Iterable[int]) -> NDArray[np.float64]:
 
 @dataclass(frozen=True, kw_only=True)
 class ObservationOrientation:
-    """Learned mean handover orientations per class, looked up by 1-NN on the affordance one-hot."""
+    """Learned handover orientations per class, looked up by 1-NN on the affordance one-hot."""
 
     classes: tuple[str, ...]
     quats_wxyz: NDArray[np.float64]  # K x 4, R_giver_object per class
@@ -192,7 +228,7 @@ class ObservationOrientation:
         return self.classes[int(np.argmin(d))]  # argmin: the first of equally near classes
 
     def orientation(self, labels_present: Iterable[int]) -> NDArray[np.float64]:
-        """The nearest class's mean orientation R_giver_object (w, x, y, z)."""
+        """The nearest class's orientation R_giver_object (w, x, y, z)."""
         return self.quats_wxyz[self.classes.index(self.nearest_class(labels_present))].copy()
 
 
@@ -202,6 +238,7 @@ def random_orientation(rng: np.random.Generator) -> NDArray[np.float64]:
     return q if q[0] >= 0 else -q
 
 
-__all__ = ["CATEGORY_AFFORDANCES", "DEFAULT_ORIENTATIONS_PATH", "ORIENTATIONS_FORMAT", "RULE_TOLERANCE_DEG", "GiverFrame",
-           "ObservationOrientation", "affordance_onehot", "giver_frame", "mean_quaternion", "orientation_satisfies_rule",
-           "quaternion_distance", "random_orientation", "rule_checks", "rule_orientation"]
+__all__ = ["CATEGORY_AFFORDANCES", "DEFAULT_METHOD", "DEFAULT_ORIENTATIONS_PATH", "ORIENTATIONS_FORMAT", "ORIENTATION_METHODS",
+           "RULE_TOLERANCE_DEG", "GiverFrame", "ObservationOrientation", "affordance_onehot", "class_orientation",
+           "giver_frame", "mean_quaternion", "median_quaternion", "orientation_satisfies_rule", "quaternion_distance",
+           "random_orientation", "rule_checks", "rule_orientation"]

@@ -19,8 +19,9 @@ Orientation methods (grasping/orientation.py):
   demands (the seed: "the rule-based method offers flexibility in orientation as long as the given
   rule is met"): a tool may roll about its handle axis and a container turn about the vertical,
   tried in turn until the arm reaches the pose;
-- observation: the mean handover orientation of the class whose one-hot affordance vector is
-  nearest the one seen (k-NN), exactly; only the location may move a little;
+- observation: the learned handover orientation (the seed's median of observations) of the class
+  whose one-hot affordance vector is nearest the one seen (k-NN), exactly; only the location may
+  move a little. `--set orientations=FILE` takes a file of `handoverkit orientation learn`;
 - random: a uniformly random orientation (the seed's baseline); a draw the arm cannot reach is
   drawn again, up to `random_draws` times.
 """
@@ -337,15 +338,32 @@ def _above(pose: Pose, height_m: float) -> Pose:
     return Pose(position_m=(pose.position_m[0], pose.position_m[1], pose.position_m[2] + height_m), quat_wxyz=pose.quat_wxyz)
 
 
+@dataclass(frozen=True, kw_only=True)
+class RobotToHumanObservationConfig(RobotToHumanConfig):
+    # A file written by `handoverkit orientation learn` (`--set orientations=FILE`); empty: the
+    # shipped one. Read here, so that a missing or malformed file fails before any episode.
+    orientations: str = ""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.orientations:
+            from handoverkit.grasping.orientation import ObservationOrientation
+
+            ObservationOrientation.from_file(self.orientations)
+
+
 class RobotToHumanObservation(RobotToHuman):
     name = "r2h-observation"
     method = "observation"
 
+    def __init__(self, config: RobotToHumanConfig | None = None) -> None:
+        super().__init__(config or RobotToHumanObservationConfig())
+
     def start(self, robot: Robot, task: HandoverTask) -> None:
-        from handoverkit.grasping.orientation import ObservationOrientation
+        from handoverkit.grasping.orientation import DEFAULT_ORIENTATIONS_PATH, ObservationOrientation
 
         super().start(robot, task)
-        self.observed = ObservationOrientation.from_file()
+        self.observed = ObservationOrientation.from_file(getattr(self.config, "orientations", "") or DEFAULT_ORIENTATIONS_PATH)
 
     def _orientations(self, labels_present: frozenset[int]):
         yield quat_to_matrix(np.asarray(self.observed.orientation(labels_present)))
@@ -364,10 +382,11 @@ class RobotToHumanRandom(RobotToHuman):
 
 register_pipeline(RobotToHuman, RobotToHumanConfig,
                   "robot-to-human (affordance seed): handle towards the receiver, containers upright (rule-based)")
-register_pipeline(RobotToHumanObservation, RobotToHumanConfig,
-                  "robot-to-human (affordance seed): mean observed handover orientation per affordance class (k-NN)")
+register_pipeline(RobotToHumanObservation, RobotToHumanObservationConfig,
+                  "robot-to-human (affordance seed): observed handover orientation per affordance class (k-NN); "
+                  "--set orientations=FILE")
 register_pipeline(RobotToHumanRandom, RobotToHumanConfig,
                   "robot-to-human (affordance seed): a random orientation, the seed's baseline")
 
 __all__ = ["METHODS", "ObjectEstimate", "RobotToHuman", "RobotToHumanConfig", "RobotToHumanObservation",
-           "RobotToHumanRandom"]
+           "RobotToHumanObservationConfig", "RobotToHumanRandom"]
