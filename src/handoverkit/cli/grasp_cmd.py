@@ -6,7 +6,10 @@ RGB is any image (grayscale and RGBA converted); DEPTH a 16-bit PNG in units of 
 metres (default 0.001: millimetres) or a float .npy in metres (H x W or H x W x 1); zeros and NaN
 are missing. The intrinsics are the RGB image's (depth registered to it). A depth image of another
 size is resized (nearest) when only the scale differs (same aspect ratio within 1 %); otherwise it
-is an error. Hand-free tabletop scenes work the same way. Bad input ends as one line, exit 2.
+is an error. --depth-quality: auto (default) fits the table plane and, when one is found with an
+object on it, keeps only grasps on objects standing out of it, away from the image border (the
+robot's own parts), narrow enough for the 80 mm opening; tabletop always does; off ranks HANet's
+maps alone. Bad input ends as one line, exit 2.
 """
 from __future__ import annotations
 
@@ -143,7 +146,7 @@ def overlay(rgb: np.ndarray, maps: np.ndarray, thetas: tuple[float, ...], candid
 def cmd_predict(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
-    from handoverkit.learning.hanet.predict import graspable_maps, load_model, predict_grasps
+    from handoverkit.learning.hanet.predict import load_model, predict_frame
 
     intrinsics = parse_intrinsics(args.intrinsics)
     if args.top_k < 1 or (args.min_separation_px is not None and args.min_separation_px < 0):
@@ -155,11 +158,14 @@ def cmd_predict(args: argparse.Namespace) -> int:
 
     torch.set_num_threads(1)
     model = load_model(args.model)
-    maps = graspable_maps(model, rgb, depth)
     sep = args.min_separation_px if args.min_separation_px is not None else max(8, rgb.shape[1] // 20)
-    cands = predict_grasps(model, rgb, depth, intrinsics, top_k=args.top_k, min_separation_px=sep, maps=maps)
+    pred = predict_frame(model, rgb, depth, intrinsics, depth_quality=args.depth_quality, top_k=args.top_k,
+                         min_separation_px=sep)
+    cands, quality = pred.candidates, pred.quality
+    maps = pred.maps if quality is None else pred.maps * quality.gate  # what was ranked
+    dq = {"mode": args.depth_quality, "used": quality is not None, **(quality.summary() if quality else {})}
     doc = {"model": str(args.model), "image_size": [int(rgb.shape[1]), int(rgb.shape[0])],
-           "intrinsics": list(intrinsics), "min_separation_px": sep,
+           "intrinsics": list(intrinsics), "min_separation_px": sep, "depth_quality": dq,
            "candidates": [{**asdict(c), "pixel": list(c.pixel), "position_m": list(c.position_m),
                            "quat_wxyz": list(c.quat_wxyz)} for c in cands]}
     text = json.dumps(doc, indent=2)
@@ -175,7 +181,8 @@ def cmd_predict(args: argparse.Namespace) -> int:
     if args.out:
         best = cands[0] if cands else None
         print(f"{len(cands)} candidates -> {args.out}" + (f"; best {best.pixel} theta {best.theta_deg:+.0f} deg "
-                                                          f"score {best.score:.3f}" if best else ""))
+                                                          f"score {best.score:.3f} ({best.source})" if best else "")
+              + ("" if quality is None else f"; depth quality: {len(quality.accepted)} object(s) on the table"))
     return 0
 
 
@@ -192,6 +199,9 @@ def add_grasp_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--top-k", type=int, default=10, help="candidates to keep (default 10)")
     p.add_argument("--min-separation-px", type=int, default=None,
                    help="least distance between candidates (default max(8, image width / 20): 32 px at 640)")
+    p.add_argument("--depth-quality", choices=("auto", "tabletop", "off"), default="auto",
+                   help="gate grasps by the table plane: auto (when a table with an object is found; default), "
+                        "tabletop (always), off (HANet's maps alone)")
     p.add_argument("--out", help="JSON file (default: print it)")
     p.add_argument("--overlay", help="PNG of the four theta maps with the candidates")
     p.set_defaults(func=cmd_predict)

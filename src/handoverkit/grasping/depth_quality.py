@@ -17,8 +17,9 @@ Stages, all from depth and intrinsics (no colour, no network):
    (free table for a finger's thickness plus the clearance beyond each end).
    Lengths are metres: a pixel spans z / f metres at depth z.
 
-The gate (T x H x W, one layer per theta) is 1 where the grasp is feasible on an accepted
-component, 0 elsewhere; `learning.hanet.predict.predict_grasps` multiplies HANet's maps by it and,
+The gate (T x H x W, one layer per theta) is 0 where the grasp is infeasible or off every accepted
+component, and otherwise the grasp's centring on its closing chord (1 at the middle, falling to 0
+at the ends: the jaws close symmetrically); `learning.hanet.predict.predict_grasps` multiplies HANet's maps by it and,
 where the net shows no preference on any feasible pixel, falls back to `geometric_grasps`.
 
 Gripper numbers: the Franka Hand's 80 mm stroke (40 mm a finger) and the project's parallel-jaw
@@ -102,7 +103,10 @@ class GeometricGrasp:
 class DepthQuality:
     plane: SupportPlane | None
     thetas_deg: tuple[float, ...]
-    gate: NDArray[np.float32]  # T x H x W: 1 where a grasp of that theta is feasible on an accepted component
+    # T x H x W in [0, 1]: > 0 where a grasp of that theta is feasible on an accepted component, 1 where it is
+    # also centred between the jaws (symmetric closing; an off-centre grasp pushes the object and, near an
+    # edge, depends on how well depth and colour are registered)
+    gate: NDArray[np.float32]
     labels: NDArray[np.int32]  # H x W component label, 0 = no component
     border: NDArray[np.bool_]  # H x W border region (outer pixels and missing depth connected to them)
     on_plane: NDArray[np.bool_]  # H x W pixels within the inlier band of the plane
@@ -175,8 +179,9 @@ def _rotation(theta_deg: float, shape: tuple[int, int]) -> tuple[NDArray[np.floa
 
 
 def _feasible(theta_deg: float, occupied: NDArray[np.bool_], m_per_px: NDArray[np.float32],
-              grip: GripperGeometry) -> NDArray[np.bool_]:
-    """H x W: a grasp centred on the pixel, closing along theta, passes the tests of the module doc."""
+              grip: GripperGeometry) -> NDArray[np.float32]:
+    """H x W: 0 where a grasp centred on the pixel, closing along theta, fails a test of the module
+    doc; else its centring on the closing chord, from 1 at the chord's middle down towards 0 at its ends."""
     import cv2
 
     h, w = occupied.shape
@@ -199,11 +204,14 @@ def _feasible(theta_deg: float, occupied: NDArray[np.bool_], m_per_px: NDArray[n
         other = occ[r, col]
         same_face = (np.abs(start[r, col] - start) <= tol) & (np.abs(end[r, col] - end) <= tol)
         fits &= ~other | same_face
+    half_chord = (end - start + 1) / 2
+    centring = np.where(fits, 1.0 - np.abs(col - (start + end) / 2) / np.maximum(half_chord, 0.5), 0.0)
+    centring = np.clip(centring, 0.0, 1.0).astype(np.float32)
     # Back to the image: each image pixel reads the canvas pixel it was moved to.
     v, u = np.mgrid[0:h, 0:w]
     cu = np.clip(np.round(m[0, 0] * u + m[0, 1] * v + m[0, 2]).astype(np.int64), 0, cw - 1)
     cv = np.clip(np.round(m[1, 0] * u + m[1, 1] * v + m[1, 2]).astype(np.int64), 0, ch - 1)
-    return np.asarray(fits[cv, cu])
+    return np.asarray(centring[cv, cu])
 
 
 def _minor_axis_deg(us: NDArray[np.float64], vs: NDArray[np.float64]) -> float:
@@ -254,7 +262,7 @@ def depth_quality(depth_m: NDArray[np.floating], intrinsics: tuple[float, float,
     touching = set(np.unique(labels[touch & (labels > 0)]).tolist())
     gate = np.zeros((len(thetas), *shape), np.float32)
     interior = ndimage.binary_erosion(objects, structure=np.ones((3, 3), bool), iterations=max(1, cfg.edge_px))
-    feasible = [_feasible(t, objects, m_per_px, cfg.gripper) & interior for t in thetas]
+    feasible = [_feasible(t, objects, m_per_px, cfg.gripper) * interior for t in thetas]
     comps: list[Component] = []
     fallback: list[tuple[float, GeometricGrasp]] = []
     slices = ndimage.find_objects(labels)
@@ -278,20 +286,22 @@ def depth_quality(depth_m: NDArray[np.floating], intrinsics: tuple[float, float,
             in_comp = labels == lab
             any_fit = False
             for k in range(len(thetas)):
-                fit = feasible[k] & in_comp
-                gate[k][fit] = 1.0
+                fit = (feasible[k] > 0) & in_comp
+                gate[k][fit] = feasible[k][fit]
                 any_fit |= bool(fit.any())
             # The narrow side's own direction too: the geometric fallback closes across it.
-            fit_minor = _feasible(minor, objects, m_per_px, cfg.gripper) & interior & in_comp
-            if fit_minor.any():
-                chosen = (fit_minor, minor)
+            c_minor = _feasible(minor, objects, m_per_px, cfg.gripper) * interior * in_comp
+            if c_minor.any():
+                chosen = (c_minor, minor)
             elif any_fit:
-                k_best = int(np.argmax([(feasible[k] & in_comp).sum() for k in range(len(thetas))]))
-                chosen = (feasible[k_best] & in_comp, thetas[k_best])
+                k_best = int(np.argmax([((feasible[k] > 0) & in_comp).sum() for k in range(len(thetas))]))
+                chosen = (feasible[k_best] * in_comp, thetas[k_best])
             else:
                 reason = "too wide"
             if not reason:
-                cv_, cu_ = np.nonzero(chosen[0])
+                # Nearest the centroid among the well-centred grasps (half-way or better to the chord's middle).
+                cen = chosen[0]
+                cv_, cu_ = np.nonzero(cen >= 0.5) if (cen >= 0.5).any() else np.nonzero(cen > 0)
                 j = int(np.argmin((cu_ - us_f.mean()) ** 2 + (cv_ - vs_f.mean()) ** 2))
                 fallback.append((area_m2, GeometricGrasp(pixel=(int(cu_[j]), int(cv_[j])), theta_deg=chosen[1],
                                                          label=lab)))

@@ -7,6 +7,11 @@ nearest for depth so that missing depth stays missing) and the maps are upsample
 frame's size, so pixels are in the input image. Imports torch (not handoverkit.sim): load it to run
 a net, not to describe one.
 
+With a `grasping.depth_quality.DepthQuality` (tabletop views), the maps are multiplied by its gate
+(a grasp must be on an object standing out of the table, away from the border, within the jaws'
+opening), and where the net prefers no feasible pixel over its typical pixel the component's
+geometric grasp comes first (`source` "geometry").
+
 Grasp frame (camera frame, quaternion w, x, y, z): z is the approach, along the camera ray through
 the pixel (away from the camera); y is the jaws' closing direction, the image direction theta
 (counter-clockwise from image +x, 90 deg = image up) made orthogonal to z; x = y cross z.
@@ -18,6 +23,7 @@ import math
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -28,8 +34,11 @@ from handoverkit.core.errors import ConfigError, HandoverkitError
 from handoverkit.core.geometry import matrix_to_quat
 from handoverkit.learning.hanet.model import HANet, load_hanet, preprocess
 
-__all__ = ["DEPTH_SEARCH_PX", "SHIPPED_WEIGHTS", "WEIGHTS_DIR", "GraspCandidate", "candidate_pose", "graspable_maps",
-           "load_model", "predict_grasps", "resolve_weights"]
+if TYPE_CHECKING:
+    from handoverkit.grasping.depth_quality import DepthQuality
+
+__all__ = ["DEPTH_SEARCH_PX", "SHIPPED_WEIGHTS", "WEIGHTS_DIR", "FramePrediction", "GraspCandidate", "candidate_pose",
+           "graspable_maps", "load_model", "predict_frame", "predict_grasps", "resolve_weights"]
 
 DEPTH_SEARCH_PX = 4  # a candidate without depth takes the nearest valid depth within this many pixels
 WEIGHTS_DIR = Path(__file__).with_name("weights")
@@ -88,11 +97,13 @@ def _check_sidecar_types(sidecar: Path) -> None:
 @dataclass(frozen=True, kw_only=True)
 class GraspCandidate:
     pixel: tuple[int, int]  # (u, v) in the input image (px; u right, v down)
-    theta_deg: float  # jaws' closing direction in the image, counter-clockwise from +u (one of 0, 45, 90, -45)
+    theta_deg: float  # jaws' closing direction in the image, counter-clockwise from +u (a map's theta; any
+    # angle for a geometric grasp: across the object's narrow side)
     psi_deg: float | None  # approach direction of the view the candidate came from (multi-view); None: single view
     score: float  # graspable probability of that map at that pixel, in [0, 1]
     position_m: tuple[float, float, float]  # grasp point in the camera frame (m), from depth
     quat_wxyz: tuple[float, float, float, float]  # gripper orientation in the camera frame (see module doc)
+    source: str = "hanet"  # "hanet": a peak of the (gated) maps; "geometry": the depth-quality fallback
 
 
 def _as_batch(rgb: NDArray[np.uint8], depth_m: NDArray[np.floating]) -> tuple[NDArray[np.uint8], NDArray[np.float32]]:
@@ -192,11 +203,14 @@ def _check_intrinsics(intrinsics: tuple[float, float, float, float]) -> tuple[fl
 
 def predict_grasps(model: HANet, rgb: NDArray[np.uint8], depth_m: NDArray[np.floating],
                    intrinsics: tuple[float, float, float, float], *, top_k: int = 10, min_separation_px: int = 8,
-                   psi_deg: float | None = None, maps: NDArray[np.float32] | None = None) -> list[GraspCandidate]:
+                   psi_deg: float | None = None, maps: NDArray[np.float32] | None = None,
+                   quality: DepthQuality | None = None) -> list[GraspCandidate]:
     """Up to `top_k` candidates, best first: the local maxima of the best theta's map, each at least
     `min_separation_px` from every better one (any theta). A peak without depth takes the nearest
     valid depth within DEPTH_SEARCH_PX; with none it is dropped.
-    `maps` (T x H x W from graspable_maps) skips the network when the caller already ran it."""
+    `maps` (T x H x W from graspable_maps) skips the network when the caller already ran it.
+    `quality` gates the maps (module doc); with it, only feasible pixels are candidates and a frame
+    without an accepted component gives none."""
     fx, fy, cx, cy = _check_intrinsics(intrinsics)
     if top_k < 1 or min_separation_px < 0:
         raise ConfigError(f"top_k must be >= 1 and min_separation_px >= 0, got {top_k} and {min_separation_px}")
@@ -207,25 +221,73 @@ def predict_grasps(model: HANet, rgb: NDArray[np.uint8], depth_m: NDArray[np.flo
     if maps is None:
         maps = graspable_maps(model, rgb_b[0], depth)
     thetas = model.config.thetas_deg
-    best_t = maps.argmax(axis=0)
-    best = maps.max(axis=0)
     chosen: list[GraspCandidate] = []
     taken: list[tuple[int, int]] = []
     sep2 = min_separation_px ** 2
-    # Only local maxima (3 x 3) can be chosen: walking every pixel of a 640 x 480 map in Python costs
-    # a quarter second, the peaks of an upsampled map are a few dozen.
-    for v, u in _peaks(best):
-        if any((u - a) ** 2 + (v - b) ** 2 < sep2 for a, b in taken):
-            continue
+
+    def add(u: int, v: int, theta: float, score: float, source: str) -> None:
         taken.append((u, v))  # a peak without depth still blocks its neighbourhood: it is the same grasp
         z = _nearest_depth(depth, u, v, DEPTH_SEARCH_PX)
         if z is None:
-            continue
-        theta = float(thetas[int(best_t[v, u])])
+            return
         p, q = candidate_pose(u, v, z, theta, (fx, fy, cx, cy))
-        chosen.append(GraspCandidate(pixel=(u, v), theta_deg=theta, psi_deg=psi_deg, score=float(best[v, u]),
+        chosen.append(GraspCandidate(pixel=(u, v), theta_deg=theta, psi_deg=psi_deg, score=score,
                                      position_m=(float(p[0]), float(p[1]), float(p[2])),
-                                     quat_wxyz=(float(q[0]), float(q[1]), float(q[2]), float(q[3]))))
+                                     quat_wxyz=(float(q[0]), float(q[1]), float(q[2]), float(q[3])), source=source))
+
+    if quality is not None:
+        gate = _gate_for(quality, thetas, maps.shape)
+        ungated_best = maps.max(axis=0)
+        maps = maps * gate
+        if not gate.any():
+            return []
+        # The net "prefers" a feasible grasp only if it scores one above its median pixel; otherwise its
+        # ranking on the object is noise and the object's geometry decides.
+        if float(maps.max()) <= float(np.median(ungated_best)):
+            for g in quality.fallback:
+                u, v = g.pixel
+                if len(chosen) < top_k:
+                    add(u, v, float(g.theta_deg), float(ungated_best[v, u]), "geometry")
+    best_t = maps.argmax(axis=0)
+    best = maps.max(axis=0)
+    # Only local maxima (3 x 3) can be chosen: walking every pixel of a 640 x 480 map in Python costs
+    # a quarter second, the peaks of an upsampled map are a few dozen.
+    for v, u in _peaks(best):
         if len(chosen) >= top_k:
             break
+        if quality is not None and best[v, u] <= 0:
+            break  # peaks come best first: the rest are off every feasible pixel
+        if any((u - a) ** 2 + (v - b) ** 2 < sep2 for a, b in taken):
+            continue
+        add(u, v, float(thetas[int(best_t[v, u])]), float(best[v, u]), "hanet")
     return chosen
+
+
+def _gate_for(quality: DepthQuality, thetas: tuple[float, ...], shape: tuple[int, ...]) -> NDArray[np.float32]:
+    if tuple(quality.thetas_deg) != tuple(float(t) for t in thetas) or quality.gate.shape != tuple(shape):
+        raise ConfigError(f"depth quality was computed for thetas {quality.thetas_deg} and maps "
+                          f"{quality.gate.shape}; the model has thetas {tuple(thetas)} and maps {tuple(shape)}")
+    return quality.gate
+
+
+@dataclass(frozen=True, kw_only=True)
+class FramePrediction:
+    maps: NDArray[np.float32]  # T x H x W graspable probability, as the net gave it
+    quality: DepthQuality | None  # the gate that ranked the candidates; None: the maps alone
+    candidates: list[GraspCandidate]
+
+
+def predict_frame(model: HANet, rgb: NDArray[np.uint8], depth_m: NDArray[np.floating],
+                  intrinsics: tuple[float, float, float, float], *, depth_quality: str = "off", top_k: int = 10,
+                  min_separation_px: int = 8) -> FramePrediction:
+    """The maps, the depth quality chosen by mode (`grasping.depth_quality.quality_for_mode`: off,
+    auto, tabletop) and the candidates of one frame."""
+    from handoverkit.grasping.depth_quality import quality_for_mode
+
+    intrinsics = _check_intrinsics(intrinsics)
+    rgb_b, depth_b = _as_batch(rgb, depth_m)
+    maps = graspable_maps(model, rgb_b[0], depth_b[0])
+    quality = quality_for_mode(depth_quality, depth_b[0], intrinsics, model.config.thetas_deg)
+    cands = predict_grasps(model, rgb_b[0], depth_b[0], intrinsics, top_k=top_k, min_separation_px=min_separation_px,
+                           maps=maps, quality=quality)
+    return FramePrediction(maps=maps, quality=quality, candidates=cands)
