@@ -339,6 +339,9 @@ def build_parser() -> argparse.ArgumentParser:
     from handoverkit.cli.train_cmd import add_parser as add_train_parser
 
     add_train_parser(sub)
+    from handoverkit.cli.receiver_cmd import add_parser as add_receiver_parser
+
+    add_receiver_parser(sub)
     from handoverkit.cli.evaluate_cmd import add_evaluate_parser
 
     add_evaluate_parser(sub)

@@ -34,7 +34,7 @@ from handoverkit.core.errors import ConfigError, PerceptionError
 from handoverkit.core.geometry import Pose, axis_angle_to_quat
 from handoverkit.core.scan import LaserScan
 
-METHODS = ("robust", "nearest")
+METHODS = ("learned", "robust", "nearest")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -48,7 +48,10 @@ class ReceiverFilterConfig:
     max_leg_width_m: float = 0.25  # clusters wider than this are walls or furniture, not legs
     max_leg_separation_m: float = 0.5  # two legs of one person stand at most this far apart
     leg_radius_m: float = 0.0  # "nearest": move each leg centre this far away from the scanner (0 = off)
-    method: str = "robust"  # one of METHODS
+    method: str = "learned"  # one of METHODS
+    # "learned" only (perception.legs): a leg classifier file (None: the shipped one) and its P(leg) cut
+    leg_weights: str | None = None
+    leg_threshold: float | None = None  # None: the file's (chosen on simulated validation scans)
     # "robust" only:
     min_leg_width_m: float = 0.07  # lateral extent of a leg seen whole; thinner is a chair or table leg
     min_occluded_leg_width_m: float = 0.025  # ... of a leg whose edge is hidden behind something nearer
@@ -72,6 +75,8 @@ class ReceiverFilterConfig:
             raise ConfigError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
         if not (self.min_leg_width_m <= self.max_leg_width_m and self.min_leg_separation_m < self.max_leg_separation_m):
             raise ConfigError("need min_leg_width_m <= max_leg_width_m and min_leg_separation_m < max_leg_separation_m")
+        if self.leg_threshold is not None and not 0.0 < self.leg_threshold < 1.0:
+            raise ConfigError(f"leg_threshold must be in (0, 1) or None, got {self.leg_threshold!r}")
         if not (self.min_leg_bulge_m >= 0 and 0 <= self.single_leg_penalty_m <= 5):
             raise ConfigError("min_leg_bulge_m must be >= 0 and single_leg_penalty_m in [0, 5] m")
 
@@ -169,11 +174,15 @@ def estimate_receiver(scan: LaserScan, config: ReceiverFilterConfig = ReceiverFi
                       expected_region: ReceiverRegion | None = None) -> ReceiverEstimate:
     """The receiver's world x, y from one scan; PerceptionError when no person is in the window.
 
-    `config.method` picks the rule ("robust" by default, "nearest" for the seed's); `expected_region`
-    (robust only) prefers the person nearest that world region.
+    `config.method` picks the rule ("learned" by default, "robust", "nearest" for the seed's);
+    `expected_region` ("learned" and "robust") prefers the person nearest that world region.
     """
     if config.method == "nearest":
         return estimate_receiver_nearest(scan, config)
+    if config.method == "learned":
+        from handoverkit.perception.person_receiver import estimate_receiver_learned
+
+        return estimate_receiver_learned(scan, config, expected_region)
     return _estimate_robust(scan, config, expected_region)
 
 
