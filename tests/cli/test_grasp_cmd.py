@@ -104,3 +104,42 @@ def test_bad_input_is_one_line_exit_2(files, capsys, change, msg):
     assert _run(argv) == 2
     out = capsys.readouterr().out.strip()
     assert out.startswith("error: ") and msg in out and "\n" not in out
+
+
+def _tabletop(d):
+    """An overhead table 0.65 m away, a 4 x 4 cm box 3 cm high in the middle, a robot part 8 cm high entering
+    from the bottom edge (what the net liked on real frames)."""
+    h, w = 120, 160
+    depth = np.full((h, w), 0.65, np.float32)
+    depth[56:65, 76:85] = 0.62
+    depth[h - 20:, 10:70] = 0.57
+    rgb = np.full((h, w, 3), 120, np.uint8)
+    iio.imwrite(d / "t_rgb.png", rgb)
+    np.save(d / "t_depth.npy", depth)
+    return "131,131,79.5,59.5"  # 5 mm a pixel at 0.65 m
+
+
+@pytest.mark.parametrize("mode, used", [("tabletop", True), ("auto", True), ("off", False)])
+def test_depth_quality_keeps_the_best_grasp_on_the_object(files, tmp_path, mode, used):
+    k = _tabletop(tmp_path)
+    out = tmp_path / "g.json"
+    rc = _run(["grasp", "predict", str(files / "micro.pt"), "--rgb", str(tmp_path / "t_rgb.png"),
+               "--depth", str(tmp_path / "t_depth.npy"), "--intrinsics", k, "--depth-quality", mode, "--out", str(out)])
+    assert rc == 0
+    doc = json.loads(out.read_text())
+    assert doc["depth_quality"]["used"] is used and doc["depth_quality"]["mode"] == mode
+    if used:
+        verdicts = sorted(c["reason"] for c in doc["depth_quality"]["components"])
+        assert verdicts == ["", "border"]
+        assert doc["candidates"], doc
+        for c in doc["candidates"]:
+            u, v = c["pixel"]
+            assert 76 <= u < 85 and 56 <= v < 65
+            assert c["source"] in ("hanet", "geometry")
+
+
+def test_auto_leaves_a_view_without_a_table_to_the_maps(files, tmp_path):
+    out = tmp_path / "g.json"
+    assert _run(["grasp", "predict", str(files / "micro.pt"), "--rgb", str(files / "rgb.png"), "--depth",
+                 str(files / "depth.npy"), "--intrinsics", K, "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["depth_quality"] == {"mode": "auto", "used": False}

@@ -70,6 +70,9 @@ def test_box_wider_than_the_opening_every_way_is_rejected():
     # 72 mm across leaves less than the 5 mm clearance a side in the 80 mm opening; 60 mm fits
     assert _only(depth_quality(tabletop([(0.0, 0.0, 0.074, 0.074, 0.05)]), K, THETAS)).reason == "too wide"
     assert _only(depth_quality(tabletop([(0.0, 0.0, 0.06, 0.06, 0.05)]), K, THETAS)).accepted
+    coarse = (131.0, 131.0, 79.5, 59.5)  # 5 mm a pixel: a corner cut at 45 deg must still not pass as a grasp
+    q = depth_quality(tabletop([(0.0, 0.0, 0.10, 0.10, 0.05)], w=160, h=120, k=coarse), coarse, THETAS)
+    assert _only(q).reason == "too wide"
     wide = GripperGeometry(opening_m=0.2)
     assert _only(depth_quality(tabletop([(0.0, 0.0, 0.10, 0.10, 0.05)]), K, THETAS,
                                DepthQualityConfig(gripper=wide))).accepted

@@ -197,13 +197,18 @@ def _feasible(theta_deg: float, occupied: NDArray[np.bool_], m_per_px: NDArray[n
     fits &= (before * scale >= need_free) & (after * scale >= need_free)
     # Pad faces: the run's ends on the rows at the pad's two edges may shift by mu * (half pad width).
     k = np.maximum(1, np.round(grip.pad_width_m / 2 / scale)).astype(np.int64)
-    tol = grip.friction_coefficient * k + 1.0  # + 1 px: a mask edge is only known to a pixel
+    # Each row pair is checked (centre to either edge, and edge to edge over the whole pad): at coarse
+    # resolution the pad spans 2 px a side, where the 1 px edge uncertainty alone would pass a 45 deg face.
     rows = np.broadcast_to(np.arange(ch)[:, None], (ch, cw))
-    for sign in (-1, 1):
-        r = np.clip(rows + sign * k, 0, ch - 1)
-        other = occ[r, col]
-        same_face = (np.abs(start[r, col] - start) <= tol) & (np.abs(end[r, col] - end) <= tol)
-        fits &= ~other | same_face
+    r_lo, r_hi = np.clip(rows - k, 0, ch - 1), np.clip(rows + k, 0, ch - 1)
+    ends = {"c": (start, end, occ)}
+    for name, r in (("lo", r_lo), ("hi", r_hi)):
+        ends[name] = (start[r, col], end[r, col], occ[r, col])
+    for a, b, span in (("c", "lo", 1), ("c", "hi", 1), ("lo", "hi", 2)):
+        sa, ea, oa = ends[a]
+        sb, eb, ob = ends[b]
+        tol = grip.friction_coefficient * span * k + 1.0  # + 1 px: a mask edge is only known to a pixel
+        fits &= ~(oa & ob) | ((np.abs(sa - sb) <= tol) & (np.abs(ea - eb) <= tol))
     half_chord = (end - start + 1) / 2
     centring = np.where(fits, 1.0 - np.abs(col - (start + end) / 2) / np.maximum(half_chord, 0.5), 0.0)
     centring = np.clip(centring, 0.0, 1.0).astype(np.float32)

@@ -142,3 +142,47 @@ def test_predict_does_not_import_the_simulator():
     code = ("import sys, handoverkit.learning.hanet.predict as p; "
             "assert not [m for m in sys.modules if m.startswith('handoverkit.sim')], 'sim imported'")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def _gated_scene():
+    """A 120 x 160 overhead table 0.65 m away (5 mm a pixel) with a 4 x 4 cm box 3 cm high."""
+    depth = np.full((120, 160), 0.65, np.float32)
+    depth[56:65, 76:85] = 0.62
+    return np.full((120, 160, 3), 120, np.uint8), depth, (131.0, 131.0, 79.5, 59.5)
+
+
+def test_depth_quality_gates_candidates_onto_the_object(micro):
+    from handoverkit.grasping.depth_quality import depth_quality
+
+    rgb, depth, k = _gated_scene()
+    q = depth_quality(depth, k, micro.config.thetas_deg)
+    maps = np.zeros((4, 120, 160), np.float32)
+    maps[:, 5:15, 5:15] = 0.9  # the net's favourite is the table corner
+    maps[0, 60, 80] = 0.2
+    cands = predict_grasps(micro, rgb, depth, k, maps=maps, quality=q, top_k=5, min_separation_px=3)
+    assert cands and cands[0].pixel == (80, 60) and cands[0].source == "hanet"
+    assert all(q.gate.max(axis=0)[c.pixel[1], c.pixel[0]] > 0 for c in cands)
+    assert predict_grasps(micro, rgb, depth, k, maps=maps, top_k=1)[0].pixel != (80, 60)  # no gate: as before
+
+
+def test_flat_maps_fall_back_to_the_geometric_grasp(micro):
+    from handoverkit.grasping.depth_quality import depth_quality
+
+    rgb, depth, k = _gated_scene()
+    q = depth_quality(depth, k, micro.config.thetas_deg)
+    maps = np.full((4, 120, 160), 0.3, np.float32)
+    best = predict_grasps(micro, rgb, depth, k, maps=maps, quality=q, top_k=3)[0]
+    assert best.source == "geometry" and best.pixel == q.fallback[0].pixel
+    assert 76 <= best.pixel[0] < 85 and 56 <= best.pixel[1] < 65
+    assert best.position_m[2] == pytest.approx(0.62)
+
+
+def test_gate_without_objects_gives_no_candidate_and_must_match_the_model(micro):
+    from handoverkit.grasping.depth_quality import depth_quality
+
+    rgb, depth, k = _gated_scene()
+    empty = depth_quality(np.full_like(depth, 0.65), k, micro.config.thetas_deg)
+    assert predict_grasps(micro, rgb, depth, k, quality=empty) == []
+    other = depth_quality(depth, k, (0.0, 90.0))
+    with pytest.raises(ConfigError, match="thetas"):
+        predict_grasps(micro, rgb, depth, k, quality=other)
