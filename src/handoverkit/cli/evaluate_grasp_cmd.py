@@ -244,7 +244,7 @@ def run(args: argparse.Namespace) -> int:
             if size is not None and size != (rgb.shape[1], rgb.shape[0]):
                 raise ConfigError(f"the intrinsics are for {size[0]}x{size[1]} but {fr.colour.name} is "
                                   f"{rgb.shape[1]}x{rgb.shape[0]}")
-            mask = _read_mask(fr.mask, rgb.shape[:2]) if fr.mask is not None else None
+            mask = _read_mask(fr.mask, (rgb.shape[0], rgb.shape[1])) if fr.mask is not None else None
         except HandoverkitError as exc:
             print(f"frame {fr.key}: skipped, {' '.join(str(exc).split())}")
             continue
