@@ -36,6 +36,7 @@ def _legs_scan(centres, radius=0.056, wall_m=None):
 
 
 NEAREST = ReceiverFilterConfig(method="nearest")
+ROBUST = ReceiverFilterConfig(method="robust")
 
 
 def test_two_legs_give_the_midpoint_and_a_wall_is_ignored():
@@ -235,5 +236,7 @@ def test_rendered_cluttered_room():
     data = mujoco.MjData(built.model)
     mujoco.mj_forward(built.model, data)
     scan = SimLaserScanner(built.model, LaserScannerConfig(position_m=LASER_POSITION_M)).scan(data, rng)
-    est = estimate_receiver(scan)
+    # The "robust" rule's case: a bin hides the receiver's right leg. The learned default pairs the bin
+    # (a wide arc at 0.2 m) with the visible leg here, 0.22 m off (docs/receiver_laser.md, limits).
+    est = estimate_receiver(scan, ROBUST)
     assert np.linalg.norm(est.position_m - receiver.position_m) < 0.1

@@ -92,6 +92,9 @@ def fit_circle(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, floa
     """Least-squares (Kasa) circle: centre, radius, RMS residual; a straight run gives a huge radius."""
     mu = p.mean(axis=0)
     q = p - mu
+    sv = np.linalg.svd(q, compute_uv=False)
+    if len(sv) < 2 or sv[1] <= 1e-9 * max(float(sv[0]), 1e-12):
+        return mu, math.inf, 0.0  # collinear: the least-squares system is singular, the circle infinite
     A = np.column_stack([q, np.ones(len(q))])
     sol = np.linalg.lstsq(A, -(q ** 2).sum(axis=1), rcond=None)[0]
     c = np.array([-sol[0] / 2, -sol[1] / 2])

@@ -90,7 +90,13 @@ def estimate_receiver_learned(scan: LaserScan, c: ReceiverFilterConfig,
     cands = [p for p in people if inside(p.center_m)]
     if not cands:
         raise _no_person(c, _n_window(scan, c), len(legs))
-    best, factor = _pick(cands, lambda p: rank_key(p, c.single_leg_penalty_m), scan, region)
+    key = lambda p: rank_key(p, c.single_leg_penalty_m)  # noqa: E731
+    best, factor = _pick(cands, key, scan, region)
+    # Another person at a similar range: a laser alone cannot say which one is the receiver.
+    rivals = [p for p in cands if p is not best and key(p) < key(best) + 0.5
+              and float(np.linalg.norm(p.center_m - best.center_m)) > c.max_leg_separation_m]
+    if rivals and factor == 1.0 and region is None or rivals and factor < 1.0:  # the hint did not decide
+        factor *= 0.5
     conf = best.score * (1.0 if len(best.legs) == 2 else 0.6) * factor
     return _estimate(scan, best.center_m, len(best.legs), _n_window(scan, c), conf, len(cands))
 
