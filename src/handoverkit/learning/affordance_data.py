@@ -67,6 +67,9 @@ class AffordanceDataConfig:
     camera_models: tuple[str, ...] = ("realsense-d435", "kinect-v1")
     min_object_fraction: float = 0.002  # views showing less object than this are dropped
     shard_size: int = 200
+    # Label a cup's or mug's wall by the face the camera sees, as UMD's annotators did: the inside
+    # "contain", the outside "wrap-grasp" (one slab per wall otherwise carries one label for both).
+    umd_vessel_faces: bool = False
 
     def __post_init__(self) -> None:
         if not 1 <= self.samples <= 1_000_000:
@@ -94,6 +97,36 @@ class AffordanceDataConfig:
         unknown = [m for m in self.camera_models if m not in CAMERA_MODELS.names()]
         if not self.camera_models or unknown:
             raise ConfigError(f"camera_models must name models of {', '.join(CAMERA_MODELS.names())}, got {self.camera_models}")
+
+
+_FACE_CATEGORIES = ("cup", "mug")
+
+
+def vessel_face_labels(labels: NDArray[np.uint8], geom: NDArray[np.int64], depth_m: NDArray[np.float32],
+                       model: mujoco.MjModel, mjdata: mujoco.MjData, camera: str, objects: list[PlacedObject]
+                       ) -> NDArray[np.uint8]:
+    """`labels` with each visible wall pixel of an upright cup or mug relabelled by the face it lies on:
+    the camera sees an inner face where the ray runs away from the vessel's axis (contain), an
+    outer face where it runs towards it (wrap-grasp). Points come from the clean depth render."""
+    h, w = labels.shape
+    cam = model.camera(camera).id
+    fy = 0.5 * h / np.tan(0.5 * np.deg2rad(model.cam_fovy[cam]))
+    v, u = np.mgrid[0:h, 0:w]
+    ray_cam = np.stack([(u + 0.5 - 0.5 * w) / fy, -(v + 0.5 - 0.5 * h) / fy, -np.ones_like(u, float)], -1)
+    ray_world = ray_cam @ mjdata.cam_xmat[cam].reshape(3, 3).T  # camera -> world directions, z-depth scaled
+    out = labels.copy()
+    for o in objects:
+        if o.model.category not in _FACE_CATEGORIES:
+            continue
+        walls = [g for g in range(model.ngeom) if model.geom(g).name.startswith(f"{o.body}/wall-")]
+        mask = np.isin(geom, walls) & (depth_m > 0)
+        if not mask.any():
+            continue
+        points = mjdata.cam_xpos[cam] + ray_world[mask] * depth_m[mask, None]
+        radial = points[:, :2] - np.asarray(o.position_m[:2])
+        inner = np.einsum("ij,ij->i", radial, ray_world[mask][:, :2]) > 0
+        out[mask] = np.where(inner, AFFORDANCE_ID["contain"], AFFORDANCE_ID["wrap-grasp"]).astype(np.uint8)
+    return out
 
 
 # ---- scenes -------------------------------------------------------------------------------------
@@ -257,6 +290,8 @@ def scene_samples(data: AffordanceDataConfig, rng: np.random.Generator) -> list[
             labels = np.where(geom >= 0, lut[np.clip(geom, 0, None)], 0).astype(np.uint8)
             if (labels > 0).mean() < data.min_object_fraction:
                 continue
+            if data.umd_vessel_faces:
+                labels = vessel_face_labels(labels, geom, depth, model, mjdata, f"cam{k}", objects)
             depth[depth > cm.depth_max_m * 2] = 0.0
             depth = apply_depth_noise(depth, cm.noise, rng, dark_or_shiny_mask=np.isin(geom, list(dark)),
                                       depth_min_m=cm.depth_min_m, depth_max_m=cm.depth_max_m)

@@ -16,7 +16,7 @@ network config, command, data, training time, metrics), remade by TRAIN_COMMAND
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -28,7 +28,8 @@ from handoverkit.core.affordance import UMD_AFFORDANCES
 from handoverkit.core.errors import ConfigError
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
-DEFAULT_WEIGHTS = WEIGHTS_DIR / "affordance.pt"
+DEFAULT_WEIGHTS = WEIGHTS_DIR / "affordance.pt"  # the small U-Net trained from scratch
+LITE_WEIGHTS = WEIGHTS_DIR / "affordance_lite.pt"  # the ImageNet-pretrained encoder: the default when present
 TRAIN_COMMAND = ".venv/bin/python scripts/train_affordance.py"
 DEPTH_SCALE_M = 0.3  # depth feature: metres from the image's median depth per unit
 
@@ -37,15 +38,27 @@ class AffordanceWeightsError(ConfigError):
     """The affordance segmenter's weights (or their JSON) are missing, unreadable or do not fit."""
 
 
+ENCODERS = ("unet", "efficientnet-lite0")
+
+
 @dataclass(frozen=True, kw_only=True)
 class AffordanceNetConfig:
-    channels: tuple[int, ...] = (16, 32, 64, 96)  # widths at 1/2 (the stem), 1/4, 1/8, 1/16 of the input
-    input_width_px: int = 192
+    encoder: str = "unet"  # "unet": the small net trained from scratch; "efficientnet-lite0": ImageNet-pretrained
+    channels: tuple[int, ...] = (16, 32, 64, 96)  # "unet": widths at 1/2 (the stem), 1/4, 1/8, 1/16 of the input
+    decoder_channels: int = 64  # "efficientnet-lite0": the decoder's width
+    input_width_px: int = 192  # "efficientnet-lite0": the longer side an image is resized to (aspect kept)
     input_height_px: int = 144
-    depth_input: bool = False  # a 4th channel: `depth_feature` of the image's depth
+    depth_input: bool = False  # "unet" only: a 4th channel, `depth_feature` of the image's depth
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "channels", tuple(int(c) for c in self.channels))
+        if self.encoder not in ENCODERS:
+            raise ConfigError(f"encoder must be one of {', '.join(ENCODERS)}, got {self.encoder!r}")
+        if self.encoder != "unet":
+            if self.depth_input or self.input_width_px % 32 or self.input_height_px % 32 or self.input_width_px < 32:
+                raise ConfigError("an efficientnet-lite0 affordance net reads RGB only (depth_input false) at input "
+                                  f"sizes that are multiples of 32; got {self.input_width_px} x {self.input_height_px}")
+            return
         k = 2 ** len(self.channels)
         if self.input_width_px % k or self.input_height_px % k or min(self.input_width_px, self.input_height_px) < k:
             raise ConfigError(f"input_width_px and input_height_px must be positive multiples of {k}, got "
@@ -92,9 +105,49 @@ def _net_class() -> type:
     return AffordanceUNet
 
 
-def build_affordance_net(config: AffordanceNetConfig = AffordanceNetConfig()):
-    """A fresh (untrained) affordance network, a torch.nn.Module: B x 3|4 x H x W -> B x 8 x H x W."""
+def default_weights() -> Path:
+    """The weights a segmenter loads unless told: the pretrained-encoder net when shipped, else the U-Net."""
+    return LITE_WEIGHTS if LITE_WEIGHTS.is_file() else DEFAULT_WEIGHTS
+
+
+def build_affordance_net(config: AffordanceNetConfig = AffordanceNetConfig(), *, pretrained: bool = True):
+    """A fresh affordance network, a torch.nn.Module: B x 3|4 x H x W -> B x 8 x H x W; an
+    "efficientnet-lite0" one starts from the ImageNet encoder when `pretrained`."""
+    if config.encoder == "efficientnet-lite0":
+        from handoverkit.perception.affordance_lite import build_affordance_lite_net
+
+        return build_affordance_lite_net(config.decoder_channels, pretrained=pretrained)
     return _net_class()(config)
+
+
+def _lite_saved_keys(net, train_from_block: int) -> list[str]:
+    """The parameters a trained lite net changed: everything but the frozen part of the encoder."""
+    frozen = ("encoder._conv_stem", "encoder._bn0", *(f"encoder._blocks.{k}." for k in range(train_from_block)))
+    return [k for k in net.state_dict() if not k.startswith(frozen)]
+
+
+def save_lite_weights(net, config: AffordanceNetConfig, path: str | Path | None, meta: dict) -> Path:
+    """Write a lite net's trained parameters (float16; the frozen encoder comes from its wheel) and
+    the JSON sidecar, each atomically. `meta["train_config"]["train_from_block"]` says what was frozen."""
+    import os
+
+    import torch
+
+    path = Path(path) if path is not None else LITE_WEIGHTS
+    path.parent.mkdir(parents=True, exist_ok=True)
+    block = int(meta.get("train_config", {}).get("train_from_block", 0))
+    full = net.state_dict()
+    state = {k: full[k].detach().half() if full[k].is_floating_point() else full[k].detach()
+             for k in _lite_saved_keys(net, block)}
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    torch.save(state, tmp)
+    tmp.replace(path)
+    side = path.with_suffix(".json")
+    tmp = side.with_name(f".{side.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps({"classes": list(UMD_AFFORDANCES), "net": asdict(config), "frozen_blocks": block, **meta},
+                              indent=2))
+    tmp.replace(side)
+    return path
 
 
 def depth_feature(depth_m: NDArray) -> NDArray[np.float32]:
@@ -134,7 +187,14 @@ def load_affordance_net(weights: str | Path) -> tuple[Any, AffordanceNetConfig, 
         config = AffordanceNetConfig(**meta["net"])
         state = torch.load(weights, map_location="cpu", weights_only=True)
         net = build_affordance_net(config)
-        net.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in state.items()})
+        state = {k: v.float() if v.is_floating_point() else v for k, v in state.items()}
+        if config.encoder == "unet":
+            net.load_state_dict(state)
+        else:  # the frozen encoder blocks were loaded from the wheel; the file holds the rest
+            expected = set(_lite_saved_keys(net, int(meta.get("frozen_blocks", 0))))
+            if set(state) != expected:
+                raise ValueError(f"the file holds {len(state)} tensors, {len(expected)} expected")
+            net.load_state_dict(state, strict=False)
     except Exception as exc:  # corrupt file, wrong keys or shapes: all mean the same to the user
         raise AffordanceWeightsError(f"affordance weights {weights} cannot be loaded ({type(exc).__name__}: {exc}); "
                                      f"remake them with `{TRAIN_COMMAND}`") from None
@@ -162,25 +222,40 @@ def _check_image(rgb: Any, depth_m: Any) -> tuple[NDArray[np.uint8], NDArray[np.
 class AffordanceSegmenter:
     """The project's trained affordance segmenter: `segment(rgb, depth_m) -> H x W uint8` UMD ids."""
 
-    def __init__(self, weights: str | Path = DEFAULT_WEIGHTS, *, threads: int | None = 1) -> None:
-        self.weights = Path(weights)
+    def __init__(self, weights: str | Path | None = None, *, threads: int | None = 1) -> None:
+        self.weights = Path(weights) if weights is not None else default_weights()
         self.net, self.config, self.meta = load_affordance_net(self.weights)
         if threads is not None:  # process-wide; one thread is the measured default (see docs)
             import torch
 
             torch.set_num_threads(threads)
 
+    @classmethod
+    def from_net(cls, net, config: AffordanceNetConfig) -> AffordanceSegmenter:
+        """A segmenter over a network in memory (in training, to score it as the command would)."""
+        seg = cls.__new__(cls)
+        seg.weights, seg.net, seg.config, seg.meta = Path("<in memory>"), net, config, {}
+        return seg
+
+    def input_size(self, width_px: int, height_px: int) -> tuple[int, int]:
+        """(w, h) the network runs an image of this size at: the configured size for "unet"; for the
+        pretrained encoder the longer side at `input_width_px`, aspect kept, both multiples of 32."""
+        if self.config.encoder == "unet":
+            return self.config.input_width_px, self.config.input_height_px
+        scale = self.config.input_width_px / max(width_px, height_px)
+        return (max(32, 32 * round(width_px * scale / 32)), max(32, 32 * round(height_px * scale / 32)))
+
     @property
     def classes(self) -> tuple[str, ...]:
         return UMD_AFFORDANCES
 
     def logits(self, rgb: NDArray[np.uint8], depth_m: NDArray | None = None) -> NDArray[np.float32]:
-        """8 x h x w scores at the network's input size (h, w = input_height_px, input_width_px)."""
+        """8 x h x w scores at the network's input size (`input_size`)."""
         import cv2
         import torch
 
         a, d = _check_image(rgb, depth_m)
-        w, h = self.config.input_width_px, self.config.input_height_px
+        w, h = self.input_size(a.shape[1], a.shape[0])
         small = np.asarray(cv2.resize(np.ascontiguousarray(a), (w, h), interpolation=cv2.INTER_AREA), np.uint8)
         feat = None
         if self.config.depth_input:
@@ -202,5 +277,6 @@ class AffordanceSegmenter:
         return cv2.resize(labels, (a.shape[1], a.shape[0]), interpolation=cv2.INTER_NEAREST)
 
 
-__all__ = ["DEFAULT_WEIGHTS", "AffordanceNetConfig", "AffordanceSegmenter", "AffordanceWeightsError", "TRAIN_COMMAND",
-           "build_affordance_net", "depth_feature", "load_affordance_net", "to_input"]
+__all__ = ["DEFAULT_WEIGHTS", "LITE_WEIGHTS", "AffordanceNetConfig", "AffordanceSegmenter", "AffordanceWeightsError", "TRAIN_COMMAND",
+           "build_affordance_net", "default_weights", "depth_feature", "load_affordance_net", "save_lite_weights",
+           "to_input"]

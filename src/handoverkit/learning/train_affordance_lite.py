@@ -1,0 +1,276 @@
+"""Train the affordance segmenter on the pretrained encoder (`perception.affordance_lite`) for transfer
+to real images, from the project's domain-randomised renders only.
+
+What makes it transfer (as AffNet-DR and Dex-Net did from synthetic data): the encoder keeps its
+ImageNet weights and statistics (its blocks before `train_from_block` are frozen, batch norm stays
+in inference mode throughout, so renders cannot pull its features away from real images); the
+training images are object crops sized as real crops are (`learning.affordance_crops`), with a
+camera's effects randomised on top of the renderer's randomised textures and lights; cups and
+mugs are labelled by face as UMD's annotators did (`AffordanceDataConfig.umd_vessel_faces`).
+
+Each epoch draws a fresh crop of every object of every training view; the loss is class-weighted
+cross-entropy; AdamW with a cosine schedule. A checkpoint is written after every epoch and a run
+resumes from it (`--resume`). The weights kept are the last epoch's; they are scored on crops of
+the held-out test split (unseen object instances) with IoU and the weighted F-measure. A folder
+of real images (`--real-dir`, UMD layout) is scored for the report only: nothing is chosen on it.
+
+    .venv/bin/python scripts/train_affordance_lite.py --data runs/aff2/train --test runs/aff2/test --epochs 8
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from handoverkit.core.affordance import UMD_AFFORDANCES
+from handoverkit.core.errors import ConfigError
+from handoverkit.learning.affordance_crops import CropConfig, geometric, object_boxes, photometric, sample_crop
+from handoverkit.learning.affordance_data import load_dataset
+from handoverkit.learning.fwb import FwbAccumulator
+from handoverkit.learning.segmenter_model import class_weights, confusion_matrix, count_parameters, iou_per_class
+
+_N = len(UMD_AFFORDANCES)
+LITE_WEIGHTS_NAME = "affordance_lite.pt"
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainLiteConfig:
+    epochs: int = 8
+    batch_size: int = 24
+    learning_rate: float = 3e-3  # peak of the cosine schedule
+    weight_decay: float = 1e-4
+    augment_rounds: int = 1  # randomised crops of every object whose encoder features are cached
+    decoder_channels: int = 48
+    class_weight_power: float = 0.5
+    seed: int = 0
+    threads: int = 2
+    crops: CropConfig = field(default_factory=CropConfig)
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.epochs <= 500 or not 2 <= self.batch_size <= 512:
+            raise ConfigError(f"epochs must be in [1, 500], batch_size in [2, 512]; got {self.epochs}, {self.batch_size}")
+        if not 1 <= self.augment_rounds <= 20:
+            raise ConfigError(f"augment_rounds must be in [1, 20], got {self.augment_rounds}")
+        if not 0 < self.learning_rate < 1 or self.weight_decay < 0 or not 0 <= self.class_weight_power <= 1:
+            raise ConfigError("learning_rate must be in (0, 1), weight_decay >= 0, class_weight_power in [0, 1]")
+        if self.decoder_channels < 8 or self.decoder_channels % 2 or self.threads < 1:
+            raise ConfigError("decoder_channels must be an even number >= 8 and threads >= 1")
+
+
+def index_objects(labels: NDArray[np.uint8], min_px: int) -> list[tuple[int, tuple[int, int, int, int]]]:
+    """(view index, object box) for every object of every view."""
+    return [(i, box) for i, lab in enumerate(labels) for box in object_boxes(lab, min_px)]
+
+
+def make_batch(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], items, crops: CropConfig, rng: np.random.Generator,
+               augment: bool = True) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
+    xs, ys = [], []
+    for i, box in items:
+        x, y = sample_crop(rgb[i], labels[i], box, crops, rng)
+        if augment:
+            x = photometric(x, rng)
+            x, y = geometric(x, y, rng)
+        xs.append(x)
+        ys.append(y)
+    return np.stack(xs), np.stack(ys)
+
+
+def _to_tensor(rgb: NDArray[np.uint8]):
+    import torch
+
+    return torch.from_numpy(np.ascontiguousarray(rgb)).permute(0, 3, 1, 2).float().div_(255.0).sub_(0.5)
+
+
+def cache_features(net, rgb, labels, items, crops: CropConfig, rng: np.random.Generator, batch_size: int = 32,
+                   log: Callable[[str], None] = print) -> dict[str, NDArray]:
+    """The frozen encoder's four levels (float16) and the labels at half resolution for one randomised
+    crop of every object: the encoder runs once per crop, the decoder's epochs then cost little."""
+    import torch
+
+    out: dict[str, list] = {"f4": [], "f8": [], "f16": [], "f32": [], "y": []}
+    t0 = time.perf_counter()
+    net.eval()
+    with torch.inference_mode():
+        for s in range(0, len(items), batch_size):
+            x, y = make_batch(rgb, labels, items[s:s + batch_size], crops, rng)
+            for key, f in zip(("f4", "f8", "f16", "f32"), net.features(_to_tensor(x))):
+                out[key].append(f.half().numpy())
+            out["y"].append(y[:, ::2, ::2])
+            if (s // batch_size) % 40 == 0:
+                log(f"  encoder features {s + len(y)}/{len(items)} ({time.perf_counter() - t0:.0f} s)")
+    return {k: np.concatenate(v) for k, v in out.items()}
+
+
+def evaluate_crops(net, rgb, labels, crops: CropConfig, seed: int = 1, batch_size: int = 32) -> dict[str, float]:
+    """IoU and F^w per affordance on one fixed (seeded, unaugmented) crop of every object of a set."""
+    import torch
+
+    items = index_objects(labels, crops.min_object_px)
+    rng = np.random.default_rng(seed)
+    conf = np.zeros((_N, _N), np.int64)
+    acc = FwbAccumulator()
+    net.eval()
+    with torch.inference_mode():
+        for s in range(0, len(items), batch_size):
+            x, y = make_batch(rgb, labels, items[s:s + batch_size], crops, rng, augment=False)
+            pred = net(_to_tensor(x)).argmax(1).numpy().astype(np.uint8)
+            conf += confusion_matrix(pred, y, _N)
+            for p, g in zip(pred, y):
+                acc.add(p, g)
+    iou = iou_per_class(conf)
+    out = {f"iou_{c}": round(float(v), 4) for c, v in zip(UMD_AFFORDANCES, iou)}
+    out.update({f"fwb_{k}": round(v, 4) for k, v in acc.result().items() if not k.endswith("_images")})
+    out["crops"] = len(items)
+    return out
+
+
+def _save_checkpoint(path: Path, net, opt, epoch: int, history: list) -> None:
+    import torch
+
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    torch.save({"net": net.state_dict(), "opt": opt.state_dict(), "epoch": epoch, "history": history}, tmp)
+    tmp.replace(path)
+
+
+def train_lite(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], config: TrainLiteConfig, *,
+               work_dir: Path | None = None, log: Callable[[str], None] = print,
+               epoch_hook: Callable[[object, int], dict] | None = None):
+    """(net, history). With `work_dir`, the feature caches and a checkpoint after every epoch are kept
+    there and a run resumes from them. `epoch_hook(net, epoch)` adds report-only figures to a row."""
+    import torch
+    from torch.nn import functional as F
+
+    from handoverkit.perception.affordance_lite import build_affordance_lite_net
+
+    torch.manual_seed(config.seed)
+    torch.set_num_threads(config.threads)
+    net = build_affordance_lite_net(config.decoder_channels, pretrained=True)
+    for p in net.encoder.parameters():
+        p.requires_grad_(False)
+    decoder = [p for n, p in net.named_parameters() if not n.startswith("encoder.")]
+    opt = torch.optim.AdamW(decoder, lr=config.learning_rate, weight_decay=config.weight_decay)
+    items = index_objects(labels, config.crops.min_object_px)
+    if not items:
+        raise ConfigError("the training views hold no object large enough to crop")
+    caches = []
+    for r in range(config.augment_rounds):
+        path = work_dir / f"features_{r}.npz" if work_dir is not None else None
+        if path is not None and path.is_file():
+            with np.load(path) as f:
+                caches.append({k: f[k] for k in f.files})
+            continue
+        log(f"augmentation round {r + 1}/{config.augment_rounds}: {len(items)} crops through the encoder")
+        cache = cache_features(net, rgb, labels, items, config.crops, np.random.default_rng([config.seed, 1000 + r]),
+                               log=log)
+        if path is not None:
+            tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
+            np.savez(tmp, **cache)
+            tmp.replace(path)
+        caches.append(cache)
+    data = {k: np.concatenate([c[k] for c in caches]) for k in caches[0]}
+    n = len(data["y"])
+    weight = torch.from_numpy(class_weights(data["y"], _N, power=config.class_weight_power))
+    steps_per_epoch = math.ceil(n / config.batch_size)
+    total_steps = config.epochs * steps_per_epoch
+    history: list[dict] = []
+    start = 0
+    checkpoint = work_dir / "checkpoint.pt" if work_dir is not None else None
+    if checkpoint is not None and checkpoint.is_file():
+        state = torch.load(checkpoint, map_location="cpu", weights_only=False)
+        net.load_state_dict(state["net"])
+        opt.load_state_dict(state["opt"])
+        start, history = int(state["epoch"]), list(state["history"])
+        log(f"resumed from {checkpoint} after epoch {start}")
+    log(f"affordance lite net: {count_parameters(net)} parameters ({sum(p.numel() for p in decoder)} trained), "
+        f"{n} cached crops, class weights {np.round(weight.numpy(), 2).tolist()}")
+    size = tuple(2 * s for s in data["y"].shape[1:])
+    for epoch in range(start, config.epochs):
+        t0, total, seen = time.perf_counter(), 0.0, 0
+        order = np.random.default_rng([config.seed, epoch]).permutation(n)
+        net.train()
+        net.encoder.eval()
+        for s in range(0, n, config.batch_size):
+            step = epoch * steps_per_epoch + s // config.batch_size
+            warm = 0.05 * total_steps
+            scale = (step + 1) / warm if step < warm else 0.5 * (1 + math.cos(math.pi * (step - warm) / (total_steps - warm)))
+            for g in opt.param_groups:
+                g["lr"] = config.learning_rate * scale
+            b = np.sort(order[s:s + config.batch_size])
+            levels = [torch.from_numpy(data[k][b]).float() for k in ("f4", "f8", "f16", "f32")]
+            y = torch.from_numpy(data["y"][b]).long()
+            logits = net.decode(levels, size)
+            loss = F.cross_entropy(F.avg_pool2d(logits, 2), y, weight=weight)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * len(b)
+            seen += len(b)
+        row: dict = {"epoch": epoch + 1, "train_loss": round(total / seen, 4), "seconds": round(time.perf_counter() - t0, 1)}
+        if epoch_hook is not None:
+            row.update(epoch_hook(net, epoch + 1))
+        history.append(row)
+        log(json.dumps(row))
+        if checkpoint is not None:
+            _save_checkpoint(checkpoint, net, opt, epoch + 1, history)
+    return net, history
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--data", type=Path, required=True, help="training renders (`AffordanceDataConfig`, umd_vessel_faces)")
+    p.add_argument("--test", type=Path, required=True, help="held-out test renders (split 'test')")
+    p.add_argument("--real-dir", type=Path, help="a UMD-layout folder of real images, scored per epoch for the report")
+    p.add_argument("--out", type=Path, help="weights to write (default: the package's perception/weights/"
+                                            f"{LITE_WEIGHTS_NAME})")
+    p.add_argument("--work-dir", type=Path, default=Path("runs/affordance_lite/work"),
+                   help="feature caches and the checkpoint (kept: a rerun resumes from them)")
+    for name, default in asdict(TrainLiteConfig()).items():
+        if name != "crops":
+            p.add_argument(f"--{name.replace('_', '-')}", type=type(default), default=default)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from handoverkit.perception.affordance_segmenter import AffordanceNetConfig, save_lite_weights
+
+    args = build_parser().parse_args(argv)
+    config = TrainLiteConfig(**{k: getattr(args, k) for k in asdict(TrainLiteConfig()) if k != "crops"})
+    train = load_dataset(args.data)
+    test = load_dataset(args.test)
+    args.work_dir.mkdir(parents=True, exist_ok=True)
+    net_config = AffordanceNetConfig(encoder="efficientnet-lite0", decoder_channels=config.decoder_channels,
+                                     input_width_px=config.crops.size_px, input_height_px=config.crops.size_px)
+
+    def hook(net, epoch: int) -> dict:
+        row = {f"test_{k}": v for k, v in evaluate_crops(net, test["rgb"], test["labels"], config.crops).items()}
+        if args.real_dir is not None:
+            from handoverkit.learning.affordance_eval import evaluate_folder
+            from handoverkit.perception.affordance_segmenter import AffordanceSegmenter
+
+            seg = AffordanceSegmenter.from_net(net.eval(), net_config)
+            real = evaluate_folder(args.real_dir, seg)
+            row.update({f"real_{k}": v for k, v in real["summary"].items()})
+        return row
+
+    t0 = time.perf_counter()
+    net, history = train_lite(train["rgb"], train["labels"], config, work_dir=args.work_dir, epoch_hook=hook)
+    meta = {"command": "scripts/train_affordance_lite.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+            "train_config": {**json.loads(json.dumps(asdict(config))), "train_from_block": 16},
+            "data": {"train": str(args.data), "test": str(args.test)},
+            "training_seconds": round(time.perf_counter() - t0, 1), "history": history,
+            "metrics": {k: v for k, v in history[-1].items() if k.startswith("test_")}}
+    path = save_lite_weights(net, net_config, args.out, meta)
+    print(f"wrote {path}")
+    return 0
+
+
+__all__ = ["TrainLiteConfig", "evaluate_crops", "index_objects", "main", "make_batch", "train_lite"]
