@@ -100,7 +100,8 @@ def test_experiment_settings_name_the_default_folder_and_a_bad_one_is_one_line(t
         append_outcome(out / "episodes.jsonl", EpisodeOutcome(
             episode_id=trial.key, scene="open-palm-golf-ball", policy=trial.policy, seed=0,
             status=EpisodeStatus.GRASP_FAILURE, reason="", timings=Timings(), max_human_force_n=0.0,
-            metrics={"object": trial.object, "trial": trial.key, "cell": None, "condition": trial.condition}))
+            metrics={"object": trial.object, "trial": trial.key, "cell": None, "condition": trial.condition,
+                     "settings": list(trial.overrides)}))
     assert main(["experiment", "soft-givers", "--trials", "1", "--set", "preshape=0.5"]) == 0
     assert (out / "report.md").is_file() and not (tmp_path / "runs" / "experiments" / "soft-givers").exists()
     capsys.readouterr()

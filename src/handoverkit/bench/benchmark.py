@@ -6,9 +6,15 @@ on the human above the limit), object drop, timeout, and this project's grasp, p
 perception failures and (robot-to-human) wrong orientation. Episodes are appended to
 `episodes.jsonl` as they end; a rerun with `--resume` runs only what is missing, so the same
 seeds give the same table whether a run was interrupted or not. A report never re-runs episodes.
+
+`--set [PIPELINE:]FIELD=VALUE` changes a setting of the pipelines' configs (the experiments of
+`handoverkit experiment` route theirs the same way, `route_settings`); the settings are stamped on
+every episode and a results file run under other settings is refused, as one of another suite is.
 """
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,7 +41,52 @@ def eligible(policy: str, scene: BenchScene) -> bool:
     return kind_ok and bool(entry.strategy.robot_to_human) == (scene.config.giver is None)
 
 
-def plan_bench(suite: str, pipelines: list[str] | None = None, seeds: int = 2, max_sim_s: float = 30.0) -> BenchPlan:
+def _fields(policy: str) -> list[str]:
+    config = POLICIES.get(policy).config
+    return sorted(f.name for f in dataclasses.fields(config)) if config is not None else []
+
+
+def route_settings(policies: Sequence[str], settings: Sequence[str], where: str) -> dict[str, tuple[str, ...]]:
+    """Each `--set` to the policies it is for, as `FIELD=VALUE` for `apply_overrides`:
+    `PIPELINE:FIELD=VALUE` to that one, `FIELD=VALUE` to every one of `policies` whose config has
+    FIELD. Each policy is built with its settings here, so that a bad field, value or file fails
+    before any episode rather than in a worker an hour in."""
+    routed: dict[str, list[str]] = {p: [] for p in policies}
+    for item in settings:
+        key, eq, value = item.partition("=")
+        if not eq:
+            raise ConfigError(f"--set takes [PIPELINE:]FIELD=VALUE, got {item!r}")
+        target, colon, field = key.strip().rpartition(":")
+        if colon:
+            POLICIES.get(target)  # an unknown name fails listing the accepted ones
+            if target not in routed:
+                raise ConfigError(f"--set {item}: {target} is not among the pipelines of {where} ({', '.join(policies)})")
+            routed[target].append(f"{field}={value}")
+            continue
+        takers = [p for p in policies if field.split(".")[0] in _fields(p)]
+        if not takers:
+            accepted = sorted({f for p in policies for f in _fields(p)})
+            raise ConfigError(f"--set {item}: no pipeline of {where} has a field {field!r}; accepted: "
+                              f"{', '.join(accepted) or 'none'} (PIPELINE:FIELD=VALUE for one pipeline)")
+        for p in takers:
+            routed[p].append(f"{field}={value}")
+    for p, mine in routed.items():
+        if mine:
+            try:
+                POLICIES.get(p).build(overrides=tuple(mine)).close()
+            except ConfigError as exc:
+                message = str(exc)  # which pipeline refused it, unless the message says so already
+                raise ConfigError(message if message.startswith(p) else f"{p}: {message}") from None
+    return {p: tuple(mine) for p, mine in routed.items()}
+
+
+def settings_suffix(settings: Sequence[str]) -> str:
+    """The default results folder's suffix for these settings: resuming must never mix settings."""
+    return "".join("-" + "".join(c if c.isalnum() or c in "._" else "-" for c in kv) for kv in settings)
+
+
+def plan_bench(suite: str, pipelines: list[str] | None = None, seeds: int = 2, max_sim_s: float = 30.0,
+               settings: Sequence[str] = ()) -> BenchPlan:
     if seeds < 1:
         raise ConfigError(f"--seeds must be at least 1, got {seeds}")
     if max_sim_s <= 0:
@@ -44,6 +95,8 @@ def plan_bench(suite: str, pipelines: list[str] | None = None, seeds: int = 2, m
     for name in names:
         POLICIES.get(name)  # an unknown name fails here, listing the accepted ones
     scenes = suite_scenes(suite)
+    runs = [name for name in names if any(eligible(name, s) for s in scenes)]
+    routed = route_settings(runs, settings, f"bench {suite}")
     jobs, skipped = [], []
     for name in names:
         mine = [s for s in scenes if eligible(name, s)]
@@ -51,7 +104,8 @@ def plan_bench(suite: str, pipelines: list[str] | None = None, seeds: int = 2, m
             skipped.append(f"{name} (no scene of suite {suite!r} has its end-effector and direction)")
         # A robot-to-human episode picks, carries and presents: it needs a longer limit than a take.
         limit = max(max_sim_s, 40.0) if POLICIES.get(name).strategy.robot_to_human else max_sim_s
-        jobs += [EpisodeJob(spec=EpisodeSpec(scene_name=s.key, scene=s.config, seed=seed, max_sim_s=limit), policy=name)
+        jobs += [EpisodeJob(spec=EpisodeSpec(scene_name=s.key, scene=s.config, seed=seed, max_sim_s=limit), policy=name,
+                            overrides=routed.get(name, ()))
                  for s in mine for seed in (range(seeds) if s.seeds is None else s.seeds[:seeds])]
     return BenchPlan(suite, tuple(jobs), tuple(skipped))
 
@@ -60,16 +114,18 @@ def job_key(scene: str, policy: str, seed: int) -> tuple[str, str, int]:
     return scene, policy, seed
 
 
-def stamp(outcome: EpisodeOutcome, suite: str) -> EpisodeOutcome:
-    """The outcome with the suite and its version, so results of two versions are never mixed."""
+def stamp(outcome: EpisodeOutcome, suite: str, settings: Sequence[str] = ()) -> EpisodeOutcome:
+    """The outcome with the suite, its version and the run's `--set`s, so that results of two
+    versions or two settings are never mixed."""
     from dataclasses import replace
 
     return replace(outcome, metrics={**outcome.metrics, "bench_suite": suite, "bench_version": SUITE_VERSION,
-                                     "family": outcome.scene.split("/", 1)[0]})
+                                     "bench_settings": list(settings), "family": outcome.scene.split("/", 1)[0]})
 
 
-def finished(results: Path, suite: str, warn=None) -> tuple[list[EpisodeOutcome], set[tuple[str, str, int]]]:
-    """The episodes already in a results file, refusing one from another suite or version."""
+def finished(results: Path, suite: str, warn=None,
+             settings: Sequence[str] = ()) -> tuple[list[EpisodeOutcome], set[tuple[str, str, int]]]:
+    """The episodes already in a results file, refusing one from another suite, version or settings."""
     if not results.exists():
         return [], set()
     outcomes = read_outcomes(results, skip_bad=True, warn=warn)
@@ -78,7 +134,12 @@ def finished(results: Path, suite: str, warn=None) -> tuple[list[EpisodeOutcome]
             raise ConfigError(f"{results} holds episodes of suite {o.metrics.get('bench_suite')!r} version "
                               f"{o.metrics.get('bench_version')!r}, not {suite!r} version {SUITE_VERSION!r}: "
                               "use another --out")
+        # Episodes stamped before bench took --set ran under no settings.
+        if list(o.metrics.get("bench_settings") or []) != list(settings):
+            given = " ".join(f"--set {kv}" for kv in o.metrics.get("bench_settings") or []) or "no --set"
+            raise ConfigError(f"{results} holds episodes run with {given}, not with "
+                              f"{' '.join(f'--set {kv}' for kv in settings) or 'no --set'}: use another --out")
     return outcomes, {job_key(o.scene, o.policy, o.seed) for o in outcomes}
 
 
-__all__ = ["BenchPlan", "eligible", "finished", "job_key", "plan_bench", "stamp"]
+__all__ = ["BenchPlan", "eligible", "finished", "job_key", "plan_bench", "route_settings", "settings_suffix", "stamp"]

@@ -13,6 +13,9 @@ Per object and method the report gives the handover success rate (the receiver h
 statuses success and wrong_orientation) and the success rate with the correct orientation
 (success), beside the seed's Table III, and the mean orientation error against the category's
 rule (the handle's direction to the receiver; a container's tilt).
+
+`--set FIELD=VALUE` reaches the methods whose config has FIELD (`orientations=FILE`: only
+r2h-observation; the oracle has no settings); `PIPELINE:FIELD=VALUE` one of them.
 """
 from __future__ import annotations
 
@@ -65,8 +68,8 @@ def run_r2h_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
                      table_object_xy_m=lay["object_xy_m"], table_object_yaw_rad=lay["object_yaw_rad"])
     entry = POLICIES.get(trial.policy)
     outcome = run_episode(EpisodeSpec(scene_name=SCENE, scene=config, seed=trial.seed, max_sim_s=max(max_sim_s, 40.0)),
-                          lambda: entry.build())
-    return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "layout": lay})
+                          lambda: entry.build(overrides=trial.overrides))
+    return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "layout": lay, "settings": list(trial.overrides)})
 
 
 def _pct(k: int, n: int) -> str:
@@ -140,8 +143,10 @@ def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None
 
 
 register_experiment(Experiment("r2h", "affordance seed, Table III: 6 objects x rule / observation / random orientation",
-                               _trials(SEED_OBJECTS), 10, _table(SEED_OBJECTS), _figure, run=run_r2h_trial))
+                               _trials(SEED_OBJECTS), 10, _table(SEED_OBJECTS), _figure, run=run_r2h_trial,
+                               settable=METHODS))
 register_experiment(Experiment("r2h-all", "affordance seed's system test over all twelve categories",
-                               _trials(ALL_OBJECTS), 3, _table(ALL_OBJECTS), _figure, run=run_r2h_trial))
+                               _trials(ALL_OBJECTS), 3, _table(ALL_OBJECTS), _figure, run=run_r2h_trial,
+                               settable=METHODS))
 
 __all__ = ["ALL_OBJECTS", "METHODS", "SEED_OBJECTS", "layout", "run_r2h_trial"]

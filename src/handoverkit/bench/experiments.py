@@ -21,6 +21,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, cast
 
+from handoverkit.bench.benchmark import route_settings
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.policies import POLICIES
 from handoverkit.core.errors import ConfigError, UnknownNameError
@@ -65,7 +66,7 @@ class Trial:
     effector: str = ""  # a soft hand in place of the scene's (sim.effectors.EFFECTORS); "" keeps it
     experiment: str = ""  # set by `plan`: whose `run` runs the trial
     extra: tuple[tuple[str, Any], ...] = ()  # experiment-specific settings (the robot-to-human scene's layout)
-    overrides: tuple[str, ...] = ()  # soft experiments: FIELD=VALUE settings of the pipelines' config (--set)
+    overrides: tuple[str, ...] = ()  # FIELD=VALUE settings of this trial's pipeline config (--set, routed by `plan`)
 
 
 def _exp1(trials: int) -> Iterator[Trial]:
@@ -142,6 +143,8 @@ class Experiment:
     table: Callable[[list[EpisodeOutcome]], list[str]]
     figure: Callable[[str, list[EpisodeOutcome], Path], Path | None]
     run: Callable[[Trial, float], EpisodeOutcome] | None = None  # None: the soft seed's scene and strategies
+    # The pipelines `--set` reaches (their trials' `run` builds them with `Trial.overrides`); empty: no --set.
+    settable: tuple[str, ...] = ()
 
 
 EXPERIMENTS: Registry[Experiment] = Registry("experiment")
@@ -152,11 +155,11 @@ def register_experiment(experiment: Experiment) -> Experiment:
 
 
 register_experiment(Experiment("soft-1", "soft seed, Experiment 1: 15 objects, both strategies", _exp1, 10,
-                               _table_exp1, lambda n, o, out: _figure(n, o, out)))
+                               _table_exp1, lambda n, o, out: _figure(n, o, out), settable=STRATEGIES))
 register_experiment(Experiment("soft-2", "soft seed, Experiment 2: box-centre error grid on 3 objects", _exp2, 2,
-                               _table_exp2, lambda n, o, out: _figure(n, o, out)))
+                               _table_exp2, lambda n, o, out: _figure(n, o, out), settable=STRATEGIES))
 register_experiment(Experiment("soft-givers", "in place of the soft seed's user study: givers who tilt, roll, drift, move",
-                               _givers, 3, _table_givers, lambda n, o, out: _figure(n, o, out)))
+                               _givers, 3, _table_givers, lambda n, o, out: _figure(n, o, out), settable=STRATEGIES))
 
 
 @dataclass(frozen=True)
@@ -205,11 +208,12 @@ def plan(name: str, trials: int | None = None, segmenter: str = "model-free", ef
         raise UnknownNameError("experiment", name, EXPERIMENTS.names() + OFFLINE_EXPERIMENTS.names())
     experiment = EXPERIMENTS.get(name)
     SEGMENTERS.get(segmenter)  # so does an unknown segmenter
+    routed: dict[str, tuple[str, ...]] = {}
     if overrides:
-        if name not in SOFT_EXPERIMENTS:
-            raise ConfigError(f"--set changes the soft pipelines' settings in {', '.join(SOFT_EXPERIMENTS)}, not in {name}")
-        for policy in STRATEGIES:  # a bad field or value fails here, before any episode
-            POLICIES.get(policy).build(overrides=overrides).close()
+        if not experiment.settable:
+            takers = [e for e in EXPERIMENTS.names() if EXPERIMENTS.get(e).settable]
+            raise ConfigError(f"--set changes pipeline settings in {', '.join(takers)}, not in {name}")
+        routed = route_settings(experiment.settable, overrides, f"experiment {name}")  # checked before any episode
     if effector:
         if name not in SOFT_EXPERIMENTS:
             raise ConfigError(f"--effector swaps the soft hand of the soft seed's experiments, not of {name}")
@@ -219,7 +223,7 @@ def plan(name: str, trials: int | None = None, segmenter: str = "model-free", ef
     n = experiment.default_trials if trials is None else trials
     if n < 1:
         raise ConfigError(f"trials must be at least 1, got {n}")
-    return [replace(t, segmenter=segmenter, effector=effector, experiment=name, overrides=tuple(overrides))
+    return [replace(t, segmenter=segmenter, effector=effector, experiment=name, overrides=routed.get(t.policy, ()))
             for t in experiment.trials(n)]
 
 
@@ -238,9 +242,19 @@ def run_trial(trial: Trial, max_sim_s: float = 25.0) -> EpisodeOutcome:
     return replace(outcome, metrics=metrics)
 
 
-def done_keys(results: Path) -> set[str]:
-    keys = {o.metrics.get("trial") for o in read_outcomes(results, skip_bad=True, warn=_warn)} if results.exists() else set()
-    return cast(set[str], keys)  # every trial's outcome has its key
+def done_keys(results: Path, trials: list[Trial] | None = None) -> set[str]:
+    """The trials on record; with `trials`, a trial on record under other settings than its
+    planned ones is refused (an `--out` shared by two settings must not mix them)."""
+    outcomes = read_outcomes(results, skip_bad=True, warn=_warn) if results.exists() else []
+    planned = {t.key: t.overrides for t in trials or ()}
+    for o in outcomes:
+        key = o.metrics.get("trial")
+        # An outcome recorded without settings predates --set for its experiment: it ran with none.
+        if key in planned and tuple(o.metrics.get("settings") or ()) != planned[key]:
+            ran = " ".join(f"--set {kv}" for kv in o.metrics.get("settings") or []) or "no --set"
+            raise ConfigError(f"{results} holds {key} run with {ran}, not with "
+                              f"{' '.join(f'--set {kv}' for kv in planned[key]) or 'no --set'}: use another --out")
+    return cast(set[str], {o.metrics.get("trial") for o in outcomes})  # every trial's outcome has its key
 
 
 def _warn(message: str) -> None:

@@ -52,24 +52,28 @@ def cmd_faults(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    from handoverkit.core.errors import ConfigError
+
     if args.faults:
+        if args.set:
+            raise ConfigError("--set changes the benchmark's pipelines, not the fault suite's (--faults)")
         return cmd_faults(args)
     from handoverkit.bench.batch import note, run_batch
-    from handoverkit.bench.benchmark import finished, job_key, plan_bench, stamp
+    from handoverkit.bench.benchmark import finished, job_key, plan_bench, settings_suffix, stamp
     from handoverkit.bench.episode import run_job
     from handoverkit.bench.leaderboard import write_leaderboard
-    from handoverkit.core.errors import ConfigError
     from handoverkit.core.outcomes import append_outcome
 
     pipelines = [p for p in (args.pipelines or "").split(",") if p] or None
-    plan = plan_bench(args.suite, pipelines, seeds=args.seeds or 2, max_sim_s=args.max_sim_s)
-    out = Path(args.out or f"runs/bench/{args.suite}")
+    settings = tuple(args.set)
+    plan = plan_bench(args.suite, pipelines, seeds=args.seeds or 2, max_sim_s=args.max_sim_s, settings=settings)
+    out = Path(args.out or f"runs/bench/{args.suite}{settings_suffix(settings)}")
     results = out / "episodes.jsonl"
     if results.exists() and not args.resume:
         raise ConfigError(f"{results} exists: add --resume to finish it, or choose another --out")
     for reason in plan.skipped:
         print(f"skipped: {reason}")
-    _, done = finished(results, args.suite, warn=lambda m: note(f"warning: {m}; skipped"))
+    _, done = finished(results, args.suite, warn=lambda m: note(f"warning: {m}; skipped"), settings=settings)
     todo = [j for j in plan.jobs if job_key(j.spec.scene_name, j.policy, j.spec.seed) not in done]
     print(f"bench {args.suite}: {len(plan.jobs)} episodes, {len(plan.jobs) - len(todo)} already in {results}")
     if args.list:
@@ -78,9 +82,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return 0
     for outcome in run_batch(run_job, todo, workers=args.jobs, desc=f"bench {args.suite}", backend=args.backend,
                              address=args.address):
-        append_outcome(results, stamp(outcome, args.suite))
+        append_outcome(results, stamp(outcome, args.suite, settings))
         note(f"{outcome.episode_id}: {outcome.status.value}")
-    outcomes, _ = finished(results, args.suite)
+    outcomes, _ = finished(results, args.suite, settings=settings)
     report = write_leaderboard(outcomes, out, f"handoverkit bench, suite {args.suite}")
     print(report.read_text().split("\n\n", 2)[2].split("\n\nOther")[0])
     print(f"leaderboard: {report} (and leaderboard.csv, leaderboard.png)")
@@ -104,7 +108,11 @@ def add_bench_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fault", help="with --faults: comma-separated fault names (default all)")
     p.add_argument("--max-sim-s", type=float, default=30.0,
                    help="time limit per episode, simulated seconds (default 30; robot-to-human at least 40)")
-    p.add_argument("--out", help="output folder (default runs/bench/SUITE)")
+    p.add_argument("--set", action="append", default=[], metavar="[PIPELINE:]FIELD=VALUE",
+                   help="a setting of every benchmarked pipeline whose config has FIELD, or of PIPELINE only "
+                        "(repeatable), e.g. --set r2h-observation:orientations=FILE; checked before any episode; "
+                        "the default output folder is named after it")
+    p.add_argument("--out", help="output folder (default runs/bench/SUITE, plus the --set settings)")
     p.add_argument("--resume", action="store_true", help="finish the episodes missing from --out's results")
     p.add_argument("--list", action="store_true", help="print the episodes that would run, run nothing")
     p.add_argument("--jobs", type=int, default=1, help="episodes in parallel (default 1)")

@@ -265,15 +265,16 @@ def cmd_pipeline_list(args: argparse.Namespace) -> int:
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
+    from handoverkit.bench.benchmark import settings_suffix
     from handoverkit.bench.experiments import done_keys, plan, record, run_trial, write_report
 
     trials = plan(args.name, args.trials, args.segmenter, args.effector or "", tuple(args.set))
     suffix = ("" if args.segmenter == "model-free" else f"-{args.segmenter}") + (f"-{args.effector}" if args.effector else "")
     # results under other settings go to their own folder: resuming must never mix them
-    suffix += "".join("-" + "".join(c if c.isalnum() or c in "._" else "-" for c in kv) for kv in args.set)
+    suffix += settings_suffix(args.set)
     out = Path(args.out or f"runs/experiments/{args.name}{suffix}")
     results = out / "episodes.jsonl"
-    done = done_keys(results)
+    done = done_keys(results, trials)
     todo = [t for t in trials if t.key not in done]
     print(f"experiment {args.name}: {len(trials)} episodes, {len(trials) - len(todo)} already in {results}")
     from handoverkit.bench.batch import note, run_batch
@@ -432,9 +433,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the pipelines' object mask: model-free (default, as measured in docs/soft_handover.md) or learned")
     p.add_argument("--effector", help="soft experiments: another soft hand in place of the scene's soft-hand "
                    "(soft-hand-19: the SoftHand's layout with a pinch synergy, docs/soft_handover.md)")
-    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="soft experiments: a setting of both soft pipelines (repeatable), e.g. --set preshape=0.5; "
-                        "the default output folder is named after it")
+    p.add_argument("--set", action="append", default=[], metavar="[PIPELINE:]FIELD=VALUE",
+                   help="soft and r2h experiments: a setting of every pipeline of the experiment whose config has "
+                        "FIELD, or of PIPELINE only (repeatable), e.g. --set preshape=0.5, --set orientations=FILE "
+                        "(r2h-observation); the default output folder is named after it")
     p.set_defaults(func=cmd_experiment)
 
     p = sub.add_parser("report", help="tables and a figure from results files (never re-runs episodes)")
