@@ -74,3 +74,48 @@ def test_bench_runs_resumes_and_repeats(tmp_path, capsys):
     key = lambda o: (o["scene"], o["seed"])  # noqa: E731
     assert [(o["status"], round(o["timings"]["sim_time_s"], 3)) for o in sorted(first, key=key)] == \
         [(o["status"], round(o["timings"]["sim_time_s"], 3)) for o in sorted(second, key=key)]
+
+
+def test_bench_settings_are_routed_to_the_pipelines_that_take_them_and_reach_their_config(tmp_path, monkeypatch):
+    """`--set FIELD=VALUE` reaches every benchmarked pipeline with FIELD, `PIPELINE:FIELD=VALUE`
+    that one; each job builds its policy with them (no episode runs)."""
+    import shutil
+
+    from handoverkit.bench import episode
+    from handoverkit.grasping.orientation import DEFAULT_ORIENTATIONS_PATH
+
+    path = tmp_path / "mine.json"
+    shutil.copy(DEFAULT_ORIENTATIONS_PATH, path)
+    plan = plan_bench("smoke", ["r2h-observation", "r2h-rule", "soft-open-palm"], seeds=1,
+                      settings=(f"orientations={path}", "r2h-rule:lift_m=0.12"))
+    overrides = {j.policy: j.overrides for j in plan.jobs}
+    assert overrides == {"r2h-observation": (f"orientations={path}",), "r2h-rule": ("lift_m=0.12",),
+                         "soft-open-palm": ()}
+    built = []
+    monkeypatch.setattr(episode, "run_episode", lambda spec, make, **kw: built.append((make(), kw["overrides"])))
+    episode.run_job(next(j for j in plan.jobs if j.policy == "r2h-observation"))
+    assert built[0][0].strategy.config.orientations == str(path) and built[0][1] == (f"orientations={path}",)
+    height = plan_bench("smoke", ["r2h-observation", "r2h-rule", "soft-open-palm"], seeds=1,
+                        settings=("handover_height_m=1.1",))
+    assert {j.policy for j in height.jobs if j.overrides} == {"r2h-observation", "r2h-rule"}  # soft has no such field
+    with pytest.raises(ConfigError, match=r"no pipeline of bench smoke has a field 'bogus'; accepted: .*orientations"):
+        plan_bench("smoke", ["r2h-observation"], settings=("bogus=1",))
+    with pytest.raises(ConfigError, match="r2h-observation is not among the pipelines of bench smoke"):
+        plan_bench("smoke", ["r2h-rule"], settings=(f"r2h-observation:orientations={path}",))
+    with pytest.raises(UnknownNameError):
+        plan_bench("smoke", ["r2h-rule"], settings=("no-such-pipeline:lift_m=0.1",))
+    with pytest.raises(ConfigError, match="oracle-r2h has no configuration"):
+        plan_bench("smoke", ["oracle-r2h"], settings=("oracle-r2h:lift_m=0.1",))
+    (tmp_path / "bad.json").write_text("[")
+    with pytest.raises(ConfigError, match="bad.json: not JSON"):
+        plan_bench("smoke", ["r2h-observation"], settings=(f"orientations={tmp_path / 'bad.json'}",))
+
+
+def test_a_bench_results_file_of_other_settings_is_refused(tmp_path):
+    results = tmp_path / "episodes.jsonl"
+    append_outcome(results, stamp(_outcome("r2h-observation", EpisodeStatus.SUCCESS), "smoke", ("orientations=a.json",)))
+    assert len(finished(results, "smoke", settings=("orientations=a.json",))[1]) == 1
+    with pytest.raises(ConfigError, match="run with --set orientations=a.json, not with no --set: use another --out"):
+        finished(results, "smoke")
+    with pytest.raises(ConfigError, match="another --out"):
+        finished(results, "smoke", settings=("orientations=b.json",))

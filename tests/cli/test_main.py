@@ -129,3 +129,28 @@ def test_experiment_resumes_and_runs_the_rest_in_worker_processes(tmp_path):
     rows = [json.loads(line) for line in results.read_text().splitlines()]
     assert sorted(r["metrics"]["trial"] for r in rows) == sorted(t.key for t in trials)
     assert (tmp_path / "report.md").is_file()
+
+
+def test_experiment_r2h_takes_a_user_orientation_file(tmp_path, monkeypatch, capsys):
+    """`experiment r2h --set orientations=FILE`: the observation method's trials carry it, the default
+    folder is named after it, a bad file is one line naming it (the batch runner is replaced: no episode)."""
+    import shutil
+
+    from handoverkit.grasping.orientation import DEFAULT_ORIENTATIONS_PATH
+
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(DEFAULT_ORIENTATIONS_PATH, tmp_path / "mine.json")
+    ran = []
+    monkeypatch.setattr("handoverkit.bench.batch.run_batch", lambda fn, todo, **kw: ran.extend(todo) or iter(()))
+    assert main(["experiment", "r2h", "--trials", "1", "--set", "orientations=mine.json"]) == 0
+    assert {t.policy: t.overrides for t in ran}["r2h-observation"] == ("orientations=mine.json",)
+    assert {t.overrides for t in ran if t.policy != "r2h-observation"} == {()}
+    assert (tmp_path / "runs" / "experiments" / "r2h-orientations-mine.json" / "report.md").is_file()
+    capsys.readouterr()
+    (tmp_path / "broken.json").write_text("{")
+    ran.clear()
+    for setting, expected in (("orientations=broken.json", "broken.json: not JSON"),
+                              ("bogus=1", "has a field 'bogus'; accepted: ")):
+        assert main(["experiment", "r2h", "--set", setting]) == 2
+        err = capsys.readouterr().err.strip()
+        assert expected in err and len(err.splitlines()) == 1 and not ran

@@ -1,0 +1,41 @@
+"""`handoverkit bench --set`: checked before any episode (shown with --list, which runs none), a
+bad one is one line with exit status 2, and the default folder is named after the settings."""
+import shutil
+
+import pytest
+
+from handoverkit.cli.main import main
+from handoverkit.grasping.orientation import DEFAULT_ORIENTATIONS_PATH
+
+
+def test_bench_list_with_a_user_orientation_file(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(DEFAULT_ORIENTATIONS_PATH, tmp_path / "mine.json")
+    args = ["bench", "--list", "--pipelines", "r2h-observation,r2h-rule", "--seeds", "1"]
+    assert main([*args, "--set", "orientations=mine.json"]) == 0
+    out = capsys.readouterr().out
+    assert "runs/bench/smoke-orientations-mine.json/episodes.jsonl" in out
+    assert "r2h-observation robot-to-human/hammer/receiver-ahead seed 0" in out and "r2h-rule" in out
+    assert main([*args, "--set", "r2h-observation:orientations=mine.json"]) == 0
+    assert "runs/bench/smoke-r2h-observation-orientations-mine.json/" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("setting, expected", [
+    ("orientations=broken.json", "broken.json: not JSON"),
+    ("orientations=nowhere.json", "nowhere.json: cannot read the orientation file"),
+    ("bogus=1", "has a field 'bogus'; accepted: "),
+    ("r2h-rule:bogus=1", "r2h-rule: unknown field 'bogus' of RobotToHumanConfig; accepted: "),
+])
+def test_a_bad_bench_setting_is_one_line_before_any_episode(setting, expected, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "broken.json").write_text("{")
+    monkeypatch.setattr("handoverkit.bench.batch.run_batch", lambda *a, **k: pytest.fail("an episode ran"))
+    assert main(["bench", "--pipelines", "r2h-observation,r2h-rule", "--set", setting]) == 2
+    err = capsys.readouterr().err.strip()
+    assert expected in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "runs").exists()
+
+
+def test_the_fault_suite_takes_no_settings(capsys):
+    assert main(["bench", "--faults", "--list", "--set", "lift_m=0.1"]) == 2
+    assert "--faults" in capsys.readouterr().err
