@@ -46,12 +46,12 @@ def object_boxes(labels: NDArray[np.uint8], min_px: int = 150) -> list[tuple[int
 
     fg = (labels > 0).astype(np.uint8)
     merged = cv2.dilate(fg, np.ones((5, 5), np.uint8))  # the parts of one object touch after a 2 px growth
-    n, comp, stats, _ = cv2.connectedComponentsWithStats(merged, connectivity=8)
+    n, comp = cv2.connectedComponents(merged, connectivity=8)
     boxes = []
     for k in range(1, n):
-        x, y, w, h, _ = stats[k]
-        if int((fg[comp == k]).sum()) >= min_px:
-            boxes.append((int(x), int(y), int(x + w), int(y + h)))
+        v, u = np.nonzero((comp == k) & (fg > 0))  # the object's own pixels, not the grown ones
+        if len(u) >= min_px:
+            boxes.append((int(u.min()), int(v.min()), int(u.max()) + 1, int(v.max()) + 1))
     return boxes
 
 

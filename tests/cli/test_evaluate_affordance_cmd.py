@@ -1,0 +1,56 @@
+"""`evaluate affordance DIR`: figures per affordance, a picture per image, one-line errors with exit 2."""
+import json
+
+import numpy as np
+import pytest
+
+from handoverkit.cli.main import main
+
+cv2 = pytest.importorskip("cv2")
+pytest.importorskip("torch")
+
+
+@pytest.fixture(scope="module")
+def weights(tmp_path_factory):
+    """Untrained small weights: the command's plumbing does not depend on what the net learned."""
+    from handoverkit.learning.affordance_model import AffordanceNetConfig, build_affordance_net, save_affordance_net
+
+    path = tmp_path_factory.mktemp("w") / "aff.pt"
+    cfg = AffordanceNetConfig(channels=(8, 16), input_width_px=64, input_height_px=48)
+    save_affordance_net(build_affordance_net(cfg), cfg, path, {"command": "test"})
+    return str(path)
+
+
+def _folder(root):
+    for k, (h, w) in enumerate(((50, 50), (37, 61))):  # odd sizes, as real crops are
+        d = root / f"mug_{k:02d}"
+        d.mkdir(parents=True)
+        cv2.imwrite(str(d / f"mug_{k:02d}_0001_rgb.jpg"), np.random.default_rng(k).integers(0, 255, (h, w, 3), np.uint8))
+        ranks = np.zeros((h, w, 7), np.uint8)
+        ranks[5:20, 5:20, 3] = 1  # contain
+        ranks[20:30, 5:20, 6] = 1  # wrap-grasp
+        np.save(d / f"mug_{k:02d}_0001_label_rank.npy", ranks)
+    (root / "mug_09").mkdir()
+    cv2.imwrite(str(root / "mug_09" / "mug_09_0001_rgb.jpg"), np.zeros((9, 9, 3), np.uint8))  # no labels
+
+
+def test_scores_a_folder_and_writes_pictures(tmp_path, weights, capsys):
+    _folder(tmp_path / "data")
+    assert main(["evaluate", "affordance", str(tmp_path / "data"), "--weights", weights, "--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr()
+    assert "contain" in out.out and "wrap-grasp" in out.out and "mean" in out.out and "mug_09" in out.err
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["summary"]["images"] == 2 and summary["summary"]["skipped"] == 1
+    assert 0.0 <= summary["summary"]["mean_f1"] <= 1.0
+    assert sorted(p.name for p in (tmp_path / "o" / "images").iterdir()) == ["mug_00__mug_00_0001.png",
+                                                                         "mug_01__mug_01_0001.png"]
+
+
+def test_bad_input_is_one_line_and_exit_2(tmp_path, weights, capsys):
+    assert main(["evaluate", "affordance", str(tmp_path / "nope"), "--weights", weights]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("handoverkit: error: no folder")
+    (tmp_path / "empty").mkdir()
+    assert main(["evaluate", "affordance", str(tmp_path / "empty"), "--weights", weights]) == 2
+    assert "holds no labelled image" in capsys.readouterr().err
+    assert main(["evaluate", "affordance", str(tmp_path / "empty"), "--weights", str(tmp_path / "w.pt")]) == 2
+    assert "are missing" in capsys.readouterr().err
