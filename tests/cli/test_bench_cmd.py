@@ -39,3 +39,34 @@ def test_a_bad_bench_setting_is_one_line_before_any_episode(setting, expected, t
 def test_the_fault_suite_takes_no_settings(capsys):
     assert main(["bench", "--faults", "--list", "--set", "lift_m=0.1"]) == 2
     assert "--faults" in capsys.readouterr().err
+
+
+def test_bench_stamps_its_settings_and_refuses_to_resume_under_others(tmp_path, monkeypatch, capsys):
+    """The batch runner is replaced by one that returns a made-up outcome per job (no episode)."""
+    import json
+
+    from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
+
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(DEFAULT_ORIENTATIONS_PATH, tmp_path / "mine.json")
+    jobs = []
+
+    def fake_batch(fn, todo, **kw):
+        for j in todo:
+            jobs.append(j)
+            yield EpisodeOutcome(episode_id=f"{j.spec.scene_name}/{j.policy}/{j.spec.seed}", scene=j.spec.scene_name,
+                                 policy=j.policy, seed=j.spec.seed, status=EpisodeStatus.SUCCESS, reason="",
+                                 timings=Timings(), max_human_force_n=0.0)
+
+    monkeypatch.setattr("handoverkit.bench.batch.run_batch", fake_batch)
+    args = ["bench", "--pipelines", "r2h-observation", "--seeds", "1", "--out", "out"]
+    assert main([*args, "--set", "orientations=mine.json"]) == 0
+    assert [j.overrides for j in jobs] == [("orientations=mine.json",)]
+    [line] = (tmp_path / "out" / "episodes.jsonl").read_text().splitlines()
+    assert json.loads(line)["metrics"]["bench_settings"] == ["orientations=mine.json"]
+    assert main([*args, "--resume", "--set", "orientations=mine.json"]) == 0 and len(jobs) == 1  # nothing left
+    capsys.readouterr()
+    assert main([*args, "--resume"]) == 2  # the same folder without the setting: refused, not mixed
+    err = capsys.readouterr().err.strip()
+    assert "run with --set orientations=mine.json, not with no --set: use another --out" in err
+    assert len(err.splitlines()) == 1
