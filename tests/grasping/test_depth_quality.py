@@ -96,6 +96,22 @@ def test_part_missing_depth_at_the_border_counts_as_border():
     assert q.border[210, 150] and not q.accepted
 
 
+def test_robot_piece_cut_off_by_a_seam_of_dropped_pixels_is_still_border():
+    depth = tabletop([(0.0, 0.13, 0.12, 0.10, 0.05)])
+    rows = np.nonzero(depth[:, 160] < 0.64)[0]
+    cut = rows.min() + 6
+    depth[cut, :] = np.where(depth[cut, :] < 0.64, 0.0, depth[cut, :])  # a dropped edge across the finger
+    q = depth_quality(depth, K, THETAS)
+    assert len([c for c in q.components if c.area_px > 50]) == 2 and not q.accepted
+
+
+def test_scattered_holes_do_not_chain_an_object_to_the_border():
+    depth = tabletop([(0.0, 0.0, 0.04, 0.04, 0.03)], noise_m=0.0014)
+    holes = np.random.default_rng(3).random(depth.shape) < 0.05
+    depth[holes] = 0.0
+    assert len(depth_quality(depth, K, THETAS).accepted) == 1
+
+
 def test_specks_and_flat_things_are_not_objects():
     q = depth_quality(tabletop([(0.0, 0.0, 0.006, 0.006, 0.02), (0.05, 0.05, 0.05, 0.05, 0.002)]), K, THETAS)
     assert all(c.reason == "small" for c in q.components) and not q.accepted  # the 2 mm sheet is below 3 sigma

@@ -7,7 +7,8 @@ Stages, all from depth and intrinsics (no colour, no network):
 2. object surface = pixels higher than 3 sigma of the sensor's axial noise, split into 8-connected
    components; missing depth enclosed by a component belongs to it (shiny or dark parts);
 3. a component is rejected when it touches the border region (the image's outer pixels and the
-   missing depth connected to them: a robot part too close for the sensor is missing, not high),
+   missing depth connected to them: a robot part too close for the sensor is missing, not high)
+   or is joined to it through raised or missing pixels (holes cut a finger into pieces),
    when it is smaller than `min_area_m2`, or when no pixel of it admits a grasp (4);
 4. a grasp at pixel p closing along image direction theta is feasible when, on the row of the
    object through p along theta: both jaws start outside the object (the object's extent from p
@@ -255,6 +256,7 @@ def depth_quality(depth_m: NDArray[np.floating], intrinsics: tuple[float, float,
         on_plane = valid & (np.abs(height) <= cfg.plane.inlier_sigmas * sigma)
         raised = valid & (height > cfg.height_sigmas * sigma)
     # One isolated pixel above the band is noise, and a one-pixel bridge would merge two objects.
+    raised_any = raised
     raised = ndimage.binary_opening(raised, structure=np.ones((3, 3), bool))
     enclosed_missing = ndimage.binary_fill_holes(raised) & ~valid
     objects = raised | enclosed_missing
@@ -263,7 +265,23 @@ def depth_quality(depth_m: NDArray[np.floating], intrinsics: tuple[float, float,
     labels = labels.astype(np.int32)
     f = (float(intrinsics[0]) + float(intrinsics[1])) / 2
     m_per_px = (np.where(valid, depth, plane.depth_m) / f).astype(np.float32)
-    touch = ndimage.binary_dilation(border, structure=np.ones((3, 3), bool))
+    # A part reached from the border through raised or missing pixels enters from it: holes and mixed or
+    # dropped edge pixels (a pixel wide on a structured-light sensor) cut a robot finger into pieces, and
+    # only the piece at the edge touches it. Closing by one pixel bridges those seams.
+    # Missing pixels join only where they are such seams (next to a raised pixel) or a region of their own
+    # (too close for the sensor, a shadow): scattered holes on the table must not chain an object to the edge.
+    f_px = (float(intrinsics[0]) + float(intrinsics[1])) / 2
+    hole_lab, n_holes = ndimage.label(~valid, structure=np.ones((3, 3)))
+    hole_area = np.bincount(hole_lab.ravel(), minlength=n_holes + 1)
+    big_hole = (hole_area >= cfg.min_area_m2 * (f_px / plane.depth_m) ** 2)[hole_lab] & (hole_lab > 0)
+    seam_holes = ~valid & ndimage.binary_dilation(raised_any, structure=np.ones((3, 3), bool))
+    seams = ndimage.binary_closing(raised_any | seam_holes | big_hole, structure=np.ones((3, 3), bool))
+    reach, _ = ndimage.label(seams | objects, structure=np.ones((3, 3)))
+    band = np.zeros(shape, bool)
+    b = max(1, cfg.border_px)
+    band[:b], band[-b:], band[:, :b], band[:, -b:] = True, True, True, True
+    entering = np.isin(reach, np.unique(reach[band & (reach > 0)]))
+    touch = ndimage.binary_dilation(border, structure=np.ones((3, 3), bool)) | entering
     touching = set(np.unique(labels[touch & (labels > 0)]).tolist())
     gate = np.zeros((len(thetas), *shape), np.float32)
     interior = ndimage.binary_erosion(objects, structure=np.ones((3, 3), bool), iterations=max(1, cfg.edge_px))
