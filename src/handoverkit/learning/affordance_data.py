@@ -45,6 +45,7 @@ from handoverkit.sim.randomize import RandomizationConfig, _random_colour, rando
 from handoverkit.sim.rendering import sized_renderer
 from handoverkit.sim.scene import TABLE_TOP_M, _add_environment, _add_robot, look_at_quat
 from handoverkit.sim.scenes import TABLE_CAMERA
+from handoverkit.sim.umd_tools import TRAINING_CATEGORIES, tool_instance
 
 _SPLIT_BASE = {"train": TRAIN_SEED_BASE, "test": TEST_SEED_BASE}
 # The table top (sim.scene): x in [-0.2, 0.4], y in [-0.45, 0.45]; objects keep off its edges and the base.
@@ -70,6 +71,8 @@ class AffordanceDataConfig:
     # Label a cup's or mug's wall by the face the camera sees, as UMD's annotators did: the inside
     # "contain", the outside "wrap-grasp" (one slab per wall otherwise carries one label for both).
     umd_vessel_faces: bool = False
+    # "seed": the robot-to-human seed's 12 categories; "umd": those and UMD's further 7 (sim.umd_tools).
+    categories: str = "seed"
 
     def __post_init__(self) -> None:
         if not 1 <= self.samples <= 1_000_000:
@@ -94,12 +97,14 @@ class AffordanceDataConfig:
         for name in ("table_camera_prob", "closeup_prob", "min_object_fraction"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ConfigError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+        if self.categories not in ("seed", "umd"):
+            raise ConfigError(f"categories must be 'seed' or 'umd', got {self.categories!r}")
         unknown = [m for m in self.camera_models if m not in CAMERA_MODELS.names()]
         if not self.camera_models or unknown:
             raise ConfigError(f"camera_models must name models of {', '.join(CAMERA_MODELS.names())}, got {self.camera_models}")
 
 
-_FACE_CATEGORIES = ("cup", "mug")
+_FACE_CATEGORIES = ("cup", "mug", "pot")
 
 
 def vessel_face_labels(labels: NDArray[np.uint8], geom: NDArray[np.int64], depth_m: NDArray[np.float32],
@@ -252,7 +257,10 @@ def _resize(image: NDArray, w: int, h: int, nearest: bool) -> NDArray:
 def scene_samples(data: AffordanceDataConfig, rng: np.random.Generator) -> list[dict[str, Any]]:
     """The accepted views of one random scene."""
     n = int(rng.integers(data.objects_per_scene[0], data.objects_per_scene[1] + 1))
-    models = [category_instance(R2H_CATEGORIES[rng.integers(len(R2H_CATEGORIES))], rng) for _ in range(n)]
+    if data.categories == "umd":
+        models = [tool_instance(TRAINING_CATEGORIES[rng.integers(len(TRAINING_CATEGORIES))], rng) for _ in range(n)]
+    else:
+        models = [category_instance(R2H_CATEGORIES[rng.integers(len(R2H_CATEGORIES))], rng) for _ in range(n)]
     objects = place_objects(models, rng)
     views = random_cameras(objects, data, rng)
     model = build_affordance_scene(objects, views, data, rng)

@@ -226,7 +226,8 @@ def train_lite(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], config: TrainL
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--data", type=Path, required=True, help="training renders (`AffordanceDataConfig`, umd_vessel_faces)")
+    p.add_argument("--data", type=Path, nargs="+", required=True,
+                   help="training render folders (`AffordanceDataConfig`, umd_vessel_faces), used together")
     p.add_argument("--test", type=Path, required=True, help="held-out test renders (split 'test')")
     p.add_argument("--real-dir", type=Path, help="a UMD-layout folder of real images, scored per epoch for the report")
     p.add_argument("--out", type=Path, help="weights to write (default: the package's perception/weights/"
@@ -244,7 +245,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     args = build_parser().parse_args(argv)
     config = TrainLiteConfig(**{k: getattr(args, k) for k in asdict(TrainLiteConfig()) if k != "crops"})
-    train = load_dataset(args.data)
+    parts = [load_dataset(folder) for folder in args.data]
+    train = {k: np.concatenate([d[k] for d in parts]) for k in ("rgb", "labels")}
     test = load_dataset(args.test)
     args.work_dir.mkdir(parents=True, exist_ok=True)
     net_config = AffordanceNetConfig(encoder="efficientnet-lite0", decoder_channels=config.decoder_channels,
@@ -265,7 +267,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     net, history = train_lite(train["rgb"], train["labels"], config, work_dir=args.work_dir, epoch_hook=hook)
     meta = {"command": "scripts/train_affordance_lite.py " + " ".join(argv if argv is not None else sys.argv[1:]),
             "train_config": {**json.loads(json.dumps(asdict(config))), "train_from_block": 16},
-            "data": {"train": str(args.data), "test": str(args.test)},
+            "data": {"train": [str(f) for f in args.data], "test": str(args.test)},
             "training_seconds": round(time.perf_counter() - t0, 1), "history": history,
             "metrics": {k: v for k, v in history[-1].items() if k.startswith("test_")}}
     path = save_lite_weights(net, net_config, args.out, meta)
