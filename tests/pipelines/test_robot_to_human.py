@@ -43,6 +43,9 @@ def test_bad_configuration_is_a_clear_error():
         RobotToHumanConfig(min_object_pixels=1)
     with pytest.raises(ConfigError, match="crop_margin"):
         RobotToHumanConfig(crop_margin=5.0)
+    with pytest.raises(ConfigError, match="accepted: '' \\(the default\\), 'unet'"):
+        RobotToHumanConfig(segmenter="no/such/weights.pt")
+    assert RobotToHumanConfig(segmenter="unet").segmenter == "unet"
 
 
 @pytest.mark.parametrize("name", ["r2h-rule", "r2h-observation", "r2h-random"])

@@ -73,7 +73,7 @@ def cmd_affordance_segment(args: argparse.Namespace) -> int:
 def _segment(args: argparse.Namespace) -> int:
     import cv2
 
-    from handoverkit.perception.affordance_segmenter import DEFAULT_WEIGHTS, AffordanceSegmenter
+    from handoverkit.perception.affordance_segmenter import AffordanceSegmenter
 
     out = Path(args.out)
     if out.suffix.lower() != ".npy":
@@ -90,7 +90,7 @@ def _segment(args: argparse.Namespace) -> int:
         if depth.shape != rgb.shape[:2]:
             raise ConfigError(f"depth {args.depth} is {depth.shape[1]} x {depth.shape[0]} but the image is "
                               f"{rgb.shape[1]} x {rgb.shape[0]}; they must match")
-    seg = AffordanceSegmenter(args.weights or DEFAULT_WEIGHTS)
+    seg = AffordanceSegmenter(args.weights)
     labels = seg.segment(rgb, depth)
     notes = [_atomic_write(out, lambda p: np.save(p, labels))]
     if overlay is not None:

@@ -28,7 +28,8 @@ from handoverkit.core.affordance import UMD_AFFORDANCES
 from handoverkit.core.errors import ConfigError
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
-DEFAULT_WEIGHTS = WEIGHTS_DIR / "affordance.pt"  # the small U-Net trained from scratch
+UNET_WEIGHTS = WEIGHTS_DIR / "affordance.pt"  # the small U-Net trained from scratch
+DEFAULT_WEIGHTS = UNET_WEIGHTS  # kept for old imports; the default is `default_weights()`
 LITE_WEIGHTS = WEIGHTS_DIR / "affordance_lite.pt"  # the ImageNet-pretrained encoder: the default when present
 TRAIN_COMMAND = ".venv/bin/python scripts/train_affordance.py"
 DEPTH_SCALE_M = 0.3  # depth feature: metres from the image's median depth per unit
@@ -107,7 +108,7 @@ def _net_class() -> type:
 
 def default_weights() -> Path:
     """The weights a segmenter loads unless told: the pretrained-encoder net when shipped, else the U-Net."""
-    return LITE_WEIGHTS if LITE_WEIGHTS.is_file() else DEFAULT_WEIGHTS
+    return LITE_WEIGHTS if LITE_WEIGHTS.is_file() else UNET_WEIGHTS
 
 
 def build_affordance_net(config: AffordanceNetConfig = AffordanceNetConfig(), *, pretrained: bool = True):
@@ -277,6 +278,6 @@ class AffordanceSegmenter:
         return cv2.resize(labels, (a.shape[1], a.shape[0]), interpolation=cv2.INTER_NEAREST)
 
 
-__all__ = ["DEFAULT_WEIGHTS", "LITE_WEIGHTS", "AffordanceNetConfig", "AffordanceSegmenter", "AffordanceWeightsError", "TRAIN_COMMAND",
+__all__ = ["DEFAULT_WEIGHTS", "LITE_WEIGHTS", "UNET_WEIGHTS", "AffordanceNetConfig", "AffordanceSegmenter", "AffordanceWeightsError", "TRAIN_COMMAND",
            "build_affordance_net", "default_weights", "depth_feature", "load_affordance_net", "save_lite_weights",
            "to_input"]

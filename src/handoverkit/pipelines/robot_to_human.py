@@ -60,8 +60,17 @@ class RobotToHumanConfig:
     lift_m: float = 0.15
     random_draws: int = 20
     ik_seeds: int = 3
+    # The affordance segmenter's weights: "" is the shipped default (the pretrained-encoder net),
+    # "unet" the small net trained from scratch, else a path to a .pt with its .json.
+    segmenter: str = ""
 
     def __post_init__(self) -> None:
+        if self.segmenter not in ("", "unet"):
+            from pathlib import Path
+
+            if not (Path(self.segmenter).is_file() and Path(self.segmenter).with_suffix(".json").is_file()):
+                raise ConfigError(f"segmenter {self.segmenter!r}: no such weights file with its .json beside it; "
+                                  "accepted: '' (the default), 'unet', or a path to weights")
         if self.min_object_pixels < 10:
             raise ConfigError(f"min_object_pixels must be at least 10, got {self.min_object_pixels}")
         if not 0.6 <= self.handover_height_m <= 1.6:
@@ -121,7 +130,10 @@ class RobotToHuman(HandoverStrategy):
             raise PerceptionError(f"the robot has no camera {self.config.camera!r} (it has {', '.join(robot.camera_names())})")
         if not robot.has_laser():
             raise PerceptionError("robot-to-human pipelines find the receiver with a 2D laser scanner; the robot has none")
-        self.segmenter = AffordanceSegmenter()
+        from handoverkit.perception.affordance_segmenter import UNET_WEIGHTS
+
+        choice = self.config.segmenter
+        self.segmenter = AffordanceSegmenter(None if not choice else UNET_WEIGHTS if choice == "unet" else choice)
         self.sources = load_affordance_models()
         self.rng = np.random.default_rng(int(round(robot.time_s * 1000)) + 17)
         self.estimate: ObjectEstimate | None = None
