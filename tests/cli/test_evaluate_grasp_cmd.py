@@ -147,9 +147,30 @@ def test_a_bad_frame_is_skipped_and_no_good_frame_is_an_error(folder, weights, t
 
 def test_intrinsics_for_another_size_skip_the_frame(folder, weights, capsys):
     (folder / "primesense.intr").write_text(json.dumps({"fx": 1, "fy": 1, "cx": 0, "cy": 0, "width": 640,
-                                                        "height": 480}))
+                                                        "height": 400}))
     rc, text, _ = _run([str(folder), "--weights", weights], capsys)
-    assert rc == 2 and "the intrinsics are for 640x480" in text
+    assert rc == 2 and "the intrinsics are for 640x400" in text
+
+
+def test_intrinsics_of_a_scaled_size_are_scaled_and_results_json_is_ignored(folder, weights, capsys):
+    (folder / "primesense.intr").unlink()
+    (folder / "camera.json").write_text(json.dumps({"fx": 2 * K[0], "fy": 2 * K[1], "cx": 2 * K[2] + 0.5,
+                                                    "cy": 2 * K[3] + 0.5, "width": 2 * W, "height": 2 * H}))
+    (folder / "grasp_eval.json").write_text(json.dumps({"totals": {}}))  # an earlier run's --out in the folder
+    rc, text, _ = _run([str(folder), "--weights", weights], capsys)
+    assert rc == 0 and "best on object 2/2" in text
+    (folder / "other.json").write_text(json.dumps({"fx": 1, "fy": 1, "cx": 0, "cy": 0}))
+    rc, _, err = _run([str(folder), "--weights", weights], capsys)
+    _one_line_error(rc, err, "several intrinsics")
+
+
+def test_jpeg_mask_is_thresholded_at_half(folder, weights, capsys):
+    (folder / "segmask_0.png").unlink()
+    mask = iio.imread(folder / "segmask_2.png")
+    iio.imwrite(folder / "segmask_2.jpg", np.stack([mask] * 3, axis=-1), quality=60)
+    (folder / "segmask_2.png").unlink()
+    rc, text, _ = _run([str(folder), "--weights", weights], capsys)
+    assert rc == 0 and "best on object 1/2" in text and "no mask" in text
 
 
 def test_bad_intrinsics_value_is_a_config_error(tmp_path):

@@ -116,18 +116,38 @@ def read_intrinsics_json(path: Path) -> tuple[tuple[float, float, float, float],
     return (fx, fy, cx, cy), size
 
 
-def _find_intrinsics(folder: Path) -> Path:
+def _find_intrinsics(folder: Path) -> tuple[tuple[float, float, float, float], tuple[int, int] | None]:
+    """The one `*.intr` / `*.json` of the folder that holds intrinsics (others, e.g. results, are ignored)."""
     files = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in {".intr", ".json"})
     if not files:
         raise ConfigError(f"{folder}: no intrinsics file (*.intr or *.json with fx, fy, cx, cy); or give "
                           "--intrinsics fx,fy,cx,cy")
-    if len(files) > 1:
-        intr = [p for p in files if p.suffix.lower() == ".intr"]
-        if len(intr) == 1:
-            return intr[0]
-        raise ConfigError(f"{folder}: several intrinsics candidates ({', '.join(p.name for p in files[:4])}); "
+    if len(files) == 1:
+        return read_intrinsics_json(files[0])
+    found = []
+    for path in files:
+        try:
+            found.append((path, read_intrinsics_json(path)))
+        except ConfigError:
+            continue
+    if len(found) != 1:
+        names = ", ".join(p.name for p, _ in found[:4]) if found else ", ".join(p.name for p in files[:4])
+        raise ConfigError(f"{folder}: {'several' if found else 'no'} intrinsics among the JSON files ({names}); "
                           "give --intrinsics fx,fy,cx,cy or keep one")
-    return files[0]
+    return found[0][1]
+
+
+def _for_size(intrinsics: tuple[float, float, float, float], size: tuple[int, int] | None,
+              image: tuple[int, int]) -> tuple[float, float, float, float]:
+    """The intrinsics for an image of (W, H): as given, or scaled when the JSON names another size of
+    the same aspect (pixel centres at integers); ConfigError otherwise."""
+    if size is None or size == image:
+        return intrinsics
+    sx, sy = image[0] / size[0], image[1] / size[1]
+    if abs(sx - sy) > 0.01 * sx:
+        raise ConfigError(f"the intrinsics are for {size[0]}x{size[1]} but the colour image is {image[0]}x{image[1]}")
+    fx, fy, cx, cy = intrinsics
+    return fx * sx, fy * sy, (cx + 0.5) * sx - 0.5, (cy + 0.5) * sy - 0.5
 
 
 def _read_mask(path: Path, shape: tuple[int, int]) -> np.ndarray:
@@ -143,10 +163,16 @@ def _read_mask(path: Path, shape: tuple[int, int]) -> np.ndarray:
     mask = np.asarray(mask)
     if mask.ndim == 3:
         mask = mask.max(axis=2)
+    if path.suffix.lower() in {".jpg", ".jpeg"}:
+        return _checked_shape(mask, path, shape) > 127  # JPEG rings around the edges: not "non-zero"
+    return _checked_shape(mask, path, shape) > 0
+
+
+def _checked_shape(mask: np.ndarray, path: Path, shape: tuple[int, int]) -> np.ndarray:
     if mask.shape != shape:
         raise ConfigError(f"mask {path.name} is {mask.shape[1]}x{mask.shape[0]} but the colour image is "
                           f"{shape[1]}x{shape[0]}")
-    return mask > 0
+    return mask
 
 
 def classify(pixel: tuple[int, int] | None, mask: np.ndarray | None, quality: Any) -> str:
@@ -220,7 +246,7 @@ def run(args: argparse.Namespace) -> int:
     if args.intrinsics:
         intrinsics, size = parse_intrinsics(args.intrinsics), None
     else:
-        intrinsics, size = read_intrinsics_json(_find_intrinsics(folder))
+        intrinsics, size = _find_intrinsics(folder)
     out = Path(args.out) if args.out else None
     if out is not None:
         if out.exists() and not out.is_dir():
@@ -241,21 +267,19 @@ def run(args: argparse.Namespace) -> int:
         try:
             rgb = read_rgb(fr.colour)
             depth = _match_size(read_depth(fr.depth, args.depth_scale), rgb.shape)
-            if size is not None and size != (rgb.shape[1], rgb.shape[0]):
-                raise ConfigError(f"the intrinsics are for {size[0]}x{size[1]} but {fr.colour.name} is "
-                                  f"{rgb.shape[1]}x{rgb.shape[0]}")
+            k_frame = _for_size(intrinsics, size, (rgb.shape[1], rgb.shape[0]))
             mask = _read_mask(fr.mask, (rgb.shape[0], rgb.shape[1])) if fr.mask is not None else None
         except HandoverkitError as exc:
             print(f"frame {fr.key}: skipped, {' '.join(str(exc).split())}")
             continue
         # The judge of where a grasp lies uses the depth geometry whatever mode ranked the grasps.
-        judge = depth_quality(depth, intrinsics, next(iter(models.values())).config.thetas_deg)
+        judge = depth_quality(depth, k_frame, next(iter(models.values())).config.thetas_deg)
         sep = max(8, rgb.shape[1] // 20)
         panels = []
         row: dict[str, Any] = {"frame": fr.key, "colour": fr.colour.name, "mask": fr.mask.name if fr.mask else None}
         parts = []
         for w, model in models.items():
-            pred = predict_frame(model, rgb, depth, intrinsics, depth_quality=args.depth_quality, top_k=1,
+            pred = predict_frame(model, rgb, depth, k_frame, depth_quality=args.depth_quality, top_k=1,
                                  min_separation_px=sep)
             best = pred.candidates[0] if pred.candidates else None
             place = classify(best.pixel if best else None, mask, judge)
@@ -274,7 +298,7 @@ def run(args: argparse.Namespace) -> int:
         if out is not None:
             import imageio.v3 as iio
 
-            iio.imwrite(out / f"grasp_{fr.key}.png", _picture(rgb, panels, mask, judge, intrinsics))
+            iio.imwrite(out / f"grasp_{fr.key}.png", _picture(rgb, panels, mask, judge, k_frame))
     if done == 0:
         raise ConfigError(f"{folder}: no frame could be evaluated (see the lines above)")
     for w in weights:
