@@ -11,9 +11,10 @@ from handoverkit.control.handover import GraspPlan, HandoverSpine, HandoverStrat
 from handoverkit.control.robots.base import Indicator
 from handoverkit.control.robots.sim import SimRobot
 from handoverkit.core.effector import EffectorKind, SetClosure
-from handoverkit.core.errors import ConfigError, UnreachableError
+from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import Pose, matrix_to_quat
 from handoverkit.core.outcomes import EpisodeStatus
+from handoverkit.core.unreachable import UnreachableError
 from handoverkit.sim.scene import build_scene
 from handoverkit.sim.scenes import SCENES
 from handoverkit.sim.world import SimWorld

@@ -51,10 +51,10 @@ from handoverkit.core.errors import (
     PerceptionError,
     PlanningError,
     SensorError,
-    UnreachableError,
 )
 from handoverkit.core.geometry import Pose, axis_angle_to_quat, matrix_to_quat, quat_to_matrix
 from handoverkit.core.outcomes import EpisodeStatus
+from handoverkit.core.unreachable import UnreachableError
 
 
 class Phase(str, Enum):

@@ -5,11 +5,6 @@ Messages say what was wrong and what is accepted, so the command line can print 
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from handoverkit.core.effector import EffectorCommand
-    from handoverkit.core.geometry import Pose
 
 
 class HandoverkitError(Exception):
@@ -73,15 +68,6 @@ class TooFewPointsError(PerceptionError):
 
 class PlanningError(HandoverkitError):
     """No grasp or motion could be planned from this observation; the message says why."""
-
-
-class UnreachableError(PlanningError):
-    """The planned grasp is beyond the arm's reach. `closest` is the nearest reachable tool pose
-    toward it (or None), where hand-in mode waits; `preshape` the hand's shape while waiting."""
-
-    def __init__(self, message: str, closest: Pose | None = None, preshape: EffectorCommand | None = None) -> None:
-        super().__init__(message)
-        self.closest, self.preshape = closest, preshape
 
 
 class RobotConnectionError(HandoverkitError):

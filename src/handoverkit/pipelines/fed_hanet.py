@@ -33,9 +33,10 @@ from handoverkit.control.motion import CartesianMove, min_jerk
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorKind, SetClosure
-from handoverkit.core.errors import ConfigError, PerceptionError, UnreachableError
+from handoverkit.core.errors import ConfigError, PerceptionError
 from handoverkit.core.geometry import Pose
 from handoverkit.core.outcomes import EpisodeOutcome
+from handoverkit.core.unreachable import UnreachableError
 from handoverkit.pipelines.fed_hanet_views import (
     ViewCandidate,
     depth_at,
