@@ -6,13 +6,8 @@ import importlib.util
 import numpy as np
 import pytest
 
-from handoverkit.control.robots.config import (
-    ROBOT_BACKENDS,
-    RobotFileCameras,
-    connect,
-    load_robot_file,
-    parse_robot_file,
-)
+from handoverkit.control.robots.config import ROBOT_BACKENDS, connect, load_robot_file, parse_robot_file
+from handoverkit.control.robots.robot_file import RobotFileCameras
 from handoverkit.core.effector import EffectorKind
 from handoverkit.core.errors import ConfigError, SensorError, UnknownNameError
 

@@ -8,9 +8,9 @@ is accepted (`robot.toml: cameras[0].serial: expected a string, got 12`), becaus
 reading it is standing next to a robot and should not have to read a traceback.
 
 `ROBOT_BACKENDS` maps a backend name to `connect(config) -> Robot`; the vendor drivers are
-imported only when their backend is connected, so loading a file needs no vendor library.
-`RobotFileCameras` opens the file's RealSense cameras lazily, on first use, so a robot can be
-checked with no camera attached.
+imported only when their backend is connected, so loading a file needs no vendor library. The
+parsed dataclasses and `RobotFileCameras` live in robot_file.py, which the drivers import: they
+are what a driver is given, and this module imports the drivers.
 """
 from __future__ import annotations
 
@@ -18,71 +18,25 @@ import ipaddress
 import math
 import tomllib
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, cast
 
-from handoverkit.control.robots.base import HandoverTask, Robot
-from handoverkit.core.effector import EffectorInfo, EffectorKind
-from handoverkit.core.errors import ConfigError, UnknownNameError
+from handoverkit.control.robots.base import Robot
+from handoverkit.control.robots.robot_file import (
+    ISO_TS_15066_HAND_FORCE_N,
+    CameraConfig,
+    EffectorConfig,
+    LimitsConfig,
+    RobotFileCameras,
+    RobotFileConfig,
+    TaskConfig,
+)
+from handoverkit.core.effector import EffectorKind
+from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import Pose, QuatWXYZ, Vec3
 from handoverkit.core.registry import Registry
-from handoverkit.sensors.base import CameraSource
 
-# ISO/TS 15066 Annex A: the permissible quasi-static contact force on the hand and fingers.
-ISO_TS_15066_HAND_FORCE_N = 140.0
 _MISSING = object()
-
-
-@dataclass(frozen=True, kw_only=True)
-class EffectorConfig:
-    name: str
-    kind: EffectorKind
-    max_aperture_m: float
-
-    def info(self) -> EffectorInfo:
-        return EffectorInfo(name=self.name, kind=self.kind, max_aperture_m=self.max_aperture_m)
-
-
-@dataclass(frozen=True, kw_only=True)
-class CameraConfig:
-    """A RealSense camera and its hand-eye calibration: the camera's optical frame in the arm's base."""
-
-    name: str
-    serial: str
-    T_base_camera: Pose
-    width: int = 640
-    height: int = 480
-    fps: int = 30
-
-
-@dataclass(frozen=True, kw_only=True)
-class LimitsConfig:
-    contact_force_limit_n: float = ISO_TS_15066_HAND_FORCE_N
-    max_speed_mps: float = 0.25  # ISO 10218-1 reduced speed: a safe default for a first run
-
-
-@dataclass(frozen=True, kw_only=True)
-class TaskConfig:
-    goal_position_m: tuple[float, float, float]
-    goal_radius_m: float
-
-
-@dataclass(frozen=True, kw_only=True)
-class RobotFileConfig:
-    source: str  # the file it was read from, for error messages
-    backend: str
-    address: str
-    effector: EffectorConfig
-    task: TaskConfig
-    cameras: tuple[CameraConfig, ...] = ()
-    limits: LimitsConfig = LimitsConfig()
-    control_period_s: float = 0.01
-
-    @property
-    def handover_task(self) -> HandoverTask:
-        return HandoverTask(goal_position_m=self.task.goal_position_m, goal_radius_m=self.task.goal_radius_m,
-                            contact_force_limit_n=self.limits.contact_force_limit_n)
 
 
 # ---- the backends --------------------------------------------------------------------------------
@@ -275,36 +229,6 @@ def load_robot_file(path: str | Path) -> RobotFileConfig:
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{source}: not valid TOML: not UTF-8 text (byte {exc.start})") from None
     return parse_robot_file(text, source)
-
-
-# ---- cameras -------------------------------------------------------------------------------------
-class RobotFileCameras:
-    """The file's cameras as RealSense sources, each opened the first time it is asked for.
-
-    Opening lazily lets `robot check` and arm-only tests run with no camera (or no pyrealsense2)
-    present; a missing library or device is then reported by `get` as a SensorError."""
-
-    def __init__(self, cameras: tuple[CameraConfig, ...]) -> None:
-        self._configs = {c.name: c for c in cameras}
-        self._open: dict[str, CameraSource] = {}
-
-    def names(self) -> tuple[str, ...]:
-        return tuple(self._configs)
-
-    def get(self, name: str) -> CameraSource:
-        if name not in self._configs:
-            raise UnknownNameError("camera", name, self._configs)
-        if name not in self._open:
-            from handoverkit.sensors.realsense import RealSenseSource
-
-            c = self._configs[name]
-            self._open[name] = RealSenseSource(width_px=c.width, height_px=c.height, fps=c.fps, serial=c.serial,
-                                               T_world_camera=c.T_base_camera, name=c.name)
-        return self._open[name]
-
-    def close(self) -> None:
-        while self._open:
-            self._open.popitem()[1].close()
 
 
 __all__ = ["CameraConfig", "EffectorConfig", "LimitsConfig", "ROBOT_BACKENDS", "RobotFileCameras", "RobotFileConfig",

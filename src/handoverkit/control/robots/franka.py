@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, Robot, Wrench
-from handoverkit.control.robots.config import RobotFileCameras, RobotFileConfig
+from handoverkit.control.robots.robot_file import RobotFileCameras, RobotFileConfig
 from handoverkit.core.effector import EffectorCommand, EffectorKind, EffectorState, Grip, SetClosure
 from handoverkit.core.errors import ConfigError, HandoverkitError, RobotConnectionError
 from handoverkit.core.geometry import Pose, matrix_to_quat

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, Robot, Wrench
-from handoverkit.control.robots.config import RobotFileCameras, RobotFileConfig
+from handoverkit.control.robots.robot_file import RobotFileCameras, RobotFileConfig
 from handoverkit.core.effector import EffectorCommand, EffectorState
 from handoverkit.core.errors import ConfigError, HandoverkitError, RobotConnectionError
 from handoverkit.core.geometry import Pose, axis_angle_to_quat, matrix_to_quat, rotation_angle_rad
