@@ -4,7 +4,8 @@ import pytest
 
 from handoverkit.core.errors import ConfigError, ObservationError
 from handoverkit.grasping.dex_hand_model import hand_shape, signed_distance
-from handoverkit.grasping.dex_planners import DEX_PLANNERS, PlannerContext, TaxonomyJoints
+from handoverkit.grasping.dex_planner_base import PlannerContext, TaxonomyJoints
+from handoverkit.grasping.dex_planners import DEX_PLANNERS
 from handoverkit.learning.dex_data.taxonomy import TAXONOMIES, TAXONOMY_NAMES
 from handoverkit.pipelines.dexterous_config import DexterousAhgConfig
 

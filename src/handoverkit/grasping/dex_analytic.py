@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from handoverkit.core.errors import ObservationError
 from handoverkit.grasping.dex_filter import DexGrasp
 from handoverkit.grasping.dex_hand_model import CHAINS, HandShape, hand_shape, signed_distance
-from handoverkit.grasping.dex_planners import DexGraspPlanner, PlannerContext
+from handoverkit.grasping.dex_planner_base import DexGraspPlanner, PlannerContext
 
 DIRECTIONS = 48  # over the whole sphere; about half face away from the robot
 DEPTHS_M = (0.0, 0.015, 0.03)

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from handoverkit.core.errors import ConfigError, ObservationError
 from handoverkit.grasping.dex_filter import DexGrasp
-from handoverkit.grasping.dex_planners import DexGraspPlanner, PlannerContext
+from handoverkit.grasping.dex_planner_base import DexGraspPlanner, PlannerContext
 
 DEFAULT_WEIGHTS = Path(__file__).with_name("weights") / "dvgg-small.pt"
 TAX_ORDER = ("parallel-extension", "pen-pinch", "palmar-pinch", "precision-sphere", "large-wrap")  # the data's

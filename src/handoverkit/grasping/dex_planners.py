@@ -14,55 +14,20 @@ be compared with the rest of the system unchanged (the seed's Table V, 002 Sec. 
 
 A planner gets a `PlannerContext`: the pipeline's weights name and an injected model (tests), and
 the taxonomies as (name, initial joints, grasp joints), which the pipeline reads from the taxonomy
-table (grasping knows no data set).
+table (grasping knows no data set). The base class and the context are in dex_planner_base.py, which
+the planner modules import while this registry imports them.
 """
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
-from collections.abc import Callable
-from dataclasses import dataclass, replace
-from pathlib import Path
-from typing import Any
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.core.registry import Registry
 from handoverkit.grasping.dex_filter import DexGrasp, grasps_from_prediction
+from handoverkit.grasping.dex_planner_base import DexGraspPlanner, PlannerContext, PlannerFactory, TaxonomyJoints
 
-
-@dataclass(frozen=True, kw_only=True)
-class TaxonomyJoints:
-    name: str
-    initial_rad: NDArray[np.float64]  # 20, the pre-shape
-    final_rad: NDArray[np.float64]  # 20, the grasp
-
-
-@dataclass(frozen=True, kw_only=True)
-class PlannerContext:
-    weights: str | Path = "ahg-small"  # AHG-Net's weights: a shipped name or a .pt path
-    model: Any = None  # an already loaded net (tests inject one)
-    planner_weights: str = ""  # another planner's weights (a .pt path); "": that planner's default
-    taxonomies: tuple[TaxonomyJoints, ...] = ()
-
-
-class DexGraspPlanner(ABC):
-    """Object points in, ranked five-finger grasps out (world frame)."""
-
-    name: str = ""
-
-    def prepare(self) -> None:
-        """Load what the planner needs (weights) before an episode; nothing by default."""
-        return None
-
-    @abstractmethod
-    def propose(self, points_m: NDArray[np.float64], *, viewpoint_m: NDArray[np.float64],
-                toward_robot: NDArray[np.float64]) -> list[DexGrasp]:
-        """Candidates for the object points (N x 3, world), best first; `viewpoint_m` is the
-        camera the points were seen from, `toward_robot` the giver-to-robot direction."""
-
-
-PlannerFactory = Callable[[PlannerContext], DexGraspPlanner]
 DEX_PLANNERS: Registry[PlannerFactory] = Registry("dexterous grasp planner")
 
 
