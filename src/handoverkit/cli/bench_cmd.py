@@ -5,6 +5,8 @@ import argparse
 import json
 from pathlib import Path
 
+from handoverkit.cli.backend_args import add_backend_args
+
 
 def cmd_faults(args: argparse.Namespace) -> int:
     from handoverkit.bench.batch import WorkerDied, note, run_batch
@@ -116,9 +118,7 @@ def add_bench_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true", help="finish the episodes missing from --out's results")
     p.add_argument("--list", action="store_true", help="print the episodes that would run, run nothing")
     p.add_argument("--jobs", type=int, default=1, help="episodes in parallel (default 1)")
-    from handoverkit.cli.main import _add_backend_args
-
-    _add_backend_args(p)
+    add_backend_args(p)
     p.set_defaults(func=cmd_bench)
 
 

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 from typing import cast
 
+from handoverkit.cli.backend_args import add_backend_args
 from handoverkit.core.errors import ConfigError, HandoverkitError
 
 
@@ -306,13 +307,6 @@ def _policy_names() -> list[str]:
     return POLICIES.names()
 
 
-def _add_backend_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--backend", choices=("local", "ray"), default="local",
-                   help="where the episodes run: local processes (default) or Ray (--jobs CPUs of a local Ray, "
-                        "or a cluster's with --address; needs the ray extra)")
-    p.add_argument("--address", metavar="ADDR", help="a running Ray cluster's address HOST:PORT (with --backend ray)")
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="handoverkit", description=__doc__.splitlines()[0])
     parser.add_argument("--plugin", action="append", default=[], metavar="MODULE",
@@ -376,7 +370,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-sim-s", type=float, default=25.0,
                    help="simulated seconds before an episode ends as a timeout (default 25)")
     p.add_argument("--jobs", type=int, default=1, help="episodes run in parallel processes (default 1)")
-    _add_backend_args(p)
+    add_backend_args(p)
     p.add_argument("--record", metavar="DIR",
                    help="record each episode's robot side (frames, joint states, wrench) under DIR for `replay`")
     p.add_argument("--rerun", metavar="FILE.rrd",
@@ -428,7 +422,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default runs/experiments/NAME)")
     p.add_argument("--max-sim-s", type=float, default=25.0, help="simulated seconds per episode (default 25)")
     p.add_argument("--jobs", type=int, default=1, help="episodes run in parallel processes (default 1)")
-    _add_backend_args(p)
+    add_backend_args(p)
     p.add_argument("--segmenter", default="model-free",
                    help="the pipelines' object mask: model-free (default, as measured in docs/soft_handover.md) or learned")
     p.add_argument("--effector", help="soft experiments: another soft hand in place of the scene's soft-hand "
