@@ -7,7 +7,8 @@ import pytest
 
 from handoverkit.bench import experiment_dex_ablation as abl
 from handoverkit.bench.experiment_dex import NOVEL
-from handoverkit.bench.experiments import EXPERIMENTS, Trial, plan
+from handoverkit.bench.experiment_registry import Trial
+from handoverkit.bench.experiments import EXPERIMENTS, plan
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
 from handoverkit.pipelines.dexterous_config import DexterousAhgConfig

@@ -2,7 +2,8 @@
 results files alone."""
 import pytest
 
-from handoverkit.bench.experiments import EXP1_OBJECTS, GRID, _policy, plan, write_report
+from handoverkit.bench.experiment_soft import EXP1_OBJECTS, GRID, _policy
+from handoverkit.bench.experiments import plan, write_report
 from handoverkit.core.errors import ConfigError, UnknownNameError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings, append_outcome
 from handoverkit.sim.objects import OBJECTS

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiments import Experiment, Trial, register_experiment
+from handoverkit.bench.experiment_registry import Experiment, Trial, register_experiment
 from handoverkit.bench.policies import POLICIES
 from handoverkit.core.errors import SceneError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus

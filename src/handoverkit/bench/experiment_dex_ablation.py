@@ -36,11 +36,9 @@ from typing import Any
 
 import numpy as np
 
-from handoverkit.bench import (
-    experiment_dex as dex,  # a module, not its names: the two import each other through bench.experiments
-)
+from handoverkit.bench import experiment_dex as dex
 from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiments import Experiment, Trial, register_experiment
+from handoverkit.bench.experiment_registry import Experiment, Trial, register_experiment
 from handoverkit.bench.policies import POLICIES
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
@@ -153,7 +151,7 @@ register_experiment(Experiment("dex-compare", "dexterous seed, Table V: AHG-Net 
 def main(argv: list[str] | None = None) -> int:
     """Runs one of the two experiments on the first `--objects` novel objects (the CLI runs all)."""
     from handoverkit.bench.batch import run_batch
-    from handoverkit.bench.experiments import EXPERIMENTS, done_keys, record, run_trial, write_report
+    from handoverkit.bench.experiment_registry import EXPERIMENTS, done_keys, record, write_report
 
     p = argparse.ArgumentParser(prog="experiment_dex_ablation")
     p.add_argument("name", choices=("dex-ablation", "dex-compare"))
@@ -175,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     # Seed by seed over every variant: a run stopped early still compares the rows on equal counts.
     todo = sorted((t for t in trials if t.key not in done), key=lambda t: t.seed)
     print(f"{args.name}: {len(trials)} episodes, {len(trials) - len(todo)} already in {results}", flush=True)
-    for outcome in run_batch(run_trial, todo, workers=args.jobs, desc=args.name, kwargs={"max_sim_s": 30.0}):
+    for outcome in run_batch(run_variant_trial, todo, workers=args.jobs, desc=args.name, kwargs={"max_sim_s": 30.0}):
         record(results, outcome)
         print(f"{outcome.metrics.get('trial')}: {outcome.status.value} ({outcome.reason})", flush=True)
     print(f"report: {write_report(args.name, results, out)}")

@@ -22,7 +22,7 @@ from typing import Any, cast
 import numpy as np
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiments import Experiment, Trial, new_figure, register_experiment, save_figure
+from handoverkit.bench.experiment_registry import Experiment, Trial, new_figure, register_experiment, save_figure
 from handoverkit.bench.policies import POLICIES
 from handoverkit.bench.suite import OPEN_PALM_ONLY
 from handoverkit.core.errors import SceneError

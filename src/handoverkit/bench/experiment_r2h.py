@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiments import Experiment, Trial, new_figure, register_experiment, save_figure
+from handoverkit.bench.experiment_registry import Experiment, Trial, new_figure, register_experiment, save_figure
 from handoverkit.bench.policies import POLICIES
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 from handoverkit.sim.receiver import ReceiverConfig
