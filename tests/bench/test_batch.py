@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from handoverkit.bench.batch import WorkerDied, run_batch
+from handoverkit.batch import WorkerDied, run_batch
 from handoverkit.bench.episode import EpisodeJob, EpisodeSpec, run_job
 from handoverkit.core.errors import ConfigError, HandoverkitError
 from handoverkit.sim.scenes import SCENES

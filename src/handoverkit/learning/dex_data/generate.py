@@ -1,6 +1,6 @@
 """The dexterous grasp data set, one shard per object: its grasp annotations (every attempt, success or
 not) and its partial views with the registered grasps. Resumable: a shard that loads is kept. Objects
-run in parallel through `bench.batch.run_batch` (local processes or Ray).
+run in parallel through `handoverkit.batch.run_batch` (local processes or Ray).
 
 Shard `object-NNNNN.npz`: the annotation columns (annotate.RECORD_FIELDS, one row per attempt),
 points_m / normals (the sampled surface, object frame), and per view v (scenes x cameras):
@@ -109,7 +109,7 @@ def _shard_ok(path: Path) -> bool:
 def generate(out: str | os.PathLike[str], cfg: DexDataConfig, *, jobs: int = 1, backend: str = "local",
              address: str | None = None, progress: bool = True) -> dict[str, Any]:
     """Write every missing shard of the data set into `out`, then manifest.json; returns the manifest."""
-    from handoverkit.bench.batch import run_batch
+    from handoverkit.batch import run_batch
 
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)
