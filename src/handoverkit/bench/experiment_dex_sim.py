@@ -254,7 +254,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None, prog: str = "handoverkit experiment dex-sim") -> int:
-    from handoverkit.cli.messages import fail
+    from handoverkit.messages import fail
 
     argv = list(sys.argv[1:] if argv is None else argv)
     a = _parser(prog).parse_args(argv)

@@ -1,14 +1,5 @@
-"""The one-line error of the subcommands that report their own failures: `handoverkit: error: ...`
-on stderr (whitespace folded to one line), and the exit code to return."""
-from __future__ import annotations
-
-import sys
-from typing import TextIO
-
-
-def fail(message: str, code: int = 2, stream: TextIO | None = None) -> int:
-    print(f"handoverkit: error: {' '.join(message.split())}", file=stream or sys.stderr)
-    return code
-
+"""`fail` is handoverkit/messages.py (bench's offline experiments print the same one-line error and
+may not import cli); the subcommands import it by this name."""
+from handoverkit.messages import fail
 
 __all__ = ["fail"]
