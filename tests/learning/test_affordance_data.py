@@ -65,3 +65,17 @@ def test_config_is_checked():
         AffordanceDataConfig(split="val")
     with pytest.raises(ConfigError, match="multiple of 16"):
         AffordanceDataConfig(width_px=100)
+
+
+def test_umd_vessel_faces_label_a_cups_inside_contain_and_outside_wrap_grasp(monkeypatch):
+    import handoverkit.learning.affordance_data as ad
+
+    config = AffordanceDataConfig(samples=2, width_px=160, height_px=120, render_width_px=320, closeup_prob=1.0,
+                                  table_camera_prob=0.0, distance_range_m=(0.35, 0.5), views_per_scene=4,
+                                  objects_per_scene=(1, 1), umd_vessel_faces=True)
+    monkeypatch.setattr(ad, "category_instance", lambda _category, rng: category_instance("cup", rng))
+    views = ad.scene_samples(config, np.random.default_rng(3))
+    seen = set().union(*(set(np.unique(v["labels"])) for v in views))
+    assert {AFFORDANCE_ID["contain"], AFFORDANCE_ID["wrap-grasp"]} <= seen
+    # from above a cup shows more of its inside than a side view: every view sees its outside
+    assert all((v["labels"] == AFFORDANCE_ID["wrap-grasp"]).any() for v in views if (v["labels"] > 0).any())

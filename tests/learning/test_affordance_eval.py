@@ -68,3 +68,26 @@ def test_a_folder_without_labelled_images_is_refused(tmp_path):
         find_samples(tmp_path / "missing")
     with pytest.raises(ConfigError, match="holds no labelled image"):
         find_samples(tmp_path)
+
+
+def test_renders_are_segmented_a_crop_per_object_as_the_pipeline_does():
+    from handoverkit.learning.affordance_eval import evaluate_renders, segment_objects_as_pipeline
+
+    truth = np.zeros((60, 80), np.uint8)
+    truth[10:20, 10:30] = 1
+    truth[40:50, 50:70] = 4
+    crops = []
+
+    class _Crop:
+        config = _Config()
+
+        def segment(self, rgb, depth_m=None):
+            crops.append(rgb.shape[:2])
+            return np.full(rgb.shape[:2], 2, np.uint8)
+
+    rgb = np.zeros((60, 80, 3), np.uint8)
+    pred = segment_objects_as_pipeline(_Crop(), rgb, truth)
+    assert len(crops) == 2 and all(h == w or min(h, w) < 40 for h, w in crops)  # square unless clipped
+    assert (pred[truth > 0] == 2).all() and (pred[0, 79] == 0)
+    s = evaluate_renders(rgb[None], truth[None], _Crop())
+    assert s["images"] == 1 and s["f1_grasp"] == 0.0

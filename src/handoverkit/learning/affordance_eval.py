@@ -138,4 +138,46 @@ def evaluate_folder(folder: str | Path, segmenter, *, on_image: Callable[[Labell
     return {"summary": summary, "per_image": rows, "problems": problems}
 
 
-__all__ = ["LabelledImage", "evaluate_folder", "find_samples", "read_labels"]
+
+
+def segment_objects_as_pipeline(segmenter, rgb: NDArray[np.uint8], labels: NDArray[np.uint8],
+                                margin: float = 0.25) -> NDArray[np.uint8]:
+    """A whole-image prediction made as the robot-to-human pipeline makes it: each object's square
+    crop (its box grown by `margin` a side, plus 8 px) segmented alone and pasted back. The boxes
+    come from the true labels here (the pipeline finds them from depth)."""
+    from handoverkit.learning.affordance_crops import object_boxes
+
+    h, w = labels.shape
+    out = np.zeros((h, w), np.uint8)
+    for x0, y0, x1, y1 in object_boxes(labels, min_px=30):
+        half = 0.5 * max(x1 - x0, y1 - y0) * (1 + 2 * margin) + 8
+        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+        a, b = int(max(0, cx - half)), int(min(w, cx + half + 1))
+        c, d = int(max(0, cy - half)), int(min(h, cy + half + 1))
+        crop = segmenter.segment(np.ascontiguousarray(rgb[c:d, a:b]))
+        region = out[c:d, a:b]
+        region[crop > 0] = crop[crop > 0]
+    return out
+
+
+def evaluate_renders(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], segmenter) -> dict[str, float]:
+    """F1 and F^w per affordance of `segment_objects_as_pipeline` over rendered views (N x H x W)."""
+    tp, fp, fn = np.zeros(_N, np.int64), np.zeros(_N, np.int64), np.zeros(_N, np.int64)
+    fwb = FwbAccumulator()
+    for image, truth in zip(rgb, labels):
+        pred = segment_objects_as_pipeline(segmenter, image, truth)
+        for c in range(1, _N):
+            p, g = pred == c, truth == c
+            tp[c] += int((p & g).sum())
+            fp[c] += int((p & ~g).sum())
+            fn[c] += int((~p & g).sum())
+        fwb.add(pred, truth)
+    present = [c for c in range(1, _N) if tp[c] + fn[c] > 0]
+    f1 = {UMD_AFFORDANCES[c]: round(float(2 * tp[c] / max(2 * tp[c] + fp[c] + fn[c], 1)), 4) for c in present}
+    fw = {k: round(v, 4) for k, v in fwb.result().items() if not k.endswith("_images") and k in f1}
+    return {"images": len(rgb), "mean_f1": round(float(np.mean(list(f1.values()))), 4),
+            "mean_fwb": round(float(np.mean(list(fw.values()))), 4),
+            **{f"f1_{k}": v for k, v in f1.items()}, **{f"fwb_{k}": v for k, v in fw.items()}}
+
+
+__all__ = ["LabelledImage", "evaluate_folder", "evaluate_renders", "find_samples", "read_labels", "segment_objects_as_pipeline"]
