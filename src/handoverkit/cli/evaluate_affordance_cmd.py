@@ -25,7 +25,7 @@ def comparison_picture(rgb: np.ndarray, truth: np.ndarray, pred: np.ndarray) -> 
     """Image | true labels | predicted labels, each over the image, with the legend below."""
     import cv2
 
-    from handoverkit.cli.affordance_cmd import PALETTE, draw_affordance_overlay
+    from handoverkit.cli.affordance_cmd import PALETTE
 
     h, w = truth.shape
     scale = max(1.0, 200 / max(h, w))
@@ -39,10 +39,11 @@ def comparison_picture(rgb: np.ndarray, truth: np.ndarray, pred: np.ndarray) -> 
         cv2.putText(tile, title, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
         tiles.append(tile)
     row = np.hstack(tiles)
-    legend = draw_affordance_overlay(np.zeros((2, row.shape[1], 3), np.uint8), np.zeros((2, row.shape[1]), np.uint8))[2:]
-    legend = legend[:, : row.shape[1]]
-    if legend.shape[1] < row.shape[1]:
-        legend = np.pad(legend, ((0, 0), (0, row.shape[1] - legend.shape[1]), (0, 0)), constant_values=255)
+    legend = np.full((22 * 2 + 4, row.shape[1], 3), 255, np.uint8)
+    for k, name in enumerate(UMD_AFFORDANCES[1:], start=1):
+        x, y = 4 + ((k - 1) % 4) * max(1, row.shape[1] // 4), 4 + ((k - 1) // 4) * 22
+        cv2.rectangle(legend, (x, y), (x + 12, y + 12), tuple(int(c) for c in PALETTE[k]), -1)
+        cv2.putText(legend, name, (x + 16, y + 11), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
     return np.vstack([row, legend])
 
 
