@@ -49,3 +49,13 @@ def test_a_file_missing_decoder_tensors_is_refused(tmp_path):
     torch.save(state, path)
     with pytest.raises(AffordanceWeightsError, match="cannot be loaded"):
         AffordanceSegmenter(path)
+
+
+def test_the_context_branch_is_saved_and_loaded_with_its_setting(tmp_path):
+    config = AffordanceNetConfig(encoder="efficientnet-lite0", decoder_channels=16, context=True, input_width_px=64,
+                                 input_height_px=64)
+    net = build_affordance_net(config)
+    path = save_lite_weights(net, config, tmp_path / "ctx.pt", {"train_config": {"train_from_block": 16}})
+    assert any(k.startswith("context.") for k in torch.load(path, weights_only=True))
+    seg = AffordanceSegmenter(path)
+    assert seg.config.context and seg.segment(np.zeros((40, 40, 3), np.uint8)).shape == (40, 40)

@@ -91,6 +91,32 @@ def _read_depth(path: Path | None, shape: tuple[int, int]) -> NDArray[np.float32
     return np.where(d > 0, d.astype(np.float32) * 0.001, np.nan).astype(np.float32)
 
 
+class AffordanceScores:
+    """F1 pooled over pixels and F^w averaged over images, per affordance, added image by image."""
+
+    def __init__(self) -> None:
+        self.tp, self.fp, self.fn = (np.zeros(_N, np.int64) for _ in range(3))
+        self.fwb = FwbAccumulator()
+
+    def add(self, pred: NDArray[np.uint8], truth: NDArray[np.uint8]) -> None:
+        for c in range(1, _N):
+            p, g = pred == c, truth == c
+            self.tp[c] += int((p & g).sum())
+            self.fp[c] += int((p & ~g).sum())
+            self.fn[c] += int((~p & g).sum())
+        self.fwb.add(pred, truth)
+
+    def summary(self) -> dict[str, float]:
+        """mean_f1, mean_fwb and f1_<name>, fwb_<name> for the affordances the truth held."""
+        tp, fp, fn = self.tp, self.fp, self.fn
+        present = [c for c in range(1, _N) if tp[c] + fn[c] > 0]
+        f1 = {UMD_AFFORDANCES[c]: round(float(2 * tp[c] / max(2 * tp[c] + fp[c] + fn[c], 1)), 4) for c in present}
+        fw = {k: round(v, 4) for k, v in self.fwb.result().items() if not k.endswith("_images") and k in f1}
+        return {"mean_f1": round(float(np.mean(list(f1.values()))), 4) if f1 else float("nan"),
+                "mean_fwb": round(float(np.mean(list(fw.values()))), 4) if fw else float("nan"),
+                **{f"f1_{k}": v for k, v in f1.items()}, **{f"fwb_{k}": v for k, v in fw.items()}}
+
+
 def evaluate_folder(folder: str | Path, segmenter, *, on_image: Callable[[LabelledImage, NDArray, NDArray, NDArray],
                                                                             None] | None = None,
                     progress: Callable[[str], None] | None = None) -> dict:
@@ -100,8 +126,7 @@ def evaluate_folder(folder: str | Path, segmenter, *, on_image: Callable[[Labell
     from handoverkit.sensors.image_files import read_rgb
 
     samples, problems = find_samples(folder)
-    tp, fp, fn = np.zeros(_N, np.int64), np.zeros(_N, np.int64), np.zeros(_N, np.int64)
-    fwb = FwbAccumulator()
+    scores = AffordanceScores()
     rows = []
     for k, s in enumerate(samples):
         try:
@@ -115,12 +140,7 @@ def evaluate_folder(folder: str | Path, segmenter, *, on_image: Callable[[Labell
             continue
         depth = _read_depth(s.depth_path, (truth.shape[0], truth.shape[1])) if getattr(segmenter.config, "depth_input", False) else None
         pred = segmenter.segment(rgb, depth)
-        for c in range(1, _N):
-            p, g = pred == c, truth == c
-            tp[c] += int((p & g).sum())
-            fp[c] += int((p & ~g).sum())
-            fn[c] += int((~p & g).sum())
-        fwb.add(pred, truth)
+        scores.add(pred, truth)
         rows.append({"image": s.name, "pixel_accuracy_object": round(float((pred == truth)[truth > 0].mean()), 4)
                      if (truth > 0).any() else None,
                      "present": [UMD_AFFORDANCES[c] for c in np.unique(truth) if c]})
@@ -128,13 +148,7 @@ def evaluate_folder(folder: str | Path, segmenter, *, on_image: Callable[[Labell
             on_image(s, rgb, truth, pred)
         if progress is not None:
             progress(f"{k + 1}/{len(samples)} {s.name}")
-    present = [c for c in range(1, _N) if tp[c] + fn[c] > 0]
-    f1 = {UMD_AFFORDANCES[c]: round(float(2 * tp[c] / max(2 * tp[c] + fp[c] + fn[c], 1)), 4) for c in present}
-    fw = {k: round(v, 4) for k, v in fwb.result().items() if not k.endswith("_images") and k in f1}
-    summary = {"images": len(rows), "skipped": len(problems),
-               "mean_f1": round(float(np.mean(list(f1.values()))), 4) if f1 else float("nan"),
-               "mean_fwb": round(float(np.mean(list(fw.values()))), 4) if fw else float("nan"),
-               **{f"f1_{k}": v for k, v in f1.items()}, **{f"fwb_{k}": v for k, v in fw.items()}}
+    summary = {"images": len(rows), "skipped": len(problems), **scores.summary()}
     return {"summary": summary, "per_image": rows, "problems": problems}
 
 
@@ -162,22 +176,11 @@ def segment_objects_as_pipeline(segmenter, rgb: NDArray[np.uint8], labels: NDArr
 
 def evaluate_renders(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], segmenter) -> dict[str, float]:
     """F1 and F^w per affordance of `segment_objects_as_pipeline` over rendered views (N x H x W)."""
-    tp, fp, fn = np.zeros(_N, np.int64), np.zeros(_N, np.int64), np.zeros(_N, np.int64)
-    fwb = FwbAccumulator()
+    scores = AffordanceScores()
     for image, truth in zip(rgb, labels):
-        pred = segment_objects_as_pipeline(segmenter, image, truth)
-        for c in range(1, _N):
-            p, g = pred == c, truth == c
-            tp[c] += int((p & g).sum())
-            fp[c] += int((p & ~g).sum())
-            fn[c] += int((~p & g).sum())
-        fwb.add(pred, truth)
-    present = [c for c in range(1, _N) if tp[c] + fn[c] > 0]
-    f1 = {UMD_AFFORDANCES[c]: round(float(2 * tp[c] / max(2 * tp[c] + fp[c] + fn[c], 1)), 4) for c in present}
-    fw = {k: round(v, 4) for k, v in fwb.result().items() if not k.endswith("_images") and k in f1}
-    return {"images": len(rgb), "mean_f1": round(float(np.mean(list(f1.values()))), 4),
-            "mean_fwb": round(float(np.mean(list(fw.values()))), 4),
-            **{f"f1_{k}": v for k, v in f1.items()}, **{f"fwb_{k}": v for k, v in fw.items()}}
+        scores.add(segment_objects_as_pipeline(segmenter, image, truth), truth)
+    return {"images": len(rgb), **scores.summary()}
 
 
-__all__ = ["LabelledImage", "evaluate_folder", "evaluate_renders", "find_samples", "read_labels", "segment_objects_as_pipeline"]
+__all__ = ["AffordanceScores", "LabelledImage", "evaluate_folder", "evaluate_renders", "find_samples", "read_labels",
+           "segment_objects_as_pipeline"]

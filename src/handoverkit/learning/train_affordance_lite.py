@@ -50,6 +50,7 @@ class TrainLiteConfig:
     weight_decay: float = 1e-4
     augment_rounds: int = 1  # randomised crops of every object whose encoder features are cached
     decoder_channels: int = 48
+    context: bool = False  # the decoder's image-level context branch
     class_weight_power: float = 0.5
     seed: int = 0
     threads: int = 2
@@ -153,7 +154,7 @@ def train_lite(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], config: TrainL
 
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
-    net = build_affordance_lite_net(config.decoder_channels, pretrained=True)
+    net = build_affordance_lite_net(config.decoder_channels, pretrained=True, context=config.context)
     for p in net.encoder.parameters():
         p.requires_grad_(False)
     decoder = [p for n, p in net.named_parameters() if not n.startswith("encoder.")]
@@ -235,7 +236,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--work-dir", type=Path, default=Path("runs/affordance_lite/work"),
                    help="feature caches and the checkpoint (kept: a rerun resumes from them)")
     for name, default in asdict(TrainLiteConfig()).items():
-        if name != "crops":
+        if isinstance(default, bool):
+            p.add_argument(f"--{name.replace('_', '-')}", action="store_true")
+        elif name != "crops":
             p.add_argument(f"--{name.replace('_', '-')}", type=type(default), default=default)
     return p
 
@@ -250,6 +253,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     test = load_dataset(args.test)
     args.work_dir.mkdir(parents=True, exist_ok=True)
     net_config = AffordanceNetConfig(encoder="efficientnet-lite0", decoder_channels=config.decoder_channels,
+                                     context=config.context,
                                      input_width_px=config.crops.size_px, input_height_px=config.crops.size_px)
 
     def hook(net, epoch: int) -> dict:

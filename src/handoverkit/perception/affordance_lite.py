@@ -26,11 +26,14 @@ def _net_class() -> type:
         return [nn.Conv2d(c, c, 3, padding=1, bias=False), nn.BatchNorm2d(c), nn.ReLU(inplace=True)]
 
     class AffordanceLiteNet(nn.Module):
-        def __init__(self, decoder_channels: int, pretrained: bool) -> None:
+        def __init__(self, decoder_channels: int, pretrained: bool, context: bool) -> None:
             super().__init__()
             d = decoder_channels
             self.encoder = build_efficientnet_lite0(pretrained=pretrained)
             self.lateral = nn.ModuleList(nn.Conv2d(c, d, 1) for c in FEATURE_CHANNELS[1:])
+            # What the whole crop shows (a turner, a trowel) names its parts: the stride-32 features
+            # pooled over the image, added to every position before the fine levels join.
+            self.context = nn.Sequential(nn.Linear(FEATURE_CHANNELS[-1], d), nn.ReLU(inplace=True)) if context else None
             self.coarse = nn.Sequential(*cbr(d))  # at stride 16: context before the fine levels join
             self.refine = nn.Sequential(*cbr(d), *cbr(d))
             self.head = nn.Conv2d(d, len(UMD_AFFORDANCES), 1)
@@ -42,6 +45,8 @@ def _net_class() -> type:
         def decode(self, levels, size):
             """B x 8 x size logits from the encoder's four levels."""
             p = self.lateral[-1](levels[-1])
+            if self.context is not None:
+                p = p + self.context(levels[-1].mean(dim=(2, 3)))[:, :, None, None]
             for k in (2, 1, 0):
                 f = levels[k]
                 p = self.lateral[k](f) + F.interpolate(p, size=f.shape[-2:], mode="bilinear", align_corners=False)
@@ -55,9 +60,10 @@ def _net_class() -> type:
     return AffordanceLiteNet
 
 
-def build_affordance_lite_net(decoder_channels: int = 48, *, pretrained: bool = True):
-    """A torch.nn.Module: B x 3 x H x W (H, W multiples of 32) -> B x 8 x H x W affordance logits."""
-    return _net_class()(decoder_channels, pretrained)
+def build_affordance_lite_net(decoder_channels: int = 48, *, pretrained: bool = True, context: bool = False):
+    """A torch.nn.Module: B x 3 x H x W (H, W multiples of 32) -> B x 8 x H x W affordance logits;
+    `context` adds the image-level branch."""
+    return _net_class()(decoder_channels, pretrained, context)
 
 
 __all__ = ["build_affordance_lite_net"]

@@ -47,6 +47,7 @@ class AffordanceNetConfig:
     encoder: str = "unet"  # "unet": the small net trained from scratch; "efficientnet-lite0": ImageNet-pretrained
     channels: tuple[int, ...] = (16, 32, 64, 96)  # "unet": widths at 1/2 (the stem), 1/4, 1/8, 1/16 of the input
     decoder_channels: int = 64  # "efficientnet-lite0": the decoder's width
+    context: bool = False  # "efficientnet-lite0": an image-level context branch in the decoder
     input_width_px: int = 192  # "efficientnet-lite0": the longer side an image is resized to (aspect kept)
     input_height_px: int = 144
     depth_input: bool = False  # "unet" only: a 4th channel, `depth_feature` of the image's depth
@@ -117,7 +118,7 @@ def build_affordance_net(config: AffordanceNetConfig = AffordanceNetConfig(), *,
     if config.encoder == "efficientnet-lite0":
         from handoverkit.perception.affordance_lite import build_affordance_lite_net
 
-        return build_affordance_lite_net(config.decoder_channels, pretrained=pretrained)
+        return build_affordance_lite_net(config.decoder_channels, pretrained=pretrained, context=config.context)
     return _net_class()(config)
 
 
