@@ -25,6 +25,13 @@ command -v "$PY" >/dev/null 2>&1 || PY=python3
 # The federated extra (flwr[simulation]==1.23.0, Flower with Ray 2.31.0) in a second step: flwr pins
 # pathspec<0.13 and mypy 2.4.1 needs pathspec>=1.0, so one resolve of both fails. Flower uses pathspec
 # only to build app bundles, which works with 1.x (a DeprecationWarning); mypy needs 1.x to start.
-.venv/bin/pip install -q -e '.[federated]'
+# pip reports that one conflict as an ERROR although it exits 0 (its check runs after the install);
+# it is repaired two lines down, so only that message is dropped, and a real failure prints all.
+if ! out=$(.venv/bin/pip install -q -e '.[federated]' 2>&1); then
+  echo "$out" >&2
+  exit 1
+fi
+echo "$out" | grep -v -e "dependency resolver does not currently take into account" \
+  -e "mypy 2.4.1 requires pathspec" -e "^WARNING: Location 'file:" -e '^[[:space:]]*$' >&2 || true
 .venv/bin/pip install -q --no-deps 'pathspec>=1.0'
 echo "handoverkit installed in .venv"
