@@ -97,7 +97,7 @@ def _shears(rng):
     hl, hd = rng.uniform(8.0, 14.0), rng.uniform(1.5, 2.6)
     a = math.radians(open_deg)
     rgba = _metal(rng)
-    parts: list[ObjectPart] = []
+    parts = []
     for sign, name in ((1, "upper"), (-1, "lower")):
         parts.append(_box(f"blade-{name}", (bl, bw, 0.25), (bl / 2 * math.cos(a), sign * bl / 2 * math.sin(a), 0.1 * sign),
                           _q((0, 0, 1), sign * open_deg), _A.CUT, rgba=rgba))
