@@ -7,12 +7,12 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from handoverkit.core.errors import ConfigError  # noqa: E402
+from handoverkit.learning.affordance_model import save_affordance_net  # noqa: E402
 from handoverkit.perception.affordance_segmenter import (  # noqa: E402
     AffordanceNetConfig,
     AffordanceSegmenter,
     AffordanceWeightsError,
     build_affordance_net,
-    save_lite_weights,
 )
 
 LITE = AffordanceNetConfig(encoder="efficientnet-lite0", decoder_channels=16, input_width_px=64, input_height_px=64)
@@ -31,7 +31,7 @@ def test_saved_file_holds_the_decoder_only_and_loads_into_a_segmenter(tmp_path):
     net = build_affordance_net(LITE)
     with torch.no_grad():
         net.head.bias.copy_(torch.tensor([0, 0, 0, 0, 5.0, 0, 0, 0]))  # every pixel "contain"
-    path = save_lite_weights(net, LITE, tmp_path / "lite.pt", {"train_config": {"train_from_block": 16}})
+    path, _ = save_affordance_net(net, LITE, tmp_path / "lite.pt", {})
     state = torch.load(path, weights_only=True)
     assert state and not any(k.startswith("encoder.") for k in state)
     assert json.loads(path.with_suffix(".json").read_text())["net"]["encoder"] == "efficientnet-lite0"
@@ -43,7 +43,7 @@ def test_saved_file_holds_the_decoder_only_and_loads_into_a_segmenter(tmp_path):
 
 def test_a_file_missing_decoder_tensors_is_refused(tmp_path):
     net = build_affordance_net(LITE)
-    path = save_lite_weights(net, LITE, tmp_path / "lite.pt", {"train_config": {"train_from_block": 16}})
+    path, _ = save_affordance_net(net, LITE, tmp_path / "lite.pt", {})
     state = torch.load(path, weights_only=True)
     state.pop(next(iter(state)))
     torch.save(state, path)
@@ -55,7 +55,7 @@ def test_the_context_branch_is_saved_and_loaded_with_its_setting(tmp_path):
     config = AffordanceNetConfig(encoder="efficientnet-lite0", decoder_channels=16, context=True, input_width_px=64,
                                  input_height_px=64)
     net = build_affordance_net(config)
-    path = save_lite_weights(net, config, tmp_path / "ctx.pt", {"train_config": {"train_from_block": 16}})
+    path, _ = save_affordance_net(net, config, tmp_path / "ctx.pt", {})
     assert any(k.startswith("context.") for k in torch.load(path, weights_only=True))
     seg = AffordanceSegmenter(path)
     assert seg.config.context and seg.segment(np.zeros((40, 40, 3), np.uint8)).shape == (40, 40)

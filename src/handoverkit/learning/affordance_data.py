@@ -107,10 +107,16 @@ class AffordanceDataConfig:
 _FACE_CATEGORIES = ("cup", "mug", "pot")
 
 
+def vessel_walls(model: mujoco.MjModel, objects: list[PlacedObject]) -> list[tuple[PlacedObject, list[int]]]:
+    """The wall geoms of each cup, mug or pot of a scene (what `vessel_face_labels` relabels)."""
+    return [(o, [g for g in range(model.ngeom) if model.geom(g).name.startswith(f"{o.body}/wall-")])
+            for o in objects if o.model.category in _FACE_CATEGORIES]
+
+
 def vessel_face_labels(labels: NDArray[np.uint8], geom: NDArray[np.int64], depth_m: NDArray[np.float32],
-                       model: mujoco.MjModel, mjdata: mujoco.MjData, camera: str, objects: list[PlacedObject]
-                       ) -> NDArray[np.uint8]:
-    """`labels` with each visible wall pixel of an upright cup or mug relabelled by the face it lies on:
+                       model: mujoco.MjModel, mjdata: mujoco.MjData, camera: str,
+                       walls: list[tuple[PlacedObject, list[int]]]) -> NDArray[np.uint8]:
+    """`labels` with each visible wall pixel of an upright vessel (`vessel_walls`) relabelled by the face it lies on:
     the camera sees an inner face where the ray runs away from the vessel's axis (contain), an
     outer face where it runs towards it (wrap-grasp). Points come from the clean depth render."""
     h, w = labels.shape
@@ -120,11 +126,8 @@ def vessel_face_labels(labels: NDArray[np.uint8], geom: NDArray[np.int64], depth
     ray_cam = np.stack([(u + 0.5 - 0.5 * w) / fy, -(v + 0.5 - 0.5 * h) / fy, -np.ones_like(u, float)], -1)
     ray_world = ray_cam @ mjdata.cam_xmat[cam].reshape(3, 3).T  # camera -> world directions, z-depth scaled
     out = labels.copy()
-    for o in objects:
-        if o.model.category not in _FACE_CATEGORIES:
-            continue
-        walls = [g for g in range(model.ngeom) if model.geom(g).name.startswith(f"{o.body}/wall-")]
-        mask = np.isin(geom, walls) & (depth_m > 0)
+    for o, geoms in walls:
+        mask = np.isin(geom, geoms) & (depth_m > 0)
         if not mask.any():
             continue
         points = mjdata.cam_xpos[cam] + ray_world[mask] * depth_m[mask, None]
@@ -269,6 +272,7 @@ def scene_samples(data: AffordanceDataConfig, rng: np.random.Generator) -> list[
     randomize_appearance(model, rng, RandomizationConfig(colours=False, skin_tone=False))
     mjdata = mujoco.MjData(model)
     mujoco.mj_forward(model, mjdata)
+    walls = vessel_walls(model, objects) if data.umd_vessel_faces else []
     dark = {g for o in objects if o.model.dark_or_shiny
             for g in range(model.ngeom) if model.geom(g).name.startswith(o.body + "/")}
     out = []
@@ -299,7 +303,7 @@ def scene_samples(data: AffordanceDataConfig, rng: np.random.Generator) -> list[
             if (labels > 0).mean() < data.min_object_fraction:
                 continue
             if data.umd_vessel_faces:
-                labels = vessel_face_labels(labels, geom, depth, model, mjdata, f"cam{k}", objects)
+                labels = vessel_face_labels(labels, geom, depth, model, mjdata, f"cam{k}", walls)
             depth[depth > cm.depth_max_m * 2] = 0.0
             depth = apply_depth_noise(depth, cm.noise, rng, dark_or_shiny_mask=np.isin(geom, list(dark)),
                                       depth_min_m=cm.depth_min_m, depth_max_m=cm.depth_max_m)

@@ -20,17 +20,21 @@ from handoverkit.perception.affordance_segmenter import (
     build_affordance_net,
     depth_feature,
     load_affordance_net,
+    saved_keys,
     to_input,
 )
 
 
 def save_affordance_net(net, config: AffordanceNetConfig, path: str | Path, meta: dict) -> tuple[Path, Path]:
-    """Write `path` (float16 state_dict) and its .json (classes, net config, `meta`), each atomically."""
+    """Write `path` (float16 state_dict; of a pretrained-encoder net only what training changed,
+    `saved_keys`) and its .json (classes, net config, `meta`), each atomically."""
     import torch
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    state = {k: v.detach().half() if v.is_floating_point() else v.detach() for k, v in net.state_dict().items()}
+    full = net.state_dict()
+    state = {k: full[k].detach().half() if full[k].is_floating_point() else full[k].detach()
+             for k in saved_keys(net, config)}
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     torch.save(state, tmp)
     tmp.replace(path)

@@ -2,19 +2,22 @@
 to real images, from the project's domain-randomised renders only.
 
 What makes it transfer (as AffNet-DR and Dex-Net did from synthetic data): the encoder keeps its
-ImageNet weights and statistics (its blocks before `train_from_block` are frozen, batch norm stays
-in inference mode throughout, so renders cannot pull its features away from real images); the
-training images are object crops sized as real crops are (`learning.affordance_crops`), with a
-camera's effects randomised on top of the renderer's randomised textures and lights; cups and
-mugs are labelled by face as UMD's annotators did (`AffordanceDataConfig.umd_vessel_faces`).
+ImageNet weights and statistics (frozen, batch norm in inference mode, so renders cannot pull its
+features away from real images) and only the decoder learns; the training images are object
+crops sized as real crops are (`learning.affordance_crops`), with a camera's effects randomised on
+top of the renderer's randomised textures and lights; vessels are labelled by face as UMD's
+annotators did (`AffordanceDataConfig.umd_vessel_faces`).
 
-Each epoch draws a fresh crop of every object of every training view; the loss is class-weighted
-cross-entropy; AdamW with a cosine schedule. A checkpoint is written after every epoch and a run
-resumes from it (`--resume`). The weights kept are the last epoch's; they are scored on crops of
-the held-out test split (unseen object instances) with IoU and the weighted F-measure. A folder
-of real images (`--real-dir`, UMD layout) is scored for the report only: nothing is chosen on it.
+Each of `augment_rounds` draws one randomised crop of every object of every training view and runs
+it through the encoder once; the decoder's epochs then train on those cached features
+(class-weighted cross-entropy, AdamW, warm-up and cosine schedule). The caches and a checkpoint
+after every epoch stay in `--work-dir`, and a rerun resumes from them. The weights kept are the
+last epoch's; they are scored on crops of the held-out test split (unseen object instances) with
+IoU and the weighted F-measure. A folder of real images (`--real-dir`, UMD layout) is scored for
+the report only: nothing is chosen on it.
 
-    .venv/bin/python scripts/train_affordance_lite.py --data runs/aff2/train --test runs/aff2/test --epochs 8
+    .venv/bin/python scripts/train_affordance_lite.py --data runs/aff2/train runs/aff_umd/train \
+        --test runs/aff_umd/test --epochs 10 --augment-rounds 2 --decoder-channels 64
 """
 from __future__ import annotations
 
@@ -37,9 +40,9 @@ from handoverkit.learning.affordance_crops import CropConfig, geometric, object_
 from handoverkit.learning.affordance_data import load_dataset
 from handoverkit.learning.fwb import FwbAccumulator
 from handoverkit.learning.segmenter_model import class_weights, confusion_matrix, count_parameters, iou_per_class
+from handoverkit.perception.affordance_segmenter import LITE_WEIGHTS, to_input
 
 _N = len(UMD_AFFORDANCES)
-LITE_WEIGHTS_NAME = "affordance_lite.pt"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -85,12 +88,6 @@ def make_batch(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], items, crops: 
     return np.stack(xs), np.stack(ys)
 
 
-def _to_tensor(rgb: NDArray[np.uint8]):
-    import torch
-
-    return torch.from_numpy(np.ascontiguousarray(rgb)).permute(0, 3, 1, 2).float().div_(255.0).sub_(0.5)
-
-
 def cache_features(net, rgb, labels, items, crops: CropConfig, rng: np.random.Generator, batch_size: int = 32,
                    log: Callable[[str], None] = print) -> dict[str, NDArray]:
     """The frozen encoder's four levels (float16) and the labels at half resolution for one randomised
@@ -103,7 +100,7 @@ def cache_features(net, rgb, labels, items, crops: CropConfig, rng: np.random.Ge
     with torch.inference_mode():
         for s in range(0, len(items), batch_size):
             x, y = make_batch(rgb, labels, items[s:s + batch_size], crops, rng)
-            for key, f in zip(("f4", "f8", "f16", "f32"), net.features(_to_tensor(x))):
+            for key, f in zip(("f4", "f8", "f16", "f32"), net.features(to_input(x))):
                 out[key].append(f.half().numpy())
             out["y"].append(y[:, ::2, ::2])
             if (s // batch_size) % 40 == 0:
@@ -123,7 +120,7 @@ def evaluate_crops(net, rgb, labels, crops: CropConfig, seed: int = 1, batch_siz
     with torch.inference_mode():
         for s in range(0, len(items), batch_size):
             x, y = make_batch(rgb, labels, items[s:s + batch_size], crops, rng, augment=False)
-            pred = net(_to_tensor(x)).argmax(1).numpy().astype(np.uint8)
+            pred = net(to_input(x)).argmax(1).numpy().astype(np.uint8)
             conf += confusion_matrix(pred, y, _N)
             for p, g in zip(pred, y):
                 acc.add(p, g)
@@ -231,8 +228,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="training render folders (`AffordanceDataConfig`, umd_vessel_faces), used together")
     p.add_argument("--test", type=Path, required=True, help="held-out test renders (split 'test')")
     p.add_argument("--real-dir", type=Path, help="a UMD-layout folder of real images, scored per epoch for the report")
-    p.add_argument("--out", type=Path, help="weights to write (default: the package's perception/weights/"
-                                            f"{LITE_WEIGHTS_NAME})")
+    p.add_argument("--out", type=Path, default=LITE_WEIGHTS,
+                   help=f"weights to write, its .json beside it (default: the package's {LITE_WEIGHTS.name})")
     p.add_argument("--work-dir", type=Path, default=Path("runs/affordance_lite/work"),
                    help="feature caches and the checkpoint (kept: a rerun resumes from them)")
     for name, default in asdict(TrainLiteConfig()).items():
@@ -244,7 +241,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from handoverkit.perception.affordance_segmenter import AffordanceNetConfig, save_lite_weights
+    from handoverkit.learning.affordance_model import save_affordance_net
+    from handoverkit.perception.affordance_segmenter import AffordanceNetConfig
 
     args = build_parser().parse_args(argv)
     config = TrainLiteConfig(**{k: getattr(args, k) for k in asdict(TrainLiteConfig()) if k != "crops"})
@@ -270,11 +268,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.perf_counter()
     net, history = train_lite(train["rgb"], train["labels"], config, work_dir=args.work_dir, epoch_hook=hook)
     meta = {"command": "scripts/train_affordance_lite.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-            "train_config": {**json.loads(json.dumps(asdict(config))), "train_from_block": 16},
+            "train_config": json.loads(json.dumps(asdict(config))),
             "data": {"train": [str(f) for f in args.data], "test": str(args.test)},
             "training_seconds": round(time.perf_counter() - t0, 1), "history": history,
             "metrics": {k: v for k, v in history[-1].items() if k.startswith("test_")}}
-    path = save_lite_weights(net, net_config, args.out, meta)
+    path, _ = save_affordance_net(net, net_config, args.out, meta)
     print(f"wrote {path}")
     return 0
 

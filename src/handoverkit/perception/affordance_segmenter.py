@@ -16,7 +16,7 @@ network config, command, data, training time, metrics), remade by TRAIN_COMMAND
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -122,34 +122,11 @@ def build_affordance_net(config: AffordanceNetConfig = AffordanceNetConfig(), *,
     return _net_class()(config)
 
 
-def _lite_saved_keys(net, train_from_block: int) -> list[str]:
-    """The parameters a trained lite net changed: everything but the frozen part of the encoder."""
-    frozen = ("encoder._conv_stem", "encoder._bn0", *(f"encoder._blocks.{k}." for k in range(train_from_block)))
-    return [k for k in net.state_dict() if not k.startswith(frozen)]
-
-
-def save_lite_weights(net, config: AffordanceNetConfig, path: str | Path | None, meta: dict) -> Path:
-    """Write a lite net's trained parameters (float16; the frozen encoder comes from its wheel) and
-    the JSON sidecar, each atomically. `meta["train_config"]["train_from_block"]` says what was frozen."""
-    import os
-
-    import torch
-
-    path = Path(path) if path is not None else LITE_WEIGHTS
-    path.parent.mkdir(parents=True, exist_ok=True)
-    block = int(meta.get("train_config", {}).get("train_from_block", 0))
-    full = net.state_dict()
-    state = {k: full[k].detach().half() if full[k].is_floating_point() else full[k].detach()
-             for k in _lite_saved_keys(net, block)}
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    torch.save(state, tmp)
-    tmp.replace(path)
-    side = path.with_suffix(".json")
-    tmp = side.with_name(f".{side.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps({"classes": list(UMD_AFFORDANCES), "net": asdict(config), "frozen_blocks": block, **meta},
-                              indent=2))
-    tmp.replace(side)
-    return path
+def saved_keys(net, config: AffordanceNetConfig) -> list[str]:
+    """The state a weights file holds: all of a U-Net's; of a pretrained-encoder net everything but
+    the encoder, which stays as its wheel's ImageNet weights (frozen in training)."""
+    keys = list(net.state_dict())
+    return keys if config.encoder == "unet" else [k for k in keys if not k.startswith("encoder.")]
 
 
 def depth_feature(depth_m: NDArray) -> NDArray[np.float32]:
@@ -190,13 +167,10 @@ def load_affordance_net(weights: str | Path) -> tuple[Any, AffordanceNetConfig, 
         state = torch.load(weights, map_location="cpu", weights_only=True)
         net = build_affordance_net(config)
         state = {k: v.float() if v.is_floating_point() else v for k, v in state.items()}
-        if config.encoder == "unet":
-            net.load_state_dict(state)
-        else:  # the frozen encoder blocks were loaded from the wheel; the file holds the rest
-            expected = set(_lite_saved_keys(net, int(meta.get("frozen_blocks", 0))))
-            if set(state) != expected:
-                raise ValueError(f"the file holds {len(state)} tensors, {len(expected)} expected")
-            net.load_state_dict(state, strict=False)
+        expected = set(saved_keys(net, config))
+        if set(state) != expected:
+            raise ValueError(f"the file holds {len(state)} tensors, {len(expected)} expected")
+        net.load_state_dict(state, strict=False)  # a pretrained encoder came from its wheel
     except Exception as exc:  # corrupt file, wrong keys or shapes: all mean the same to the user
         raise AffordanceWeightsError(f"affordance weights {weights} cannot be loaded ({type(exc).__name__}: {exc}); "
                                      f"remake them with `{TRAIN_COMMAND}`") from None
@@ -280,5 +254,4 @@ class AffordanceSegmenter:
 
 
 __all__ = ["DEFAULT_WEIGHTS", "LITE_WEIGHTS", "UNET_WEIGHTS", "AffordanceNetConfig", "AffordanceSegmenter", "AffordanceWeightsError", "TRAIN_COMMAND",
-           "build_affordance_net", "default_weights", "depth_feature", "load_affordance_net", "save_lite_weights",
-           "to_input"]
+           "build_affordance_net", "default_weights", "depth_feature", "load_affordance_net", "saved_keys", "to_input"]
