@@ -7,22 +7,15 @@ one only gathers them under `evaluate`.
 from __future__ import annotations
 
 import argparse
-import importlib
-
-_KINDS = ("affordance", "grasp", "receiver")
 
 
 def add_evaluate_parser(subparsers: argparse._SubParsersAction) -> None:
-    """Add `evaluate <kind>` for every kind whose module is present."""
+    """Add `evaluate affordance`, `evaluate grasp` and `evaluate receiver`."""
+    from handoverkit.cli import evaluate_affordance_cmd, evaluate_grasp_cmd, evaluate_receiver_cmd
+
     top = subparsers.add_parser("evaluate", help="a model's figures on your own real data, with a picture per frame")
     sub = top.add_subparsers(dest="evaluate_cmd", required=True)
-    for kind in _KINDS:
-        try:
-            module = importlib.import_module(f"handoverkit.cli.evaluate_{kind}_cmd")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"handoverkit.cli.evaluate_{kind}_cmd":
-                raise
-            continue
+    for module in (evaluate_affordance_cmd, evaluate_grasp_cmd, evaluate_receiver_cmd):
         module.add_parser(sub)
 
 
