@@ -49,7 +49,7 @@ def test_the_margin_makes_a_configuration_near_the_hand_invalid(world):
     q = _config_near_hand(world, strict, margin_free=False)
     assert not strict.is_valid(q)
     assert any("giver/" in a or "giver/" in b for a, b in strict.colliding_geoms(q))
-    assert loose.is_valid(q) or loose.colliding_geoms(q)  # without margin it is at most touching
+    assert loose.is_valid(q)  # without the margin the same configuration is free
 
 
 def test_plans_are_collision_free_and_start_and_end_where_asked(world):

@@ -88,8 +88,8 @@ def test_the_ahg_planner_gives_every_taxonomy_with_the_tables_names():
 def test_the_cvae_planner_samples_well_formed_grasps_near_the_cloud():
     from handoverkit.grasping.dex_cvae import DEFAULT_WEIGHTS, SAMPLES_PER_TAXONOMY
 
-    if not DEFAULT_WEIGHTS.is_file():
-        pytest.skip("dvgg-small.pt not trained (python -m handoverkit.grasping.dex_cvae runs/dex_sim_ahg/train)")
+    # shipped with the package (python -m handoverkit.grasping.dex_cvae runs/dex_sim_ahg/train remakes it)
+    assert DEFAULT_WEIGHTS.is_file(), f"{DEFAULT_WEIGHTS} is missing"
     planner = DEX_PLANNERS.get("cvae")(_context(("pen-pinch", "large-wrap")))
     cloud = _ball()
     grasps = planner.propose(cloud, viewpoint_m=np.array([0.0, 0.0, 1.2]), toward_robot=TOWARD)

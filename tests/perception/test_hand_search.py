@@ -66,9 +66,12 @@ def test_a_hand_missed_in_the_frame_is_found_in_a_window_in_full_image_pixels():
 def test_the_last_hand_is_carried_a_few_frames_then_dropped():
     det = ZoomOnly()
     search = HandSearch(det, HandSearchConfig(carry_frames=2, budget=3))
-    search.detect(_frame())
+    (hand,) = search.detect(_frame())
     det.present = False
-    assert [search.source for _ in range(3) if search.detect(_frame()) or True] == ["carried", "carried", "none"]
+    calls = [(search.detect(_frame()), search.source) for _ in range(3)]
+    assert [source for _, source in calls] == ["carried", "carried", "none"]
+    assert [len(found) for found, _ in calls] == [1, 1, 0]  # the last hand stands in for two misses, then nothing
+    assert all(found[0] is hand for found, _ in calls[:2])
     assert search.detect(_frame()) == []
     # a frame without a hand costs at most 1 + 1 + budget calls (whole, track window, windows)
     det.calls.clear()

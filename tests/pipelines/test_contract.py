@@ -26,7 +26,7 @@ def _scene_for(entry):
         direction_fits = cfg.giver is None if entry.strategy.robot_to_human else cfg.giver is not None
         if EFFECTORS.get(cfg.effector).kind is entry.effector_kind and direction_fits:
             return cfg
-    pytest.skip(f"no registered scene has a {entry.effector_kind} hand for {entry.name}")
+    pytest.fail(f"no registered scene has a {entry.effector_kind} hand for {entry.name}")
 
 
 # The first dexterous scene offers a tennis ball inside the giver's fist, where every grasp of the

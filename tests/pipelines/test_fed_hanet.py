@@ -12,7 +12,6 @@ from handoverkit.bench.episode import EpisodeSpec, run_episode  # noqa: E402
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame  # noqa: E402
 from handoverkit.core.errors import ConfigError  # noqa: E402
 from handoverkit.core.geometry import Pose  # noqa: E402
-from handoverkit.core.outcomes import EpisodeStatus  # noqa: E402
 from handoverkit.learning.hanet.model import HANetConfig, build_hanet  # noqa: E402
 from handoverkit.pipelines.fed_hanet import FedHANetConfig, FedHANetFPP, FedHANetMV, finger_pinch_report  # noqa: E402
 from handoverkit.pipelines.fed_hanet_views import (  # noqa: E402
@@ -49,7 +48,7 @@ def _check_plan(strategy):
 def test_fpp_tours_five_views_then_approaches_closed_loop(micro):
     s = FedHANetFPP(model=micro)
     out = _episode(s, "pinch-banana")
-    assert isinstance(out.status, EpisodeStatus) and out.reason
+    assert out.reason  # an untrained net: the status is not the point, the mechanics below are
     views = [v for v in s.visited if "candidates" in v]
     assert [v["psi_deg"] for v in views] == [90.0, 67.5, 45.0, 22.5, 0.0]
     assert all(v["candidates"] == 10 for v in views)
@@ -68,15 +67,15 @@ def test_fpp_tours_five_views_then_approaches_closed_loop(micro):
 def test_mv_views_are_virtual_and_the_arm_stays_home_while_looking(micro):
     s = FedHANetMV(model=micro)
     out = _episode(s, "side-box")
-    assert isinstance(out.status, EpisodeStatus) and out.reason
+    assert out.reason  # an untrained net: the status is not the point, the mechanics below are
     assert [v["psi_deg"] for v in s.views] == [0.0, 22.5, 45.0, 67.5, 90.0]
     assert all(v["valid_px"] > 500 and v["candidates"] == 10 for v in s.views)
     assert len({tuple(np.round(v["camera_m"], 3)) for v in s.views}) == 5
     plans = _check_plan(s)
-    if plans:  # the jaws fit across the chosen side (the box is 5 x 12 x 16 cm, the jaws open 8 cm)
-        assert plans[0]["jaw_width_m"] is None or plans[0]["jaw_width_m"] < 0.08
-        reach_t = next(t for t, e in out.events if e == "reach")
-        assert reach_t < 0.1  # one frame of each camera: no arm motion for viewing
+    assert len(plans) == 1  # the jaws fit across the chosen side (the box is 5 x 12 x 16 cm, the jaws open 8 cm)
+    assert plans[0]["jaw_width_m"] is not None and plans[0]["jaw_width_m"] < 0.08
+    reach_t = next(t for t, e in out.events if e == "reach")
+    assert reach_t < 0.1  # one frame of each camera: no arm motion for viewing
 
 
 def test_both_pipelines_are_registered_with_their_config():

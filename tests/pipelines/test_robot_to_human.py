@@ -48,9 +48,18 @@ def test_bad_configuration_is_a_clear_error():
     assert RobotToHumanConfig(segmenter="unet").segmenter == "unet"
 
 
+# What each method does on this scene and seed, as measured: the rule and a random draw are still
+# presenting the hammer when the 12 s end; the observed orientation (matched to the knife) has no
+# reachable pose at the handover location.
+ENDS = {"r2h-rule": EpisodeStatus.TIMEOUT, "r2h-observation": EpisodeStatus.PLANNING_FAILURE,
+        "r2h-random": EpisodeStatus.TIMEOUT}
+PICK_UP = ["perceive", "reach", "settle", "descend", "close", "lift", "confirm_hold"]
+
+
 @pytest.mark.parametrize("name", ["r2h-rule", "r2h-observation", "r2h-random"])
 def test_one_episode_on_the_rendered_scene(name):
-    """From the table camera's frame: segment, match, plan; the episode ends in one defined status."""
+    """From the table camera's frame: segment, match, plan, pick the hammer up and hold it; then
+    present it (rule, random) or find no reachable handover pose (observation)."""
     scene = SCENES.get("robot-to-human-hammer")
     policies = []
 
@@ -59,11 +68,13 @@ def test_one_episode_on_the_rendered_scene(name):
         return policies[-1]
 
     out = run_episode(EpisodeSpec(scene_name="robot-to-human-hammer", scene=scene, seed=0, max_sim_s=12), build)
-    assert out.status in set(EpisodeStatus) and out.reason
+    assert out.status is ENDS[name], out.reason
     trace = policies[0].strategy.trace
-    assert trace and set(trace[0]["labels"]) <= set(range(1, 8)) and trace[0]["source"]  # what perception matched
+    labels = set(trace[0]["labels"])
+    assert {1, 5} <= labels <= set(range(1, 8)) and trace[0]["source"]  # perception found the handle and the head
     phases = [e for _, e in out.events]
-    assert "reach" in phases or out.status in (EpisodeStatus.PERCEPTION_FAILURE, EpisodeStatus.PLANNING_FAILURE)
+    assert phases[:len(PICK_UP)] == PICK_UP, phases
+    assert ("present" in phases) == (out.status is EpisodeStatus.TIMEOUT)
     assert out.max_human_force_n <= scene.contact_force_limit_n
 
 

@@ -95,17 +95,13 @@ def test_both_pipelines_are_registered_as_policies():
         assert name in PIPELINES and name in POLICIES
 
 
-DEFINED = set(EpisodeStatus)
-
-
 def _episode(policy: str, obj: str, seed: int = 0):
     spec = EpisodeSpec(scene_name="open-palm-golf-ball", scene=compose("open-palm-golf-ball", object=obj), seed=seed)
     return run_episode(spec, POLICIES.get(policy))
 
 
-def test_one_soft_open_palm_episode_ends_in_a_defined_status_with_its_timings():
+def test_one_soft_open_palm_episode_succeeds_with_its_timings():
     out = _episode("soft-open-palm", "tennis-ball")
-    assert out.status in DEFINED and out.reason
     assert out.timings.perception_s > 0 and out.timings.planning_s > 0
     phases = [e[1] for e in out.events]
     assert phases[:3] == ["perceive", "reach", "settle"]
@@ -114,10 +110,12 @@ def test_one_soft_open_palm_episode_ends_in_a_defined_status_with_its_timings():
     assert out.status is EpisodeStatus.SUCCESS, out.reason
 
 
-def test_one_baseline_pinch_episode_ends_in_a_defined_status_without_touching_the_palm():
+def test_one_baseline_pinch_episode_takes_the_ball_without_touching_the_palm():
     out = _episode("soft-baseline-pinch", "tennis-ball")
-    assert out.status in DEFINED and out.reason
-    assert "approach" in [e[1] for e in out.events]
+    phases = [e[1] for e in out.events]
+    assert phases[:8] == ["perceive", "reach", "settle", "approach", "close", "lift", "confirm_hold", "wait_release"]
+    # as measured: the pinch holds the ball through the giver's release, and loses it on the way to the goal
+    assert out.status is EpisodeStatus.OBJECT_DROP and "let_go" in phases, (out.status, out.reason)
     assert out.max_human_force_n < 1.0  # position control, stopped above the palm
 
 

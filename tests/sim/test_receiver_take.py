@@ -44,4 +44,4 @@ def test_nothing_under_the_jaws_or_out_of_reach_is_taken(receiver):
     assert take_point(obj, far, np.zeros(3), receiver) is None
     # the jaws on the handle's middle: the handle's ends are still free to take
     take = take_point(obj, T, np.asarray(T.position_m), receiver)
-    assert take is None or np.linalg.norm(take.position_m - np.asarray(T.position_m)) >= 0.06
+    assert take is not None and np.linalg.norm(take.position_m - np.asarray(T.position_m)) >= 0.06

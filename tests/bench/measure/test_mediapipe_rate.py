@@ -48,7 +48,11 @@ def test_the_sweep_measures_every_pose(sweep):
         else:
             assert 0 <= x.pck01 <= x.pck02 <= 1 and x.err_rel >= 0 and x.handedness in ("Left", "Right")
             assert x.detected == (x.err_rel < 0.2)
-    assert 0 <= r.visible_rate <= 100 and 0 <= r.overall_rate <= 100
+    detected = [x.detected for x in r.results]
+    visible = [x.detected for x in r.results if x.visible]
+    assert r.overall_rate == pytest.approx(100 * sum(detected) / len(detected))
+    assert visible and r.visible_rate == pytest.approx(100 * sum(visible) / len(visible))
+    assert r.visible_rate == 100.0  # seed 0: both hand-visible poses found (within 0.2 of the hand's size)
     assert len(r.mp_times_s) == len(r.render_times_s) == len(r.results) and r.total_s > 0
     assert r.sheet_path == out / "mediapipe_contact_sheet_seed0.png" and r.sheet_path.is_file()
     assert 1 <= r.sheet_frames <= 2

@@ -129,8 +129,7 @@ def test_weights_by_name_or_path(tmp_path, micro):
 @pytest.mark.parametrize("name", sorted(SHIPPED_WEIGHTS))
 def test_shipped_weights_load_and_are_small(name):
     path = resolve_weights(name)
-    if not path.is_file():
-        pytest.skip(f"{path} not made yet (scripts/train_hanet.py)")
+    assert path.is_file(), f"{path} is missing (scripts/train_hanet.py makes it)"
     assert path.stat().st_size < 5e6
     meta = json.loads(path.with_suffix(".pt.json").read_text())
     assert "command" in meta and meta["train_seconds"] > 0
