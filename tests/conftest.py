@@ -1,5 +1,7 @@
 """Loaded before any test module: handoverkit sets MUJOCO_GL (headless EGL) before MuJoCo is
 first imported, whichever test module pytest collects first."""
+import functools
+
 import pytest
 
 import handoverkit  # noqa: F401
@@ -18,3 +20,51 @@ def isolated_registries(monkeypatch):
     for registry in (OBJECTS, SCENES, PIPELINES, POLICIES):
         monkeypatch.setattr(registry, "_entries", dict(registry._entries))
     monkeypatch.setattr(plugins, "_LOADED", dict(plugins._LOADED))
+
+
+# ---- the markers (pyproject.toml): `sim` builds a MuJoCo world, `episode` runs an episode -------------------------
+# Every MuJoCo model compile and every episode world is counted; a test that causes one in its set-up or its body
+# without the marker fails, saying so. Work in other processes (a command run as a subprocess, batch workers) is not
+# seen: such tests carry their marker by hand. A world built by a shared fixture is counted for the first test that
+# asks for it; `pytest -m "not sim and not episode"` builds every fixture itself, so it finds a test that uses one
+# unmarked.
+_USES = {"sim": 0, "episode": 0}
+
+
+def _counting(fn, what):
+    @functools.wraps(fn)
+    def counted(*args, **kwargs):
+        _USES[what] += 1
+        return fn(*args, **kwargs)
+
+    return counted
+
+
+def pytest_configure(config):
+    import mujoco
+
+    import handoverkit.bench.episode as episode
+
+    for name in ("from_xml_string", "from_xml_path", "from_binary_path"):
+        setattr(mujoco.MjModel, name, staticmethod(_counting(getattr(mujoco.MjModel, name), "sim")))
+    mujoco.MjSpec.compile = _counting(mujoco.MjSpec.compile, "sim")
+    episode.run_episode = _counting(episode.run_episode, "episode")  # before any module imports it by name
+
+
+def _check_marks(item, before):
+    missing = [m for m in ("sim", "episode") if _USES[m] > before[m] and item.get_closest_marker(m) is None]
+    if missing:
+        what = {"sim": "builds a MuJoCo model", "episode": "runs an episode"}
+        pytest.fail(f"{item.nodeid} {' and '.join(what[m] for m in missing)}: mark it "
+                    + " and ".join(f"@pytest.mark.{m}" for m in missing), pytrace=False)
+
+
+def _marks_checked(item):
+    before = dict(_USES)
+    result = yield
+    _check_marks(item, before)
+    return result
+
+
+pytest_runtest_setup = pytest.hookimpl(wrapper=True)(_marks_checked)  # fixtures
+pytest_runtest_call = pytest.hookimpl(wrapper=True)(_marks_checked)  # the test itself

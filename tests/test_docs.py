@@ -13,6 +13,8 @@ def _registries_restored(isolated_registries):
 
 
 @pytest.mark.parametrize("page", ["python.md", "extending.md"])
+@pytest.mark.sim
+@pytest.mark.episode
 def test_every_python_block_of_the_page_runs(page, tmp_path, monkeypatch):
     blocks = re.findall(r"```python\n(.*?)```", (DOCS / page).read_text(), flags=re.S)
     assert blocks, f"{page} has no python blocks"

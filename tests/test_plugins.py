@@ -47,6 +47,7 @@ def _write(path, text):
     return path
 
 
+@pytest.mark.sim
 def test_plugin_file_registers_a_mesh_object_that_scenes_use(tmp_path):
     plugin = _write(tmp_path / "my_objects.py", MUG_PLUGIN)
     (module,) = load_plugins([str(plugin)])

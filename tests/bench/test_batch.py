@@ -60,6 +60,8 @@ def _collect(it, into: list):
         into.append(r)
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_local_processes_give_the_serial_outcomes(serial):
     facts = _facts(run_batch(run_job, _jobs(), workers=2, progress=False))
     assert facts == serial
@@ -93,6 +95,8 @@ def test_without_ray_the_ray_backend_says_how_to_install_it(monkeypatch):
         list(run_batch(_job, [1], backend="ray"))
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_ray_gives_the_serial_outcomes_and_shuts_down_the_ray_it_started(serial):
     ray = pytest.importorskip("ray")
     assert not ray.is_initialized()
@@ -142,6 +146,7 @@ def test_a_jobs_own_error_is_raised_as_itself_on_ray(ray_session):
     assert type(info.value) is ConfigError
 
 
+@pytest.mark.sim
 def test_ray_workers_render(ray_session):
     (gl, shape, top, far), = run_batch(_render, [0], progress=False, backend="ray")
     assert gl == os.environ["MUJOCO_GL"] and shape[2] == 3 and top > 0 and far > 0

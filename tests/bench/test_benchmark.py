@@ -59,6 +59,8 @@ def test_the_leaderboard_from_results(tmp_path):
         finished(results, "v1")
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_bench_runs_resumes_and_repeats(tmp_path, capsys):
     args = ["bench", "--pipelines", "fed-hanet-mv", "--seeds", "1", "--max-sim-s", "4"]
     assert main([*args, "--out", str(tmp_path / "a")]) == 0

@@ -1,10 +1,14 @@
 """The main job writes its whole report folder, and recording it does not change the episode."""
+import pytest
+
 from handoverkit.bench.demo import run_demo
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.policies import POLICIES
 from handoverkit.sim.scenes import SCENES
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_the_main_job_writes_a_report_with_video_images_and_outcomes(tmp_path):
     outcome = run_demo(tmp_path)
     for name in ("report.md", "episode.mp4", "timeline.png", "outcome.json", "episodes.jsonl", "perception_overlay.png"):
@@ -18,6 +22,8 @@ def test_the_main_job_writes_a_report_with_video_images_and_outcomes(tmp_path):
     assert (plain.status, plain.events) == (outcome.status, outcome.events)
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_a_scene_without_the_default_cameras_records_with_its_own(tmp_path):
     """The dexterous scene has only its two handover cameras; its pipeline keeps no soft chain result."""
     outcome = run_demo(tmp_path, scene_name="dexterous-ur5e-tennis-ball", policy="dexterous-ahg",

@@ -23,12 +23,14 @@ def test_the_trials_are_15_novel_objects_by_two_positions():
     assert EXPERIMENTS.get("dex-1").default_trials == 20  # the seed's 20 deliveries
 
 
+@pytest.mark.sim
 def test_each_object_gets_a_hold_it_fits(isolated_registries):
     assert hold_for("novel-ball", "frontal") == "multi-finger"
     assert hold_for("novel-box", "frontal") == "open-palm"  # too large for the giver's fingertips
     assert all(name in OBJECTS for name in NOVEL)
 
 
+@pytest.mark.sim
 def test_a_box_or_book_on_the_open_palm_lies_flat_and_stays_there(isolated_registries):
     import numpy as np
 

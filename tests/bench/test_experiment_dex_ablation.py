@@ -74,6 +74,8 @@ def test_the_tables_give_each_row_beside_the_seeds():
     assert any("HGC-Net" in line for line in lines)
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_one_episode_with_the_analytic_planner_reaches_a_judged_end():
     """The analytic planner's grasps flow through the unchanged filter, IK, path and closure."""
     t0 = time.perf_counter()

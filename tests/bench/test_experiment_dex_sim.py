@@ -21,6 +21,7 @@ def _lines(out):
     return [json.loads(s) for s in (out / "grasps.jsonl").read_text().splitlines()]
 
 
+@pytest.mark.sim
 def test_tiny_run_writes_one_line_per_grasp_and_resumes(tmp_path, capsys):
     out = tmp_path / "run"
     assert main([*TINY, "--out", str(out)]) == 0
@@ -45,6 +46,7 @@ def test_tiny_run_writes_one_line_per_grasp_and_resumes(tmp_path, capsys):
     assert len([s for s in (out / "grasps.jsonl").read_text().splitlines() if s.endswith("}")]) == 5
 
 
+@pytest.mark.sim
 def test_user_mesh_is_scaled_and_evaluated(tmp_path, monkeypatch):
     import trimesh
 
@@ -86,6 +88,7 @@ def test_nearest_taxonomy_follows_the_joint_path():
     assert nearest_taxonomy(np.asarray(TAXONOMIES[1].final), TAXONOMIES).name == TAXONOMIES[1].name
 
 
+@pytest.mark.sim
 def test_random_baseline_and_another_model_share_an_out_folder(tmp_path):
     out = tmp_path / "run"
     assert main([*TINY, "--out", str(out)]) == 0

@@ -1,6 +1,7 @@
 """The parallel-jaw seed's user study as an experiment: its plan follows the seed's protocol, one
 trial runs through the real pipeline, and the report is made from the results file alone."""
 import numpy as np
+import pytest
 
 from handoverkit.bench.experiment_fed_handover import HOLDS, METHODS, OBJECTS, ONE_SIDE, holds_for, offer, run_fed_trial
 from handoverkit.bench.experiments import plan, write_report
@@ -24,6 +25,8 @@ def test_the_plan_is_the_seeds_study():
     assert min(reach) < 0.55 < max(reach)  # some offers are near, some past the comfortable reach
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_one_trial_runs_the_real_pipeline():
     trial = next(t for t in plan("fed-handover", 1) if t.key == "fed-hanet-mv/side-box-long/open-palm/0")
     outcome = run_fed_trial(trial, 10.0)

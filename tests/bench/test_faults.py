@@ -79,6 +79,8 @@ def test_the_plan_covers_every_fault_and_pipeline():
         plan_faults(faults=["cosmic-ray"])
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_a_dropped_frame_is_a_status_not_a_crash():
     job = next(j for j in plan_faults(["fed-hanet-mv"], ["frame-drop"], seeds=1, max_sim_s=6.0))
     record = run_fault_job(job)
@@ -86,6 +88,8 @@ def test_a_dropped_frame_is_a_status_not_a_crash():
     assert passed(record) and record["longest_over_limit_periods"] <= 1
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_a_killed_worker_is_reported_and_its_episode_finished(tmp_path):
     out = tmp_path / "f"
     assert main(["bench", "--faults", "--pipelines", "fed-hanet-mv", "--fault", KILL, "--max-sim-s", "3",

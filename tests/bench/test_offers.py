@@ -1,6 +1,8 @@
 """Suite v2 keeps only the offers that hold: a giver who keeps the object while nobody takes it."""
 import json
 
+import pytest
+
 from handoverkit.bench.benchmark import plan_bench
 from handoverkit.bench.offers import check_offer
 from handoverkit.bench.suite import OFFERS_FILE, suite_scenes
@@ -8,6 +10,7 @@ from handoverkit.bench.suite import OFFERS_FILE, suite_scenes
 V1 = {s.key: s for s in suite_scenes("v1")}
 
 
+@pytest.mark.sim
 def test_a_long_box_on_the_palm_falls_and_a_golf_ball_stays():
     bad = check_offer(V1["parallel-jaw/side-box-long/open-palm/frontal"].config, 0)
     assert not bad.holds and "left the giver's hand" in bad.reason and bad.shift_m > 0.05

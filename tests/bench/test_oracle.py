@@ -10,6 +10,8 @@ from handoverkit.sim.objects import OBJECTS, ObjectModel, ObjectPart
 from handoverkit.sim.scene import build_scene
 from handoverkit.sim.world import SimWorld
 
+pytestmark = pytest.mark.sim
+
 WIDE = "test-wide-ball"  # 9 cm across every way: wider than the 8 cm stroke
 
 
@@ -24,6 +26,7 @@ def banana_runs():
     return run_episode(spec, OracleParallelJaw), run_episode(spec, OracleParallelJaw)
 
 
+@pytest.mark.episode
 def test_oracle_succeeds_on_a_pinched_banana(banana_runs):
     outcome = banana_runs[0]
     assert outcome.status is EpisodeStatus.SUCCESS, outcome.reason
@@ -31,11 +34,13 @@ def test_oracle_succeeds_on_a_pinched_banana(banana_runs):
     assert outcome.max_human_force_n < 140.0
 
 
+@pytest.mark.episode
 def test_oracle_outcome_is_deterministic_for_a_seed(banana_runs):
     a, b = banana_runs
     assert (a.status, a.reason, a.events, a.metrics) == (b.status, b.reason, b.events, b.metrics)
 
 
+@pytest.mark.episode
 def test_object_wider_than_the_jaws_is_a_planning_failure(monkeypatch):
     ball = ObjectModel(name=WIDE, category="ball", source="test", mass_kg=0.05, rgba=(0.8, 0.2, 0.2, 1),
                        parts=(ObjectPart(name="ball", geom_type="sphere", size_m=(0.045,)),))

@@ -1,9 +1,13 @@
 """The robot-to-human path of the spine, end to end, with perception replaced by the truth: pick,
 find the receiver with the laser, present handle first, wait for the pull, let go."""
+import pytest
+
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.policies import POLICIES
 from handoverkit.core.outcomes import EpisodeStatus
 from handoverkit.sim.scenes import SCENES
+
+pytestmark = [pytest.mark.sim, pytest.mark.episode]
 
 
 def test_the_oracle_hands_the_hammer_over_handle_first():

@@ -9,6 +9,8 @@ from handoverkit.bench.painter import PainterProcess
 from handoverkit.core.errors import HandoverkitError, SimulationError
 from handoverkit.sim.scenes import SCENES
 
+pytestmark = pytest.mark.sim
+
 
 def _moved_world():
     world = episode_world(SCENES.get("open-palm-tennis-ball"), 3)
@@ -52,6 +54,7 @@ def test_a_painter_that_fails_says_why(tmp_path):
         painter.close()
 
 
+@pytest.mark.episode
 def test_a_painter_whose_episode_was_killed_ends_itself(tmp_path):
     """Killed with SIGKILL, the episode's process cannot stop its painter: the painter notices."""
     import os

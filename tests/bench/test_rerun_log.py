@@ -63,6 +63,8 @@ def _perception_camera(rec: Recording) -> str:
     return cams[0].removesuffix("/image/depth")
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_an_episode_recording_has_the_overview_camera_tool_path_and_forces(episode_rrd):
     rec = episode_rrd
     t = rec.times_s()
@@ -86,6 +88,8 @@ def test_an_episode_recording_has_the_overview_camera_tool_path_and_forces(episo
     assert "phase perceive" in events and "timeout" in events[-1]
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_an_episode_recording_has_the_pipelines_perception_in_the_world(episode_rrd):
     rec = episode_rrd
     cam = _perception_camera(rec)
@@ -111,6 +115,7 @@ def test_an_episode_recording_has_the_pipelines_perception_in_the_world(episode_
     assert len(rec.rows("/world/grasps/plan", "score")) == 1
 
 
+@pytest.mark.sim
 def test_perceive_writes_the_frame_and_what_was_found(tmp_path, dataframe, capsys):
     path = tmp_path / "perceive.rrd"
     assert main(["perceive", "--scene", SCENE, "--out", str(tmp_path), "--rerun", str(path)]) == 0

@@ -14,6 +14,7 @@ def _run(argv: list[str]) -> int:
     return args.func(args)
 
 
+@pytest.mark.sim
 def test_a_tiny_run_writes_the_site_and_a_rerun_keeps_it(tmp_path, capsys):
     out = tmp_path / "office"
     argv = ["dataset", "hanet", "--site", "office", "--out", str(out), "--images", "1", "--size-px", "32x24", "--quiet"]

@@ -2,6 +2,8 @@
 import subprocess
 import sys
 
+import pytest
+
 from handoverkit.cli.main import main
 
 
@@ -11,6 +13,8 @@ def test_scene_list_labels_camera_names_and_camera_models(capsys):
     assert "palm-kinect (kinect-v1)" in out and "camera models:" in out and "--camera takes a camera NAME" in out
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_an_episode_prints_its_reason_and_no_native_library_chatter(tmp_path):
     res = subprocess.run([sys.executable, "-m", "handoverkit.cli.main", "episode", "open-palm-golf-ball",
                           "--policy", "soft-open-palm", "--episodes", "1", "--max-sim-s", "0.5",

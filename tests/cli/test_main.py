@@ -34,6 +34,7 @@ def test_every_subcommand_has_help(args, capsys):
     (["episode", "open-palm-golf-ball", "--episodes", "1", "--out", "/tmp/hk-mismatch"], "needs a parallel-jaw end-effector"),
     (["episode", "pinch-banana", "--policy", "soft-open-palm", "--out", "/tmp/hk-mismatch"], "needs a soft end-effector"),
 ])
+@pytest.mark.sim
 def test_bad_input_gets_one_line_naming_the_problem(args, expected, capsys):
     assert main(args) == 2
     err = capsys.readouterr().err.strip()
@@ -56,12 +57,14 @@ def test_scene_list_names_the_parts(capsys):
         assert word in out
 
 
+@pytest.mark.sim
 def test_scene_render_writes_colour_depth_and_segmentation(tmp_path, capsys):
     assert main(["scene", "render", "pinch-banana", "--camera", "front", "--out", str(tmp_path), "--randomize", "1"]) == 0
     for kind in ("color", "depth", "segmentation"):
         assert (tmp_path / f"pinch-banana_front_{kind}.png").stat().st_size > 1000
 
 
+@pytest.mark.sim
 def test_perceive_writes_an_overlay_and_a_json_of_what_it_found(tmp_path, capsys):
     import json
 
@@ -110,6 +113,8 @@ def test_experiment_settings_name_the_default_folder_and_a_bad_one_is_one_line(t
     assert "no_such_field" in err and len(err.splitlines()) == 1
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_experiment_resumes_and_runs_the_rest_in_worker_processes(tmp_path):
     """All but the last two episodes of soft-1 (one trial each) are on record; --jobs 2 runs
     those two in spawned processes and writes the report."""

@@ -120,6 +120,7 @@ def test_the_example_in_the_docs_is_the_template():
     assert example in TEMPLATE
 
 
+@pytest.mark.sim
 def test_the_state_report_reads_well_on_the_simulated_robot(capsys):
     """The success path's printing, run on SimRobot (the simulator, not a stand-in for hardware)."""
     from handoverkit.control.robots.sim import SimRobot

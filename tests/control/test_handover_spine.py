@@ -19,10 +19,13 @@ from handoverkit.sim.scene import build_scene
 from handoverkit.sim.scenes import SCENES
 from handoverkit.sim.world import SimWorld
 
+pytestmark = pytest.mark.sim
+
 # Tool z along world +x (toward the giver), jaws closing horizontally.
 FORWARD = tuple(matrix_to_quat(np.column_stack([[0, 0, -1], [0, 1, 0], [1, 0, 0]]).astype(float)))
 
 
+@pytest.mark.episode
 def test_a_nominal_oracle_handover_passes_every_shared_phase_in_order():
     spec = EpisodeSpec(scene_name="pinch-banana", scene=SCENES.get("pinch-banana"), seed=0)
     out = run_episode(spec, OracleParallelJaw)
@@ -168,6 +171,7 @@ class _NeverPlans(OracleParallelJaw):
         raise PlanningError("no grasp on purpose")
 
 
+@pytest.mark.episode
 def test_a_grasp_that_holds_nothing_is_tried_again_from_perception():
     spec = EpisodeSpec(scene_name="pinch-banana", scene=SCENES.get("pinch-banana"), seed=0)
     out = run_episode(spec, _MissesFirst)
@@ -178,6 +182,7 @@ def test_a_grasp_that_holds_nothing_is_tried_again_from_perception():
     assert names[failed + 1] == "retry" and names.index("retry") < names.index("perceive", failed) < names.index("carry")
 
 
+@pytest.mark.episode
 def test_tries_are_counted_and_the_last_failure_ends_the_run():
     spec = EpisodeSpec(scene_name="pinch-banana", scene=SCENES.get("pinch-banana"), seed=0)
     out = run_episode(spec, _NeverPlans)

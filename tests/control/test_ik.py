@@ -9,6 +9,8 @@ from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.scene import build_scene
 from handoverkit.sim.world import SimWorld
 
+pytestmark = pytest.mark.sim
+
 
 @pytest.mark.parametrize("arm", ["panda", "ur5e", "iiwa7"])
 def test_ik_reaches_poses_of_random_configurations_within_the_joint_limits(arm):

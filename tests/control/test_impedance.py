@@ -17,12 +17,14 @@ GUARD_OVERSHOOT_N = 1.0  # stated bound at a 3 cm/s descent with 200 N/m along t
 
 
 @pytest.mark.parametrize("arm", ["panda", "ur5e", "iiwa7"])
+@pytest.mark.sim
 def test_measured_stiffness_along_each_tool_axis_is_within_20_percent_of_the_command(arm):
     K = (800.0, 1200.0, 300.0, 60.0, 60.0, 60.0)  # deliberately unequal, compliant along z
     for axis, measured in enumerate(measure_tool_stiffness(arm, K, PROBE_N)):
         assert measured == pytest.approx(K[axis], rel=0.2), f"{arm} tool {'xyz'[axis]}"
 
 
+@pytest.mark.sim
 def test_a_guarded_descent_onto_the_open_palm_stops_near_its_threshold():
     world = SimWorld(build_scene(SceneConfig(effector="soft-hand", object="golf-ball", cameras=(),
                                              giver=GiverConfig(hold=HoldType.OPEN_PALM, object_position_m=(0.5, 0.0, 0.95)))),

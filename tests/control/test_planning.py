@@ -44,6 +44,7 @@ def _config_near_hand(world, checker, margin_free: bool):
     pytest.skip("no such configuration found")
 
 
+@pytest.mark.sim
 def test_the_margin_makes_a_configuration_near_the_hand_invalid(world):
     strict, loose = _checker(world, 0.05), _checker(world, 0.0)
     q = _config_near_hand(world, strict, margin_free=False)
@@ -52,6 +53,7 @@ def test_the_margin_makes_a_configuration_near_the_hand_invalid(world):
     assert loose.is_valid(q)  # without the margin the same configuration is free
 
 
+@pytest.mark.sim
 def test_plans_are_collision_free_and_start_and_end_where_asked(world):
     checker = _checker(world)
     planner = RRTConnectPlanner(checker, PlannerConfig(time_budget_s=1.0))
@@ -67,6 +69,7 @@ def test_plans_are_collision_free_and_start_and_end_where_asked(world):
         assert np.all(np.abs(qd) <= VELOCITY_LIMIT_RPS * 1.0001)
 
 
+@pytest.mark.sim
 def test_an_invalid_goal_is_reported_not_planned(world):
     checker = _checker(world)
     planner = RRTConnectPlanner(checker)
@@ -91,6 +94,7 @@ def test_time_parameterisation_respects_velocity_and_acceleration_limits():
         time_parameterize(path[:1])
 
 
+@pytest.mark.sim
 def test_the_checkers_collision_filter_changes_no_answer(world, monkeypatch):
     """The checker makes MuJoCo skip every pair it never reads; over random configurations and
     ones near the giver's hand it answers as a checker that computes every contact."""
@@ -109,6 +113,7 @@ def test_the_checkers_collision_filter_changes_no_answer(world, monkeypatch):
 
 
 @pytest.mark.parametrize("simplify_s", [0.0, 0.05])
+@pytest.mark.sim
 def test_a_searched_path_is_collision_free_with_either_simplifier(world, monkeypatch, simplify_s):
     checker = _checker(world)
     planner = RRTConnectPlanner(checker, PlannerConfig(time_budget_s=1.0, simplify_s=simplify_s))

@@ -17,8 +17,11 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import handoverkit  # noqa: F401  (sets MUJOCO_GL before MuJoCo is imported)
+
+pytestmark = pytest.mark.sim
 
 W, H, F = 640, 480, 525.0
 K = (F, F, (W - 1) / 2, (H - 1) / 2)

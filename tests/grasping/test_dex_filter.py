@@ -47,6 +47,7 @@ def test_filter_and_sort_keeps_the_robot_side_by_score():
         filter_and_sort(grasps, [-1.0, 0.0, 0.0], min_angle_deg=200.0)
 
 
+@pytest.mark.sim
 def test_the_hand_model_matches_the_simulated_hand_at_random_joints():
     m = build().compile()
     d = mujoco.MjData(m)

@@ -25,6 +25,7 @@ TINY = AffordanceDataConfig(samples=5, seed=1, width_px=64, height_px=48, render
                             shard_size=3)
 
 
+@pytest.mark.sim
 def test_tiny_data_set_shapes_labels_manifest_and_resume(tmp_path):
     manifest = generate_dataset(tmp_path, TINY, progress=False)
     d = load_dataset(tmp_path, depth=True)
@@ -43,6 +44,7 @@ def test_tiny_data_set_shapes_labels_manifest_and_resume(tmp_path):
         generate_dataset(tmp_path, AffordanceDataConfig(samples=6, width_px=64, height_px=48), progress=False)
 
 
+@pytest.mark.sim
 def test_labels_are_the_parts_affordances_and_objects_lie_on_the_table():
     rng = np.random.default_rng(0)
     hammer = category_instance("hammer", instance_rng("train", 0))
@@ -67,6 +69,7 @@ def test_config_is_checked():
         AffordanceDataConfig(width_px=100)
 
 
+@pytest.mark.sim
 def test_umd_vessel_faces_label_a_cups_inside_contain_and_outside_wrap_grasp(monkeypatch):
     import handoverkit.learning.affordance_data as ad
 

@@ -12,6 +12,8 @@ from handoverkit.learning.affordance_data import AffordanceDataConfig, scene_sam
 from handoverkit.learning.affordance_model import AffordanceNetConfig, load_affordance_net, save_affordance_net
 from handoverkit.learning.train_affordance import TrainAffordanceConfig, evaluate, train_affordance
 
+pytestmark = pytest.mark.sim
+
 torch = pytest.importorskip("torch")
 SMALL_NET = AffordanceNetConfig(channels=(16, 32, 48), input_width_px=64, input_height_px=48)
 

@@ -16,6 +16,7 @@ from handoverkit.learning.hanet_views import MIRROR_THETAS, label_image
 TINY = (32, 24)
 
 
+@pytest.mark.sim
 def test_a_tiny_site_writes_shards_and_the_manifest_in_the_agreed_format(tmp_path):
     cfg = HanetDataConfig(site="office", images=2, size_px=TINY, shard_size=1)
     manifest = generate_site(tmp_path, cfg, progress=False)
@@ -36,6 +37,7 @@ def test_a_tiny_site_writes_shards_and_the_manifest_in_the_agreed_format(tmp_pat
     assert stats["images"] == 2 and len(stats["good_pixels"]) == 4
 
 
+@pytest.mark.sim
 def test_resume_keeps_complete_shards_and_remakes_missing_ones_identically(tmp_path):
     cfg = HanetDataConfig(site="test-table", images=2, size_px=TINY, shard_size=1)
     generate_site(tmp_path, cfg, progress=False)
@@ -51,6 +53,7 @@ def test_resume_keeps_complete_shards_and_remakes_missing_ones_identically(tmp_p
         generate_site(tmp_path, replace(cfg, seed=1), progress=False)
 
 
+@pytest.mark.sim
 def test_multiview_reprojection_leaves_black_null_pixels_labelled_unknown(tmp_path):
     generate_site(tmp_path, HanetDataConfig(site="multiview", images=1, size_px=(64, 48)), progress=False)
     arrays, _ = load_site(tmp_path)
@@ -75,6 +78,7 @@ def marker_view():
     scene.close()
 
 
+@pytest.mark.sim
 def test_labels_are_good_on_the_object_and_never_on_the_hand(marker_view):
     scene, view = marker_view
     h, w = view.geom.shape
@@ -105,6 +109,7 @@ def _centre_grasp(m, d, obstacles) -> np.ndarray:
     return grasp_labels(np.array([[-h, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]), R, cloud, obstacles)[0]
 
 
+@pytest.mark.sim
 def test_the_label_geometry_checks_the_aperture_and_the_hand_clearance():
     none = Obstacles(centres_m=np.zeros((0, 3), np.float32), radii_m=np.zeros(0, np.float32),
                      clearance_m=np.zeros(0, np.float32))

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from handoverkit.learning.leg_classifier import best_threshold, binary_metrics, fit_gbdt, simulated_segments
 from handoverkit.perception.leg_features import FEATURE_NAMES
@@ -16,6 +17,7 @@ def test_boosted_trees_learn_a_separable_rule_and_round_trip_as_a_file():
     assert np.all((p > 0) & (p < 1))
 
 
+@pytest.mark.sim
 def test_simulated_scans_hold_legs_and_other_things():
     X, y, scene = simulated_segments(3, seed=5)
     assert X.shape[1] == len(FEATURE_NAMES) and len(X) == len(y) == len(scene)

@@ -28,6 +28,7 @@ from handoverkit.sim.world import ENTITIES, SimWorld, instance_mask
 SMALL = SegmentationDataConfig(samples=5, seed=3, size_px=64, views_per_scene=8, render_widths_px=(160,), shard_size=2)
 
 
+@pytest.mark.sim
 def test_generated_shards_have_the_right_shapes_labels_and_manifest(tmp_path):
     manifest = generate_dataset(tmp_path, SMALL, progress=False)
     rgb, labels, scene, loaded = load_dataset(tmp_path)
@@ -43,6 +44,7 @@ def test_generated_shards_have_the_right_shapes_labels_and_manifest(tmp_path):
     assert np.all((hand_depth > 0.2) & (hand_depth < 2.0)) and (depth > 0).mean() > 0.2  # beyond range reads 0
 
 
+@pytest.mark.sim
 def test_parallel_generation_writes_every_part_with_distinct_scenes(tmp_path):
     data = SegmentationDataConfig(samples=4, seed=5, size_px=32, views_per_scene=4, render_widths_px=(128,), shard_size=10)
     manifest = generate_dataset(tmp_path, data, progress=False, jobs=2)
@@ -53,6 +55,7 @@ def test_parallel_generation_writes_every_part_with_distinct_scenes(tmp_path):
         generate_dataset(tmp_path, data, jobs=0)
 
 
+@pytest.mark.sim
 def test_a_view_is_the_hand_cube_crop_with_ground_truth_labels():
     world = SimWorld(build_scene(SCENES.get("pinch-banana")), seed=0)
     try:

@@ -39,6 +39,7 @@ def table_frame():
         world.close()
 
 
+@pytest.mark.sim
 def test_shipped_weights_label_the_object_on_the_table(segmenter, table_frame):
     frame, object_px = table_frame
     assert frame.rgb.shape == (480, 640, 3) and object_px.sum() > 500
@@ -48,6 +49,7 @@ def test_shipped_weights_label_the_object_on_the_table(segmenter, table_frame):
     assert (labels[~object_px] > 0).mean() < 0.1  # and little of the rest (measured: 5 % false alarms)
 
 
+@pytest.mark.sim
 def test_any_image_size(segmenter, table_frame):
     rgb = np.pad(table_frame[0].rgb, ((0, 1), (0, 3), (0, 0)), mode="edge")
     for h, w in ((37, 53), (481, 643), (2, 2)):
@@ -55,6 +57,7 @@ def test_any_image_size(segmenter, table_frame):
         assert out.shape == (h, w) and out.dtype == np.uint8
 
 
+@pytest.mark.sim
 def test_bad_inputs_are_clear_errors(segmenter, table_frame):
     rgb = table_frame[0].rgb
     with pytest.raises(ConfigError, match="uint8"):

@@ -66,6 +66,7 @@ def test_stability_monitor():
         StabilityConfig(window=1)
 
 
+@pytest.mark.sim
 def test_rendered_golf_ball_box(open_palm):
     view = open_palm["front"]
     hand = estimate_hand_pose(view.detection, view.frame)

@@ -1,8 +1,11 @@
 """The whole chain on a rendered open palm: stages, timings, typed failures, the options."""
 import numpy as np
+import pytest
 
 from handoverkit.perception.chain import ChainConfig, run_chain
 from handoverkit.perception.segmenter import make_segmenter
+
+pytestmark = pytest.mark.sim
 
 
 def test_the_chain_finds_the_ball_and_times_every_stage(open_palm):

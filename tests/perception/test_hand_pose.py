@@ -120,6 +120,7 @@ def test_no_hand_and_too_few_keypoints():
 
 
 @pytest.mark.parametrize("camera", ["front", "side"])
+@pytest.mark.sim
 def test_rendered_open_palm_matches_ground_truth(open_palm, camera):
     view = open_palm[camera]
     obs = estimate_hand_pose(view.detection, view.frame)
@@ -133,6 +134,7 @@ def test_rendered_open_palm_matches_ground_truth(open_palm, camera):
     assert obs.plane_residual_m < 0.006 and obs.position_source == "depth"
 
 
+@pytest.mark.sim
 def test_rendered_ball_hiding_the_thumb_is_an_outlier(open_palm):
     view = open_palm["overview"]
     on_ball = view.mask("object")[tuple(np.rint(view.detection.keypoints_px[:, ::-1]).astype(int).T)]

@@ -39,6 +39,7 @@ def _detection(frame, keypoints_world):
                          handedness="Right", score=0.9)
 
 
+@pytest.mark.sim
 def test_the_idle_hand_is_filtered_out_by_its_distance_to_the_object(scene):
     views, gt = scene
     frame, labels = views["low"]
@@ -52,6 +53,7 @@ def test_the_idle_hand_is_filtered_out_by_its_distance_to_the_object(scene):
         giving_hand([idle], obj, frame.depth_m.shape, max_distance_px=50)
 
 
+@pytest.mark.sim
 def test_precise_object_points_are_the_object_and_keep_clear_of_the_hand(scene):
     views, gt = scene
     low, low_labels = views["low"]

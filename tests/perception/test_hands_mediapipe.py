@@ -29,6 +29,7 @@ def _project(frame, points_world):
     return frame.intrinsics.project((points_world - T[:3, 3]) @ T[:3, :3])
 
 
+@pytest.mark.sim
 def test_detects_the_simulated_giver_hand_seen_from_the_palm_side(hands):
     built = build_scene(SceneConfig(object="marker", giver=GiverConfig(hold=HoldType.PINCH, roll_deg=30.0),
                                     cameras=(PALM_VIEW_CAMERA,)))

@@ -53,6 +53,7 @@ def test_algorithm1_falls_back_to_the_inverse_hand_mask_and_accepts_crops():
         algorithm1_object_mask([InstanceMask(mask=np.ones((3, 3), bool), label="hand")], KEYPOINTS, REGION, SHAPE)
 
 
+@pytest.mark.sim
 def test_rendered_scene_object_masks_points_and_model_free_option(open_palm):
     view = open_palm["front"]
     frame, det = view.frame, view.detection
@@ -78,6 +79,7 @@ def test_rendered_scene_object_masks_points_and_model_free_option(open_palm):
     assert precision > 0.9 and recall > 0.5
 
 
+@pytest.mark.sim
 def test_a_skin_coloured_object_keeps_its_pixels_high_above_the_palm(open_palm):
     from dataclasses import replace
 

@@ -77,6 +77,7 @@ def test_giver_frame_faces_the_receiver_and_midpoint():
         giver_frame(np.array([0.0, 0.0]), Pose(position_m=(0.0, 0.0, 0.75)))
 
 
+@pytest.mark.sim
 def test_simulated_receiver_from_the_scene_laser():
     import handoverkit  # noqa: F401
     from handoverkit.sim.scene import ROBOT_BASE_M, build_scene
@@ -215,6 +216,7 @@ def test_nan_returns_count_as_no_return_and_method_is_validated():
         ReceiverFilterConfig(method="closest")
 
 
+@pytest.mark.sim
 def test_rendered_cluttered_room():
     import dataclasses
 

@@ -37,6 +37,7 @@ def learned():
     return LearnedSegmenter()
 
 
+@pytest.mark.sim
 def test_shipped_weights_find_the_held_object_through_algorithm1(open_palm, learned):
     view = open_palm["front"]
     frame, kp = view.frame, view.detection.keypoints_px
@@ -55,6 +56,7 @@ def test_shipped_weights_find_the_held_object_through_algorithm1(open_palm, lear
     assert _iou(hand_inst.mask, view.mask("giver")[region.slices]) > 0.5
 
 
+@pytest.mark.sim
 def test_model_free_segmenter_by_name(open_palm):
     view = open_palm["front"]
     hand = estimate_hand_pose(view.detection, view.frame)

@@ -20,6 +20,7 @@ def test_ycbcr_matches_opencv_and_thresholds_are_inclusive():
         skin_mask(np.zeros((4, 4), np.uint8))
 
 
+@pytest.mark.sim
 def test_rendered_hand_is_skin_and_ball_and_floor_are_not(open_palm):
     v = open_palm["front"]
     m = skin_mask(v.frame.rgb, SkinThresholds(opening_px=3))

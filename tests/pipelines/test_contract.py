@@ -37,6 +37,7 @@ OVERRIDES = {"dexterous-ahg": ("model=ahg-small",)}
 
 
 @pytest.mark.parametrize("name", PIPELINES.names())
+@pytest.mark.sim
 def test_every_pipeline_builds_resets_and_runs_a_few_periods(name):
     entry = PIPELINES.get(name)
     cfg = _scene_for(entry)
@@ -70,6 +71,7 @@ def test_importing_the_pipelines_loads_no_simulator_module():
     assert res.returncode == 0, res.stdout + res.stderr
 
 
+@pytest.mark.sim
 def test_a_pipeline_refuses_a_robot_with_the_wrong_hand():
     from handoverkit.core.errors import ConfigError
 

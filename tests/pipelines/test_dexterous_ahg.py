@@ -67,6 +67,8 @@ def test_a_hand_missed_in_the_whole_crop_is_looked_for_in_windows_per_region():
     assert strategy._detect(crop, (300, 621)) and set(strategy.searches) == {(0, 321), (300, 621)}
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_one_episode_perceives_plans_approaches_and_closes_on_the_ball():
     """Rendered frames of both cameras, AHG-Net, RRT-Connect, the taxonomy's closure on the ball,
     the hold sensed, the release, the carry to the goal: the whole handover."""

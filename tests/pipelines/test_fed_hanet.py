@@ -45,6 +45,8 @@ def _check_plan(strategy):
     return plans
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_fpp_tours_five_views_then_approaches_closed_loop(micro):
     s = FedHANetFPP(model=micro)
     out = _episode(s, "pinch-banana")
@@ -64,6 +66,8 @@ def test_fpp_tours_five_views_then_approaches_closed_loop(micro):
     assert report["no_finger_pinched"] == (out.max_human_force_n < report["pinch_force_n"])
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_mv_views_are_virtual_and_the_arm_stays_home_while_looking(micro):
     s = FedHANetMV(model=micro)
     out = _episode(s, "side-box")

@@ -57,6 +57,8 @@ PICK_UP = ["perceive", "reach", "settle", "descend", "close", "lift", "confirm_h
 
 
 @pytest.mark.parametrize("name", ["r2h-rule", "r2h-observation", "r2h-random"])
+@pytest.mark.episode
+@pytest.mark.sim
 def test_one_episode_on_the_rendered_scene(name):
     """From the table camera's frame: segment, match, plan, pick the hammer up and hold it; then
     present it (rule, random) or find no reachable handover pose (observation)."""

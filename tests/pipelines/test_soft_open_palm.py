@@ -77,6 +77,7 @@ def test_a_camera_frame_box_goes_to_the_world():
     assert np.allclose(back.R_frame_box, box.R_frame_box)
 
 
+@pytest.mark.sim
 def test_the_soft_hand_reaches_furthest_open_and_least_closed():
     from handoverkit.sim.scene import build_scene
     from handoverkit.sim.world import SimWorld
@@ -100,6 +101,8 @@ def _episode(policy: str, obj: str, seed: int = 0):
     return run_episode(spec, POLICIES.get(policy))
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_one_soft_open_palm_episode_succeeds_with_its_timings():
     out = _episode("soft-open-palm", "tennis-ball")
     assert out.timings.perception_s > 0 and out.timings.planning_s > 0
@@ -110,6 +113,8 @@ def test_one_soft_open_palm_episode_succeeds_with_its_timings():
     assert out.status is EpisodeStatus.SUCCESS, out.reason
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_one_baseline_pinch_episode_takes_the_ball_without_touching_the_palm():
     out = _episode("soft-baseline-pinch", "tennis-ball")
     phases = [e[1] for e in out.events]
@@ -119,6 +124,8 @@ def test_one_baseline_pinch_episode_takes_the_ball_without_touching_the_palm():
     assert out.max_human_force_n < 1.0  # position control, stopped above the palm
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_no_stable_box_is_a_perception_failure():
     from dataclasses import replace
 
@@ -144,6 +151,7 @@ def test_round_boxes_lay_the_fingers_along_the_given_direction():
 
 
 @pytest.mark.parametrize("height_m", [0.02, 0.064, 0.12])
+@pytest.mark.sim
 def test_the_approach_pose_clears_a_tall_box_with_the_whole_hand(height_m):
     from handoverkit.control.robots.sim import SimRobot
     from handoverkit.pipelines.soft_open_palm import SoftHandoverConfig, SoftOpenPalm
@@ -164,6 +172,7 @@ def test_the_approach_pose_clears_a_tall_box_with_the_whole_hand(height_m):
     assert plan.deepest.position_m[2] == pytest.approx(0.90 - cfg.below_plane_m)  # the descent still ends past the plane
 
 
+@pytest.mark.sim
 def test_the_baseline_puts_a_pinching_hands_pinch_point_over_the_box_clear_of_the_palm():
     from handoverkit.control.robots.sim import SimRobot
     from handoverkit.pipelines.soft_open_palm import SoftBaselinePinch, SoftHandoverConfig

@@ -27,6 +27,7 @@ def test_realsense_without_pyrealsense2_says_how_to_install():
         SOURCES.get("realsense")()
 
 
+@pytest.mark.sim
 def test_sim_source_renders_and_writes_an_example_recording(tmp_path):
     from handoverkit.sim.scene import build_scene
     from handoverkit.sim.scenes import SCENES

@@ -34,6 +34,7 @@ def test_same_seed_same_instance_and_test_split_differs():
     assert a == b and a != c
 
 
+@pytest.mark.sim
 def test_every_category_compiles_in_mujoco():
     spec = mujoco.MjSpec()
     for k, cat in enumerate(R2H_CATEGORIES):

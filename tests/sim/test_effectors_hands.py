@@ -8,6 +8,8 @@ import pytest
 from handoverkit.sim.effectors import dexterous, soft, soft19
 from handoverkit.sim.effectors.base import EFFECTORS, EffectorKind, EffectorModel
 
+pytestmark = pytest.mark.sim
+
 HANDS = {"dexterous-hand": dexterous, "soft-hand": soft, "soft-hand-19": soft19}
 
 

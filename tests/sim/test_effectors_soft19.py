@@ -3,9 +3,12 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 
 from handoverkit.sim.effectors import soft19
 from handoverkit.sim.effectors.soft import free_angles
+
+pytestmark = pytest.mark.sim
 
 
 def _model() -> mujoco.MjModel:

@@ -45,6 +45,7 @@ def test_texture_is_pale_and_subtle():
     assert 220 < tex.mean() < 255 and tex[..., 0].std() < 12
 
 
+@pytest.mark.sim
 def test_skin_is_visual_only_and_physics_unchanged():
     m = build_giver_hand().compile()
     for g in range(m.ngeom):
@@ -57,6 +58,7 @@ def test_skin_is_visual_only_and_physics_unchanged():
 
 
 @pytest.mark.parametrize("hold", list(HoldType))
+@pytest.mark.sim
 def test_visible_skin_covers_the_keypoints(hold):
     m = build_giver_hand().compile()
     d = mujoco.MjData(m)

@@ -25,6 +25,7 @@ def _world(*, receiver: bool = False):
     return model, data
 
 
+@pytest.mark.sim
 def test_cylinder_range_and_empty_space():
     model, data = _world()
     scanner = SimLaserScanner(model, LaserScannerConfig(noise_sigma_m=0.0))
@@ -40,6 +41,7 @@ def test_cylinder_range_and_empty_space():
     assert scan.T_world_scanner.position_m == (0.0, 0.0, 0.3)
 
 
+@pytest.mark.sim
 def test_receiver_legs_seen_within_3cm():
     model, data = _world(receiver=True)
     scan = SimLaserScanner(model, LaserScannerConfig()).scan(data, np.random.default_rng(1))
@@ -53,6 +55,7 @@ def test_receiver_legs_seen_within_3cm():
         assert np.min(np.linalg.norm(near, axis=1)) == pytest.approx(np.linalg.norm(c) - r, abs=0.03)
 
 
+@pytest.mark.sim
 def test_scanner_pose_and_points_to_world():
     model, data = _world()
     cfg = LaserScannerConfig(position_m=(3.0, 0.0), yaw_rad=math.pi, noise_sigma_m=0.0)
@@ -63,6 +66,7 @@ def test_scanner_pose_and_points_to_world():
     np.testing.assert_allclose(hits[:, 2], 0.3)
 
 
+@pytest.mark.sim
 def test_seeded_noise_is_deterministic():
     model, data = _world()
     scanner = SimLaserScanner(model, LaserScannerConfig())
@@ -73,6 +77,7 @@ def test_seeded_noise_is_deterministic():
     assert np.isfinite(a).sum() > 0 and not np.array_equal(a[np.isfinite(a)], c[np.isfinite(c)])
 
 
+@pytest.mark.sim
 def test_exclude_body_and_range_limits():
     spec = mujoco.MjSpec()
     body = spec.worldbody.add_body(name="post", pos=[1.0, 0.0, 0.3])

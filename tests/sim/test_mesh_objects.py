@@ -71,6 +71,7 @@ def _compiled(obj: ObjectModel) -> mujoco.MjModel:
     return spec.compile()
 
 
+@pytest.mark.sim
 def test_box_is_centred_at_its_size_with_one_convex_piece(tmp_path):
     path = write_obj(tmp_path / "crate.obj", *box_mesh(0.05, 0.07, 0.1, offset=(0.3, -0.2, 1.0)))
     obj = mesh_object(path, mass_kg=0.2)
@@ -105,6 +106,7 @@ def test_stl_file_loads(tmp_path):
     assert mesh_object(path, decomposition="hull").size_m == pytest.approx((0.04, 0.04, 0.06))
 
 
+@pytest.mark.sim
 def test_open_cup_decomposes_into_pieces_that_leave_its_inside_free(cup):
     assert cup.name == "open-cup"
     assert cup.size_m == pytest.approx((0.08, 0.08, 0.09), abs=1e-6)  # scaled from millimetres
@@ -143,6 +145,7 @@ def _settle(world: SimWorld, seconds: float = 1.0) -> np.ndarray:
     return world.data.xpos[world.object_body] - start
 
 
+@pytest.mark.sim
 def test_registered_mesh_cup_rests_in_the_givers_hand(cup):
     OBJECTS.add("test-mesh-cup", cup)
     world = SimWorld(build_scene(compose("pinch-banana", object="test-mesh-cup")), seed=0)
@@ -156,6 +159,7 @@ def test_registered_mesh_cup_rests_in_the_givers_hand(cup):
     world.close()
 
 
+@pytest.mark.sim
 def test_registered_mesh_box_rests_on_the_table(tmp_path):
     OBJECTS.add("test-mesh-box", mesh_object(write_obj(tmp_path / "b.obj", *box_mesh(0.04, 0.06, 0.09)), mass_kg=0.1))
     world = SimWorld(build_scene(compose("robot-to-human-hammer", object="test-mesh-box")), seed=0)

@@ -115,6 +115,7 @@ def test_dark_or_shiny_flags():
 
 
 @pytest.mark.parametrize("name", OBJECTS.names())
+@pytest.mark.sim
 def test_object_rests_on_the_floor(name):
     obj = OBJECTS.get(name)
     model, data = _scene_with(obj)
@@ -131,6 +132,7 @@ def test_object_rests_on_the_floor(name):
     assert np.linalg.norm(data.qvel[:3]) < 0.5 and np.linalg.norm(data.qvel[3:]) < 10.0
 
 
+@pytest.mark.sim
 def test_add_object_body_names_pose_and_colour():
     mug, ball = OBJECTS.get("mug"), OBJECTS.get("tennis-ball")
     spec = mujoco.MjSpec()

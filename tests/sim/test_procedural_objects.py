@@ -1,5 +1,6 @@
 import mujoco
 import numpy as np
+import pytest
 
 from handoverkit.sim.objects import add_object_body
 from handoverkit.sim.procedural_objects import TRAIN_KINDS, novel_objects, training_object, training_objects
@@ -23,6 +24,7 @@ def test_two_hundred_training_objects_of_every_kind_and_size():
     assert training_object(7, 1).size_m != objs[7].size_m
 
 
+@pytest.mark.sim
 def test_novel_objects_are_everyday_shapes_disjoint_from_training():
     novel = novel_objects()
     assert len(novel) >= 15
@@ -34,6 +36,7 @@ def test_novel_objects_are_everyday_shapes_disjoint_from_training():
         assert abs(_compiles(o) - o.mass_kg) < 1e-6 * max(1.0, o.mass_kg)
 
 
+@pytest.mark.sim
 def test_mesh_parts_are_closed_convex_and_compile():
     import trimesh
 

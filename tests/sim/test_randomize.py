@@ -25,6 +25,7 @@ def _frame(seed: int | None):
     return frame, seg, gt, config
 
 
+@pytest.mark.sim
 def test_the_same_seed_gives_the_same_images_and_another_seed_different_ones():
     a, _, _, _ = _frame(5)
     b, _, _, _ = _frame(5)
@@ -33,6 +34,7 @@ def test_the_same_seed_gives_the_same_images_and_another_seed_different_ones():
     assert np.abs(a.rgb.astype(int) - c.rgb.astype(int)).mean() > 10
 
 
+@pytest.mark.sim
 def test_poses_vary_within_bounds_and_the_ground_truth_follows_them():
     plain, _, gt0, _ = _frame(None)
     frame, seg, gt, config = _frame(7)

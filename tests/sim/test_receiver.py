@@ -21,6 +21,7 @@ def _world(config: ReceiverConfig, *, with_box: bool = False):
 
 
 @pytest.mark.parametrize("hand", ["right", "left"])
+@pytest.mark.sim
 def test_builds_and_simulates_one_second(hand):
     model, data, rec = _world(ReceiverConfig(position_m=(1.2, 0.4), hand=hand))
     for _ in range(int(1.0 / model.opt.timestep)):
@@ -29,6 +30,7 @@ def test_builds_and_simulates_one_second(hand):
     assert np.linalg.norm(rec.hand_position_m() - rec.reach_point_m()) < 0.01
 
 
+@pytest.mark.sim
 def test_legs_reach_the_floor_and_person_faces_origin():
     config = ReceiverConfig(position_m=(2.0, 0.0))
     model, data, _ = _world(config)
@@ -41,6 +43,7 @@ def test_legs_reach_the_floor_and_person_faces_origin():
     assert Receiver(model, data, config).reach_point_m()[0] < 2.0
 
 
+@pytest.mark.sim
 def test_hand_follows_mocap_target():
     model, data, rec = _world(ReceiverConfig(position_m=(1.2, 0.0)))
     goal = rec.target_m() + np.array([0.0, 0.2, 0.0])
@@ -50,6 +53,7 @@ def test_hand_follows_mocap_target():
     assert np.linalg.norm(rec.hand_position_m() - goal) < 0.03
 
 
+@pytest.mark.sim
 def test_update_moves_at_human_speed_toward_reachable_object():
     model, data, rec = _world(ReceiverConfig(position_m=(1.2, 0.0)))
     start = rec.target_m()
@@ -66,6 +70,7 @@ def test_update_moves_at_human_speed_toward_reachable_object():
     np.testing.assert_allclose(rec.target_m(), rec.reach_point_m(), atol=1e-9)
 
 
+@pytest.mark.sim
 def test_reach():
     _, _, rec = _world(ReceiverConfig(position_m=(1.2, 0.3)))
     p = rec.reach_point_m()
@@ -91,12 +96,14 @@ def test_bad_config_raises(kwargs, field):
         ReceiverConfig(**kwargs)
 
 
+@pytest.mark.sim
 def test_missing_receiver_raises():
     model = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
     with pytest.raises(SceneError):
         Receiver(model, mujoco.MjData(model), ReceiverConfig())
 
 
+@pytest.mark.sim
 def test_grasp_welds_box_to_hand():
     model, data, rec = _world(ReceiverConfig(position_m=(1.2, 0.0)), with_box=True)
     box = model.body("box").id
@@ -141,6 +148,7 @@ def _receiver_world():
     return SimWorld(build_scene(SCENES.get("robot-to-human-hammer")), seed=0)
 
 
+@pytest.mark.sim
 def test_the_receiver_takes_an_object_presented_within_reach():
     world = _receiver_world()
     forward = world.receiver.config.T_world_person.rotation[:, 0]
@@ -150,6 +158,7 @@ def test_the_receiver_takes_an_object_presented_within_reach():
     assert world.receiver_holds_object()
 
 
+@pytest.mark.sim
 def test_the_receiver_ignores_an_object_out_of_reach():
     world = _receiver_world()
     point = world.receiver.shoulder_m() + np.array([-0.9, 0.0, -0.2])
@@ -158,6 +167,7 @@ def test_the_receiver_ignores_an_object_out_of_reach():
     assert not world.receiver_holds_object()
 
 
+@pytest.mark.sim
 def test_the_laser_sees_the_receivers_legs_and_the_wrist_sensor_the_hand_weight():
     from handoverkit.sim.laser import points_to_world, scan_to_points
 

@@ -9,6 +9,8 @@ from handoverkit.sim.scene import build_scene
 from handoverkit.sim.scenes import SCENES
 from handoverkit.sim.world import SimWorld
 
+pytestmark = pytest.mark.sim
+
 
 @pytest.fixture(scope="module")
 def receiver():

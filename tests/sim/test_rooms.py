@@ -34,6 +34,7 @@ def _scan(room: RoomConfig, receiver: ReceiverConfig = RECEIVER):
     return built.model, points_to_world(scan, scan_to_points(scan))[:, :2]
 
 
+@pytest.mark.sim
 def test_room_builds_and_the_laser_sees_its_furniture():
     table = TableConfig(center_m=(1.5, -1.2), size_m=(1.0, 0.6), leg_width_m=0.06)
     door = DoorFrameConfig(center_m=(2.3, 0.9), yaw_rad=0.3)
@@ -53,6 +54,7 @@ def test_room_builds_and_the_laser_sees_its_furniture():
     assert near(np.array(RECEIVER.position_m), 0.2) >= 10
 
 
+@pytest.mark.sim
 def test_bystander_and_chair_are_seen():
     bearing = lambda p: np.arctan2(p[1], p[0] - LASER_POSITION_M[0])  # noqa: E731
     for seed in range(20):  # a room whose bystander does not stand in the receiver's shadow

@@ -11,6 +11,8 @@ from handoverkit.sim.scene import TABLE_TOP_M, build_scene
 from handoverkit.sim.scenes import SCENES
 from handoverkit.sim.world import SimWorld
 
+pytestmark = pytest.mark.sim
+
 
 def _step_sanely(world: SimWorld, seconds: float) -> None:
     q_home = world.data.qpos[world.arm_qpos].copy()

@@ -1,6 +1,8 @@
 import importlib.util
 from pathlib import Path
 
+import pytest
+
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "soft_hand_figures.py"
 
 
@@ -11,6 +13,7 @@ def _script():
     return module
 
 
+@pytest.mark.sim
 def test_the_figures_of_both_soft_hands(capsys):
     script = _script()
     assert script.main(["soft-hand", "soft-hand-19"]) == 0

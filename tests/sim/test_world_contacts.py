@@ -2,9 +2,12 @@
 per-contact forces (mj_contactForce), and a new state gets a new table."""
 import mujoco
 import numpy as np
+import pytest
 
 from handoverkit.bench.episode import episode_world
 from handoverkit.sim.scenes import SCENES
+
+pytestmark = pytest.mark.sim
 
 
 def _reference(world, a: set[int], b: set[int]) -> tuple[int, float]:
@@ -25,6 +28,7 @@ def test_contact_forces_match_mujoco_and_follow_each_step():
     assert hit.sum() == hits > 0 and force == total > 0
 
 
+@pytest.mark.episode
 def test_through_a_handover_the_table_agrees_with_mujoco_at_every_step():
     from handoverkit.bench.episode import EpisodeSpec, run_episode
     from handoverkit.bench.policies import POLICIES

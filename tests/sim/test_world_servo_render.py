@@ -8,6 +8,8 @@ import pytest
 from handoverkit.bench.episode import episode_world
 from handoverkit.sim.scenes import SCENES
 
+pytestmark = pytest.mark.sim
+
 
 @pytest.mark.parametrize("scene", ["open-palm-tennis-ball", "pinch-banana"])
 def test_the_servo_reads_the_same_inertia_block_as_mj_fullM(scene):

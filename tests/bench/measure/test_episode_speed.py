@@ -9,6 +9,8 @@ from handoverkit.core.errors import ConfigError
 SCRIPT = Path(__file__).resolve().parents[3] / "scripts" / "bench_episode_speed.py"
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_episodes_are_timed_per_pipeline():
     seen = []
     result = measure_episode_speed(["oracle-parallel-jaw"], episodes=2, suite="smoke", max_sim_s=0.3,

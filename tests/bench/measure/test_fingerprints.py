@@ -11,6 +11,8 @@ from handoverkit.core.errors import ConfigError
 SCRIPT = Path(__file__).resolve().parents[3] / "scripts" / "episode_fingerprints.py"
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_the_same_episodes_twice_give_the_same_fingerprints_and_a_change_shows(tmp_path):
     a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
     for out in (a, b):

@@ -37,6 +37,7 @@ def sweep(tmp_path_factory):
     return measure_detection_rate(frames=3, seed=0, out=out, sheet_tiles=2, progress=False), out
 
 
+@pytest.mark.sim
 def test_the_sweep_measures_every_pose(sweep):
     r, out = sweep
     assert len(r.results) + len(r.skipped) == 3
@@ -58,6 +59,7 @@ def test_the_sweep_measures_every_pose(sweep):
     assert 1 <= r.sheet_frames <= 2
 
 
+@pytest.mark.sim
 def test_summary_and_failures(sweep):
     r, _ = sweep
     lines = r.summary_lines()
@@ -137,6 +139,7 @@ def test_rate_and_contact_sheet_tiles():
     assert contact_sheet(picked, cols=4).shape == (10, 80, 3)  # half size, a row padded to 4 tiles
 
 
+@pytest.mark.sim
 def test_the_script_passes_its_flags_and_fails_below_the_rate(sweep, monkeypatch, capsys, tmp_path):
     r, _ = sweep
     script = load_script()

@@ -30,6 +30,7 @@ def result(tmp_path_factory):
                                        out=tmp_path_factory.mktemp("accuracy"), progress=False)
 
 
+@pytest.mark.sim
 def test_counts_and_per_frame_log(result):
     assert result.frames == 3 and 0 <= result.detected <= 3
     rows = [json.loads(line) for line in result.log_path.read_text().splitlines()]
@@ -41,6 +42,7 @@ def test_counts_and_per_frame_log(result):
         result.tally.values.get("hand normal error (deg)", []))
 
 
+@pytest.mark.sim
 def test_the_errors_are_in_range(result):
     values = result.tally.values
     assert values, "the chain produced nothing to compare on three frames"
@@ -52,6 +54,7 @@ def test_the_errors_are_in_range(result):
             assert all(x <= 90 for x in v), key
 
 
+@pytest.mark.sim
 def test_summary_lines(result):
     lines = result.summary_lines()
     assert lines[0] == (f"3 frames, camera kinect-v1; MediaPipe found the hand in {result.detected} "
@@ -72,6 +75,7 @@ def test_tally_medians():
     assert t.median("x") == "  2.000 (n=3)"
 
 
+@pytest.mark.sim
 def test_accuracy_worlds_are_seeded():
     a = accuracy_world(2, np.random.default_rng(5), "kinect-v1")
     b = accuracy_world(2, np.random.default_rng(5), "kinect-v1")
@@ -90,6 +94,7 @@ def test_refuses_no_segmenter(tmp_path):
         measure_perception_accuracy(frames=1, segmenters=[], out=tmp_path)
 
 
+@pytest.mark.sim
 def test_the_script_passes_its_flags(result, monkeypatch, capsys):
     script = load_script()
     calls = []

@@ -21,17 +21,20 @@ def result():
     return measure_perception_speed(frames=2, segmenter="model-free", clip_frames=2)
 
 
+@pytest.mark.sim
 def test_single_images_are_one_frame_per_world():
     r = measure_perception_speed(frames=2, segmenter="model-free", clip_frames=1)
     assert r.frames == 2 and r.clip_frames == 1 and len(r.times_ms["total"]) == 2
     assert "(kinect-v1, single images)" in r.summary_lines()[0]
 
 
+@pytest.mark.sim
 def test_a_stream_times_as_many_frames_as_asked_across_clips():
     r = measure_perception_speed(frames=3, segmenter="model-free", clip_frames=2)  # two clips, one frame of the second
     assert r.frames == 3 and len(r.times_ms["keypoints"]) == 3
 
 
+@pytest.mark.sim
 def test_every_frame_is_timed(result):
     assert (result.frames, result.width_px, result.height_px) == (2, 640, 480)
     assert len(result.times_ms["keypoints"]) == len(result.times_ms["total"]) == 2
@@ -41,6 +44,7 @@ def test_every_frame_is_timed(result):
     assert result.median_ms > 0 and result.cores >= 1
 
 
+@pytest.mark.sim
 def test_summary_lines(result):
     lines = result.summary_lines()
     assert lines[0].startswith(f"2 frames 640x480 (kinect-v1, clips of 2 frames at 30 Hz, MediaPipe tracking), "
@@ -65,6 +69,7 @@ def test_refuses_no_frames_and_odd_clips():
         measure_perception_speed(frames=2, clip_frames=0)
 
 
+@pytest.mark.sim
 def test_the_script_passes_its_flags(result, monkeypatch, capsys):
     script = load_script()
     calls = []

@@ -27,6 +27,7 @@ def result():
     return measure_planning_speed(targets=2, seed=0, progress=False)
 
 
+@pytest.mark.sim
 def test_plans_to_the_asked_number_of_targets(result):
     n = len(result.times_s)
     assert n == 2 and all(isinstance(t, float) and t > 0 for t in result.times_s)
@@ -37,6 +38,7 @@ def test_plans_to_the_asked_number_of_targets(result):
     assert result.human_margin_m == pytest.approx(0.05)
 
 
+@pytest.mark.sim
 def test_summary_lines(result):
     lines = result.summary_lines()
     assert lines[0].startswith(f"arm panda, 2 reachable targets ({result.rejected} unreachable or colliding draws replaced")
@@ -54,6 +56,7 @@ def test_failures_are_listed_once_per_reason():
                                       "  failed x2: timeout"]
 
 
+@pytest.mark.sim
 def test_targets_are_pre_grasp_poses_pointing_at_the_object():
     rng = np.random.default_rng(3)
     world = None
@@ -76,6 +79,7 @@ def test_refuses_no_targets():
         measure_planning_speed(targets=0)
 
 
+@pytest.mark.sim
 def test_the_script_prints_the_summary(result, monkeypatch, capsys):
     script = load_script()
     calls = []

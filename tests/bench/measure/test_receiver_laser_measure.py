@@ -3,6 +3,8 @@ import pytest
 from handoverkit.bench.measure.receiver_laser import CATEGORIES, main, measure_receiver_laser
 from handoverkit.core.errors import ConfigError
 
+pytestmark = pytest.mark.sim
+
 
 def test_small_run_covers_every_category_and_prints_a_table(capsys):
     res = measure_receiver_laser(scans=len(CATEGORIES), seed=2)

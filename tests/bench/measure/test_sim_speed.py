@@ -22,6 +22,7 @@ def result():
     return measure_sim_speed("pinch-banana", seconds=0.02, frames=2)
 
 
+@pytest.mark.sim
 def test_physics_and_rendering_are_timed(result):
     assert result.steps == int(0.02 / result.timestep_s) > 0
     assert result.real_time_factor > 0 and result.build_s > 0
@@ -32,6 +33,7 @@ def test_physics_and_rendering_are_timed(result):
     assert result.bodies > 0 and result.geoms > 0 and result.dofs > 0 and result.actuators > 0
 
 
+@pytest.mark.sim
 def test_summary_lines(result):
     lines = result.summary_lines()
     assert len(lines) == 4 + len(RENDER_PARTS)
@@ -53,6 +55,7 @@ def test_refuses_empty_measurements():
         measure_sim_speed(seconds=0.0)
 
 
+@pytest.mark.sim
 def test_the_script_prints_the_summary(result, monkeypatch, capsys):
     script = load_script()
     calls = []

@@ -108,6 +108,7 @@ def test_every_ur_rtde_name_the_driver_uses_exists_in_ur_rtde():
 
 
 # ---- the Panda's kinematic model --------------------------------------------------------------------
+@pytest.mark.sim
 def test_the_panda_model_puts_the_hand_tcp_where_libfranka_does():
     k = PandaKinematics()
     pose = k.forward(np.zeros(7))
@@ -120,6 +121,7 @@ def test_the_panda_model_puts_the_hand_tcp_where_libfranka_does():
     assert np.allclose(k.upper_rad, [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973])
 
 
+@pytest.mark.sim
 def test_the_panda_model_follows_the_ee_frame_set_in_desk_and_solves_ik():
     F_T_EE = np.eye(4)
     F_T_EE[2, 3] = 0.2  # a longer tool, no rotation

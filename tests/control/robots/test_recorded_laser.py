@@ -9,6 +9,8 @@ from handoverkit.sim.scene import build_scene
 from handoverkit.sim.scenes import SCENES
 from handoverkit.sim.world import SimWorld
 
+pytestmark = pytest.mark.sim
+
 
 def test_scans_paths_and_base_pose_replay(tmp_path):
     world = SimWorld(build_scene(SCENES.get("robot-to-human-hammer")), seed=0)

@@ -11,6 +11,8 @@ from handoverkit.core.errors import SensorError
 from handoverkit.sim.scenes import compose
 
 
+@pytest.mark.episode
+@pytest.mark.sim
 def test_a_recorded_soft_episode_replays_to_the_same_boxes(tmp_path):
     spec = EpisodeSpec(scene_name="open-palm-golf-ball", scene=compose("open-palm-golf-ball"), seed=0, max_sim_s=4.0)
     run_episode(spec, POLICIES.get("soft-open-palm").build, record_dir=tmp_path / "rec")

@@ -15,6 +15,8 @@ from handoverkit.sim.effectors.dexterous import CTRL_CLOSE
 from handoverkit.sim.scene import build_scene
 from handoverkit.sim.world import SimWorld
 
+pytestmark = pytest.mark.sim
+
 
 def _world(effector: str) -> SimWorld:
     return SimWorld(build_scene(SceneConfig(effector=effector, object="tennis-ball", cameras=())), seed=0)

@@ -9,6 +9,8 @@ from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.scene import build_scene
 from handoverkit.sim.world import SimWorld
 
+pytestmark = pytest.mark.sim
+
 
 def _robot(effector: str) -> SimRobot:
     return SimRobot(SimWorld(build_scene(SceneConfig(effector=effector, object="tennis-ball", cameras=())), seed=0))

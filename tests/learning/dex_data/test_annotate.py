@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from handoverkit.learning.dex_data.annotate import RECORD_FIELDS, AnnotationConfig, annotate_object, surface_points
 from handoverkit.learning.dex_data.taxonomy import TAXONOMIES, taxonomy
@@ -20,6 +21,7 @@ def test_surface_points_lie_on_the_outer_surface_with_outward_normals():
     assert not inside_both.any()
 
 
+@pytest.mark.sim
 def test_annotation_records_fields_and_a_held_grasp_on_an_easy_object():
     cfg = AnnotationConfig(points=2, depths_m=(0.02,), rotations=1, taxonomies=("large-wrap",))
     out = annotate_object(SPHERE, 11, cfg)

@@ -10,6 +10,7 @@ from handoverkit.learning.dex_data.generate import DexDataConfig, generate
 from handoverkit.sim.effectors.dexterous import TCP_POS, TCP_QUAT
 
 
+@pytest.mark.sim
 def test_one_small_object_exports_to_a_valid_ahg_folder(tmp_path):
     cfg = DexDataConfig(objects=1, views=1, split="novel", annotation=AnnotationConfig(
         points=2, depths_m=(0.02,), rotations=1, taxonomies=("precision-sphere", "large-wrap")))

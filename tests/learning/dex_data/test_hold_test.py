@@ -1,9 +1,12 @@
 import numpy as np
+import pytest
 
 from handoverkit.learning.dex_data.annotate import approach_tcp
 from handoverkit.learning.dex_data.hold_test import MAX_PENETRATION_M, GraspWorld, tcp_to_base
 from handoverkit.learning.dex_data.taxonomy import taxonomy
 from handoverkit.sim.objects import ObjectModel, ObjectPart
+
+pytestmark = pytest.mark.sim
 
 SPHERE = ObjectModel(name="sphere-6cm", category="sphere", source="test",
                      parts=(ObjectPart(name="b", geom_type="sphere", size_m=(0.03,)),), mass_kg=0.1, rgba=(1, 0, 0, 1))

@@ -32,6 +32,7 @@ def test_registration_takes_the_nearest_success_within_2cm():
     assert np.allclose(reg2["hand_quat_wxyz"][0, 1], q)
 
 
+@pytest.mark.sim
 def test_views_are_partial_clouds_on_the_object():
     from handoverkit.sim.procedural_objects import novel_objects
 
@@ -50,6 +51,7 @@ TINY = DexDataConfig(objects=2, views=1, seed=0, annotation=AnnotationConfig(
     points=1, depths_m=(0.01,), rotations=1, taxonomies=("large-wrap",)))
 
 
+@pytest.mark.sim
 def test_generate_writes_shards_and_resume_keeps_them(tmp_path):
     m = generate(tmp_path, TINY, progress=False)
     assert m["objects_done"] == 2 and m["attempts"] == 2 and m["clouds"] == 8
