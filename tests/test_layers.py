@@ -6,6 +6,10 @@ each other in a circle. Read from the source with `ast`, so nothing is imported 
 
 A module imports its own layer, one of an earlier tier, or a module outside the layers (the
 package's root modules, below). Within a tier only the imports in PEER_IMPORTS are taken.
+
+.ci/run also checks import-linter's contract in pyproject.toml (`lint-imports`), which names the same
+layers (the last test here keeps the two alike); these tests add what that contract cannot say: which
+peer imports must stay inside a function, the root modules, and the circles between modules.
 """
 from __future__ import annotations
 
@@ -240,3 +244,19 @@ def test_the_parser_sees_function_level_and_type_checking_imports(tmp_path):
                       "def f():\n    from handoverkit.sim.world import SimWorld\n")
     found = {(i.target, i.in_function) for i in _imports("handoverkit.core.m", source)}
     assert found == {("handoverkit.core.geometry", False), ("handoverkit.sim.world", True)}
+
+
+def test_the_import_linter_contract_has_the_same_layers_in_the_same_order():
+    """.ci/run's `lint-imports` checks the contract in pyproject.toml; it is to say what TIERS says."""
+    import re
+    import tomllib
+
+    config = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())["tool"]["importlinter"]
+    (contract,) = [c for c in config["contracts"] if c["type"] == "layers"]
+    bottom_up = [re.split(r"\s*[:|]\s*", layer) for layer in reversed(contract["layers"])]
+    packages = [[name for name in layer if name in RANK] for layer in bottom_up]
+    roots = {f"handoverkit.{name}" for layer in bottom_up for name in layer if name not in RANK}
+    assert [name for layer in packages for name in layer] and roots == ROOT_MODULES - {"handoverkit"}
+    assert sorted(name for layer in packages for name in layer) == sorted(RANK)
+    ranks = [RANK[name] for layer in packages for name in layer]
+    assert ranks == sorted(ranks), f"the contract's layers, bottom up, against TIERS: {packages}"
