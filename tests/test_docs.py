@@ -22,3 +22,27 @@ def test_every_python_block_of_the_page_runs(page, tmp_path, monkeypatch):
     namespace: dict = {}
     for k, code in enumerate(blocks):
         exec(compile(code, f"{page} block {k}", "exec"), namespace)  # noqa: S102 - our own docs
+
+
+def test_every_path_in_the_architectures_where_table_exists():
+    root = DOCS.parent
+    page = (DOCS / "architecture.md").read_text()
+    section = page[page.index("## Where does X live"):].split("\n## ")[0]
+    rows = [line for line in section.splitlines() if line.startswith("| ")]
+    paths = [p for row in rows for p in re.findall(r"`([\w./]+(?:\.py|/))`", row)]
+    assert len(paths) > 40
+    missing = [p for p in paths
+               if not (root / p if p.split("/")[0] in ("tests", "scripts", "docs") else root / "src" / "handoverkit" / p).exists()]
+    assert not missing, f"docs/architecture.md names paths that do not exist: {missing}"
+
+
+def test_the_architectures_phases_are_the_spines():
+    from handoverkit.control.handover import Phase
+
+    page = (DOCS / "architecture.md").read_text()
+    diagram = page[page.index("stateDiagram-v2"):].split("```")[0]
+    table = page[page.index("| phase | what the spine does in it |"):].split("\n\n")[0]
+    in_table = re.findall(r"^\| `([A-Z_]+)` \|", table, flags=re.M)
+    assert sorted(in_table) == sorted(p.name for p in Phase)
+    # BACK_OFF (from any phase, on too much force) and ENDED are in the table only
+    assert set(re.findall(r"\b([A-Z][A-Z_]+)\b", diagram)) == {p.name for p in Phase} - {"BACK_OFF", "ENDED"}
