@@ -48,10 +48,10 @@ def test_bad_configuration_is_a_clear_error():
     assert RobotToHumanConfig(segmenter="unet").segmenter == "unet"
 
 
-# What each method does on this scene and seed, as measured: the rule and a random draw are still
-# presenting the hammer when the 12 s end; the observed orientation (matched to the knife) has no
-# reachable pose at the handover location.
-ENDS = {"r2h-rule": EpisodeStatus.TIMEOUT, "r2h-observation": EpisodeStatus.PLANNING_FAILURE,
+# What each method does on this scene and seed, as measured: every method is still presenting the
+# hammer when the 12 s end (the observed orientation had no reachable pose while the presentation
+# used a second look, which the hand around the object spoiled).
+ENDS = {"r2h-rule": EpisodeStatus.TIMEOUT, "r2h-observation": EpisodeStatus.TIMEOUT,
         "r2h-random": EpisodeStatus.TIMEOUT}
 PICK_UP = ["perceive", "reach", "settle", "descend", "close", "lift", "confirm_hold"]
 
@@ -61,7 +61,7 @@ PICK_UP = ["perceive", "reach", "settle", "descend", "close", "lift", "confirm_h
 @pytest.mark.sim
 def test_one_episode_on_the_rendered_scene(name):
     """From the table camera's frame: segment, match, plan, pick the hammer up and hold it; then
-    present it (rule, random) or find no reachable handover pose (observation)."""
+    present it."""
     scene = SCENES.get("robot-to-human-hammer")
     policies = []
 
@@ -112,3 +112,33 @@ def test_set_orientations_is_checked_before_any_episode_and_used(tmp_path, capsy
         assert not (out / "episodes.jsonl").exists()
     with pytest.raises(ConfigError, match="unknown field 'orientations' of RobotToHumanConfig"):
         PIPELINES.get("r2h-rule").build(overrides=(f"orientations={good}",))
+
+
+def test_the_presentation_keeps_the_pose_carried_from_the_closure():
+    """No second look once the object is lifted: the camera then sees the hand around it, which the
+    segmenter labels as object parts (measured: 60-177 deg off). The pose and the affordances of the
+    look before the grasp stay; the oracle's `look_in_hand` gives its true in-hand pose instead."""
+    from handoverkit.core.geometry import Pose
+    from handoverkit.pipelines.robot_to_human import ObjectEstimate
+
+    class NoLook:
+        def tool_pose(self):
+            return Pose(position_m=(0.4, 0.1, 1.0), quat_wxyz=(0.0, 1.0, 0.0, 0.0))
+
+        def camera(self, name):
+            raise AssertionError("the camera was read again after the lift")
+
+    strategy = RobotToHuman()
+    strategy.trace = []
+    T = np.eye(4)
+    T[:3, 3] = (0.0, 0.0, 0.03)
+    strategy.T_tool_object = T.copy()
+    strategy.estimate = estimate = ObjectEstimate(points_m=np.zeros((3, 3)), labels=np.ones(3, np.uint8),
+                                                  labels_present=frozenset({1, 2}), T_world_object=Pose.from_matrix(T),
+                                                  source="generic-tool")
+    strategy._relocate(NoLook())
+    assert np.array_equal(strategy.T_tool_object, T) and strategy.estimate is estimate
+    turned = Pose(position_m=(0.4, 0.1, 0.97), quat_wxyz=(1.0, 0.0, 0.0, 0.0))
+    strategy.look_in_hand = lambda robot, predicted: turned  # what the oracle does
+    strategy._relocate(NoLook())
+    assert np.allclose(NoLook().tool_pose().matrix @ strategy.T_tool_object, turned.matrix)

@@ -49,5 +49,9 @@ class OracleRobotToHuman(RobotToHuman):
         return ObjectEstimate(points_m=pts, labels=model.labels, labels_present=model.label_set, T_world_object=T,
                               source=name)
 
+    def look_in_hand(self, robot: Robot, predicted: Pose) -> Pose | None:
+        """The true pose in the hand once lifted (the pipelines keep the pose of their look before the grasp)."""
+        return self.locate(robot).T_world_object
+
 
 __all__ = ["OracleRobotToHuman"]

@@ -308,16 +308,24 @@ class RobotToHuman(HandoverStrategy):
         return cast(NDArray[np.float64], out / max(float(np.linalg.norm(out)), 1e-9))
 
     def _relocate(self, robot: Robot) -> None:
-        """Look again once the object is lifted: closing the jaws may have turned it on the table,
-        and the presentation needs where it sits in the hand. A failed look keeps the first estimate."""
-        try:
-            again = self.locate(robot)
-        except PerceptionError as exc:
-            self.trace.append({"relocate": f"kept the first estimate ({exc})"})
+        """Where the object sits in the hand for the presentation: the pose of the look before the
+        grasp, carried with the tool since the closure, unless `look_in_hand` gives another."""
+        T_tool_object = cast(NDArray[np.float64], self.T_tool_object)  # set at the closure
+        seen = self.look_in_hand(robot, Pose.from_matrix(robot.tool_pose().matrix @ T_tool_object))
+        if seen is None:
             return
-        self.estimate = again
-        self.T_tool_object = np.linalg.inv(robot.tool_pose().matrix) @ again.T_world_object.matrix
-        self.trace.append({"relocate": [round(float(x), 4) for x in again.T_world_object.position_m]})
+        self.T_tool_object = np.linalg.inv(robot.tool_pose().matrix) @ seen.matrix
+        self.trace.append({"relocate": [round(float(x), 4) for x in (*seen.position_m, *seen.quat_wxyz)]})
+
+    def look_in_hand(self, robot: Robot, predicted: Pose) -> Pose | None:
+        """The held object's pose from a look once it is lifted; None keeps `predicted`.
+
+        The pipelines do not look again (the seed computes the pose once): a second look of the
+        table camera sees the hand around the object, which the segmenter labels as a part (the
+        Franka Hand as "pound", with ten times the object's pixels), and a pose found afresh from
+        it was wrong by 60-177 deg where the carried one was within 4-22 deg (knife, 4 seeds;
+        docs/robot_to_human.md). The oracle answers with the true pose in the hand."""
+        return None
 
     def _orientations(self, labels_present: frozenset[int]):
         """Object orientations in the giver's frame, in the order to try them."""
