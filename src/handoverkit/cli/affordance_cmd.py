@@ -90,7 +90,7 @@ def _segment(args: argparse.Namespace) -> int:
         if depth.shape != rgb.shape[:2]:
             raise ConfigError(f"depth {args.depth} is {depth.shape[1]} x {depth.shape[0]} but the image is "
                               f"{rgb.shape[1]} x {rgb.shape[0]}; they must match")
-    seg = AffordanceSegmenter(args.weights)
+    seg = AffordanceSegmenter(args.weights, mirror=not args.no_mirror)
     labels = seg.segment(rgb, depth)
     notes = [_atomic_write(out, lambda p: np.save(p, labels))]
     if overlay is not None:
@@ -119,6 +119,8 @@ def add_affordance_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, metavar="OUT.npy", help="the label array to write")
     p.add_argument("--overlay", metavar="OUT.png", help="also write the labels over the image, with a legend")
     p.add_argument("--weights", metavar="W", help="affordance weights .pt (default: the shipped ones)")
+    p.add_argument("--no-mirror", action="store_true",
+                   help="segment the image only (default: also its mirror image, the probabilities averaged)")
     p.set_defaults(func=cmd_affordance_segment)
 
 

@@ -59,7 +59,7 @@ def cmd_evaluate_affordance(args: argparse.Namespace) -> int:
             save_png(out / "images" / f"{sample.name.replace('/', '__')}.png", comparison_picture(rgb, truth, pred))
 
     try:
-        segmenter = AffordanceSegmenter(args.weights, threads=args.threads)
+        segmenter = AffordanceSegmenter(args.weights, threads=args.threads, mirror=not args.no_mirror)
         result = evaluate_folder(args.folder, segmenter, on_image=picture,
                                  progress=lambda m: print(f"\r{m[:70]:70s}", end="", file=sys.stderr, flush=True))
     except HandoverkitError as exc:
@@ -90,6 +90,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--weights", help="affordance weights (.pt with its .json; default: the shipped default)")
     p.add_argument("--out", metavar="OUT", help="write summary.json and a picture per image here")
     p.add_argument("--threads", type=int, default=2, help="CPU threads for the network (default 2)")
+    p.add_argument("--no-mirror", action="store_true",
+                   help="segment the image only (default: also its mirror image, the probabilities averaged)")
     p.set_defaults(func=cmd_evaluate_affordance)
 
 

@@ -3,7 +3,8 @@ to real images, from the project's domain-randomised renders only.
 
 What makes it transfer (as AffNet-DR and Dex-Net did from synthetic data): the encoder keeps its
 ImageNet weights and statistics (frozen, batch norm in inference mode, so renders cannot pull its
-features away from real images) and only the decoder learns; the training images are object
+features away from real images) and the decoder learns, optionally with the encoder's last blocks
+(`tune_encoder_blocks`, at a tenth of the decoder's rate, their batch-norm statistics kept); the training images are object
 crops sized as real crops are (`learning.affordance_crops`), with a camera's effects randomised on
 top of the renderer's randomised textures and lights; vessels are labelled by face as UMD's
 annotators did (`AffordanceDataConfig.umd_vessel_faces`).
@@ -40,7 +41,12 @@ from handoverkit.learning.affordance_crops import CropConfig, geometric, object_
 from handoverkit.learning.affordance_data import load_dataset
 from handoverkit.learning.fwb import FwbAccumulator
 from handoverkit.learning.segmenter_model import class_weights, confusion_matrix, count_parameters, iou_per_class
-from handoverkit.perception.affordance_segmenter import LITE_WEIGHTS, to_input
+from handoverkit.perception.affordance_segmenter import LITE_WEIGHTS, TUNABLE_ENCODER_BLOCKS, to_input
+from handoverkit.perception.encoders import BLOCKS
+
+_LEVELS = ("f4", "f8", "f16", "f32")
+# The cached level the tuned blocks start from, and the first tuned block, per `tune_encoder_blocks`.
+_TUNE_START = {5: (2, BLOCKS - 5), 11: (1, BLOCKS - 11), 13: (0, BLOCKS - 13)}
 
 _N = len(UMD_AFFORDANCES)
 
@@ -54,6 +60,10 @@ class TrainLiteConfig:
     augment_rounds: int = 1  # randomised crops of every object whose encoder features are cached
     decoder_channels: int = 48
     context: bool = False  # the decoder's image-level context branch
+    # The encoder's last blocks tuned with the decoder (`TUNABLE_ENCODER_BLOCKS`; 0: all frozen), from the
+    # cached features of the level before them, at `encoder_lr_scale` times the decoder's rate.
+    tune_encoder_blocks: int = 0
+    encoder_lr_scale: float = 0.1
     class_weight_power: float = 0.5
     seed: int = 0
     threads: int = 2
@@ -68,6 +78,9 @@ class TrainLiteConfig:
             raise ConfigError("learning_rate must be in (0, 1), weight_decay >= 0, class_weight_power in [0, 1]")
         if self.decoder_channels < 8 or self.decoder_channels % 2 or self.threads < 1:
             raise ConfigError("decoder_channels must be an even number >= 8 and threads >= 1")
+        if self.tune_encoder_blocks not in TUNABLE_ENCODER_BLOCKS or not 0 < self.encoder_lr_scale <= 1:
+            raise ConfigError(f"tune_encoder_blocks must be one of {TUNABLE_ENCODER_BLOCKS} and encoder_lr_scale in "
+                              f"(0, 1]; got {self.tune_encoder_blocks}, {self.encoder_lr_scale}")
 
 
 def index_objects(labels: NDArray[np.uint8], min_px: int) -> list[tuple[int, tuple[int, int, int, int]]]:
@@ -100,7 +113,7 @@ def cache_features(net, rgb, labels, items, crops: CropConfig, rng: np.random.Ge
     with torch.inference_mode():
         for s in range(0, len(items), batch_size):
             x, y = make_batch(rgb, labels, items[s:s + batch_size], crops, rng)
-            for key, f in zip(("f4", "f8", "f16", "f32"), net.features(to_input(x))):
+            for key, f in zip(_LEVELS, net.features(to_input(x))):
                 out[key].append(f.half().numpy())
             out["y"].append(y[:, ::2, ::2])
             if (s // batch_size) % 40 == 0:
@@ -152,10 +165,17 @@ def train_lite(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], config: TrainL
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
     net = build_affordance_lite_net(config.decoder_channels, pretrained=True, context=config.context)
+    first_tuned = BLOCKS - config.tune_encoder_blocks
     for p in net.encoder.parameters():
         p.requires_grad_(False)
+    tuned = [p for block in net.encoder._blocks[first_tuned:] for p in block.parameters()]
+    for p in tuned:
+        p.requires_grad_(True)
     decoder = [p for n, p in net.named_parameters() if not n.startswith("encoder.")]
-    opt = torch.optim.AdamW(decoder, lr=config.learning_rate, weight_decay=config.weight_decay)
+    groups = [{"params": decoder, "scale": 1.0}]
+    if tuned:
+        groups.append({"params": tuned, "scale": config.encoder_lr_scale})
+    opt = torch.optim.AdamW(groups, lr=config.learning_rate, weight_decay=config.weight_decay)
     items = index_objects(labels, config.crops.min_object_px)
     if not items:
         raise ConfigError("the training views hold no object large enough to crop")
@@ -188,7 +208,7 @@ def train_lite(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], config: TrainL
         opt.load_state_dict(state["opt"])
         start, history = int(state["epoch"]), list(state["history"])
         log(f"resumed from {checkpoint} after epoch {start}")
-    log(f"affordance lite net: {count_parameters(net)} parameters ({sum(p.numel() for p in decoder)} trained), "
+    log(f"affordance lite net: {count_parameters(net)} parameters ({sum(p.numel() for p in decoder + tuned)} trained), "
         f"{n} cached crops, class weights {np.round(weight.numpy(), 2).tolist()}")
     size = tuple(2 * s for s in data["y"].shape[1:])
     for epoch in range(start, config.epochs):
@@ -201,9 +221,12 @@ def train_lite(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], config: TrainL
             warm = 0.05 * total_steps
             scale = (step + 1) / warm if step < warm else 0.5 * (1 + math.cos(math.pi * (step - warm) / (total_steps - warm)))
             for g in opt.param_groups:
-                g["lr"] = config.learning_rate * scale
+                g["lr"] = config.learning_rate * scale * g["scale"]
             b = np.sort(order[s:s + config.batch_size])
-            levels = [torch.from_numpy(data[k][b]).float() for k in ("f4", "f8", "f16", "f32")]
+            levels = [torch.from_numpy(data[k][b]).float() for k in _LEVELS]
+            if tuned:
+                level, block = _TUNE_START[config.tune_encoder_blocks]
+                levels = levels[:level + 1] + net.encoder.run(levels[level], block, BLOCKS)
             y = torch.from_numpy(data["y"][b]).long()
             logits = net.decode(levels, size)
             loss = F.cross_entropy(F.avg_pool2d(logits, 2), y, weight=weight)
@@ -251,7 +274,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     test = load_dataset(args.test)
     args.work_dir.mkdir(parents=True, exist_ok=True)
     net_config = AffordanceNetConfig(encoder="efficientnet-lite0", decoder_channels=config.decoder_channels,
-                                     context=config.context,
+                                     context=config.context, tuned_encoder_blocks=config.tune_encoder_blocks,
                                      input_width_px=config.crops.size_px, input_height_px=config.crops.size_px)
 
     def hook(net, epoch: int) -> dict:

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from handoverkit.core.affordance import UMD_AFFORDANCES
 from handoverkit.core.errors import ConfigError
+from handoverkit.perception.encoders import BLOCKS
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
 UNET_WEIGHTS = WEIGHTS_DIR / "affordance.pt"  # the small U-Net trained from scratch
@@ -40,6 +41,9 @@ class AffordanceWeightsError(ConfigError):
 
 
 ENCODERS = ("unet", "efficientnet-lite0")
+# The encoder's last blocks a training can tune: none, or all after one of its cached feature levels
+# (after stride 16: the 5 stride-32 blocks; after stride 8: 11; after stride 4: 13).
+TUNABLE_ENCODER_BLOCKS = (0, 5, 11, 13)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -48,6 +52,9 @@ class AffordanceNetConfig:
     channels: tuple[int, ...] = (16, 32, 64, 96)  # "unet": widths at 1/2 (the stem), 1/4, 1/8, 1/16 of the input
     decoder_channels: int = 64  # "efficientnet-lite0": the decoder's width
     context: bool = False  # "efficientnet-lite0": an image-level context branch in the decoder
+    # "efficientnet-lite0": how many of the encoder's 16 blocks, counted from its last, affordance
+    # training tuned (0: the encoder exactly as ImageNet left it); those are saved with the decoder.
+    tuned_encoder_blocks: int = 0
     input_width_px: int = 192  # "efficientnet-lite0": the longer side an image is resized to (aspect kept)
     input_height_px: int = 144
     depth_input: bool = False  # "unet" only: a 4th channel, `depth_feature` of the image's depth
@@ -60,6 +67,9 @@ class AffordanceNetConfig:
             if self.depth_input or self.input_width_px % 32 or self.input_height_px % 32 or self.input_width_px < 32:
                 raise ConfigError("an efficientnet-lite0 affordance net reads RGB only (depth_input false) at input "
                                   f"sizes that are multiples of 32; got {self.input_width_px} x {self.input_height_px}")
+            if self.tuned_encoder_blocks not in TUNABLE_ENCODER_BLOCKS:
+                raise ConfigError(f"tuned_encoder_blocks must be one of {TUNABLE_ENCODER_BLOCKS}, "
+                                  f"got {self.tuned_encoder_blocks}")
             return
         k = 2 ** len(self.channels)
         if self.input_width_px % k or self.input_height_px % k or min(self.input_width_px, self.input_height_px) < k:
@@ -124,9 +134,12 @@ def build_affordance_net(config: AffordanceNetConfig = AffordanceNetConfig(), *,
 
 def saved_keys(net, config: AffordanceNetConfig) -> list[str]:
     """The state a weights file holds: all of a U-Net's; of a pretrained-encoder net everything but
-    the encoder, which stays as its wheel's ImageNet weights (frozen in training)."""
+    the encoder blocks training left as the wheel's ImageNet weights."""
     keys = list(net.state_dict())
-    return keys if config.encoder == "unet" else [k for k in keys if not k.startswith("encoder.")]
+    if config.encoder == "unet":
+        return keys
+    tuned = tuple(f"encoder._blocks.{k}." for k in range(BLOCKS - config.tuned_encoder_blocks, BLOCKS))
+    return [k for k in keys if not k.startswith("encoder.") or k.startswith(tuned)]
 
 
 def depth_feature(depth_m: NDArray) -> NDArray[np.float32]:
@@ -196,10 +209,15 @@ def _check_image(rgb: Any, depth_m: Any) -> tuple[NDArray[np.uint8], NDArray[np.
 
 
 class AffordanceSegmenter:
-    """The project's trained affordance segmenter: `segment(rgb, depth_m) -> H x W uint8` UMD ids."""
+    """The project's trained affordance segmenter: `segment(rgb, depth_m) -> H x W uint8` UMD ids.
 
-    def __init__(self, weights: str | Path | None = None, *, threads: int | None = 1) -> None:
+    With `mirror` (the default) the image and its left-right mirror are both segmented and their
+    class probabilities averaged: twice the inference time, and on real UMD images a measured
+    gain in every affordance (docs/real_data.md); a part's name then rests on two views of it."""
+
+    def __init__(self, weights: str | Path | None = None, *, threads: int | None = 1, mirror: bool = True) -> None:
         self.weights = Path(weights) if weights is not None else default_weights()
+        self.mirror = mirror
         self.net, self.config, self.meta = load_affordance_net(self.weights)
         if threads is not None:  # process-wide; one thread is the measured default (see docs)
             import torch
@@ -207,10 +225,10 @@ class AffordanceSegmenter:
             torch.set_num_threads(threads)
 
     @classmethod
-    def from_net(cls, net, config: AffordanceNetConfig) -> AffordanceSegmenter:
+    def from_net(cls, net, config: AffordanceNetConfig, *, mirror: bool = True) -> AffordanceSegmenter:
         """A segmenter over a network in memory (in training, to score it as the command would)."""
         seg = cls.__new__(cls)
-        seg.weights, seg.net, seg.config, seg.meta = Path("<in memory>"), net, config, {}
+        seg.weights, seg.net, seg.config, seg.meta, seg.mirror = Path("<in memory>"), net, config, {}, mirror
         return seg
 
     def input_size(self, width_px: int, height_px: int) -> tuple[int, int]:
@@ -226,7 +244,8 @@ class AffordanceSegmenter:
         return UMD_AFFORDANCES
 
     def logits(self, rgb: NDArray[np.uint8], depth_m: NDArray | None = None) -> NDArray[np.float32]:
-        """8 x h x w scores at the network's input size (`input_size`)."""
+        """8 x h x w scores at the network's input size (`input_size`): the logits, or with `mirror`
+        the log of the probabilities averaged with the mirror image's."""
         import cv2
         import torch
 
@@ -240,8 +259,12 @@ class AffordanceSegmenter:
             d = np.where(np.isfinite(d), d, 0.0).astype(np.float32)
             feat = depth_feature(cv2.resize(d, (w, h), interpolation=cv2.INTER_NEAREST))[None]
         with torch.inference_mode():
-            x = to_input(small[None], feat).contiguous(memory_format=torch.channels_last)
-            return np.ascontiguousarray(self.net(x)[0].numpy())
+            x = to_input(small[None], feat)
+            if not self.mirror:
+                return np.ascontiguousarray(self.net(x.contiguous(memory_format=torch.channels_last))[0].numpy())
+            both = torch.cat([x, torch.flip(x, [3])]).contiguous(memory_format=torch.channels_last)
+            p = self.net(both).softmax(1)
+            return np.ascontiguousarray(((p[0] + torch.flip(p[1], [2])) / 2).log().numpy())
 
     def segment(self, rgb: NDArray[np.uint8], depth_m: NDArray | None = None) -> NDArray[np.uint8]:
         """H x W uint8 affordance ids (UMD order) of an H x W x 3 uint8 RGB image of any size.

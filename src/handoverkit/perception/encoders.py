@@ -22,6 +22,7 @@ from handoverkit.core.errors import ConfigError
 # (repeats, kernel, stride, expand ratio, output channels) per stage: EfficientNet-B0's stages.
 _LITE0_STAGES = ((1, 3, 1, 1, 16), (2, 3, 2, 6, 24), (2, 5, 2, 6, 40), (3, 3, 2, 6, 80), (3, 5, 1, 6, 112),
                  (4, 5, 2, 6, 192), (1, 3, 1, 6, 320))
+BLOCKS = sum(stage[0] for stage in _LITE0_STAGES)  # 16
 # Index of the last block of each resolution, whose output is a skip feature (strides 4, 8, 16, 32).
 _FEATURE_BLOCKS = (2, 4, 10, 15)
 FEATURE_CHANNELS = (16, 24, 40, 112, 320)  # strides 2, 4, 8, 16, 32
@@ -132,4 +133,4 @@ def build_efficientnet_lite0(*, pretrained: bool = True, classifier: bool = Fals
     return net
 
 
-__all__ = ["FEATURE_CHANNELS", "build_efficientnet_lite0", "pretrained_weights_path"]
+__all__ = ["BLOCKS", "FEATURE_CHANNELS", "build_efficientnet_lite0", "pretrained_weights_path"]
