@@ -50,6 +50,7 @@ def test_fedavg_over_tls_with_authenticated_supernodes(deployment):
     assert _processes_mentioning(str(out)) == []  # nothing left running
 
 
+@pytest.mark.slow(reason="the deployment of the test above: deselected alone, it would run it itself")
 def test_a_client_dying_mid_round_does_not_stall_the_server(deployment):
     rows, out, lines = deployment
     received = [ln for ln in lines if "aggregate_train: Received" in ln]

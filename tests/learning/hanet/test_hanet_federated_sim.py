@@ -37,6 +37,7 @@ def test_three_client_fedavg_rounds_are_evaluated_every_round(sim_run):
     assert meta["config"]["backbone"] == "micro" and meta["federated"]["rounds"] == ROUNDS
 
 
+@pytest.mark.slow(reason="the simulation of the test above: deselected alone, it would run it itself")
 def test_clients_send_only_model_arrays_and_metrics(sim_run):
     _, out = sim_run
     reference = {k: tuple(v.shape) for k, v in build_hanet(HANetConfig(backbone="micro")).state_dict().items()}
