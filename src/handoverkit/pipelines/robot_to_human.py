@@ -167,6 +167,11 @@ class RobotToHuman(HandoverStrategy):
         near = np.linalg.norm(pts[:, :2] - np.median(pts[on_table, :2], axis=0), axis=1) < 0.3
         support = on_table & near
         u, v, pts = u[support], v[support], pts[support]
+        # Only what touches the table: the arm at its home pose hangs into that window in some views
+        # (a mug's frame held 1,700 arm pixels 35 cm up beside its 6,000), and the segmenter labels it.
+        standing = _touching_table(pts, table_z)
+        if int(standing.sum()) >= cfg.min_object_pixels:
+            u, v, pts = u[standing], v[standing], pts[standing]
         labels = self._segment_region(frame.rgb, depth, u, v)[v, u]
         keep = labels > 0
         if int(keep.sum()) < cfg.min_object_pixels:
@@ -174,10 +179,30 @@ class RobotToHuman(HandoverStrategy):
                                   f"(at least {cfg.min_object_pixels} needed)")
         pts, lab = pts[keep], labels[keep].astype(np.uint8)
         seen = frozenset(present_labels(lab))
+        if select_source(seen, "rule", self.sources) is self.sources["rule:container"]:
+            return self._container(pts, lab, seen, table_z)
         source = select_source(seen, "observation" if self.method == "observation" else "rule", self.sources)
         est = affordance_icp(pts, lab, source, config=_icp_config())
         return ObjectEstimate(points_m=pts, labels=lab, labels_present=seen, T_world_object=est.T_frame_object,
                               source=source.name)
+
+    def _container(self, pts: NDArray, lab: NDArray, seen: frozenset[int], table_z: float) -> ObjectEstimate:
+        """A container (what the rule's test calls one: wrap-grasp, or contain without grasp): its
+        pose from the geometry of its points (perception/container_pose.py), upright on the table
+        with its handle, if one sticks out of its body, at the frame's -x; not by ICP on a source,
+        which the segmenter's container labels tilted by 15-177 deg, and whose generic cup has no
+        handle. The methods then act on what was found: a container with a handle is grasp +
+        contain (the mug's combination), one without keeps the container affordances seen."""
+        from handoverkit.perception.container_pose import container_pose
+
+        found = container_pose(pts, table_z_m=table_z)
+        handle = found.handle_azimuth_rad
+        acts_on = frozenset({1, 4}) if handle is not None else frozenset(seen & {4, 7})
+        self.trace.append({"container": {"seen": sorted(seen), "handle_deg": None if handle is None else round(math.degrees(handle), 1),
+                                         "sticking_out": found.handle_points, "concentration": round(found.concentration, 2),
+                                         "radius_cm": round(100 * found.radius_m, 1)}})
+        return ObjectEstimate(points_m=pts, labels=lab, labels_present=acts_on, T_world_object=found.T_world_object,
+                              source="container-geometry")
 
     def _table_z(self, robot: Robot) -> float:
         """The table top's world height: the robot stands on it, `table_offset_m` above or below."""
@@ -342,6 +367,20 @@ class RobotToHuman(HandoverStrategy):
             for deg in (0, 30, -30, 60, -60, 90, -90, 180):
                 for yaw in (0, 20, -20):  # the handle within the judge's 45 deg of the receiver's direction
                     yield _rot_z(yaw) @ base @ _rot_x(deg)
+
+
+def _touching_table(pts: NDArray, table_z: float, voxel_m: float = 0.015, touch_m: float = 0.015) -> NDArray[np.bool_]:
+    """Which points belong to a connected part (26-connected `voxel_m` cells) with a point within
+    `touch_m` of the table top: an object on the table, not something hovering above it."""
+    from scipy import ndimage
+
+    cells = np.floor((pts - pts.min(axis=0)) / voxel_m).astype(int)
+    grid = np.zeros(cells.max(axis=0) + 1, bool)
+    grid[tuple(cells.T)] = True
+    parts, _ = ndimage.label(grid, structure=np.ones((3, 3, 3)))
+    of_point = parts[tuple(cells.T)]
+    out: NDArray[np.bool_] = np.isin(of_point, np.unique(of_point[pts[:, 2] < table_z + touch_m]))
+    return out
 
 
 def _is_tool(labels: frozenset[int]) -> bool:
