@@ -144,6 +144,16 @@ def evaluate_crops(net, rgb, labels, crops: CropConfig, seed: int = 1, batch_siz
     return out
 
 
+def _load_cache(path: Path | None, name: str, crops: int) -> dict[str, NDArray] | None:
+    """A set's cached features, or None when absent or made from another set."""
+    if path is None or not path.is_file():
+        return None
+    with np.load(path) as f:
+        if "source" not in f.files or str(f["source"]) != name or len(f["y"]) != crops:
+            return None
+        return {k: f[k] for k in f.files if k != "source"}
+
+
 def _save_checkpoint(path: Path, net, opt, epoch: int, history: list) -> None:
     import torch
 
@@ -152,11 +162,14 @@ def _save_checkpoint(path: Path, net, opt, epoch: int, history: list) -> None:
     tmp.replace(path)
 
 
-def train_lite(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], config: TrainLiteConfig, *,
+def train_lite(sets: Sequence[tuple[str, NDArray[np.uint8], NDArray[np.uint8]]], config: TrainLiteConfig, *,
                work_dir: Path | None = None, log: Callable[[str], None] = print,
                epoch_hook: Callable[[object, int], dict] | None = None):
-    """(net, history). With `work_dir`, the feature caches and a checkpoint after every epoch are kept
-    there and a run resumes from them. `epoch_hook(net, epoch)` adds report-only figures to a row."""
+    """(net, history) from training sets (name, rgb, labels), used together. With `work_dir`, the
+    feature caches (one per set and augmentation round, kept while the set's name and objects stay
+    the same, so a set can be added or remade without recomputing the others) and a checkpoint
+    after every epoch are kept there and a run resumes from them. `epoch_hook(net, epoch)` adds
+    report-only figures to a row."""
     import torch
     from torch.nn import functional as F
 
@@ -176,24 +189,24 @@ def train_lite(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], config: TrainL
     if tuned:
         groups.append({"params": tuned, "scale": config.encoder_lr_scale})
     opt = torch.optim.AdamW(groups, lr=config.learning_rate, weight_decay=config.weight_decay)
-    items = index_objects(labels, config.crops.min_object_px)
-    if not items:
-        raise ConfigError("the training views hold no object large enough to crop")
     caches = []
-    for r in range(config.augment_rounds):
-        path = work_dir / f"features_{r}.npz" if work_dir is not None else None
-        if path is not None and path.is_file():
-            with np.load(path) as f:
-                caches.append({k: f[k] for k in f.files})
-            continue
-        log(f"augmentation round {r + 1}/{config.augment_rounds}: {len(items)} crops through the encoder")
-        cache = cache_features(net, rgb, labels, items, config.crops, np.random.default_rng([config.seed, 1000 + r]),
-                               log=log)
-        if path is not None:
-            tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
-            np.savez(tmp, **cache)
-            tmp.replace(path)
-        caches.append(cache)
+    for k, (name, rgb, labels) in enumerate(sets):
+        items = index_objects(labels, config.crops.min_object_px)
+        for r in range(config.augment_rounds):
+            path = work_dir / f"features_{k}_{r}.npz" if work_dir is not None else None
+            cache = _load_cache(path, name, len(items))
+            if cache is None:
+                log(f"set {name}, augmentation round {r + 1}/{config.augment_rounds}: {len(items)} crops through the "
+                    "encoder")
+                cache = cache_features(net, rgb, labels, items, config.crops,
+                                       np.random.default_rng([config.seed, 1000 + 100 * k + r]), log=log)
+                if path is not None:
+                    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
+                    np.savez(tmp, source=np.array(name), **cache)
+                    tmp.replace(path)
+            caches.append(cache)
+    if not sum(len(c["y"]) for c in caches):
+        raise ConfigError("the training views hold no object large enough to crop")
     data = {k: np.concatenate([c[k] for c in caches]) for k in caches[0]}
     n = len(data["y"])
     weight = torch.from_numpy(class_weights(data["y"], _N, power=config.class_weight_power))
@@ -269,8 +282,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     args = build_parser().parse_args(argv)
     config = TrainLiteConfig(**{k: getattr(args, k) for k in asdict(TrainLiteConfig()) if k != "crops"})
-    parts = [load_dataset(folder) for folder in args.data]
-    train = {k: np.concatenate([d[k] for d in parts]) for k in ("rgb", "labels")}
+    sets = []
+    for folder in args.data:
+        part = load_dataset(folder)
+        sets.append((str(folder), part["rgb"], part["labels"]))
     test = load_dataset(args.test)
     args.work_dir.mkdir(parents=True, exist_ok=True)
     net_config = AffordanceNetConfig(encoder="efficientnet-lite0", decoder_channels=config.decoder_channels,
@@ -289,7 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return row
 
     t0 = time.perf_counter()
-    net, history = train_lite(train["rgb"], train["labels"], config, work_dir=args.work_dir, epoch_hook=hook)
+    net, history = train_lite(sets, config, work_dir=args.work_dir, epoch_hook=hook)
     meta = {"command": "scripts/train_affordance_lite.py " + " ".join(argv if argv is not None else sys.argv[1:]),
             "train_config": json.loads(json.dumps(asdict(config))),
             "data": {"train": [str(f) for f in args.data], "test": str(args.test)},

@@ -35,7 +35,7 @@ UMD_EXTRA_CATEGORIES: tuple[str, ...] = ("pot", "saw", "shears", "shovel", "tend
 
 
 def _metal(rng: np.random.Generator) -> tuple[float, float, float, float]:
-    v = rng.uniform(0.5, 0.88)
+    v = rng.uniform(0.2, 0.88)  # from blackened or cast iron to polished steel
     return (v, v, v * rng.uniform(1.0, 1.06), 1.0)
 
 
@@ -46,13 +46,35 @@ def _handle(rng: np.random.Generator, length: float, width: float, *, z: float =
 
 
 def _turner(rng):
-    hl, hw = rng.uniform(10.0, 20.0), rng.uniform(1.5, 2.8)
-    bl, bw, tilt = rng.uniform(6.0, 12.0), rng.uniform(5.0, 10.0), rng.uniform(8.0, 30.0)
-    drop = bl / 2 * math.sin(math.radians(tilt))
-    return [_handle(rng, hl, hw), _box("neck", (rng.uniform(1.5, 4.0), min(hw, 1.4), 0.3), (1.0, 0, -0.3)),
-            _box("blade", (bl, bw, 0.2), (2.5 + bl / 2 * math.cos(math.radians(tilt)), 0, -0.5 - drop),
-                 _q((0, 1, 0), tilt), _A.SUPPORT, rgba=_metal(rng) if rng.uniform() < 0.5 else None)], \
-        rng.uniform(40, 160)
+    # Kitchen turners as UMD has them: a long slender handle, a flat blade, often one material
+    # (wood, plastic) throughout, the blade's tip rounded or square, solid or slotted.
+    hl, hw = rng.uniform(12.0, 24.0), rng.uniform(1.0, 2.2)
+    bl, bw, tilt = rng.uniform(6.0, 12.0), rng.uniform(5.0, 9.5), rng.uniform(5.0, 30.0)
+    style = rng.uniform()
+    one = _colour(rng) if style < 0.5 else None  # one material throughout
+    blade_rgba = one if one is not None else _metal(rng) if style < 0.75 else None
+    handle_rgba = one if one is not None else _colour(rng) if blade_rgba is not None else None
+    t = math.radians(tilt)
+    handle = (_box("handle", (hl, hw, rng.uniform(0.4, 1.0)), (-hl / 2, 0, 0), rgba=handle_rgba) if rng.uniform() < 0.6
+              else _rod("handle", (-hl + hw / 2, 0, 0), (-hw / 2, 0, 0), hw, rgba=handle_rgba))
+    neck = _box("neck", (2.5, min(hw, 1.6), 0.3), (0.9, 0, -0.3), rgba=handle_rgba)
+    cx, cz = 2.0 + bl / 2 * math.cos(t), -0.5 - bl / 2 * math.sin(t)
+    tip = (cx + bl / 2 * math.cos(t), cz - bl / 2 * math.sin(t))
+    quat = _q((0, 1, 0), tilt)
+    if rng.uniform() < 0.4:  # slotted: strips with gaps between them
+        n = int(rng.integers(3, 6))
+        gap = rng.uniform(0.25, 0.5)
+        strip = (bw - (n - 1) * gap) / n
+        blade = [_box(f"blade-{k}", (bl, strip, 0.2), (cx, -bw / 2 + strip / 2 + k * (strip + gap), cz), quat,
+                      _A.SUPPORT, rgba=blade_rgba) for k in range(n)]
+        blade.append(_box("blade-base", (1.2, bw, 0.2), (cx - bl / 2 * math.cos(t), 0, cz + bl / 2 * math.sin(t)),
+                          quat, _A.SUPPORT, rgba=blade_rgba))
+    else:
+        blade = [_box("blade", (bl, bw, 0.2), (cx, 0, cz), quat, _A.SUPPORT, rgba=blade_rgba)]
+    if rng.uniform() < 0.6:  # a rounded tip
+        blade.append(_cyl("blade-tip", bw, 0.2, (tip[0] - bw * 0.3 * math.cos(t), 0, tip[1] + bw * 0.3 * math.sin(t)),
+                          quat, _A.SUPPORT, rgba=blade_rgba))
+    return [handle, neck, *blade], rng.uniform(40, 160)
 
 
 def _shovel(rng):
