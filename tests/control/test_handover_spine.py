@@ -191,3 +191,53 @@ def test_tries_are_counted_and_the_last_failure_ends_the_run():
     assert names.count("try 1 failed: no grasp on purpose") == 1 and names.count("perceive") == 3
     with pytest.raises(ConfigError, match="max_attempts"):
         SpineConfig(max_attempts=0)
+
+
+class _AtThePalm(_IntoThePalm):
+    """Goes to the palm and waits there, jaws open: the giver then pushes into the tool."""
+
+    def begin_approach(self, robot, motion):
+        motion.start(Pose(position_m=tuple(self.palm - [0.06, 0.0, 0.0]), quat_wxyz=FORWARD), 0.05)
+
+
+def _pushed_by_the_giver(yield_fraction):
+    """The giver's forearm (kinematic) moves 4 cm/s toward a tool that waits in front of its palm."""
+    cfg = replace(SCENES.get("multi-finger-marker"), cameras=())
+    world = SimWorld(build_scene(cfg), seed=0)
+    robot = SimRobot(world)
+    palm = world.data.xpos[world.model.body("giver/palm").id].copy()
+    strategy = _AtThePalm(palm)
+    strategy.spine = SpineConfig(settle_s=0.0, yield_fraction=yield_fraction)
+    spine = HandoverSpine(strategy)
+    forces = []
+
+    def period():
+        if world.time_s > 4.0:
+            world.giver_offset_m[0] = max(world.giver_offset_m[0] - 0.04 * world.dt, -0.12)
+        forces.append(world.human_contact_force_n())
+
+    _run(world, robot, spine, task_of(cfg), 9.0, period)
+    world.close()
+    return np.array(forces), spine
+
+
+def test_the_arm_yields_to_a_giver_who_pushes_into_it():
+    forces, spine = _pushed_by_the_giver(0.6)
+    assert forces.max() > 0.5 * 140.0, "the giver never pressed on the tool"
+    assert forces.max() < 140.0, f"{forces.max():.0f} N on the giver: the arm did not give way"
+    assert spine.yields >= 1 and any(e[1].startswith("yield") for e in spine.report.events)
+    assert spine.report.failure is not EpisodeStatus.HUMAN_CONTACT
+
+
+def test_without_the_yield_the_same_push_passes_the_limit():
+    """The test above can fail: a stiff hold (yield only at the limit) lets the push through."""
+    forces, spine = _pushed_by_the_giver(1.0)
+    assert forces.max() > 140.0
+    assert spine.report.failure is EpisodeStatus.HUMAN_CONTACT
+
+
+def test_yield_and_near_person_settings_are_checked():
+    with pytest.raises(ConfigError, match="yield_fraction"):
+        SpineConfig(yield_fraction=0.0)
+    with pytest.raises(ConfigError, match="near_person"):
+        SpineConfig(near_person_speed_mps=0.0)

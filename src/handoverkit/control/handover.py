@@ -18,7 +18,10 @@ same for every pipeline and on any `Robot`:
 
 Monitors, checked first in every control period:
 - force on the person above `safety_fraction` of the limit: the motion clock stops, so every
-  set-point holds still (no motion goes on against the person); above the limit: BACK_OFF;
+  set-point holds still (no motion goes on against the person); above `yield_fraction`: the arm
+  yields (gives way, gravity-compensated and damped) in that very period and no phase commands
+  it until the force is back under `safety_fraction`, when the tool move in progress restarts
+  from where the arm was pushed to; above the limit: BACK_OFF;
 - hold and release are sensed (control/sensing.py), never read from a simulator;
 - every phase has a time limit that ends the episode in a defined status with a reason.
 
@@ -106,6 +109,15 @@ class SpineConfig:
     carry_speed_mps: float = 0.2
     home_hold_s: float = 0.0  # hold at the retreat pose this long before carrying
     safety_fraction: float = 0.5  # motions pause above this fraction of the force limit
+    # Above this fraction the arm yields (gravity-compensated and damped: it gives way to the
+    # person within the period) and the phase's commands are skipped, until the force is back
+    # under `safety_fraction`; the tool move in progress then restarts from where the arm is.
+    yield_fraction: float = 0.6
+    # ISO/TS 15066 power and force limiting: a tool move of the reach or the hand-in wait that
+    # comes within `near_person_m` of the perceived object (in the giver's hand) runs at most at
+    # `near_person_speed_mps` (its peak speed; the motion clock runs slower). 0 m: off.
+    near_person_m: float = 0.15
+    near_person_speed_mps: float = 0.12
     back_off_m: float = 0.05
     back_off_speed_mps: float = 0.05
     hand_in: bool = False  # an unreachable grasp waits for the object to be handed in
@@ -148,6 +160,12 @@ class SpineConfig:
             raise ConfigError(f"retreat must be 'home' or 'back_out', got {self.retreat!r}")
         if not 0.0 < self.safety_fraction <= 1.0:
             raise ConfigError(f"safety_fraction must be in (0, 1], got {self.safety_fraction}")
+        if not 0.0 < self.yield_fraction <= 1.0:
+            raise ConfigError(f"yield_fraction must be in (0, 1] (below safety_fraction it acts at "
+                              f"safety_fraction), got {self.yield_fraction}")
+        if not (self.near_person_m >= 0 and self.near_person_speed_mps > 0):
+            raise ConfigError(f"near_person_m must be >= 0 and near_person_speed_mps > 0, got "
+                              f"{self.near_person_m}, {self.near_person_speed_mps}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -221,6 +239,17 @@ class Motion:
     def note(self, text: str) -> None:
         """An event in the episode's log, at the robot's time."""
         self.report.events.append((round(self.robot.time_s, 4), text))
+
+    def rebase(self) -> None:
+        """After the arm yielded to a person: the tool move in progress goes on from where the arm
+        is now, at its own speed, instead of jumping back to the set-point it was pushed from."""
+        move = self.move
+        if not isinstance(move, CartesianMove) or move.done(self.clock_s):
+            return
+        start = self.robot.tool_pose()
+        length = float(np.linalg.norm(np.subtract(move.goal.position_m, move.start.position_m)))
+        speed = length / move.duration_s if length > 1e-6 and move.duration_s > 0 else self.config.transit_speed_mps
+        self.start(move.goal, speed, start=start)
 
     def hold(self) -> None:
         """Keep the tool at the goal of the last move (or where it is)."""
@@ -324,6 +353,8 @@ class HandoverSpine:
         self.tries = 0  # failed tries so far (max_attempts)
         self._perceive_since_s = robot.time_s
         self._retry_stage = ""
+        self._yielding = False
+        self.yields = 0  # times the arm yielded to a person (yield_fraction)
         self.phase = Phase.PERCEIVE
         self.report.enter(robot.time_s, Phase.PERCEIVE.value)
         robot.show(Indicator.READY)
@@ -339,15 +370,47 @@ class HandoverSpine:
         if force > limit and self.phase not in (Phase.BACK_OFF, Phase.ENDED):
             self._start_back_off(robot, force, limit)
         if force <= cfg.safety_fraction * limit:
-            m.clock_s += robot.control_period_s
+            m.clock_s += robot.control_period_s * self._near_person_rate(robot)
         if self.phase is Phase.ENDED:
             return  # the robot keeps the stop it was given when the run ended
         self._sense(robot)
+        if self.phase is not Phase.BACK_OFF and self._yield_to_person(robot, force, limit):
+            return
         try:
             getattr(self, f"_on_{self.phase.value}")(robot)
             self._sensor_failing_since = None
         except SensorError as exc:
             self._sensor_failed(robot, exc)
+
+    def _near_person_rate(self, robot: Robot) -> float:
+        """How fast the motion clock runs: 1, or slower so that a reach or hand-in move within
+        `near_person_m` of the perceived object peaks at `near_person_speed_mps`."""
+        cfg, move, plan = self.config, self.motion.move, self.plan
+        if (self.phase not in (Phase.REACH, Phase.HAND_IN) or plan is None or cfg.near_person_m <= 0
+                or not isinstance(move, CartesianMove) or move.duration_s <= 0):
+            return 1.0
+        gap = float(np.linalg.norm(np.subtract(robot.tool_pose().position_m, plan.object_center_m)))
+        if gap > cfg.near_person_m:
+            return 1.0
+        peak = 1.875 * float(np.linalg.norm(np.subtract(move.goal.position_m, move.start.position_m))) / move.duration_s
+        return min(1.0, cfg.near_person_speed_mps / peak) if peak > 0 else 1.0
+
+    def _yield_to_person(self, robot: Robot, force: float, limit: float) -> bool:
+        """Power and force limiting: above `yield_fraction` of the limit the arm gives way at once
+        and no phase commands it; the yield lasts until the force is under `safety_fraction`.
+        True while yielding (this period's phase step is skipped)."""
+        cfg = self.config
+        if force > max(cfg.yield_fraction, cfg.safety_fraction) * limit or (self._yielding and force > cfg.safety_fraction * limit):
+            if not self._yielding:
+                self._yielding = True
+                self.yields += 1
+                self._event(f"yield: contact force on the person {force:.0f} N")
+            robot.yield_to_contact()
+            return True
+        if self._yielding:
+            self._yielding = False
+            self.motion.rebase()
+        return False
 
     def _sensor_failed(self, robot: Robot, exc: SensorError) -> None:
         """A camera read failed (a dropped frame, a cable): the period's decision is skipped and the
