@@ -12,6 +12,12 @@ from handoverkit.sim.effectors.base import EFFECTORS, EffectorKind, EffectorMode
 
 STROKE_M = 0.04  # per finger
 GRIP_FORCE_N = 70.0
+# The Franka Hand closes at about 0.05 m/s a finger (assumed from libfranka's gripper speeds of up
+# to 0.1 m/s of width). A finger's slide damping of grip force / speed keeps the saturated servo at
+# that speed (the actuator's 35 N drives both coupled fingers, so each damps half of it): the jaw
+# meets a finger in its way at 5 cm/s instead of at the metre a second the servo reached before.
+FINGER_SPEED_MPS = 0.05
+FINGER_DAMPING_NS_M = GRIP_FORCE_N / 2 / (2 * FINGER_SPEED_MPS)
 PALM_HALF_M = (0.022, 0.09, 0.03)
 FINGER_HALF_M = (0.01, 0.007, 0.027)
 PAD_HALF_M = (0.009, 0.003, 0.01)
@@ -21,7 +27,7 @@ FINGER_BASE_Z_M = 2 * PALM_HALF_M[2]
 def _finger(palm: mujoco.MjsBody, side: str, sign: float) -> None:
     body = palm.add_body(name=f"{side}_finger", pos=[0, 0, FINGER_BASE_Z_M])
     body.add_joint(name=f"{side}_slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, -sign, 0],
-                   range=[0, STROKE_M], damping=20, armature=0.1)
+                   range=[0, STROKE_M], damping=FINGER_DAMPING_NS_M, armature=0.1)
     # The finger sits at the outer end of its stroke when the joint is at zero (open).
     y_open = sign * (STROKE_M + PAD_HALF_M[1] * 2 + FINGER_HALF_M[1])
     body.add_geom(name=f"{side}_finger", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(FINGER_HALF_M),
