@@ -80,6 +80,10 @@ class FedHANetConfig:
     closed_loop_hz: float = 10.0  # the seed: 0.031 s per frame, 10 fps
     freeze_within_m: float = 0.015  # the target stops following once the jaws are this near
     track_gate_m: float = 0.03  # a re-predicted target farther than this from the last one is another grasp
+    # The target follows a re-prediction at most this fast (a step of speed / closed_loop_hz per
+    # frame): a target that jumped the whole gap at once drove the open jaws into the giver's
+    # fingers at 0.1-0.13 m/s (docs/safety.md).
+    track_speed_mps: float = 0.05
     jaw_clearance_m: float = 0.005  # each jaw clears the object by this much when it closes over it
     max_reach_from_home_m: float = 0.60  # the seed: reachable within 50-60 cm of the home position
     top_k: int = 10
@@ -99,7 +103,7 @@ class FedHANetConfig:
         if not self.psi_deg or any(not 0.0 <= p <= 90.0 for p in self.psi_deg):
             raise ConfigError(f"psi_deg must be directions in [0, 90] deg (the seed: 0, 22.5, 45, 67.5, 90), got {self.psi_deg}")
         for name in ("pregrasp_m", "approach_speed_mps", "view_distance_m", "view_joint_speed_rps", "missing_depth_step_m",
-                     "depth_clip_m", "closed_loop_hz", "track_gate_m", "max_reach_from_home_m", "hand_in_trigger_n",
+                     "depth_clip_m", "closed_loop_hz", "track_gate_m", "track_speed_mps", "max_reach_from_home_m", "hand_in_trigger_n",
                      "hand_in_timeout_s", "perception_timeout_s", "release_timeout_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
@@ -408,6 +412,10 @@ class FedHANetFPP(_FedHANet):
             _, surface = grasp_from_pixel(frame.T_world_camera, frame.intrinsics, c.pixel, d, c.theta_deg, grasp_depth_m=0.0)
             if float(np.linalg.norm(surface - choice.surface_m)) < cfg.track_gate_m:
                 shift = surface - choice.surface_m
+                step = cfg.track_speed_mps / cfg.closed_loop_hz
+                length = float(np.linalg.norm(shift))
+                if length > step:
+                    shift, surface = shift * (step / length), choice.surface_m + shift * (step / length)
                 self.grasp = Pose(position_m=tuple(np.asarray(self.grasp.position_m) + shift), quat_wxyz=self.grasp.quat_wxyz)
                 self.choice = replace(choice, surface_m=surface)
                 move = cast(CartesianMove, motion.move)
