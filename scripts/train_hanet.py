@@ -9,6 +9,8 @@ its schedule, its time and its grasp-point success per test set.
     .venv/bin/python scripts/train_hanet.py --schedule 10Ex5R --only fed
     .venv/bin/python scripts/train_hanet.py --finetune-orders --only none          # the six orders
     .venv/bin/python scripts/train_hanet.py --depth-mode central                   # depth-only, centralised
+    .venv/bin/python scripts/train_hanet.py --rgb-encoder efficientnet-lite0 --only fed,central \
+        --work runs/hanet_train_lite0 --weights-dir runs/hanet_train_lite0/weights   # frozen ImageNet colour encoder
 
 Data: office, medbed, multiview and the four test sets, each the first complete folder under
 runs/hanet_data and runs/hanet_data_small (bench.experiment_fed.site_dir), or --sites / --tests.
@@ -27,7 +29,7 @@ import torch
 from handoverkit.bench.experiment_fed import SITES, TESTS, site_dir
 from handoverkit.learning.hanet.dataset import load_site
 from handoverkit.learning.hanet.federated.simulate import run_simulation
-from handoverkit.learning.hanet.model import HANetConfig, load_hanet, save_hanet
+from handoverkit.learning.hanet.model import RGB_ENCODERS, HANetConfig, load_hanet, save_hanet
 from handoverkit.learning.hanet.predict import SHIPPED_WEIGHTS, WEIGHTS_DIR
 from handoverkit.learning.hanet.train import TrainConfig, evaluate, train_centralised, train_sequential
 
@@ -61,6 +63,9 @@ ap.add_argument("--tests", default="", help="comma-separated test folders (defau
 ap.add_argument("--work", default="runs/hanet_train", help="training runs and their histories")
 ap.add_argument("--weights-dir", default=str(WEIGHTS_DIR))
 ap.add_argument("--seed", type=int, default=0)
+ap.add_argument("--rgb-encoder", choices=RGB_ENCODERS, default="resnet",
+                help="colour stream of fed-hanet and central-hanet: resnet (from scratch) or efficientnet-lite0 "
+                     "(frozen ImageNet blocks 0-4 and a trained projection)")
 a = ap.parse_args()
 torch.set_num_threads(1)
 command = " ".join([".venv/bin/python scripts/train_hanet.py", *(shlex.quote(x) for x in sys.argv[1:])])
@@ -72,11 +77,12 @@ work = Path(a.work)
 only = set(a.only.split(","))
 print(f"sites {[str(s) for s in sites]}, tests {[t.name for t in tests]}, FL {epochs}E x {rounds}R, "
       f"centralised {a.central_epochs} epochs", flush=True)
+rgb = {"rgb-encoder": a.rgb_encoder}
 fl = {"backbone": "cpu", "schedule": f"{epochs}E x {rounds}R", "trained_on": [str(s) for s in sites]}
 if "fed" in only:
     t0 = time.perf_counter()
     run_simulation(sites=sites, tests=tests, out=work / "fed", rounds=rounds, local_epochs=epochs,
-                   extra={"backbone": "cpu"}, timeout_s=3600.0)
+                   extra={"backbone": "cpu", **rgb}, timeout_s=3600.0)
     _ship("fed-hanet", work / "fed" / "hanet.pt", tests, command, time.perf_counter() - t0, **fl)
 if "fed-depth" in only:
     t0 = time.perf_counter()
@@ -91,7 +97,8 @@ if "fed-depth" in only:
     _ship("fed-hanet-depth", trained, tests, command, time.perf_counter() - t0, depth_mode=a.depth_mode, **fl)
 if "central" in only:
     t0 = time.perf_counter()
-    trained = train_centralised(sites, tests, work / "central", model_config=HANetConfig(backbone="cpu"),
+    trained = train_centralised(sites, tests, work / "central",
+                                model_config=HANetConfig(backbone="cpu", rgb_encoder=a.rgb_encoder),
                                 train_config=TrainConfig(epochs=a.central_epochs, seed=a.seed))
     _ship("central-hanet", trained, tests, command, time.perf_counter() - t0, backbone="cpu",
           epochs=a.central_epochs, trained_on=[str(s) for s in sites])

@@ -31,7 +31,8 @@ def _size(value: str) -> tuple[int, int]:
 
 
 def _extra(args: argparse.Namespace) -> dict[str, object]:
-    extra: dict[str, object] = {"backbone": args.backbone, "depth-only": args.depth_only, "lr": args.lr,
+    extra: dict[str, object] = {"backbone": args.backbone, "depth-only": args.depth_only,
+                                "rgb-encoder": args.rgb_encoder, "lr": args.lr,
                                 "batch-size": args.batch_size, "seed": args.seed}
     if args.dp != "off":
         if args.dp_clip is None:
@@ -65,7 +66,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     from handoverkit.learning.hanet.train import TrainConfig, train_centralised
 
     path = train_centralised(_folders(args.sites), _folders(args.tests), args.out,
-                             model_config=HANetConfig(backbone=args.backbone, depth_only=args.depth_only),
+                             model_config=HANetConfig(backbone=args.backbone, depth_only=args.depth_only,
+                                                      rgb_encoder=args.rgb_encoder),
                              train_config=TrainConfig(lr=args.lr, batch_size=args.batch_size, epochs=args.epochs,
                                                       seed=args.seed))
     for r in read_history(Path(args.out) / "history.jsonl"):
@@ -104,6 +106,9 @@ def cmd_certs(args: argparse.Namespace) -> int:
 def _model_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backbone", default="cpu", help="cpu (the CPU default, 160x120 input), light, resnet101 (the seed's) or micro (tests)")
     p.add_argument("--depth-only", action="store_true", help="the seed's depth-only baseline (no RGB stream)")
+    p.add_argument("--rgb-encoder", default="resnet", choices=("resnet", "efficientnet-lite0"),
+                   help="colour stream: resnet (the backbone's trunk, from scratch; default) or efficientnet-lite0 "
+                        "(ImageNet blocks 0-4, frozen, and a trained projection)")
     p.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (default 1e-3, the seed's)")
     p.add_argument("--batch-size", type=int, default=5, help="batch size (default 5, the seed's)")
     p.add_argument("--seed", type=int, default=0)

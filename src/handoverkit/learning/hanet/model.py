@@ -22,13 +22,19 @@ from torch.nn import functional as F
 from handoverkit.core.errors import ConfigError, UnknownNameError
 from handoverkit.core.jsonfile import read_format_json
 
-__all__ = ["BACKBONES", "DEPTH_CLIP_M", "THETAS_DEG", "BackboneSpec", "HANet", "HANetConfig", "build_hanet",
-           "graspable_logits", "load_hanet", "preprocess", "save_hanet"]
+__all__ = ["BACKBONES", "DEPTH_CLIP_M", "RGB_ENCODERS", "THETAS_DEG", "BackboneSpec", "HANet", "HANetConfig",
+           "build_hanet", "graspable_logits", "load_hanet", "preprocess", "save_hanet"]
 
 THETAS_DEG = (0.0, 45.0, 90.0, -45.0)  # gripper closing orientations of the four affordance maps (deg, image plane)
 DEPTH_CLIP_M = 0.75  # depths beyond this are set to this one value (the seed's flat background)
 _RGB_MEAN = (0.485, 0.456, 0.406)
 _RGB_STD = (0.229, 0.224, 0.225)
+# The colour stream: the backbone's own ResNet trunk (trained from scratch), or EfficientNet-Lite0's
+# ImageNet-pretrained blocks 0-4 (stride 8, 40 channels; perception.encoders), frozen, with batch norm
+# kept in eval mode, and a trained 3x3 projection to the trunk's width.
+RGB_ENCODERS = ("resnet", "efficientnet-lite0")
+_LITE0_BLOCKS = 5  # blocks 0..4 end at stride 8 with 40 channels
+_FROZEN_PREFIX = "rgb_trunk.encoder."  # state_dict keys of the frozen pretrained encoder
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -70,10 +76,15 @@ class HANetConfig:
     backbone: str = "cpu"
     depth_only: bool = False  # the seed's depth-only baseline: the depth stream alone
     thetas_deg: tuple[float, ...] = field(default=THETAS_DEG)
+    rgb_encoder: str = "resnet"  # the colour stream: "resnet" (the backbone's trunk) or "efficientnet-lite0" (frozen)
 
     def __post_init__(self) -> None:
         if self.backbone not in BACKBONES:
             raise UnknownNameError("HANet backbone", self.backbone, BACKBONES)
+        if self.rgb_encoder not in RGB_ENCODERS:
+            raise UnknownNameError("HANet rgb_encoder", self.rgb_encoder, RGB_ENCODERS)
+        if self.depth_only and self.rgb_encoder != "resnet":
+            raise ConfigError(f"rgb_encoder={self.rgb_encoder!r} needs a colour stream; depth_only has none")
         if tuple(self.thetas_deg) != THETAS_DEG:
             raise ConfigError(f"thetas_deg must be {THETAS_DEG} (the seed's four maps), got {self.thetas_deg}")
 
@@ -118,6 +129,36 @@ def _trunk(spec: BackboneSpec, c_in: int) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+class _PretrainedColour(nn.Module):
+    """EfficientNet-Lite0's ImageNet blocks 0-4 (frozen, batch norm always in eval mode, no gradient) and
+    a trained 3x3 projection to `width` channels. Takes preprocess()'s ImageNet-normalised RGB and
+    undoes that normalisation: the encoder wants [0, 1] and applies its own (x - 0.5) / 0.5."""
+
+    def __init__(self, width: int) -> None:
+        super().__init__()
+        from handoverkit.perception.encoders import FEATURE_CHANNELS, build_efficientnet_lite0
+
+        encoder = build_efficientnet_lite0(pretrained=True)  # ConfigError when the wheel is missing
+        encoder._blocks = encoder._blocks[:_LITE0_BLOCKS]
+        for p in encoder.parameters():
+            p.requires_grad_(False)
+        self.encoder = encoder.eval()
+        self.project = nn.Sequential(nn.Conv2d(FEATURE_CHANNELS[2], width, 3, 1, 1, bias=False), _norm(width),
+                                     nn.ReLU(inplace=True))
+        self.register_buffer("_mean", torch.tensor(_RGB_MEAN).view(1, 3, 1, 1), persistent=False)
+        self.register_buffer("_std", torch.tensor(_RGB_STD).view(1, 3, 1, 1), persistent=False)
+
+    def train(self, mode: bool = True) -> _PretrainedColour:
+        super().train(mode)
+        self.encoder.eval()  # renders must not move the ImageNet statistics
+        return self
+
+    def forward(self, rgb: torch.Tensor) -> torch.Tensor:
+        with torch.no_grad():
+            feats = self.encoder.run((rgb * self._std + self._mean).clamp(0.0, 1.0), 0, _LITE0_BLOCKS)[-1]
+        return self.project(feats)
+
+
 class HANet(nn.Module):
     """rgb N x 3 x H x W (float, normalised), depth N x 1 x H x W (preprocessed) -> logits N x T x 2 x H x W."""
 
@@ -125,7 +166,10 @@ class HANet(nn.Module):
         super().__init__()
         self.config = config
         spec = config.spec
-        self.rgb_trunk = None if config.depth_only else _trunk(spec, 3)
+        self.rgb_trunk: nn.Module | None = None
+        if not config.depth_only:
+            self.rgb_trunk = (_trunk(spec, 3) if config.rgb_encoder == "resnet"
+                              else _PretrainedColour(spec.out_channels))
         self.depth_trunk = _trunk(spec, 1)
         c = spec.out_channels * (1 if config.depth_only else 2)
         h = spec.head_width
@@ -138,8 +182,15 @@ class HANet(nn.Module):
     def _head(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
         feats = self.depth_trunk(depth)
         if self.rgb_trunk is not None:
-            feats = torch.cat([self.rgb_trunk(rgb), feats], dim=1)
+            colour = self.rgb_trunk(rgb)
+            if colour.shape[-2:] != feats.shape[-2:]:  # the pretrained encoder rounds odd sizes its own way
+                colour = F.interpolate(colour, size=feats.shape[-2:], mode="bilinear", align_corners=False)
+            feats = torch.cat([colour, feats], dim=1)
         return self.head(feats)
+
+    def frozen_state_keys(self) -> frozenset[str]:
+        """state_dict keys that training never changes (the pretrained encoder's): not exchanged in FL."""
+        return frozenset(k for k in self.state_dict() if k.startswith(_FROZEN_PREFIX))
 
     def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
         out = F.interpolate(self._head(rgb, depth), size=depth.shape[-2:], mode="bilinear", align_corners=False)
@@ -198,11 +249,11 @@ def load_hanet(path: str | Path) -> HANet:
     if not isinstance(cfg, dict) or not {"backbone", "depth_only", "thetas_deg"} <= set(cfg):
         raise ConfigError(f"{sidecar}: 'config' needs backbone, depth_only and thetas_deg")
     model = HANet(HANetConfig(backbone=str(cfg["backbone"]), depth_only=bool(cfg["depth_only"]),
-                              thetas_deg=tuple(cfg["thetas_deg"])))
+                              thetas_deg=tuple(cfg["thetas_deg"]), rgb_encoder=str(cfg.get("rgb_encoder", "resnet"))))
     try:
         model.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
     except (RuntimeError, pickle.UnpicklingError, EOFError, ValueError, KeyError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ConfigError(f"{path} does not hold weights of a {cfg['backbone']} HANet "
-                          f"(depth_only={cfg['depth_only']}): {first[:200]}") from None
+        raise ConfigError(f"{path} does not hold weights of a {cfg['backbone']} HANet (depth_only={cfg['depth_only']}, "
+                          f"rgb_encoder={model.config.rgb_encoder}): {first[:200]}") from None
     return model

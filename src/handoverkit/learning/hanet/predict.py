@@ -84,11 +84,12 @@ def _check_sidecar_types(sidecar: Path) -> None:
     if not isinstance(cfg, dict):
         return
     problems = {"backbone": not isinstance(cfg.get("backbone", ""), str),
+                "rgb_encoder": not isinstance(cfg.get("rgb_encoder", ""), str),
                 "depth_only": not isinstance(cfg.get("depth_only", False), bool),
                 "thetas_deg": not (isinstance(cfg.get("thetas_deg", []), list) and all(
                     isinstance(t, int | float) and not isinstance(t, bool) and math.isfinite(t)
                     for t in cfg.get("thetas_deg", [])))}
-    accepted = {"backbone": "a backbone name", "depth_only": "true or false", "thetas_deg": "a list of finite angles (deg)"}
+    accepted = {"backbone": "a backbone name", "rgb_encoder": "an encoder name", "depth_only": "true or false", "thetas_deg": "a list of finite angles (deg)"}
     for key, bad in problems.items():
         if bad:
             raise ConfigError(f"{sidecar}: config.{key}: expected {accepted[key]}, got {cfg[key]!r}"[:300])

@@ -76,7 +76,7 @@ def train_epochs(model: HANet, data: SiteData, config: TrainConfig) -> float:
     """`config.epochs` passes of Adam over `data`; returns the last epoch's mean per-pixel loss."""
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
-    opt = torch.optim.Adam(model.parameters(), lr=config.lr)
+    opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad], lr=config.lr)  # not a frozen encoder
     model.train()
     last = float("nan")
     for _ in range(config.epochs):

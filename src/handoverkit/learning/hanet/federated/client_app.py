@@ -16,7 +16,7 @@ from flwr.clientapp import ClientApp
 from handoverkit.core.errors import ConfigError
 from handoverkit.learning.hanet.dataset import SiteData, load_site
 from handoverkit.learning.hanet.federated.mods import dp_clipping_mod, record_outgoing_mod
-from handoverkit.learning.hanet.federated.task import RunSettings, exchanged_state, model_from
+from handoverkit.learning.hanet.federated.task import RunSettings, exchanged_state, load_exchanged, model_from
 from handoverkit.learning.hanet.train import TrainConfig, evaluate, train_epochs
 
 __all__ = ["app"]
@@ -35,9 +35,7 @@ def _site(settings: RunSettings, context: Context) -> SiteData:
 
 
 def _model(settings: RunSettings, msg: Message):
-    model = model_from(settings)
-    model.load_state_dict(msg.content.array_records["arrays"].to_torch_state_dict())
-    return model
+    return load_exchanged(model_from(settings), msg.content.array_records["arrays"].to_torch_state_dict())
 
 
 @app.train()

@@ -23,7 +23,7 @@ from flwr.serverapp.strategy import (
 )
 
 from handoverkit.learning.hanet.dataset import load_site
-from handoverkit.learning.hanet.federated.task import RunSettings, exchanged_state, model_from
+from handoverkit.learning.hanet.federated.task import RunSettings, exchanged_state, load_exchanged, model_from
 from handoverkit.learning.hanet.model import save_hanet
 from handoverkit.learning.hanet.train import evaluate
 
@@ -58,7 +58,7 @@ def main(grid: Grid, context: Context) -> None:
     t0 = time.perf_counter()
 
     def evaluate_global(server_round: int, arrays: ArrayRecord) -> MetricRecord:
-        model.load_state_dict(arrays.to_torch_state_dict())
+        load_exchanged(model, arrays.to_torch_state_dict())
         out: dict[str, Any] = {}
         for k, (name, data) in enumerate(tests.items()):
             r = evaluate(model, data)
@@ -75,7 +75,7 @@ def main(grid: Grid, context: Context) -> None:
         grid=grid, initial_arrays=ArrayRecord(exchanged_state(model)), num_rounds=s.rounds, timeout=s.round_timeout_s,
         train_config=ConfigRecord({"local-epochs": s.local_epochs}), evaluate_fn=evaluate_global if tests else None)
     if s.model_out:
-        model.load_state_dict(result.arrays.to_torch_state_dict())
+        load_exchanged(model, result.arrays.to_torch_state_dict())
         save_hanet(s.model_out, model, federated={"rounds": s.rounds, "local_epochs": s.local_epochs,
                                                   "min_clients": s.min_clients, "dp_mode": s.dp_mode},
                    train_metrics={str(r): dict(m) for r, m in result.train_metrics_clientapp.items()})

@@ -10,7 +10,7 @@ from typing import Any
 from handoverkit.core.errors import ConfigError
 from handoverkit.learning.hanet.model import HANet, HANetConfig, build_hanet
 
-__all__ = ["APP_DIR", "RunSettings", "exchanged_state", "model_from"]
+__all__ = ["APP_DIR", "RunSettings", "exchanged_state", "load_exchanged", "model_from"]
 
 APP_DIR = Path(__file__).with_name("app")  # the Flower app folder `flwr run` is given
 
@@ -29,6 +29,7 @@ class RunSettings:
     batch_size: int
     backbone: str
     depth_only: bool
+    rgb_encoder: str  # HANetConfig.rgb_encoder: resnet or efficientnet-lite0 (frozen; its tensors never travel)
     site_dirs: tuple[str, ...]  # simulation: partition-id i trains on site_dirs[i]
     test_dirs: tuple[str, ...]  # the server evaluates the global model on each every round
     history_file: str  # JSON lines, one per (round, test set); "" for none
@@ -48,7 +49,7 @@ class RunSettings:
         try:
             s = cls(rounds=int(c["num-server-rounds"]), local_epochs=int(c["local-epochs"]), lr=float(c["lr"]),
                     batch_size=int(c["batch-size"]), backbone=str(c["backbone"]), depth_only=bool(c["depth-only"]),
-                    site_dirs=_split(c["site-dirs"]), test_dirs=_split(c["test-dirs"]),
+                    rgb_encoder=str(c.get("rgb-encoder", "resnet")), site_dirs=_split(c["site-dirs"]), test_dirs=_split(c["test-dirs"]),
                     history_file=str(c["history-file"]), model_out=str(c["model-out"]),
                     round_timeout_s=float(c["round-timeout-s"]), min_clients=int(c["min-clients"]),
                     dp_mode=str(c["dp-mode"]), dp_noise_multiplier=float(c["dp-noise-multiplier"]),
@@ -66,7 +67,7 @@ class RunSettings:
 
     @property
     def model_config(self) -> HANetConfig:
-        return HANetConfig(backbone=self.backbone, depth_only=self.depth_only)
+        return HANetConfig(backbone=self.backbone, depth_only=self.depth_only, rgb_encoder=self.rgb_encoder)
 
 
 def model_from(settings: RunSettings) -> HANet:
@@ -74,5 +75,18 @@ def model_from(settings: RunSettings) -> HANet:
 
 
 def exchanged_state(model: HANet) -> dict:
-    """The tensors that travel: every parameter (GroupNorm keeps no running statistics)."""
-    return {k: v.detach().cpu() for k, v in model.state_dict().items()}
+    """The tensors that travel: every trained parameter (GroupNorm keeps no running statistics). A frozen
+    pretrained encoder stays out: every node builds the same one from its wheel, so it is neither sent,
+    averaged nor given DP noise."""
+    frozen = model.frozen_state_keys()
+    return {k: v.detach().cpu() for k, v in model.state_dict().items() if k not in frozen}
+
+
+def load_exchanged(model: HANet, state: Mapping[str, Any]) -> HANet:
+    """Load exchanged arrays into `model`: exactly its non-frozen tensors, or a one-line ConfigError."""
+    missing, unexpected = model.load_state_dict(dict(state), strict=False)
+    missing = sorted(set(missing) - model.frozen_state_keys())
+    if missing or unexpected:
+        raise ConfigError(f"the exchanged arrays do not fit this HANet ({model.config.backbone}, rgb_encoder="
+                          f"{model.config.rgb_encoder}): missing {missing[:3]}, unexpected {sorted(unexpected)[:3]}")
+    return model
