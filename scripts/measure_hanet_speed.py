@@ -2,7 +2,8 @@
 cpu (default: runs at 160x120, maps upsampled), light and resnet101 (the seed's) backbones; seed 001:
 31 ms a frame and 0.16 s for five views on an RTX 2080. Prints the figures and their ratios to the seed's.
 
-    .venv/bin/python scripts/measure_hanet_speed.py [--threads N] [--reps R] [--backbones cpu,light,resnet101]
+    .venv/bin/python scripts/measure_hanet_speed.py [--threads N] [--reps R] [--backbones cpu,light,resnet101] \
+        [--rgb-encoders resnet,efficientnet-lite0]
 
 What is timed is `predict.graspable_maps`: uint8 RGB and metric depth in, the four graspable
 probability maps at the frame's size out (resizing to the net's input, the net under
@@ -42,21 +43,24 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2, help="torch threads (default 2: the VM's cores)")
     ap.add_argument("--reps", type=int, default=21, help="timed repetitions (the first, untimed, warms up)")
     ap.add_argument("--backbones", default="cpu,light,resnet101")
+    ap.add_argument("--rgb-encoders", default="resnet",
+                    help="colour streams to time per backbone (resnet, efficientnet-lite0: the frozen ImageNet encoder)")
     ap.add_argument("--size", default="640x480", help="WIDTHxHEIGHT (default 640x480, the seed's)")
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     w, h = (int(v) for v in a.size.split("x"))
     print(f"torch {torch.__version__}, {a.threads} threads, {w}x{h} frames, median of {a.reps} (fewer for the "
           "big nets)", flush=True)
-    for name in a.backbones.split(","):
-        model = build_hanet(HANetConfig(backbone=name)).eval()
+    for name, encoder in ((n, e) for n in a.backbones.split(",") for e in a.rgb_encoders.split(",")):
+        model = build_hanet(HANetConfig(backbone=name, rgb_encoder=encoder)).eval()
         params = sum(p.numel() for p in model.parameters()) / 1e6
         size = model.config.spec.input_size_px
         net_in = f"{size[0]}x{size[1]}" if size else f"{w}x{h}"
         reps = a.reps if name == "cpu" else max(1, min(a.reps, 5 if name == "light" else 2))
         one = _median_s(model, 1, reps, h, w)
         five = _median_s(model, 5, max(1, reps // 2), h, w)
-        print(f"{name:10s} {params:6.2f} M params, net at {net_in:8s} frame {1000 * one:8.1f} ms "
+        label = name if encoder == "resnet" else f"{name}+{encoder}"
+        print(f"{label:26s} {params:6.2f} M params, net at {net_in:8s} frame {1000 * one:8.1f} ms "
               f"({one / SEED_FRAME_S:6.2f} x seed's 31 ms)  five views {1000 * five:8.1f} ms "
               f"({five / SEED_FIVE_VIEW_S:6.2f} x seed's 0.16 s)", flush=True)
 
