@@ -60,6 +60,9 @@ from handoverkit.core.outcomes import EpisodeStatus
 from handoverkit.core.unreachable import UnreachableError
 
 
+YIELD_BEFORE_ABORT_S = 0.1  # yielding this long, the force still above yield_fraction, before the grasp: the try ends
+
+
 class Phase(str, Enum):
     PERCEIVE = "perceive"
     REACH = "reach"
@@ -353,7 +356,7 @@ class HandoverSpine:
         self.tries = 0  # failed tries so far (max_attempts)
         self._perceive_since_s = robot.time_s
         self._retry_stage = ""
-        self._yielding = False
+        self._yielding, self._yield_since_s = False, 0.0
         self.yields = 0  # times the arm yielded to a person (yield_fraction)
         self.phase = Phase.PERCEIVE
         self.report.enter(robot.time_s, Phase.PERCEIVE.value)
@@ -400,11 +403,22 @@ class HandoverSpine:
         and no phase commands it; the yield lasts until the force is under `safety_fraction`.
         True while yielding (this period's phase step is skipped)."""
         cfg = self.config
-        if force > max(cfg.yield_fraction, cfg.safety_fraction) * limit or (self._yielding and force > cfg.safety_fraction * limit):
+        high = max(cfg.yield_fraction, cfg.safety_fraction) * limit
+        if force > high or (self._yielding and force > cfg.safety_fraction * limit):
             if not self._yielding:
-                self._yielding = True
+                self._yielding, self._yield_since_s = True, robot.time_s
                 self.yields += 1
                 self._event(f"yield: contact force on the person {force:.0f} N")
+            if (force > high and robot.time_s - self._yield_since_s > YIELD_BEFORE_ABORT_S
+                    and self.phase in (Phase.REACH, Phase.SETTLE, Phase.APPROACH, Phase.HAND_IN)):
+                # Still pressed after giving way: the arm is held against the person (a joint at its
+                # limit, the tool caught in the giver's hand). This try ends here, the arm stopped
+                # (with tries left: open, back out, home, perceive again).
+                self._retry_or_fail(robot, EpisodeStatus.GRASP_FAILURE,
+                                    f"the {self.phase.value} was blocked by the person: {force:.0f} N held after "
+                                    f"the arm gave way")
+                self._yielding = False
+                return True
             robot.yield_to_contact()
             return True
         if self._yielding:
@@ -487,7 +501,9 @@ class HandoverSpine:
                 self._enter(Phase.HAND_IN)
                 preshape = cast(EffectorCommand, exc.preshape)  # given with `closest`
                 robot.command_effector(preshape)
-                self.motion.start(exc.closest, self.config.transit_speed_mps)
+                # Toward the person's hand all the way: at the near-person speed (its peak).
+                speed = min(self.config.transit_speed_mps, self.config.near_person_speed_mps / 1.875)
+                self.motion.start(exc.closest, speed)
                 self.plan = GraspPlan(pregrasp=exc.closest, preshape=preshape, object_center_m=exc.closest.position_m)
             else:
                 self._fail(EpisodeStatus.PLANNING_FAILURE, str(exc))
@@ -750,7 +766,7 @@ class HandoverSpine:
             self._event("the person put the object into the hand")
             self._enter(Phase.CLOSE)
             self.strategy.begin_approach(robot, self.motion)
-        elif self.motion.elapsed_s > cfg.hand_in_timeout_s:
+        elif self.motion.elapsed_s > cfg.hand_in_timeout_s + cast(CartesianMove, self.motion.move).duration_s:
             self._fail(EpisodeStatus.PLANNING_FAILURE, f"the grasp is out of reach and nothing was handed in within "
                                                        f"{cfg.hand_in_timeout_s:.0f} s")
 
