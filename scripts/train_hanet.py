@@ -65,7 +65,7 @@ ap.add_argument("--weights-dir", default=str(WEIGHTS_DIR))
 ap.add_argument("--seed", type=int, default=0)
 ap.add_argument("--rgb-encoder", choices=RGB_ENCODERS, default="resnet",
                 help="colour stream of fed-hanet and central-hanet: resnet (from scratch) or efficientnet-lite0 "
-                     "(frozen ImageNet blocks 0-4 and a trained projection)")
+                     "(frozen ImageNet blocks 0-4 and a trained projection; -s16: blocks 0-10, stride 16, upsampled)")
 a = ap.parse_args()
 torch.set_num_threads(1)
 command = " ".join([".venv/bin/python scripts/train_hanet.py", *(shlex.quote(x) for x in sys.argv[1:])])

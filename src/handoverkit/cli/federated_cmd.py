@@ -106,9 +106,9 @@ def cmd_certs(args: argparse.Namespace) -> int:
 def _model_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backbone", default="cpu", help="cpu (the CPU default, 160x120 input), light, resnet101 (the seed's) or micro (tests)")
     p.add_argument("--depth-only", action="store_true", help="the seed's depth-only baseline (no RGB stream)")
-    p.add_argument("--rgb-encoder", default="resnet", choices=("resnet", "efficientnet-lite0"),
+    p.add_argument("--rgb-encoder", default="resnet", choices=("resnet", "efficientnet-lite0", "efficientnet-lite0-s16"),
                    help="colour stream: resnet (the backbone's trunk, from scratch; default) or efficientnet-lite0 "
-                        "(ImageNet blocks 0-4, frozen, and a trained projection)")
+                        "(ImageNet blocks 0-4, stride 8, frozen, and a trained projection; -s16: blocks 0-10, upsampled)")
     p.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (default 1e-3, the seed's)")
     p.add_argument("--batch-size", type=int, default=5, help="batch size (default 5, the seed's)")
     p.add_argument("--seed", type=int, default=0)

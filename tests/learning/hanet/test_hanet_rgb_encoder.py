@@ -48,10 +48,11 @@ def test_colour_stream_feeds_the_encoder_rgb_in_0_1():
     assert torch.allclose(got, want, atol=1e-4)
 
 
-def test_training_moves_the_projection_and_head_but_not_the_frozen_encoder(tmp_path):
+@pytest.mark.parametrize("encoder", ["efficientnet-lite0", "efficientnet-lite0-s16"])
+def test_training_moves_the_projection_and_head_but_not_the_frozen_encoder(tmp_path, encoder):
     torch.manual_seed(0)
     data = load_site(make_toy_site(tmp_path / "toy", site="toy", count=4, size_px=(120, 160)))
-    model = build_hanet(LITE)
+    model = build_hanet(HANetConfig(backbone="cpu", rgb_encoder=encoder))
     before = {k: v.clone() for k, v in model.state_dict().items()}
     train_epochs(model, data, TrainConfig(epochs=1, batch_size=2))
     after = model.state_dict()

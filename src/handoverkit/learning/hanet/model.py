@@ -3,7 +3,9 @@ convolutions, bilinear upsampling to the input size, and per grasp orientation t
 (0, 45, 90, -45) deg a two-class (not graspable, graspable) per-pixel output.
 
 The ResNet blocks are written here: torchvision is not installed in this environment and no
-pretrained weights can be fetched, so every backbone trains from scratch. Normalisation is
+pretrained weights can be fetched, so every backbone trains from scratch; the colour stream can
+instead be the frozen ImageNet EfficientNet-Lite0 encoder that ships in a PyPI wheel
+(`HANetConfig(rgb_encoder="efficientnet-lite0")`, perception.encoders). Normalisation is
 GroupNorm, not the seed's BatchNorm: batches are 5 images, client data differ by site (FedAvg
 averages BatchNorm's running statistics across sites badly) and DP noise on running variances can
 make them negative. torch is imported here at module level: import this module only to build a net.
@@ -30,10 +32,11 @@ DEPTH_CLIP_M = 0.75  # depths beyond this are set to this one value (the seed's 
 _RGB_MEAN = (0.485, 0.456, 0.406)
 _RGB_STD = (0.229, 0.224, 0.225)
 # The colour stream: the backbone's own ResNet trunk (trained from scratch), or EfficientNet-Lite0's
-# ImageNet-pretrained blocks 0-4 (stride 8, 40 channels; perception.encoders), frozen, with batch norm
-# kept in eval mode, and a trained 3x3 projection to the trunk's width.
-RGB_ENCODERS = ("resnet", "efficientnet-lite0")
-_LITE0_BLOCKS = 5  # blocks 0..4 end at stride 8 with 40 channels
+# ImageNet-pretrained blocks (perception.encoders), frozen, with batch norm kept in eval mode, and a
+# trained 3x3 projection to the trunk's width: blocks 0-4 (stride 8, 40 channels) or 0-10 (stride 16,
+# 112 channels, upsampled to the depth stream's grid).
+_LITE0_CUTS = {"efficientnet-lite0": (5, 2), "efficientnet-lite0-s16": (11, 3)}  # blocks, FEATURE_CHANNELS index
+RGB_ENCODERS = ("resnet", *_LITE0_CUTS)
 _FROZEN_PREFIX = "rgb_trunk.encoder."  # state_dict keys of the frozen pretrained encoder
 
 
@@ -76,7 +79,7 @@ class HANetConfig:
     backbone: str = "cpu"
     depth_only: bool = False  # the seed's depth-only baseline: the depth stream alone
     thetas_deg: tuple[float, ...] = field(default=THETAS_DEG)
-    rgb_encoder: str = "resnet"  # the colour stream: "resnet" (the backbone's trunk) or "efficientnet-lite0" (frozen)
+    rgb_encoder: str = "resnet"  # colour stream: "resnet" (the backbone's trunk), "efficientnet-lite0"[-s16] (frozen)
 
     def __post_init__(self) -> None:
         if self.backbone not in BACKBONES:
@@ -130,20 +133,21 @@ def _trunk(spec: BackboneSpec, c_in: int) -> nn.Sequential:
 
 
 class _PretrainedColour(nn.Module):
-    """EfficientNet-Lite0's ImageNet blocks 0-4 (frozen, batch norm always in eval mode, no gradient) and
+    """EfficientNet-Lite0's first ImageNet blocks (frozen, batch norm always in eval mode, no gradient) and
     a trained 3x3 projection to `width` channels. Takes preprocess()'s ImageNet-normalised RGB and
     undoes that normalisation: the encoder wants [0, 1] and applies its own (x - 0.5) / 0.5."""
 
-    def __init__(self, width: int) -> None:
+    def __init__(self, width: int, cut: str) -> None:
         super().__init__()
         from handoverkit.perception.encoders import FEATURE_CHANNELS, build_efficientnet_lite0
 
+        self.blocks, level = _LITE0_CUTS[cut]
         encoder = build_efficientnet_lite0(pretrained=True)  # ConfigError when the wheel is missing
-        encoder._blocks = encoder._blocks[:_LITE0_BLOCKS]
+        encoder._blocks = encoder._blocks[:self.blocks]
         for p in encoder.parameters():
             p.requires_grad_(False)
         self.encoder = encoder.eval()
-        self.project = nn.Sequential(nn.Conv2d(FEATURE_CHANNELS[2], width, 3, 1, 1, bias=False), _norm(width),
+        self.project = nn.Sequential(nn.Conv2d(FEATURE_CHANNELS[level], width, 3, 1, 1, bias=False), _norm(width),
                                      nn.ReLU(inplace=True))
         self.register_buffer("_mean", torch.tensor(_RGB_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("_std", torch.tensor(_RGB_STD).view(1, 3, 1, 1), persistent=False)
@@ -155,7 +159,7 @@ class _PretrainedColour(nn.Module):
 
     def forward(self, rgb: torch.Tensor) -> torch.Tensor:
         with torch.no_grad():
-            feats = self.encoder.run((rgb * self._std + self._mean).clamp(0.0, 1.0), 0, _LITE0_BLOCKS)[-1]
+            feats = self.encoder.run((rgb * self._std + self._mean).clamp(0.0, 1.0), 0, self.blocks)[-1]
         return self.project(feats)
 
 
@@ -169,7 +173,7 @@ class HANet(nn.Module):
         self.rgb_trunk: nn.Module | None = None
         if not config.depth_only:
             self.rgb_trunk = (_trunk(spec, 3) if config.rgb_encoder == "resnet"
-                              else _PretrainedColour(spec.out_channels))
+                              else _PretrainedColour(spec.out_channels, config.rgb_encoder))
         self.depth_trunk = _trunk(spec, 1)
         c = spec.out_channels * (1 if config.depth_only else 2)
         h = spec.head_width
