@@ -117,8 +117,9 @@ class SpineConfig:
     # under `safety_fraction`; the tool move in progress then restarts from where the arm is.
     yield_fraction: float = 0.6
     # ISO/TS 15066 power and force limiting: a tool move of the reach or the hand-in wait that
-    # comes within `near_person_m` of the perceived object (in the giver's hand) runs at most at
-    # `near_person_speed_mps` (its peak speed; the motion clock runs slower). 0 m: off.
+    # comes within `near_person_m` of the perceived object (in the giver's hand; human-to-robot
+    # strategies only) runs at most at `near_person_speed_mps` (its peak speed; the motion clock
+    # runs slower). 0 m: off.
     near_person_m: float = 0.15
     near_person_speed_mps: float = 0.12
     back_off_m: float = 0.05
@@ -390,6 +391,7 @@ class HandoverSpine:
         `near_person_m` of the perceived object peaks at `near_person_speed_mps`."""
         cfg, move, plan = self.config, self.motion.move, self.plan
         if (self.phase not in (Phase.REACH, Phase.HAND_IN) or plan is None or cfg.near_person_m <= 0
+                or self.strategy.robot_to_human  # its reach goes to the object on the table, not to a person
                 or not isinstance(move, CartesianMove) or move.duration_s <= 0):
             return 1.0
         gap = float(np.linalg.norm(np.subtract(robot.tool_pose().position_m, plan.object_center_m)))
