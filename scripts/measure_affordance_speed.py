@@ -1,9 +1,10 @@
-"""Time the affordance segmenter on 640 x 480 frames of the robot-to-human table camera.
+"""Time the affordance segmenter on 640 x 480 frames of the robot-to-human table camera and on object crops.
 
-    .venv/bin/python scripts/measure_affordance_speed.py --frames 30 --threads 1
+    .venv/bin/python scripts/measure_affordance_speed.py --frames 30 --threads 1 [--no-mirror]
 
-Prints the median and 90th percentile of `AffordanceSegmenter.segment` per frame (after two
-warm-up frames), for the shipped weights unless --weights says otherwise.
+Prints the median and 90th percentile of `AffordanceSegmenter.segment` per frame and per 128 x 128
+object crop (as the robot-to-human pipeline segments the objects it found; after two warm-up
+calls), for the default weights unless --weights says otherwise.
 """
 import argparse
 import sys
@@ -16,7 +17,7 @@ def main(argv=None) -> int:
     import numpy as np
     import torch
 
-    from handoverkit.perception.affordance_segmenter import DEFAULT_WEIGHTS, AffordanceSegmenter
+    from handoverkit.perception.affordance_segmenter import AffordanceSegmenter, default_weights
     from handoverkit.sim.scene import build_scene
     from handoverkit.sim.scenes import SCENES
     from handoverkit.sim.world import SimWorld
@@ -24,27 +25,30 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--frames", type=int, default=30)
     p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--weights", default=str(DEFAULT_WEIGHTS))
+    p.add_argument("--weights", default=str(default_weights()))
+    p.add_argument("--no-mirror", action="store_true", help="segment without the mirror image")
     args = p.parse_args(argv)
     world = SimWorld(build_scene(SCENES.get("robot-to-human-hammer")), seed=0)
     frame, _ = world.render("table", noise=True)
     world.close()
     torch.set_num_threads(args.threads)
-    seg = AffordanceSegmenter(args.weights, threads=args.threads)
+    seg = AffordanceSegmenter(args.weights, threads=args.threads, mirror=not args.no_mirror)
     rng = np.random.default_rng(0)
-    times = []
-    for k in range(args.frames + 2):
-        # a little pixel noise per frame, so no call sees the very same input twice
-        rgb = np.clip(frame.rgb.astype(np.int16) + rng.integers(-3, 4, frame.rgb.shape), 0, 255).astype(np.uint8)
-        t0 = time.perf_counter()
-        labels = seg.segment(rgb, frame.depth_m)
-        if k >= 2:
-            times.append(time.perf_counter() - t0)
-    ms = 1000 * np.array(times)
-    print(f"affordance segment, {frame.rgb.shape[1]} x {frame.rgb.shape[0]} frames, net input "
-          f"{seg.config.input_width_px} x {seg.config.input_height_px}, {args.threads} torch thread(s): median "
-          f"{np.median(ms):.1f} ms, p90 {np.percentile(ms, 90):.1f} ms over {len(ms)} frames; "
-          f"labelled pixels {(labels > 0).mean():.3f}")
+    h, w = frame.rgb.shape[:2]
+    for what, image, depth in (("frame", frame.rgb, frame.depth_m),
+                               ("object crop", frame.rgb[h // 2 - 64:h // 2 + 64, w // 2 - 64:w // 2 + 64], None)):
+        times = []
+        for k in range(args.frames + 2):
+            # a little pixel noise per call, so no call sees the very same input twice
+            rgb = np.clip(image.astype(np.int16) + rng.integers(-3, 4, image.shape), 0, 255).astype(np.uint8)
+            t0 = time.perf_counter()
+            seg.segment(rgb, depth)
+            if k >= 2:
+                times.append(time.perf_counter() - t0)
+        ms = 1000 * np.array(times)
+        print(f"affordance segment ({seg.weights.name}, {seg.config.encoder}, mirror {seg.mirror}), "
+              f"{image.shape[1]} x {image.shape[0]} {what}, {args.threads} torch thread(s): median "
+              f"{np.median(ms):.1f} ms, p90 {np.percentile(ms, 90):.1f} ms over {len(ms)} calls")
     return 0
 
 
