@@ -4,6 +4,11 @@ contact force, the body pair that carries it and the tool's speed at that instan
     .venv/bin/python scripts/human_force_sources.py --from runs/bench/v2/episodes.jsonl --min-force 100
     .venv/bin/python scripts/human_force_sources.py --suite v2 --pipelines fed-hanet-fpp --match moving --limit 6
 
+    .venv/bin/python scripts/human_force_sources.py --summary runs/bench/v2/episodes.jsonl [MORE.jsonl ...]
+
+`--summary` runs nothing: per pipeline of each results file, the episodes, success and human-contact
+rates, the largest force on a person, the episodes above 140 N and those whose try the spine ended
+because the arm stayed pressed against the person after giving way ("blocked by the person").
 `--from` re-runs the episodes of a results file whose largest force on a person reached
 `--min-force` N (or ended in human contact); otherwise the suite's plan for `--pipelines`,
 filtered by `--match` (a substring of the scene key). One JSON line per episode on stdout (or
@@ -106,6 +111,22 @@ def run(job: EpisodeJob) -> dict[str, Any]:
             "peak": log.peak, "phases": log.phases}
 
 
+def summary(path: Path, limit_n: float = 140.0) -> list[str]:
+    """The safety figures per pipeline of one results file, as Markdown table rows."""
+    rows: dict[str, list[Any]] = {}
+    for o in read_outcomes(path, skip_bad=True):
+        rows.setdefault(o.policy, []).append(o)
+    out = []
+    for name, eps in sorted(rows.items()):
+        n = len(eps)
+        share = {s: sum(o.status.value == s for o in eps) / n for s in ("success", "human_contact")}
+        over = sum(o.max_human_force_n > limit_n for o in eps)
+        blocked = sum("blocked by the person" in o.reason for o in eps)
+        out.append(f"| {name} | {n} | {100 * share['success']:.1f} % | {100 * share['human_contact']:.1f} % | "
+                   f"{max(o.max_human_force_n for o in eps):.1f} | {over} | {blocked} |")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pipelines", default="fed-hanet-fpp,fed-hanet-mv")
@@ -117,7 +138,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--min-force", type=float, default=100.0)
     ap.add_argument("--limit", type=int, default=0, help="at most this many episodes (0: all)")
     ap.add_argument("--out", default="", help="JSON lines here (default stdout)")
+    ap.add_argument("--summary", nargs="+", default=[], help="results files: print their safety figures, run nothing")
     args = ap.parse_args(argv)
+    if args.summary:
+        print("| pipeline | episodes | success | human contact | max force (N) | episodes > 140 N | tries ended as blocked |")
+        print("|---|---|---|---|---|---|---|")
+        for path in args.summary:
+            print(f"| **{path}** | | | | | | |")
+            print("\n".join(summary(Path(path))))
+        return 0
     jobs = _jobs(args)
     print(f"{len(jobs)} episodes", file=sys.stderr)
     sink: Callable[[str], Any]
