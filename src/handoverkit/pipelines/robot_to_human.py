@@ -4,12 +4,14 @@
   perceive  the table camera's RGB-D frame -> the affordance segmenter (UMD ids per pixel) -> the
             labelled object points in the world -> a source cloud chosen by the affordances seen
             (two sources for the rule method, seven for the observation method) -> affordance-aware
-            ICP -> the object's pose (perception/affordance_icp.py)
+            ICP -> the object's pose (perception/affordance_icp.py); a container's pose from its
+            geometry instead, upright with its handle if one sticks out (perception/container_pose.py)
   plan      a top-down parallel-jaw grasp on the part not meant for the receiver (the utility part:
             blade, head, bowl; a container's rim; a bottle's top), on the observed labelled points
             (grasping/utility_grasp.py), reachable by IK
   pick      reach above it, descend, close, lift (the spine)
-  present   the receiver from the 2D laser scan, the giver's frame at the robot base facing it,
+  present   (with the pose of the look before the grasp, carried with the tool: no second look)
+            the receiver from the 2D laser scan, the giver's frame at the robot base facing it,
             the handover location at the midpoint at `handover_height_m`; the object's orientation
             in that frame by the method; the tool pose that puts the object there, reachable by IK
   hand over wait for the receiver's pull on the wrist, open, back out, home (the spine)
