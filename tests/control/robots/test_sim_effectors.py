@@ -35,7 +35,7 @@ def test_the_parallel_jaw_goes_to_the_commanded_width():
     world = _world("parallel-jaw")
     for width in (0.06, 0.02, 0.075):
         grip(world, width, 40.0)
-        _hold_arm(world, 0.6)
+        _hold_arm(world, 1.2)  # 5.5 cm at the Franka Hand's speed (slower at less than the full force)
         assert jaw_width_m(world) == pytest.approx(width, abs=0.002)
     with pytest.raises(ConfigError, match="width_m"):
         grip(world, 0.2, 40.0)
