@@ -8,7 +8,8 @@ cpu (default: runs at 160x120, maps upsampled), light and resnet101 (the seed's)
 What is timed is `predict.graspable_maps`: uint8 RGB and metric depth in, the four graspable
 probability maps at the frame's size out (resizing to the net's input, the net under
 torch.inference_mode, upsampling and the sigmoid included). Untrained weights (speed does not
-depend on them). On a shared CPU the times are upper bounds.
+depend on them). On a shared CPU the times are upper bounds; the process's CPU time a frame (median)
+is printed too, which waiting for a busy core does not inflate.
 """
 from __future__ import annotations
 
@@ -25,17 +26,17 @@ from handoverkit.learning.hanet.predict import graspable_maps
 SEED_FRAME_S, SEED_FIVE_VIEW_S = 0.031, 0.16
 
 
-def _median_s(model, batch: int, reps: int, h: int, w: int) -> float:
+def _times_s(model, batch: int, reps: int, h: int, w: int, clock=time.perf_counter) -> list[float]:
     rng = np.random.default_rng(0)
     rgb = rng.integers(0, 255, (batch, h, w, 3), dtype=np.uint8)
     depth = (rng.random((batch, h, w)) + 0.3).astype(np.float32)
     graspable_maps(model, rgb, depth)  # warm-up: allocations, kernel selection
     times = []
     for _ in range(reps):
-        t0 = time.perf_counter()
+        t0 = clock()
         graspable_maps(model, rgb, depth)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        times.append(clock() - t0)
+    return times
 
 
 def main() -> None:
@@ -57,12 +58,14 @@ def main() -> None:
         size = model.config.spec.input_size_px
         net_in = f"{size[0]}x{size[1]}" if size else f"{w}x{h}"
         reps = a.reps if name == "cpu" else max(1, min(a.reps, 5 if name == "light" else 2))
-        one = _median_s(model, 1, reps, h, w)
-        five = _median_s(model, 5, max(1, reps // 2), h, w)
+        ones = _times_s(model, 1, reps, h, w)
+        cpu = statistics.median(_times_s(model, 1, reps, h, w, clock=time.process_time))
+        one, five = statistics.median(ones), statistics.median(_times_s(model, 5, max(1, reps // 2), h, w))
         label = name if encoder == "resnet" else f"{name}+{encoder}"
         print(f"{label:26s} {params:6.2f} M params, net at {net_in:8s} frame {1000 * one:8.1f} ms "
               f"({one / SEED_FRAME_S:6.2f} x seed's 31 ms)  five views {1000 * five:8.1f} ms "
-              f"({five / SEED_FIVE_VIEW_S:6.2f} x seed's 0.16 s)", flush=True)
+              f"({five / SEED_FIVE_VIEW_S:6.2f} x seed's 0.16 s); fastest frame {1000 * min(ones):.1f} ms, "
+              f"CPU time a frame {1000 * cpu:.1f} ms (less sensitive to other jobs)", flush=True)
 
 
 if __name__ == "__main__":
