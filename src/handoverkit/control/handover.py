@@ -59,7 +59,6 @@ from handoverkit.core.geometry import Pose, axis_angle_to_quat, matrix_to_quat, 
 from handoverkit.core.outcomes import EpisodeStatus
 from handoverkit.core.unreachable import UnreachableError
 
-
 YIELD_BEFORE_ABORT_S = 0.1  # yielding this long, the force still above yield_fraction, before the grasp: the try ends
 
 

@@ -137,6 +137,9 @@ class _PretrainedColour(nn.Module):
     a trained 3x3 projection to `width` channels. Takes preprocess()'s ImageNet-normalised RGB and
     undoes that normalisation: the encoder wants [0, 1] and applies its own (x - 0.5) / 0.5."""
 
+    _mean: torch.Tensor
+    _std: torch.Tensor
+
     def __init__(self, width: int, cut: str) -> None:
         super().__init__()
         from handoverkit.perception.encoders import FEATURE_CHANNELS, build_efficientnet_lite0

@@ -89,7 +89,8 @@ def _check_sidecar_types(sidecar: Path) -> None:
                 "thetas_deg": not (isinstance(cfg.get("thetas_deg", []), list) and all(
                     isinstance(t, int | float) and not isinstance(t, bool) and math.isfinite(t)
                     for t in cfg.get("thetas_deg", [])))}
-    accepted = {"backbone": "a backbone name", "rgb_encoder": "an encoder name", "depth_only": "true or false", "thetas_deg": "a list of finite angles (deg)"}
+    accepted = {"backbone": "a backbone name", "rgb_encoder": "an encoder name", "depth_only": "true or false",
+                "thetas_deg": "a list of finite angles (deg)"}
     for key, bad in problems.items():
         if bad:
             raise ConfigError(f"{sidecar}: config.{key}: expected {accepted[key]}, got {cfg[key]!r}"[:300])
