@@ -121,3 +121,13 @@ def test_a_bench_results_file_of_other_settings_is_refused(tmp_path):
         finished(results, "smoke")
     with pytest.raises(ConfigError, match="another --out"):
         finished(results, "smoke", settings=("orientations=b.json",))
+
+
+def test_a_pipeline_with_no_handover_shows_a_dash_not_nan(tmp_path):
+    outs = [stamp(_outcome("c", EpisodeStatus.OBJECT_DROP), "smoke")]
+    report = write_leaderboard(outs, tmp_path, "t").read_text()
+    lines = report.splitlines()
+    head = [c.strip() for c in next(line for line in lines if line.startswith("| pipeline |")).split("|")]
+    row = [c.strip() for c in next(line for line in lines if line.startswith("| c |")).split("|")]
+    assert "nan" not in row and row[head.index("to handover (s)")] == "-"
+    assert row[head.index("total (s, sim)")] == "10.00"

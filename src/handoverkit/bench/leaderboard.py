@@ -8,6 +8,7 @@ success in 7.92 s; GenH2R 86.57 %.
 from __future__ import annotations
 
 import csv
+import math
 from collections import defaultdict
 from pathlib import Path
 
@@ -55,6 +56,12 @@ def rows(outcomes: list[EpisodeOutcome]) -> list[dict[str, object]]:
     return sorted(table, key=lambda r: (-float(r["success"]), str(r["pipeline"])))  # type: ignore[arg-type]
 
 
+def _number(value: object, digits: int) -> str:
+    """A figure with `digits` decimals, or "-" where there is none (no handover to time)."""
+    v = float(value)  # type: ignore[arg-type]
+    return "-" if math.isnan(v) else f"{v:.{digits}f}"
+
+
 def markdown(table: list[dict[str, object]]) -> list[str]:
     head = ["pipeline", "family", "episodes", "success", "human contact", "drop", "timeout", "grasp f.",
             "planning f.", "perception f.", "wrong orient.", "to handover (s)", "total (s, sim)", "max force (N)",
@@ -63,9 +70,9 @@ def markdown(table: list[dict[str, object]]) -> list[str]:
     for r in table:
         cells = [str(r["pipeline"]), str(r["family"]), str(r["episodes"])]
         cells += [f"{100 * float(r[s.value]):.0f} %" for s in STATUSES]  # type: ignore[arg-type]
-        cells += [f"{float(r[k]):.2f}" for k in ("time_to_handover_s", "total_sim_s")]  # type: ignore[arg-type]
-        cells += [f"{float(r['max_human_force_n']):.1f}"]  # type: ignore[arg-type]
-        cells += [f"{float(r[k]):.2f}" for k in ("perception_wall_s", "planning_wall_s")]  # type: ignore[arg-type]
+        cells += [_number(r[k], 2) for k in ("time_to_handover_s", "total_sim_s")]
+        cells += [_number(r["max_human_force_n"], 1)]
+        cells += [_number(r[k], 2) for k in ("perception_wall_s", "planning_wall_s")]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "Other benchmarks' figures, for orientation only (other robots, objects and protocols; not comparable "
               "one to one):", "", *(f"- {a}" for a in ANCHORS)]
