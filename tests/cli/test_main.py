@@ -159,3 +159,12 @@ def test_experiment_r2h_takes_a_user_orientation_file(tmp_path, monkeypatch, cap
         assert main(["experiment", "r2h", "--set", setting]) == 2
         err = capsys.readouterr().err.strip()
         assert expected in err and len(err.splitlines()) == 1 and not ran
+
+
+def test_experiment_dry_run_lists_the_episodes_per_pipeline_and_runs_none(tmp_path, capsys):
+    out = tmp_path / "soft2"
+    assert main(["experiment", "soft-2", "--dry-run", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "soft-2: 156 episodes, 0 already in" in text
+    assert "soft-open-palm: 78 to run over 3 object(s)" in text and "soft-baseline-pinch: 78 to run" in text
+    assert not out.exists()  # nothing run, nothing written

@@ -278,6 +278,15 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     done = done_keys(results, trials)
     todo = [t for t in trials if t.key not in done]
     print(f"experiment {args.name}: {len(trials)} episodes, {len(trials) - len(todo)} already in {results}")
+    if args.dry_run:
+        from collections import Counter
+
+        for policy, n in sorted(Counter(t.policy for t in todo).items()):
+            objects = sorted({t.object for t in todo if t.policy == policy})
+            print(f"  {policy}: {n} to run over {len(objects)} object(s): {', '.join(objects)}")
+        print(f"(dry run: nothing run; each episode simulates at most {args.max_sim_s:g} s, results would go to "
+              f"{results})")
+        return 0
     from handoverkit.bench.batch import note, run_batch
 
     for outcome in run_batch(run_trial, todo, workers=args.jobs, desc=args.name, kwargs={"max_sim_s": args.max_sim_s},
@@ -422,6 +431,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default runs/experiments/NAME)")
     p.add_argument("--max-sim-s", type=float, default=25.0, help="simulated seconds per episode (default 25)")
     p.add_argument("--jobs", type=int, default=1, help="episodes run in parallel processes (default 1)")
+    p.add_argument("--dry-run", action="store_true",
+                   help="list the episodes still to run per pipeline and where results go, and run none")
     add_backend_args(p)
     p.add_argument("--segmenter", default="model-free",
                    help="the pipelines' object mask: model-free (default, as measured in docs/soft_handover.md) or learned")
