@@ -61,7 +61,11 @@ def test_scene_list_names_the_parts(capsys):
 def test_scene_render_writes_colour_depth_and_segmentation(tmp_path, capsys):
     assert main(["scene", "render", "pinch-banana", "--camera", "front", "--out", str(tmp_path), "--randomize", "1"]) == 0
     for kind in ("color", "depth", "segmentation"):
-        assert (tmp_path / f"pinch-banana_front_{kind}.png").stat().st_size > 1000
+        assert (tmp_path / f"pinch-banana-randomize1_front_{kind}.png").stat().st_size > 1000
+    # another object in the same scene gets its own files
+    assert main(["scene", "render", "pinch-banana", "--camera", "front", "--out", str(tmp_path), "--object", "marker"]) == 0
+    assert (tmp_path / "pinch-banana-marker_front_color.png").is_file()
+    assert len(list(tmp_path.glob("*_front_color.png"))) == 2
 
 
 @pytest.mark.sim

@@ -74,12 +74,15 @@ def cmd_scene_render(args: argparse.Namespace) -> int:
         randomize_appearance(world.model, rng)
     names = [c.mount.name for c in world.scene.cameras] if args.camera == "all" else [args.camera]
     out = Path(args.out)
+    # every swapped part in the file names, so renders of one scene with other parts never overwrite each other
+    swaps = [str(getattr(args, k)) for k in ("arm", "effector", "object", "hold", "presentation") if getattr(args, k)]
+    stem = "-".join([args.scene, *swaps]) + (f"-randomize{args.randomize}" if args.randomize is not None else "")
     for name in names:
         frame, seg = world.render(name, noise=not args.ideal, segmentation=True)
-        save_png(out / f"{args.scene}_{name}_color.png", frame.rgb)
-        save_png(out / f"{args.scene}_{name}_depth.png", colorize_depth(frame.depth_m))
-        save_png(out / f"{args.scene}_{name}_segmentation.png", colorize_entities(instance_mask(world, seg)))
-        print(f"{name}: {frame.intrinsics.width_px}x{frame.intrinsics.height_px} -> {out}/{args.scene}_{name}_*.png")
+        save_png(out / f"{stem}_{name}_color.png", frame.rgb)
+        save_png(out / f"{stem}_{name}_depth.png", colorize_depth(frame.depth_m))
+        save_png(out / f"{stem}_{name}_segmentation.png", colorize_entities(instance_mask(world, seg)))
+        print(f"{name}: {frame.intrinsics.width_px}x{frame.intrinsics.height_px} -> {out}/{stem}_{name}_*.png")
     world.close()
     return 0
 
