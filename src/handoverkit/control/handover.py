@@ -38,7 +38,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.motion import CartesianMove, JointMove, duration_for, line_followable
+from handoverkit.control.motion import MIN_JERK_PEAK_RATIO, CartesianMove, JointMove, duration_for, line_followable
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
 from handoverkit.control.sensing import (
     Debounced,
@@ -396,7 +396,7 @@ class HandoverSpine:
         gap = float(np.linalg.norm(np.subtract(robot.tool_pose().position_m, plan.object_center_m)))
         if gap > cfg.near_person_m:
             return 1.0
-        peak = 1.875 * float(np.linalg.norm(np.subtract(move.goal.position_m, move.start.position_m))) / move.duration_s
+        peak = MIN_JERK_PEAK_RATIO * float(np.linalg.norm(np.subtract(move.goal.position_m, move.start.position_m))) / move.duration_s
         return min(1.0, cfg.near_person_speed_mps / peak) if peak > 0 else 1.0
 
     def _yield_to_person(self, robot: Robot, force: float, limit: float) -> bool:
@@ -503,7 +503,7 @@ class HandoverSpine:
                 preshape = cast(EffectorCommand, exc.preshape)  # given with `closest`
                 robot.command_effector(preshape)
                 # Toward the person's hand all the way: at the near-person speed (its peak).
-                speed = min(self.config.transit_speed_mps, self.config.near_person_speed_mps / 1.875)
+                speed = min(self.config.transit_speed_mps, self.config.near_person_speed_mps / MIN_JERK_PEAK_RATIO)
                 self.motion.start(exc.closest, speed)
                 self.plan = GraspPlan(pregrasp=exc.closest, preshape=preshape, object_center_m=exc.closest.position_m)
             else:

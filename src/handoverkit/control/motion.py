@@ -106,11 +106,14 @@ def line_followable(robot: Robot, start: Pose, goal: Pose, q_rad: NDArray[np.flo
     return True
 
 
+MIN_JERK_PEAK_RATIO = 1.875  # a minimum-jerk move's peak speed over its mean speed (15/8)
+
+
 def duration_for(a: Pose, b: Pose, speed_mps: float, angular_speed_rps: float = 1.2, minimum_s: float = 0.3) -> float:
+    """The duration of a minimum-jerk move from a to b whose peak speeds are `speed_mps` and `angular_speed_rps`."""
     dist = float(np.linalg.norm(np.subtract(a.position_m, b.position_m)))
     angle = float(np.arccos(np.clip((np.trace(a.rotation.T @ b.rotation) - 1) / 2, -1, 1)))
-    # Min-jerk peaks at 1.875x the mean speed: size the duration on the peak.
-    return max(minimum_s, 1.875 * dist / speed_mps, 1.875 * angle / angular_speed_rps)
+    return max(minimum_s, MIN_JERK_PEAK_RATIO * dist / speed_mps, MIN_JERK_PEAK_RATIO * angle / angular_speed_rps)
 
 
 class ToolTracker:

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
-from handoverkit.control.motion import CartesianMove, min_jerk
+from handoverkit.control.motion import MIN_JERK_PEAK_RATIO, CartesianMove, min_jerk
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorKind, SetClosure
@@ -353,7 +353,7 @@ class FedHANetFPP(_FedHANet):
                 return self.best is not None
             q_goal = cast(NDArray[np.float64], q_goal)  # found before the loop ended
             dist = float(np.abs(q_goal - self.q_last).max())
-            self.tour = (self.q_last, q_goal, self.clock_s, max(0.3, 1.875 * dist / cfg.view_joint_speed_rps))
+            self.tour = (self.q_last, q_goal, self.clock_s, max(0.3, MIN_JERK_PEAK_RATIO * dist / cfg.view_joint_speed_rps))
             robot.show(Indicator.MOVING)
         q0, q1, t0, duration = self.tour
         q = q0 + (q1 - q0) * min_jerk((self.clock_s - t0) / duration)
