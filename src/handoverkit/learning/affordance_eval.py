@@ -152,8 +152,6 @@ def evaluate_folder(folder: str | Path, segmenter, *, on_image: Callable[[Labell
     return {"summary": summary, "per_image": rows, "problems": problems}
 
 
-
-
 def segment_objects_as_pipeline(segmenter, rgb: NDArray[np.uint8], labels: NDArray[np.uint8],
                                 margin: float = 0.25) -> NDArray[np.uint8]:
     """A whole-image prediction made as the robot-to-human pipeline makes it: each object's square

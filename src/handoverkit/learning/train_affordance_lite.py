@@ -45,8 +45,8 @@ from handoverkit.perception.affordance_segmenter import LITE_WEIGHTS, TUNABLE_EN
 from handoverkit.perception.encoders import BLOCKS
 
 _LEVELS = ("f4", "f8", "f16", "f32")
-# The cached level the tuned blocks start from, and the first tuned block, per `tune_encoder_blocks`.
-_TUNE_START = {5: (2, BLOCKS - 5), 11: (1, BLOCKS - 11), 13: (0, BLOCKS - 13)}
+# The cached level (index into _LEVELS) the tuned blocks start from, per `tune_encoder_blocks`.
+_TUNED_FROM_LEVEL = {5: 2, 11: 1, 13: 0}
 
 _N = len(UMD_AFFORDANCES)
 
@@ -238,8 +238,8 @@ def train_lite(sets: Sequence[tuple[str, NDArray[np.uint8], NDArray[np.uint8]]],
             b = np.sort(order[s:s + config.batch_size])
             levels = [torch.from_numpy(data[k][b]).float() for k in _LEVELS]
             if tuned:
-                level, block = _TUNE_START[config.tune_encoder_blocks]
-                levels = levels[:level + 1] + net.encoder.run(levels[level], block, BLOCKS)
+                level = _TUNED_FROM_LEVEL[config.tune_encoder_blocks]
+                levels = levels[:level + 1] + net.encoder.run(levels[level], first_tuned, BLOCKS)
             y = torch.from_numpy(data["y"][b]).long()
             logits = net.decode(levels, size)
             loss = F.cross_entropy(F.avg_pool2d(logits, 2), y, weight=weight)
