@@ -46,3 +46,13 @@ def test_the_architectures_phases_are_the_spines():
     assert sorted(in_table) == sorted(p.name for p in Phase)
     # BACK_OFF (from any phase, on too much force) and ENDED are in the table only
     assert set(re.findall(r"\b([A-Z][A-Z_]+)\b", diagram)) == {p.name for p in Phase} - {"BACK_OFF", "ENDED"}
+
+
+def test_the_architectures_diagram_is_the_transition_table():
+    from handoverkit.control.handover.phases import TRANSITIONS, Phase
+
+    page = (DOCS / "architecture.md").read_text()
+    diagram = page[page.index("stateDiagram-v2"):].split("```")[0]
+    drawn = {(Phase[a], Phase[b]) for a, b in re.findall(r"^\s*([A-Z_]+) --> ([A-Z_]+)", diagram, flags=re.M)}
+    held = {(a, b) for a, targets in TRANSITIONS.items() for b in targets}
+    assert drawn == held, f"drawn, not in the table: {drawn - held}; in the table, not drawn: {held - drawn}"

@@ -140,14 +140,11 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
     # the timeline and the overlay are drawn here while the painter finishes the video
     try:
         recorder.plot_timeline(out / "timeline.png", outcome, spec.scene.contact_force_limit_n)
-        from handoverkit.perception.chain import ChainResult
-
         perception = holder["policy"].last_perception
-        # the soft pipelines keep (frame, chain result): what they saw when they planned; others keep their own
-        if perception is not None and len(perception) == 2 and isinstance(perception[1], ChainResult):
+        if perception is not None and perception.chain is not None:  # the soft pipelines' hand and box
             from handoverkit.perception.overlay import draw_overlay
 
-            save_png(out / "perception_overlay.png", draw_overlay(*perception))
+            save_png(out / "perception_overlay.png", draw_overlay(perception.frame, perception.chain))
         else:
             perception = None
     finally:
@@ -167,7 +164,7 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
              "segmentation) at each phase:", ""]
     lines += [f"![{name}](images/{name})" for name in images]
     if perception is not None:
-        lines += ["", f"What the pipeline saw when it planned ({perception[0].camera_name} camera: keypoints, hand "
+        lines += ["", f"What the pipeline saw when it planned ({perception.frame.camera_name} camera: keypoints, hand "
                   "frame, cube region, object mask and points, box):", "", "![perception](perception_overlay.png)"]
     lines += ["", "Phase transitions (simulated s): " + ", ".join(f"{n} {t:.2f}" for t, n in outcome.events)]
     (out / "report.md").write_text("\n".join(lines) + "\n")

@@ -230,7 +230,7 @@ class RerunLogger:
 class EpisodeRerun:
     """An `on_step` hook for `run_episode`: the tool pose and forces every `STEP_PERIOD_S`, the
     `camera` image every `IMAGE_PERIOD_S`, the phases as events, and from the policy (`policy()`
-    returns it, or None before it is built): its perception (frame, depth cloud, chain result)
+    returns it, or None before it is built): its perception (the frames, their depth clouds, the chain result)
     whenever `last_perception` changes, and its grasps once it has planned (the plan's pregrasp;
     for the ground-truth oracle also every candidate it chose from, with scores)."""
 
@@ -268,9 +268,10 @@ class EpisodeRerun:
         perception = getattr(policy, "last_perception", None)
         if perception is not None and perception is not self._perception:
             self._perception = perception
-            frame, result = perception[0], perception[1]
-            log.log_frame(frame)
-            log.log_perception(frame, result)
+            for frame in perception.frames:
+                log.log_frame(frame)
+            if perception.chain is not None:  # the soft pipelines' hand and box on the main frame
+                log.log_perception(perception.frame, perception.chain)
         plan = getattr(policy, "plan", None)
         if not self._planned and plan is not None and not callable(plan):  # the spine's GraspPlan, once planned
             self._planned = True

@@ -72,3 +72,7 @@ class PlanningError(HandoverkitError):
 
 class RobotConnectionError(HandoverkitError):
     """A real robot cannot be reached: nothing answers at its address, or it refused the connection."""
+
+
+class SpineError(HandoverkitError):
+    """A flow asked the handover spine for a phase change its transition table does not hold (a bug)."""

@@ -1,5 +1,5 @@
 """The dexterous five-finger handover (seed 002, Sec. V, Fig. 4, Algorithm 1) as a strategy of the
-handover spine (control/handover.py), which runs every shared phase and senses hold and release.
+handover spine (control/handover/), which runs every shared phase and senses hold and release.
 
   perceive  the input module reads both cameras; the points and filter modules
             (pipelines/dexterous_points.py) give the giver's hand points and the precise object
@@ -43,7 +43,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion
+from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, PerceptionSnapshot
 from handoverkit.control.motion import line_followable
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorKind, SetJoints
@@ -152,7 +152,7 @@ class DexterousAhg(HandoverStrategy):
             self.last_failure = str(exc)
             return False
         self.observation = obs
-        self.last_perception = (low, high, obs)
+        self.last_perception = PerceptionSnapshot(frames=(low,) if high is low else (low, high), detail=obs)
         self.trace.append({"t_s": low.timestamp_s, "hand_points": len(obs.hand_points_m),
                            "object_points": len(obs.object_points_m), "icp_fitness": obs.icp_fitness,
                            "roi_u": list(obs.roi_u)})

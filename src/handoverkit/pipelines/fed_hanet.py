@@ -1,7 +1,7 @@
 """The Fed-HANet parallel-jaw handover (seed 001, Sec. IV), two ways to look: `fed-hanet-fpp`
 (the wrist camera visits the five approach directions) and `fed-hanet-mv` (the scene cameras'
 fused cloud re-projected to the five directions, the arm still), as strategies of the handover
-spine (control/handover.py), which runs every shared phase and senses hold and release.
+spine (control/handover/), which runs every shared phase and senses hold and release.
 
   perceive  views at psi in (0, 22.5, 45, 67.5, 90) deg around the object (90: facing the user);
             HANet's four orientation maps per view; the target is the highest-scoring pixel over
@@ -28,7 +28,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
+from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, PerceptionSnapshot, SpineConfig
 from handoverkit.control.motion import MIN_JERK_PEAK_RATIO, CartesianMove, min_jerk
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
@@ -392,7 +392,7 @@ class FedHANetFPP(_FedHANet):
         self.trace.append(self.visited[-1])
         if choice is not None and (self.best is None or choice.candidate.score > self.best.candidate.score):
             self.best = self.choice = choice
-            self.last_perception = (frame, choice)
+            self.last_perception = PerceptionSnapshot(frames=(frame,), detail=choice)
 
     def track(self, robot: Robot, motion: Motion) -> None:
         """Closed loop: re-predict from the wrist camera at `closed_loop_hz` (motion time) and let
@@ -480,7 +480,7 @@ class FedHANetMV(_FedHANet):
                                "render_s": round(render_s, 4), "valid_px": int((depth > 0).sum())})
             if choice is not None and (best is None or choice.candidate.score > best.candidate.score):
                 best = choice
-                self.last_perception = (frames, rgb, depth, choice)
+                self.last_perception = PerceptionSnapshot(frames=tuple(frames), detail=choice)
         self.trace.extend(self.views)
         if best is None:
             self.last_failure = f"no virtual view of {len(cfg.psi_deg)} gave a target with depth that fits the jaws"

@@ -284,7 +284,8 @@ class RobotToHuman(HandoverStrategy):
 
     # ---- the presentation ----------------------------------------------------------------------
     def presentation_pose(self, robot: Robot, object_in_tool_m: NDArray[np.float64]) -> Pose:
-        from handoverkit.perception.receiver_laser import estimate_receiver, giver_frame
+        from handoverkit.perception.receiver import estimate_receiver
+        from handoverkit.perception.receiver_laser import giver_frame
 
         self._relocate(robot)
         receiver = estimate_receiver(robot.laser_scan())

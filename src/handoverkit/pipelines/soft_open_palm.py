@@ -1,5 +1,5 @@
 """The soft open-palm handover (seed 004) and its position-controlled pinch baseline, as
-strategies of the handover spine (control/handover.py), which runs every shared phase.
+strategies of the handover spine (control/handover/), which runs every shared phase.
 
 Both share perception and planning; the spine does everything after the grasp:
 
@@ -46,7 +46,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
+from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, PerceptionSnapshot, SpineConfig
 from handoverkit.control.impedance import GuardedMove, GuardStatus, compliant_z
 from handoverkit.control.motion import CartesianMove
 from handoverkit.control.robots.base import HandoverTask, Robot
@@ -241,7 +241,7 @@ class _SoftHandover(HandoverStrategy):
         frame = robot.camera(cast(str, self.camera)).read()
         res = run_chain(frame, self.hands.detect, self.segmenter, self.chain_config)
         if res.box is not None:
-            self.last_perception = (frame, res)  # what the grasp was planned from, for reports
+            self.last_perception = PerceptionSnapshot(frames=(frame,), chain=res)  # what the grasp was planned from
         box = self._accumulated_box(frame, res)
         if box is None and res.box is not None:
             box = box_to_world(res.box, frame.T_world_camera)

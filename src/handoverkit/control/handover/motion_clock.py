@@ -1,0 +1,73 @@
+"""The spine's motion clock and the one tool move in progress, shared with the strategy."""
+from __future__ import annotations
+
+from typing import cast
+
+import numpy as np
+from numpy.typing import NDArray
+
+from handoverkit.control.handover.config import SpineConfig
+from handoverkit.control.handover.report import PolicyReport
+from handoverkit.control.motion import CartesianMove, JointMove, duration_for
+from handoverkit.control.robots.base import Robot
+from handoverkit.core.geometry import Pose
+
+
+class Motion:
+    """The spine's motion clock and the one tool move in progress, shared with the strategy."""
+
+    def __init__(self, robot: Robot, config: SpineConfig, report: PolicyReport) -> None:
+        self.robot, self.config, self.report = robot, config, report
+        self.clock_s = 0.0  # stops while the force on the person is above the safety fraction
+        self.phase_t0_s = 0.0
+        self.move: CartesianMove | JointMove | None = None
+
+    @property
+    def elapsed_s(self) -> float:
+        """Motion-clock time in the current phase."""
+        return self.clock_s - self.phase_t0_s
+
+    def start(self, goal: Pose, speed_mps: float, start: Pose | None = None, angular_speed_rps: float | None = None) -> None:
+        start = start or self.robot.tool_pose()
+        turn = self.config.angular_speed_rps if angular_speed_rps is None else angular_speed_rps
+        self.move = CartesianMove(start=start, goal=goal, t0_s=self.clock_s,
+                                  duration_s=duration_for(start, goal, speed_mps, turn))
+
+    def start_joints(self, goal: Pose, path_rad: NDArray[np.float64], speed_rps: float) -> None:
+        """Along a joint path (first row: where the arm is), no joint faster than `speed_rps`."""
+        from handoverkit.control.planning import time_parameterize
+
+        self.move = JointMove(trajectory=time_parameterize(path_rad, velocity_limit_rps=speed_rps), t0_s=self.clock_s,
+                              goal=goal)
+
+    def follow(self) -> bool:
+        """Track the move at the motion clock; True once it has arrived."""
+        move = self.move
+        if isinstance(move, JointMove):
+            self.robot.servo_joints(move.q_at(self.clock_s))
+            return move.done(self.clock_s)
+        move = cast(CartesianMove, move)  # set by start()
+        self.robot.track_tool(move.pose_at(self.clock_s))
+        return move.done(self.clock_s)
+
+    def note(self, text: str) -> None:
+        """An event in the episode's log, at the robot's time."""
+        self.report.events.append((round(self.robot.time_s, 4), text))
+
+    def rebase(self) -> None:
+        """After the arm yielded to a person: the tool move in progress goes on from where the arm
+        is now, at its own speed, instead of jumping back to the set-point it was pushed from."""
+        move = self.move
+        if not isinstance(move, CartesianMove) or move.done(self.clock_s):
+            return
+        start = self.robot.tool_pose()
+        length = float(np.linalg.norm(np.subtract(move.goal.position_m, move.start.position_m)))
+        speed = length / move.duration_s if length > 1e-6 and move.duration_s > 0 else self.config.transit_speed_mps
+        self.start(move.goal, speed, start=start)
+
+    def hold(self) -> None:
+        """Keep the tool at the goal of the last move (or where it is)."""
+        if isinstance(self.move, JointMove):
+            self.robot.servo_joints(self.move.goal_rad)
+            return
+        self.robot.track_tool(self.move.goal if self.move is not None else self.robot.tool_pose())
