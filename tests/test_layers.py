@@ -44,7 +44,7 @@ ROOT_MODULES = {"handoverkit", "handoverkit.plugins", "handoverkit.batch", "hand
 ROOT_FUNCTION_IMPORTS = {("handoverkit.plugins", "pipelines")}
 # Circles closed only through an import inside a function (none at module level): each to be
 # removed, and then removed from here (test_known_function_level_circles_still_exist says when).
-KNOWN_FUNCTION_LEVEL_CIRCLES = [{"handoverkit.perception.person_receiver", "handoverkit.perception.receiver_laser"}]
+KNOWN_FUNCTION_LEVEL_CIRCLES: list[set[str]] = []
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,8 @@ from handoverkit.core.errors import PerceptionError
 from handoverkit.core.scan import LaserScan
 from handoverkit.perception.legs import detect_legs, pair_legs
 from handoverkit.perception.person_receiver import ReceiverTracker
-from handoverkit.perception.receiver_laser import METHODS, ReceiverFilterConfig, estimate_receiver
+from handoverkit.perception.receiver import estimate_receiver
+from handoverkit.perception.receiver_laser import METHODS, ReceiverFilterConfig
 
 
 def noisy(scan, seed, sigma=0.01, t=0.0):

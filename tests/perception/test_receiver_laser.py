@@ -5,10 +5,10 @@ import pytest
 
 from handoverkit.core.errors import ConfigError, PerceptionError
 from handoverkit.core.geometry import Pose
+from handoverkit.perception.receiver import estimate_receiver
 from handoverkit.perception.receiver_laser import (
     ReceiverFilterConfig,
     ReceiverRegion,
-    estimate_receiver,
     estimate_receiver_nearest,
     giver_frame,
 )

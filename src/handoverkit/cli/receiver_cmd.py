@@ -63,7 +63,7 @@ def run_bags(bags: list[str], args: argparse.Namespace, labels_topic: str | None
     """Every scan of every bag, in order, with its tracked estimate (a fresh tracker per bag)."""
     from handoverkit.core.errors import PerceptionError
     from handoverkit.perception.person_receiver import ReceiverTracker, TrackedEstimate, people_in_scan
-    from handoverkit.perception.receiver_laser import estimate_receiver
+    from handoverkit.perception.receiver import estimate_receiver
     from handoverkit.sensors.laser_bag import count_scans, read_bag_scans
 
     config = config_from(args)

@@ -170,22 +170,6 @@ def estimate_receiver_nearest(scan: LaserScan, config: ReceiverFilterConfig = Re
                             n_legs=len(used), n_points=int(keep.sum()))
 
 
-def estimate_receiver(scan: LaserScan, config: ReceiverFilterConfig = ReceiverFilterConfig(), *,
-                      expected_region: ReceiverRegion | None = None) -> ReceiverEstimate:
-    """The receiver's world x, y from one scan; PerceptionError when no person is in the window.
-
-    `config.method` picks the rule ("learned" by default, "robust", "nearest" for the seed's);
-    `expected_region` ("learned" and "robust") prefers the person nearest that world region.
-    """
-    if config.method == "nearest":
-        return estimate_receiver_nearest(scan, config)
-    if config.method == "learned":
-        from handoverkit.perception.person_receiver import estimate_receiver_learned
-
-        return estimate_receiver_learned(scan, config, expected_region)
-    return _estimate_robust(scan, config, expected_region)
-
-
 @dataclass(frozen=True)
 class _Segment:
     center: NDArray[np.float64]  # leg axis estimate, scanner frame
@@ -305,7 +289,7 @@ def _in_grid(i: int, posts: NDArray, widths: NDArray, r: NDArray, a: NDArray) ->
     return False
 
 
-def _estimate_robust(scan: LaserScan, c: ReceiverFilterConfig,
+def estimate_receiver_robust(scan: LaserScan, c: ReceiverFilterConfig,
                      region: ReceiverRegion | None) -> ReceiverEstimate:
     r, a = _checked(scan)
     keep = _window(r, a, c)
@@ -392,5 +376,5 @@ def giver_frame(receiver_position_m: NDArray, T_world_base: Pose) -> GiverFrame:
                       distance_m=dist)
 
 
-__all__ = ["METHODS", "GiverFrame", "ReceiverEstimate", "ReceiverFilterConfig", "ReceiverRegion", "estimate_receiver",
-           "estimate_receiver_nearest", "giver_frame"]
+__all__ = ["METHODS", "GiverFrame", "ReceiverEstimate", "ReceiverFilterConfig", "ReceiverRegion",
+           "estimate_receiver_nearest", "estimate_receiver_robust", "giver_frame"]

@@ -28,7 +28,8 @@ import mujoco
 import numpy as np
 
 from handoverkit.core.errors import ConfigError, HandoverkitError, PerceptionError
-from handoverkit.perception.receiver_laser import ReceiverFilterConfig, estimate_receiver
+from handoverkit.perception.receiver import estimate_receiver
+from handoverkit.perception.receiver_laser import ReceiverFilterConfig
 from handoverkit.sim.laser import LaserScannerConfig, SimLaserScanner
 from handoverkit.sim.receiver import ReceiverConfig
 from handoverkit.sim.rooms import KINDS, SCANNER_XY_M, random_room
