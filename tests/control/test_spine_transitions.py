@@ -528,8 +528,6 @@ def test_a_camera_failing_outside_perception_ends_the_run_after_the_sensor_timeo
 
 
 # ---- known faults of the spine (strict: each fails today; when it passes, the fault is fixed) ----------
-@pytest.mark.xfail(strict=True, reason="the wrist tare of an earlier try is kept: HAND_IN tares only when it has no "
-                                       "samples, and SETTLE's samples of the first try are still there")
 def test_hand_in_after_a_failed_try_tares_at_the_waiting_pose_and_waits_for_a_push():
     spine, robot = episode(config=replace(FAST, hand_in=True, max_attempts=2), holding=False)
     assert run(spine, robot, in_phase(spine, "retry"))
@@ -540,8 +538,6 @@ def test_hand_in_after_a_failed_try_tares_at_the_waiting_pose_and_waits_for_a_pu
     assert spine.report.failure is EpisodeStatus.PLANNING_FAILURE and "nothing was handed in" in spine.report.reason
 
 
-@pytest.mark.xfail(strict=True, reason="the hold estimator is not reset for another try: the first try's hold belief "
-                                       "passes the second try's CONFIRM_HOLD in its first period")
 def test_a_second_try_that_holds_nothing_fails_at_the_confirm_hold():
     spine, robot = episode(config=replace(FAST, max_attempts=2))  # the first try holds, the giver never lets go
     assert run(spine, robot, in_phase(spine, "retry"))
@@ -573,9 +569,6 @@ def test_a_dead_camera_read_every_tenth_period_ends_the_run_after_the_sensor_tim
     assert spine.report.failure is EpisodeStatus.PERCEPTION_FAILURE
 
 
-@pytest.mark.xfail(strict=True, reason="in BACK_OFF a force between the yield fraction and the limit neither yields "
-                                       "(the yield monitor skips BACK_OFF) nor backs off (the motion clock stops): the "
-                                       "arm holds its set-point against the person")
 def test_a_person_still_pressing_below_the_limit_is_yielded_to_or_backed_away_from():
     spine, robot = _in_reach()
     t_hit = robot.time_s

@@ -94,7 +94,11 @@ class Debounced:
 class HoldEstimator:
     def __init__(self, kind: EffectorKind, config: HoldSensingConfig = HoldSensingConfig()) -> None:
         self.kind, self.config = kind, config
-        self._belief = Debounced(config.debounce_s)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the hold: a new grasp starts from no belief."""
+        self._belief = Debounced(self.config.debounce_s)
         self._history: list[tuple[float, float]] = []
 
     def _stalled(self, closure: float, t_s: float) -> bool:

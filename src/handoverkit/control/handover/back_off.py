@@ -1,6 +1,6 @@
 """BACK_OFF: the force on the person passed the limit. The arm stops and gives way in that very
-period, yields while the force lasts, then moves back along the tool axis; the episode ends in
-human contact."""
+period, yields while the force lasts (the spine's yield monitor, as in every phase), then moves
+back along the tool axis; the episode ends in human contact."""
 from __future__ import annotations
 
 from typing import cast
@@ -25,10 +25,6 @@ def start(spine: SpineState, robot: Robot, force: float, limit: float) -> None:
 
 
 def on_back_off(spine: SpineState, robot: Robot) -> None:
-    if robot.contact_force_n() > spine.task.contact_force_limit_n:
-        robot.yield_to_contact()
-        spine.motion.move = None
-        return
     if spine.motion.move is None:
         spine.motion.start(cast(Pose, spine.back_off_to), spine.config.back_off_speed_mps)  # set with BACK_OFF
     if spine.motion.follow():

@@ -20,6 +20,7 @@ from handoverkit.core.unreachable import UnreachableError
 def start(spine: SpineState, robot: Robot, exc: UnreachableError) -> None:
     """From the planner's `UnreachableError` with the closest reachable pose and the preshape."""
     spine.enter(Phase.HAND_IN)
+    spine.tare_samples = []  # tared again at the waiting pose, not with an earlier try's samples
     preshape = cast(EffectorCommand, exc.preshape)  # given with `closest`
     robot.command_effector(preshape)
     # Toward the person's hand all the way: at the near-person speed (its peak).

@@ -26,6 +26,7 @@ def retry_or_fail(spine: SpineState, robot: Robot, status: EpisodeStatus, reason
         return
     spine.enter(Phase.RETRY)
     spine.believed_held = None
+    spine.hold_sensor.reset()  # the next grasp is sensed from scratch, not passed by this try's belief
     robot.command_effector(cast(GraspPlan, spine.plan).preshape)  # a plan led to the grasp
 
 

@@ -96,7 +96,7 @@ class HandoverSpine(SpineState):
         if self.phase is Phase.ENDED:
             return  # the robot keeps the stop it was given when the run ended
         self._sense(robot)
-        if self.phase is not Phase.BACK_OFF and self._yield_to_person(robot, force, limit):
+        if self._yield_to_person(robot, force, limit):  # BACK_OFF too: never stiff against a person
             return
         try:
             HANDLERS[self.phase](self, robot)
