@@ -576,3 +576,14 @@ def test_a_person_still_pressing_below_the_limit_is_yielded_to_or_backed_away_fr
     run(spine, robot, max_s=1.0)
     later = [m for t, m, _ in robot.commands if t > t_hit + 0.02]
     assert "yield_to_contact" in later or spine.phase is Phase.ENDED
+
+
+def test_the_hand_in_move_peaks_at_the_near_person_speed():
+    spine, robot = _hand_in()
+    track = []
+    while not robot.calls("set_wrist_tare") and robot.time_s < 10.0:
+        spine.act(robot)
+        robot.tick()
+        track.append(np.asarray(robot.tool_pose().position_m))
+    speeds = np.linalg.norm(np.diff(np.asarray(track), axis=0), axis=1) / robot.control_period_s
+    assert speeds.max() == pytest.approx(min(spine.config.near_person_speed_mps, spine.config.transit_speed_mps), rel=0.03)

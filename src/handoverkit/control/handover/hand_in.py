@@ -9,7 +9,7 @@ import numpy as np
 from handoverkit.control.handover.phases import Phase
 from handoverkit.control.handover.state import SpineState
 from handoverkit.control.handover.strategy import GraspPlan
-from handoverkit.control.motion import MIN_JERK_PEAK_RATIO, CartesianMove
+from handoverkit.control.motion import CartesianMove
 from handoverkit.control.robots.base import Robot
 from handoverkit.core.effector import EffectorCommand
 from handoverkit.core.geometry import Pose
@@ -24,7 +24,7 @@ def start(spine: SpineState, robot: Robot, exc: UnreachableError) -> None:
     preshape = cast(EffectorCommand, exc.preshape)  # given with `closest`
     robot.command_effector(preshape)
     # Toward the person's hand all the way: at the near-person speed (its peak).
-    speed = min(spine.config.transit_speed_mps, spine.config.near_person_speed_mps / MIN_JERK_PEAK_RATIO)
+    speed = min(spine.config.transit_speed_mps, spine.config.near_person_speed_mps)
     closest = cast(Pose, exc.closest)  # the caller checked
     spine.motion.start(closest, speed)
     spine.plan = GraspPlan(pregrasp=closest, preshape=preshape, object_center_m=closest.position_m)

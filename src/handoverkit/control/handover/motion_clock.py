@@ -8,7 +8,7 @@ from numpy.typing import NDArray
 
 from handoverkit.control.handover.config import SpineConfig
 from handoverkit.control.handover.report import PolicyReport
-from handoverkit.control.motion import CartesianMove, JointMove, duration_for
+from handoverkit.control.motion import MIN_JERK_PEAK_RATIO, CartesianMove, JointMove, duration_for
 from handoverkit.control.robots.base import Robot
 from handoverkit.core.geometry import Pose
 
@@ -62,7 +62,9 @@ class Motion:
             return
         start = self.robot.tool_pose()
         length = float(np.linalg.norm(np.subtract(move.goal.position_m, move.start.position_m)))
-        speed = length / move.duration_s if length > 1e-6 and move.duration_s > 0 else self.config.transit_speed_mps
+        # the move's peak speed (what `start` takes), not its mean
+        speed = (MIN_JERK_PEAK_RATIO * length / move.duration_s if length > 1e-6 and move.duration_s > 0
+                 else self.config.transit_speed_mps)
         self.start(move.goal, speed, start=start)
 
     def hold(self) -> None:
