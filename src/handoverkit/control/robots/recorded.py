@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.control.robots.base import HandoverTask, IKSolution, ImpedanceGains, Indicator, Robot, Wrench
+from handoverkit.control.robots.passthrough import PassThroughRobot
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorKind, EffectorState
 from handoverkit.core.errors import HandoverkitError, PlanningError, SensorError, UnknownNameError
@@ -69,13 +70,13 @@ class _RecordingCamera:
         self.inner.close()
 
 
-class RobotRecorder(Robot):
+class RobotRecorder(PassThroughRobot):
     """Wraps a Robot, passing every call through and recording what it sensed."""
 
     def __init__(self, inner: Robot, folder: str | Path) -> None:
-        self.inner, self.folder = inner, Path(folder)
+        super().__init__(inner)
+        self.folder = Path(folder)
         (self.folder / "frames").mkdir(parents=True, exist_ok=True)
-        self.name, self.effector = inner.name, inner.effector
         self._frames: list[dict[str, Any]] = []
         self._ik: list[dict[str, Any]] = []
         self._paths: list[dict[str, Any]] = []  # every planned joint path, in call order
@@ -85,20 +86,9 @@ class RobotRecorder(Robot):
         self.extra: dict[str, Any] = {}  # what the caller wants kept with the recording (policy, task)
         self._closed = False
 
-    time_s = property(lambda self: self.inner.time_s)
-    control_period_s = property(lambda self: self.inner.control_period_s)
-    home_joints_rad = property(lambda self: self.inner.home_joints_rad)
-    joint_limits_rad = property(lambda self: self.inner.joint_limits_rad)
-
     def tick(self) -> None:
         self.inner.tick()
         self._rows.append(_state_row(self.inner))
-
-    def camera_names(self) -> tuple[str, ...]:
-        return self.inner.camera_names()
-
-    def base_pose(self) -> Pose:
-        return self.inner.base_pose()
 
     def plan_joint_path(self, q_goal_rad: NDArray[np.float64], *, time_budget_s: float = 1.0,
                         algorithm: str = "rrt-connect") -> NDArray[np.float64]:
@@ -109,9 +99,6 @@ class RobotRecorder(Robot):
             raise
         self._paths.append({"goal": np.asarray(q_goal_rad).tolist(), "path": np.asarray(path).tolist()})
         return path
-
-    def has_laser(self) -> bool:
-        return self.inner.has_laser()
 
     def laser_scan(self) -> LaserScan:
         scan = self.inner.laser_scan()
@@ -129,54 +116,12 @@ class RobotRecorder(Robot):
             self._cameras[name] = _RecordingCamera(self.inner.camera(name), self.folder / "frames", self._frames)
         return self._cameras[name]
 
-    def joint_positions_rad(self) -> NDArray[np.float64]:
-        return self.inner.joint_positions_rad()
-
-    def tool_pose(self) -> Pose:
-        return self.inner.tool_pose()
-
-    def wrist_wrench(self) -> Wrench:
-        return self.inner.wrist_wrench()
-
-    def raw_wrist_force_n(self) -> NDArray[np.float64]:
-        return self.inner.raw_wrist_force_n()
-
-    def set_wrist_tare(self, force_n: NDArray[np.float64]) -> None:
-        self.inner.set_wrist_tare(force_n)
-
-    def contact_force_n(self) -> float:
-        return self.inner.contact_force_n()
-
-    def effector_state(self) -> EffectorState:
-        return self.inner.effector_state()
-
     def solve_ik(self, pose: Pose, q_seed_rad: NDArray[np.float64], *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
         res = self.inner.solve_ik(pose, q_seed_rad, max_iters=max_iters, tol_pos_m=tol_pos_m)
         self._ik.append({"pose": [*pose.position_m, *pose.quat_wxyz], "seed": np.asarray(q_seed_rad).tolist(),
                          "q": res.q_rad.tolist(), "pos_err": res.position_error_m, "rot_err": res.rotation_error_rad,
                          "converged": bool(res.converged)})
         return res
-
-    def command_effector(self, command: EffectorCommand) -> None:
-        self.inner.command_effector(command)
-
-    def servo_joints(self, q_rad: NDArray[np.float64]) -> None:
-        self.inner.servo_joints(q_rad)
-
-    def track_tool(self, pose: Pose) -> bool:
-        return self.inner.track_tool(pose)
-
-    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray[np.float64] | None = None) -> None:
-        self.inner.set_impedance(target, gains, posture_rad)
-
-    def yield_to_contact(self) -> None:
-        self.inner.yield_to_contact()
-
-    def stop(self) -> None:
-        self.inner.stop()
-
-    def show(self, indicator: Indicator) -> None:
-        self.inner.show(indicator)
 
     def close(self) -> None:
         """Write the recording (also after a crash: the episode runner closes in `finally`)."""
