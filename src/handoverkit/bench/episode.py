@@ -10,6 +10,7 @@ from typing import cast
 
 import numpy as np
 
+from handoverkit.bench.h2r_judge import HumanToRobotJudge
 from handoverkit.bench.judge import SensingJudge
 from handoverkit.bench.r2h_judge import RobotToHumanJudge
 from handoverkit.control.handover import HandoverSpine, HandoverStrategy
@@ -20,14 +21,9 @@ from handoverkit.core.geometry import Vec3
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
 from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.scene import build_scene
-from handoverkit.sim.world import GiverState, SimWorld
+from handoverkit.sim.world import SimWorld
 
 Policy = HandoverSpine
-
-DROP_BELOW_M = 0.12  # the object fell this far below where it was offered
-LOST_GRASP_S = 0.3  # after the release, the robot must not lose the object for this long
-DELIVER_HOLD_S = 1.0  # held in the goal region this long counts as delivered
-
 
 @dataclass(frozen=True, kw_only=True)
 class EpisodeSpec:
@@ -89,9 +85,9 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
     t_exec = time.perf_counter()
     try:
         policy.reset(robot, task_of(spec.scene))
-        offered_z = float(world.data.xpos[world.object_body][2])
+        # the object's height now is where it was offered
+        ends: RobotToHumanJudge | HumanToRobotJudge = r2h if r2h is not None else HumanToRobotJudge(world)
         limit = spec.scene.contact_force_limit_n
-        lost_since = delivered_since = None
         while status is None:
             report = policy.report
             if report.failure is not None:
@@ -108,27 +104,10 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
                 policy.stop(robot)  # the safety stop: no further motion against the human
                 status, reason = EpisodeStatus.HUMAN_CONTACT, f"contact force on the human {force:.0f} N > {limit:.0f} N"
                 break
-            if r2h is not None:
-                ended = r2h.step(report)
-                if ended is not None:
-                    status, reason = ended
-                    break
-            else:
-                obj_z = float(world.data.xpos[world.object_body][2])
-                if obj_z < offered_z - DROP_BELOW_M and not world.robot_holds_object():
-                    status, reason = EpisodeStatus.OBJECT_DROP, "the object fell"
-                    break
-                if world.giver_state is GiverState.RELEASED:
-                    held = world.robot_holds_object()
-                    lost_since = None if held else (lost_since if lost_since is not None else t)
-                    if lost_since is not None and t - lost_since > LOST_GRASP_S and not world.object_touches_human():
-                        status, reason = EpisodeStatus.OBJECT_DROP, "the robot lost the object after the release"
-                        break
-                    if report.finished and held and _in_goal(world):
-                        delivered_since = delivered_since if delivered_since is not None else t
-                        if t - delivered_since >= DELIVER_HOLD_S:
-                            status, reason = EpisodeStatus.SUCCESS, "held in the goal region"
-                            break
+            ended = ends.step(report)
+            if ended is not None:
+                status, reason = ended
+                break
             if t > spec.max_sim_s:
                 status, reason = EpisodeStatus.TIMEOUT, f"no outcome after {spec.max_sim_s:.0f} simulated seconds (phase {report.phase})"
     except SimulationError as exc:
@@ -169,11 +148,6 @@ def _scene_label(spec: EpisodeSpec) -> str:
     if cfg.giver is not None and reg.giver is not None and cfg.giver.hold is not reg.giver.hold:
         swapped.append(cfg.giver.hold.value)
     return "+".join([spec.scene_name, *swapped])
-
-
-def _in_goal(world: SimWorld) -> bool:
-    cfg = world.scene.config
-    return float(np.linalg.norm(world.data.xpos[world.object_body] - np.array(cfg.goal_position_m))) < cfg.goal_radius_m
 
 
 @dataclass(frozen=True, kw_only=True)
