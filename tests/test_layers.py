@@ -2,7 +2,7 @@
 module level or inside a function, goes from a layer to one above it, and no two modules import
 each other in a circle. Read from the source with `ast`, so nothing is imported to check it.
 
-    core -> sim, sensors, perception -> control -> learning, grasping -> pipelines -> bench -> cli
+    core -> sim, sensors, perception -> control -> learning, grasping -> pipelines -> bench -> envs -> cli
 
 A module imports its own layer, one of an earlier tier, or a module outside the layers (the
 package's root modules, below). Within a tier only the imports in PEER_IMPORTS are taken.
@@ -30,6 +30,7 @@ TIERS: tuple[tuple[str, ...], ...] = (
     ("learning", "grasping"),
     ("pipelines",),
     ("bench",),
+    ("envs",),
     ("cli",),
 )
 RANK = {layer: rank for rank, tier in enumerate(TIERS) for layer in tier}

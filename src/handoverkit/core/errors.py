@@ -76,3 +76,7 @@ class RobotConnectionError(HandoverkitError):
 
 class SpineError(HandoverkitError):
     """A flow asked the handover spine for a phase change its transition table does not hold (a bug)."""
+
+
+class EpisodeEndedError(HandoverkitError):
+    """A Gymnasium environment was stepped after its episode ended (the robot is stopped); reset it first."""
