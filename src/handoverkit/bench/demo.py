@@ -9,9 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from handoverkit.bench.episode import EpisodeSpec, run_episode
+from handoverkit.bench.episode import EpisodeSpec
 from handoverkit.bench.painter import VIDEO_FPS, Painter, start_painter
 from handoverkit.bench.policies import POLICIES
+from handoverkit.bench.recording import check_recordings, open_recordings
 from handoverkit.bench.report import format_markdown, summarize
 from handoverkit.bench.visuals import save_png
 from handoverkit.core.errors import ConfigError
@@ -91,14 +92,17 @@ class Recorder:
 
 def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str = "soft-open-palm", seed: int = 0,
              rerun_path: Path | str | None = None, paint_apart: bool = True,
-             overrides: tuple[str, ...] = ()) -> EpisodeOutcome:
+             overrides: tuple[str, ...] = (), mcap_path: Path | str | None = None) -> EpisodeOutcome:
     """Run one episode with recording and write its report folder; with `rerun_path`, also a rerun
-    recording of it (bench/rerun_log.py, the viewer extra). `paint_apart` renders the video and the
+    recording of it (bench/rerun_log.py, the viewer extra), with `mcap_path` a ROS 2 MCAP one
+    (bench/mcap_log.py). `paint_apart` renders the video and the
     snapshots in a second process (the same pictures; False renders them in this one).
     `overrides`: FIELD=VALUE changes of the policy's config, as `episode --set` takes them."""
     t_start = time.perf_counter()
     entry = POLICIES.get(policy)
     entry.build(overrides=overrides).close()  # bad values fail before anything is written
+    paths = {f: p for f, p in (("rerun", rerun_path), ("mcap", mcap_path)) if p is not None}
+    check_recordings(paths)  # so do unwritable recording paths
     out.mkdir(parents=True, exist_ok=True)
 
     def make_policy():
@@ -118,20 +122,8 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
     painter = start_painter(spec.scene, seed, out, out / "episode.mp4", *cameras, apart=paint_apart)
     recorder = Recorder(out=out, painter=painter, phase_source=lambda: holder["policy"].report.phase)
     try:
-        if rerun_path is None:
-            outcome = run_episode(spec, make_and_keep, on_step=recorder)
-        else:
-            from handoverkit.bench.rerun_log import EpisodeRerun, RerunLogger
-
-            with RerunLogger(rerun_path, name=f"demo {scene_name}/{policy}/{seed}") as rerun:
-                hook = EpisodeRerun(rerun, lambda: holder.get("policy"))
-
-                def both(world: SimWorld) -> None:
-                    recorder(world)
-                    hook(world)
-
-                outcome = run_episode(spec, make_and_keep, on_step=both)
-                rerun.log_outcome(outcome)
+        recordings = open_recordings(paths, f"demo {scene_name}/{policy}/{seed}", lambda: holder.get("policy"))
+        outcome = recordings.run(spec, make_and_keep, also=recorder)
     except BaseException:
         painter.abort()
         raise

@@ -1,12 +1,13 @@
 """Re-run a recorded episode's pipeline offline on its recording and compare what it decided."""
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from handoverkit.control.handover import Phase
-from handoverkit.control.robots.base import HandoverTask
+from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.control.robots.recorded import RecordedRobot
 from handoverkit.core.errors import HandoverkitError, SensorError
 
@@ -23,10 +24,14 @@ class ReplayResult:
         return self.first_difference is None
 
 
-def replay(folder: str | Path) -> ReplayResult:
+def replay(folder: str | Path, *, on_robot: Callable[[Robot], Robot] | None = None,
+           on_step: Callable[[float, Any], None] | None = None) -> ReplayResult:
+    """The recorded policy re-run on its recording. `on_robot` may wrap the replayed robot (the
+    policy drives what it returns); `on_step(t_s, policy)` is called after every period."""
     from handoverkit.bench.policies import POLICIES
 
     robot = RecordedRobot(folder)
+    driven = robot if on_robot is None else on_robot(robot)
     meta = robot.meta
     if "policy" not in meta or "task" not in meta:
         raise SensorError(f"{folder}: the recording names no policy or task (record it with `handoverkit episode --record`)")
@@ -40,10 +45,12 @@ def replay(folder: str | Path) -> ReplayResult:
     task_fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in meta["task"].items()}
     task = HandoverTask(**task_fields)
     try:
-        policy.reset(robot, task)
+        policy.reset(driven, task)
         while not robot.finished and policy.phase is not Phase.ENDED and policy.report.failure is None:
-            policy.act(robot)
-            robot.tick()
+            policy.act(driven)
+            driven.tick()
+            if on_step is not None:
+                on_step(robot.time_s, policy)
     finally:
         policy.close()
     # A strategy makes its trace when it first perceives: a recording that ends before has none.

@@ -16,26 +16,26 @@ from __future__ import annotations
 
 import importlib
 import math
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from handoverkit.bench.recording import IMAGE_PERIOD_S, STEP_PERIOD_S, Every, PolicyWatch, recording_paths
 from handoverkit.core.camera import RGBDFrame
-from handoverkit.core.errors import ConfigError, HandoverkitError
+from handoverkit.core.errors import HandoverkitError
 from handoverkit.core.geometry import Pose
 
 if TYPE_CHECKING:
     from handoverkit.bench.episode import EpisodeJob
+    from handoverkit.control.robots.base import Robot
     from handoverkit.core.outcomes import EpisodeOutcome
     from handoverkit.perception.chain import ChainResult
     from handoverkit.sim.world import SimWorld
 
 TIMELINE = "sim_time"  # simulated seconds
-STEP_PERIOD_S = 0.02  # tool pose and forces: every 20 ms of simulated time (the control period is 2 ms)
-IMAGE_PERIOD_S = 0.2  # the episode's overview camera image
 PATH_MIN_STEP_M = 0.003  # the tool path grows by a point once the tool has moved this far
 MAX_CLOUD_POINTS = 30_000  # a frame's depth cloud is subsampled to at most this many points
 MAX_GRASPS = 100  # grasp candidates drawn (best first)
@@ -232,26 +232,22 @@ class EpisodeRerun:
     `camera` image every `IMAGE_PERIOD_S`, the phases as events, and from the policy (`policy()`
     returns it, or None before it is built): its perception (the frames, their depth clouds, the chain result)
     whenever `last_perception` changes, and its grasps once it has planned (the plan's pregrasp;
-    for the ground-truth oracle also every candidate it chose from, with scores)."""
+    for the ground-truth oracle also every candidate it chose from, with scores). As an
+    `EpisodeRecording` (bench/recording.py) it leaves the robot as it is and `close` logs the outcome."""
 
     def __init__(self, logger: RerunLogger, policy: Callable[[], Any] | None = None, *, camera: str | None = "overview",
                  step_period_s: float = STEP_PERIOD_S, image_period_s: float = IMAGE_PERIOD_S) -> None:
         self.logger, self.policy, self.camera = logger, policy, camera
-        self.step_period_s, self.image_period_s = step_period_s, image_period_s
-        self._next_step_s = self._next_image_s = 0.0
-        self._perception: object = None
-        self._phase: str | None = None
-        self._planned = False
+        self._steps, self._images = Every(step_period_s), Every(image_period_s)
+        self._watch = PolicyWatch()
 
     def __call__(self, world: SimWorld) -> None:
         log, t = self.logger, world.time_s
-        if t + 1e-9 >= self._next_step_s:
-            self._next_step_s = t + self.step_period_s
+        if self._steps.due(t):
             log.log_step(t, world.tcp_pose(), {"human_contact_n": world.human_contact_force_n(),
                                                "grip_n": world.grasp_contacts()[1],
                                                "wrist_n": float(np.linalg.norm(world.wrist_force_world_n()))})
-        if self.camera is not None and t + 1e-9 >= self._next_image_s:
-            self._next_image_s = t + self.image_period_s
+        if self.camera is not None and self._images.due(t):
             if self.camera in [c.mount.name for c in world.scene.cameras]:
                 frame, _ = world.render(self.camera, noise=False)
                 log.log_frame(frame, self.camera, depth=False, t_s=t)
@@ -260,22 +256,26 @@ class EpisodeRerun:
         policy = self.policy() if self.policy is not None else None
         if policy is None:
             return
-        report = getattr(policy, "report", None)
-        phase = str(getattr(report, "phase", "")) or None
-        if phase is not None and phase != self._phase:
-            self._phase = phase
-            log.log_event(t, f"phase {phase}")
-        perception = getattr(policy, "last_perception", None)
-        if perception is not None and perception is not self._perception:
-            self._perception = perception
-            for frame in perception.frames:
+        news = self._watch.poll(policy)
+        if news.phase is not None:
+            log.log_event(t, f"phase {news.phase}")
+        if news.perception is not None:
+            for frame in news.perception.frames:
                 log.log_frame(frame)
-            if perception.chain is not None:  # the soft pipelines' hand and box on the main frame
-                log.log_perception(perception.frame, perception.chain)
-        plan = getattr(policy, "plan", None)
-        if not self._planned and plan is not None and not callable(plan):  # the spine's GraspPlan, once planned
-            self._planned = True
-            self._log_plan(world, policy, plan, t)
+            if news.perception.chain is not None:  # the soft pipelines' hand and box on the main frame
+                log.log_perception(news.perception.frame, news.perception.chain)
+        if news.plan is not None:
+            self._log_plan(world, policy, news.plan, t)
+
+    on_step = __call__
+
+    def on_robot(self, robot: Robot) -> Robot:
+        return robot
+
+    def close(self, outcome: EpisodeOutcome | None) -> None:
+        if outcome is not None:
+            self.logger.log_outcome(outcome)
+        self.logger.close()
 
     def _log_plan(self, world: SimWorld, policy: Any, plan: Any, t: float) -> None:
         log = self.logger
@@ -294,38 +294,12 @@ class EpisodeRerun:
 def rerun_paths(path: str | Path, jobs: Sequence[EpisodeJob]) -> list[Path]:
     """One recording per episode: `path` itself for a single episode, otherwise
     `STEM_SCENE_OBJECT_SEED.rrd` beside it."""
-    p = Path(path)
-    if len(jobs) == 1:
-        return [p]
-    return [p.with_name(f"{p.stem}_{j.spec.scene_name}_{j.spec.scene.object}_{j.spec.seed}{p.suffix or '.rrd'}") for j in jobs]
+    return recording_paths(path, jobs, ".rrd")
 
 
-def run_jobs_recorded(jobs: Sequence[EpisodeJob], path: str | Path, *, workers: int = 1) -> Iterator[EpisodeOutcome]:
-    """`handoverkit episode --rerun FILE.rrd`: the episodes one after the other in this process, each
-    recorded to its file of `rerun_paths` (checked before any episode runs)."""
-    if workers != 1:
-        raise ConfigError("--rerun records the episodes in this process: leave --jobs at 1")
+def check_rerun(path: Path) -> None:
+    """Before any episode runs: rerun-sdk is installed (`path` is made when the recording opens)."""
     _rerun()
-    return (run_job_recorded(job, p) for job, p in zip(jobs, rerun_paths(path, jobs)))
-
-
-def run_job_recorded(job: EpisodeJob, path: str | Path) -> EpisodeOutcome:
-    """`bench.episode.run_job` in this process, with its rerun recording written to `path`."""
-    from handoverkit.bench.episode import run_episode
-    from handoverkit.bench.policies import POLICIES
-
-    entry = POLICIES.get(job.policy)
-    holder: dict[str, Any] = {}
-
-    def make() -> Any:
-        holder["policy"] = entry.build(overrides=job.overrides)
-        return holder["policy"]
-
-    with RerunLogger(path, name=f"{job.spec.scene_name}/{job.policy}/{job.spec.seed}") as logger:
-        outcome = run_episode(job.spec, make, on_step=EpisodeRerun(logger, lambda: holder.get("policy")),
-                              record_dir=Path(job.record_dir) if job.record_dir else None, overrides=job.overrides)
-        logger.log_outcome(outcome)
-    return outcome
 
 
 def record_perception(path: str | Path, frame: RGBDFrame, result: ChainResult, name: str | None = None) -> None:
@@ -335,4 +309,4 @@ def record_perception(path: str | Path, frame: RGBDFrame, result: ChainResult, n
         logger.log_perception(frame, result)
 
 
-__all__ = ["EpisodeRerun", "RerunLogger", "record_perception", "rerun_paths", "run_job_recorded", "run_jobs_recorded"]
+__all__ = ["EpisodeRerun", "RerunLogger", "check_rerun", "record_perception", "rerun_paths"]

@@ -113,10 +113,11 @@ def cmd_episode(args: argparse.Namespace) -> int:
                        record_dir=str(Path(args.record) / f"{name}_{configs[name].object}_{seed}") if args.record else None)
             for name in configs for seed in range(args.seed, args.seed + args.episodes)
             if (name, configs[name].object, policy_name, seed) not in done]
-    if args.rerun:  # one rerun recording per episode, run in this process
-        from handoverkit.bench.rerun_log import rerun_paths, run_jobs_recorded
+    recordings = {f: getattr(args, f) for f in ("rerun", "mcap") if getattr(args, f)}
+    if recordings:  # one file per episode and format, run in this process
+        from handoverkit.bench.recording import run_jobs_recorded
 
-        runs = run_jobs_recorded(jobs, args.rerun, workers=args.jobs)
+        runs = run_jobs_recorded(jobs, recordings, workers=args.jobs)
     else:
         runs = run_batch(run_job, jobs, workers=args.jobs, desc=args.policy, backend=args.backend, address=args.address)
     for outcome in runs:
@@ -124,8 +125,12 @@ def cmd_episode(args: argparse.Namespace) -> int:
         note(f"{outcome.episode_id}: {outcome.status.value} ({outcome.reason})")
     if args.record:
         print(f"recordings: {args.record} (replay one with `handoverkit replay DIR`)")
-    if args.rerun and jobs:
-        print(f"rerun recordings: {', '.join(map(str, rerun_paths(args.rerun, jobs)))} (open with `rerun FILE.rrd`)")
+    if recordings and jobs:
+        from handoverkit.bench.recording import RECORDING_FORMATS, recording_paths
+
+        for f, path in recordings.items():
+            form = RECORDING_FORMATS.get(f)
+            print(f"{f} recordings: {', '.join(map(str, recording_paths(path, jobs, form.suffix)))} ({form.viewer})")
     outcomes = [o for o in read_outcomes(results, skip_bad=True, warn=_warn) if o.scene in configs and o.policy == args.policy
                 and o.metrics.get("object") == configs[o.scene].object]
     print(format_table(summarize(outcomes), reasons=True))
@@ -136,9 +141,16 @@ def cmd_episode(args: argparse.Namespace) -> int:
 def cmd_replay(args: argparse.Namespace) -> int:
     from handoverkit.bench.replay import replay
 
-    res = replay(args.recording)
+    if args.mcap:
+        from handoverkit.bench.mcap_log import replay_to_mcap
+
+        res = replay_to_mcap(args.recording, args.mcap)
+    else:
+        res = replay(args.recording)
     print(f"{args.recording}: {res.periods} control periods replayed; {len(res.recorded)} recorded decisions, "
           f"{len(res.replayed)} replayed")
+    if args.mcap:
+        print(f"mcap recording: {args.mcap} (open in Foxglove, or `ros2 bag play {args.mcap}`)")
     if res.equal:
         print("every decision (perception box) is equal to the last digit")
         return 0
@@ -152,11 +164,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from handoverkit.bench.demo import run_demo
 
     outcome = run_demo(Path(args.out), scene_name=args.scene, policy=args.policy, seed=args.seed, rerun_path=args.rerun,
-                       overrides=tuple(args.set))
+                       overrides=tuple(args.set), mcap_path=args.mcap)
     print(f"{outcome.episode_id}: {outcome.status.value} ({outcome.reason})")
     print(f"report: {Path(args.out) / 'report.md'}")
     if args.rerun:
         print(f"rerun recording: {args.rerun} (open with `rerun {args.rerun}`)")
+    if args.mcap:
+        print(f"mcap recording: {args.mcap} (open in Foxglove, or `ros2 bag play {args.mcap}`)")
     return 0
 
 
@@ -388,10 +402,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rerun", metavar="FILE.rrd",
                    help="write a rerun recording of the episode (several episodes: FILE_SCENE_OBJECT_SEED.rrd each; "
                         "runs them in this process; needs the viewer extra)")
+    p.add_argument("--mcap", metavar="FILE.mcap",
+                   help="write a ROS 2 MCAP recording of the episode for Foxglove or `ros2 bag play` (several "
+                        "episodes: FILE_SCENE_OBJECT_SEED.mcap each; runs them in this process; docs/viewer.md)")
     p.set_defaults(func=cmd_episode)
 
     p = sub.add_parser("replay", help="re-run a recorded episode's pipeline offline and compare its decisions")
     p.add_argument("recording", help="a folder written by `handoverkit episode --record`")
+    p.add_argument("--mcap", metavar="FILE.mcap",
+                   help="also write what the replayed robot sensed and the pipeline decided as ROS 2 MCAP")
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("demo", help="the main job: one recorded handover and its report")
@@ -401,6 +420,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="reports/demo", help="report folder (default reports/demo)")
     p.add_argument("--rerun", metavar="FILE.rrd", help="also write a rerun recording of the episode (needs the viewer extra)")
+    p.add_argument("--mcap", metavar="FILE.mcap", help="also write a ROS 2 MCAP recording of the episode (Foxglove, ros2 bag play)")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override a field of the policy's config (repeatable), as for `episode`")
     p.set_defaults(func=cmd_demo)
