@@ -51,3 +51,23 @@ def test_tuned_blocks_change_and_the_others_stay_as_imagenet_left_them(tmp_path)
 def test_only_cached_levels_can_start_the_tuned_blocks():
     with pytest.raises(ConfigError, match="tune_encoder_blocks"):
         TrainLiteConfig(tune_encoder_blocks=4)
+
+
+def test_a_warm_start_begins_from_the_saved_decoder_and_refuses_one_that_does_not_fit(tmp_path):
+    from handoverkit.learning.affordance_model import save_affordance_net
+    from handoverkit.perception.affordance_segmenter import AffordanceNetConfig
+
+    net, _ = train_lite([("a", *_views(2, 2, 0))], _config(), log=lambda m: None)
+    saved, _ = save_affordance_net(net, AffordanceNetConfig(encoder="efficientnet-lite0", decoder_channels=8,
+                                                            input_width_px=64, input_height_px=64), tmp_path / "a.pt", {})
+    logs: list[str] = []
+    warm, _ = train_lite([("a", *_views(2, 2, 0))], _config(init=str(saved), learning_rate=1e-9), log=logs.append)
+    assert any("decoder started from" in m for m in logs)
+    name = next(k for k in net.state_dict() if not k.startswith("encoder.") and k.endswith("weight"))
+    assert torch.allclose(warm.state_dict()[name], net.state_dict()[name].half().float(), atol=1e-3)
+    with pytest.raises(ConfigError, match="do not fit"):
+        train_lite([("a", *_views(2, 2, 0))], TrainLiteConfig(epochs=1, batch_size=2, decoder_channels=16,
+                                                                crops=CropConfig(size_px=64), init=str(saved)),
+                   log=lambda m: None)
+    with pytest.raises(ConfigError, match="no such file"):
+        train_lite([("a", *_views(2, 2, 0))], _config(init=str(tmp_path / "none.pt")), log=lambda m: None)

@@ -65,6 +65,9 @@ class TrainLiteConfig:
     tune_encoder_blocks: int = 0
     encoder_lr_scale: float = 0.1
     class_weight_power: float = 0.5
+    # Weights (.pt) of a net of the same decoder to start from (a warm start, e.g. tuning the encoder's
+    # blocks under a decoder already trained on frozen features); "": the decoder from scratch.
+    init: str = ""
     seed: int = 0
     threads: int = 2
     crops: CropConfig = field(default_factory=CropConfig)
@@ -162,6 +165,19 @@ def _save_checkpoint(path: Path, net, opt, epoch: int, history: list) -> None:
     tmp.replace(path)
 
 
+def _warm_start(net, path: Path) -> None:
+    import torch
+
+    if not path.is_file():
+        raise ConfigError(f"init weights {path}: no such file (a .pt written by this trainer)")
+    state = {k: v.float() if v.is_floating_point() else v for k, v in torch.load(path, map_location="cpu").items()}
+    try:
+        net.load_state_dict(state, strict=False)
+    except RuntimeError as exc:
+        raise ConfigError(f"init weights {path} do not fit this net (decoder_channels, context): "
+                          f"{str(exc).splitlines()[0]}") from None
+
+
 def train_lite(sets: Sequence[tuple[str, NDArray[np.uint8], NDArray[np.uint8]]], config: TrainLiteConfig, *,
                work_dir: Path | None = None, log: Callable[[str], None] = print,
                epoch_hook: Callable[[object, int], dict] | None = None):
@@ -189,6 +205,9 @@ def train_lite(sets: Sequence[tuple[str, NDArray[np.uint8], NDArray[np.uint8]]],
     if tuned:
         groups.append({"params": tuned, "scale": config.encoder_lr_scale})
     opt = torch.optim.AdamW(groups, lr=config.learning_rate, weight_decay=config.weight_decay)
+    if config.init:
+        _warm_start(net, Path(config.init))
+        log(f"decoder started from {config.init}")
     caches = []
     for k, (name, rgb, labels) in enumerate(sets):
         items = index_objects(labels, config.crops.min_object_px)
