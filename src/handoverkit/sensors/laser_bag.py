@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from handoverkit.core.errors import SensorError
 from handoverkit.core.geometry import Pose
 from handoverkit.core.scan import LaserScan
+from handoverkit.sensors.bag_file import bag_topics, open_bag, stamp_s, topic_listing
 
 LASER_SCAN_TYPE = "sensor_msgs/msg/LaserScan"
 POSE_ARRAY_TYPE = "geometry_msgs/msg/PoseArray"
@@ -47,45 +48,16 @@ def scan_from_msg(msg: Any) -> LaserScan:
     lo, hi = float(msg.range_min), float(msg.range_max)
     with np.errstate(invalid="ignore"):
         valid = np.isfinite(r) & (r >= lo) & (r <= hi) & (r > 0.0)
-    stamp = msg.header.stamp
     return LaserScan(angles_rad=angles, ranges_m=np.where(valid, r, np.inf), T_world_scanner=_IDENTITY,
-                     timestamp_s=float(stamp.sec) + 1e-9 * float(stamp.nanosec), range_min_m=lo,
+                     timestamp_s=stamp_s(msg.header), range_min_m=lo,
                      range_max_m=hi if math.isfinite(hi) else math.inf, scanner_name=str(msg.header.frame_id) or "laser")
-
-
-def _bag_path(path: Path) -> Path:
-    if not path.exists():
-        raise SensorError(f"no such bag: {path}")
-    if path.is_file() and path.suffix in (".db3", ".mcap") and (path.parent / "metadata.yaml").exists():
-        return path.parent  # a ROS 2 bag is its folder
-    return path
-
-
-def _open(path: Path) -> Any:
-    from rosbags.highlevel import AnyReader
-
-    reader = AnyReader([_bag_path(path)])
-    try:
-        reader.open()
-    except Exception as exc:  # rosbags raises several unrelated types for an unreadable file
-        detail = " ".join(str(exc).split()) or type(exc).__name__
-        raise SensorError(f"{path} is not a ROS 1 bag or ROS 2 bag folder that rosbags can read ({detail})") from None
-    return reader
-
-
-def _topics(reader: Any) -> dict[str, str]:
-    return {c.topic: c.msgtype for c in reader.connections}
-
-
-def _listing(topics: dict[str, str]) -> str:
-    return ", ".join(f"{t} ({m})" for t, m in sorted(topics.items())) or "none"
 
 
 def scan_topics(path: str | Path) -> list[str]:
     """The bag's sensor_msgs/LaserScan topics, sorted."""
-    reader = _open(Path(path))
+    reader = open_bag(Path(path))
     try:
-        return sorted(t for t, m in _topics(reader).items() if m == LASER_SCAN_TYPE)
+        return sorted(t for t, m in bag_topics(reader).items() if m == LASER_SCAN_TYPE)
     finally:
         reader.close()
 
@@ -94,12 +66,12 @@ def _pick_scan_topic(path: Path, topics: dict[str, str], scan_topic: str | None)
     scans = sorted(t for t, m in topics.items() if m == LASER_SCAN_TYPE)
     if scan_topic is None:
         if not scans:
-            raise SensorError(f"{path} holds no sensor_msgs/LaserScan topic; its topics: {_listing(topics)}")
+            raise SensorError(f"{path} holds no sensor_msgs/LaserScan topic; its topics: {topic_listing(topics)}")
         if len(scans) > 1:
             raise SensorError(f"{path} holds several LaserScan topics ({', '.join(scans)}); pick one with --scan-topic")
         return scans[0]
     if scan_topic not in topics:
-        raise SensorError(f"{path} has no topic {scan_topic}; its topics: {_listing(topics)}")
+        raise SensorError(f"{path} has no topic {scan_topic}; its topics: {topic_listing(topics)}")
     if topics[scan_topic] != LASER_SCAN_TYPE:
         raise SensorError(f"{path}: topic {scan_topic} holds {topics[scan_topic]}, not sensor_msgs/LaserScan; "
                           f"LaserScan topics: {', '.join(scans) or 'none'}")
@@ -116,13 +88,13 @@ def read_bag_scans(path: str | Path, *, scan_topic: str | None = None,
     topics the bag holds.
     """
     path = Path(path)
-    reader = _open(path)
+    reader = open_bag(path)
     try:
-        topics = _topics(reader)
+        topics = bag_topics(reader)
         topic = _pick_scan_topic(path, topics, scan_topic)
         if labels_topic is not None:
             if labels_topic not in topics:
-                raise SensorError(f"{path} has no labels topic {labels_topic}; its topics: {_listing(topics)}")
+                raise SensorError(f"{path} has no labels topic {labels_topic}; its topics: {topic_listing(topics)}")
             if topics[labels_topic] != POSE_ARRAY_TYPE:
                 raise SensorError(f"{path}: labels topic {labels_topic} holds {topics[labels_topic]}, "
                                   f"not geometry_msgs/PoseArray")
@@ -151,9 +123,9 @@ def read_bag_scans(path: str | Path, *, scan_topic: str | None = None,
 def count_scans(path: str | Path, scan_topic: str | None = None) -> int:
     """How many messages the scan topic holds (from the bag's index, nothing deserialised)."""
     path = Path(path)
-    reader = _open(path)
+    reader = open_bag(path)
     try:
-        topic = _pick_scan_topic(path, _topics(reader), scan_topic)
+        topic = _pick_scan_topic(path, bag_topics(reader), scan_topic)
         return sum(int(c.msgcount) for c in reader.connections if c.topic == topic)
     finally:
         reader.close()
