@@ -35,6 +35,7 @@ from handoverkit.core.effector import EffectorKind
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import Pose, QuatWXYZ, Vec3
 from handoverkit.core.registry import Registry
+from handoverkit.sensors.bag_stream import BagCamera, BagTopics
 
 _MISSING = object()
 
@@ -126,6 +127,13 @@ class _Table:
             raise self.error(f"unknown value {value!r}; accepted: {', '.join(choices)}", field)
         return value
 
+    def optional_string(self, key: str) -> str | None:
+        """A string, or None where the key is left out (TOML has no null)."""
+        if key not in self.data:
+            self._taken.append(key)  # still listed as accepted when another key is unknown
+            return None
+        return self.string(key)
+
     def vector(self, key: str, n: int) -> tuple[float, ...]:
         value = self.take(key)
         field = self.field(key)
@@ -170,10 +178,13 @@ def _cameras(root: _Table) -> tuple[CameraConfig, ...]:
     cameras: list[CameraConfig] = []
     for i, entry in enumerate(entries):
         t = _Table(root.source, f"cameras[{i}]", entry)
-        camera = CameraConfig(name=t.string("name"), serial=t.string("serial"), T_base_camera=_pose(t.table("T_base_camera")),
+        topic = t.optional_string("topic")  # a camera only in bags needs no serial
+        camera = CameraConfig(name=t.string("name"), serial=t.string("serial") if topic is None else
+                              t.optional_string("serial") or "", T_base_camera=_pose(t.table("T_base_camera")),
                               width=t.integer("width", 640, low=1, high=4096),
                               height=t.integer("height", 480, low=1, high=4096),
-                              fps=t.integer("fps", 30, low=1, high=300))
+                              fps=t.integer("fps", 30, low=1, high=300), topic=topic,
+                              info_topic=t.optional_string("info_topic"), depth_topic=t.optional_string("depth_topic"))
         t.done()
         if camera.name in {c.name for c in cameras}:
             raise t.error(f"camera name {camera.name!r} is used twice; names must be unique", t.field("name"))
@@ -210,9 +221,34 @@ def parse_robot_file(text: str, source: str = "robot.toml") -> RobotFileConfig:
                       goal_radius_m=tt.number("goal_radius_m", low=0.0, high=1.0, low_open=True))
     tt.done()
     period = root.number("control_period_s", 0.01, low=0.0, high=0.1, low_open=True)
+    bag = _bag(root, cameras)
     root.done()
     return RobotFileConfig(source=source, backend=backend, address=address, effector=effector, task=task,
-                           cameras=cameras, limits=limits, control_period_s=period)
+                           cameras=cameras, limits=limits, control_period_s=period, bag=bag)
+
+
+def _bag(root: _Table, cameras: tuple[CameraConfig, ...]) -> BagTopics | None:
+    """The [bag] table and the cameras' topics; None when the file names no topic."""
+    has_table = "bag" in root.data
+    t = root.table("bag", {})
+    in_bags = tuple(BagCamera(name=c.name, topic=c.topic, info_topic=c.info_topic, depth_topic=c.depth_topic,
+                              T_base_camera=c.T_base_camera) for c in cameras if c.topic is not None)
+    names = t.take("joint_names", [])
+    if not (isinstance(names, list) and all(isinstance(n, str) and n for n in names)):
+        raise t.error(f"expected a list of joint names (strings), got {_show(names)}", t.field("joint_names"))
+    tf = t.take("tf", False)
+    if not isinstance(tf, bool):
+        raise t.error(f"expected true or false, got {_show(tf)}", t.field("tf"))
+    fields = {key: t.optional_string(key) for key in ("joint_states", "wrench", "laser", "base_frame", "tool_frame")}
+    t.done()
+    if not has_table and not in_bags:
+        return None
+    if not in_bags:
+        raise root.error("[bag] needs at least one [[cameras]] table with a topic (its colour image topic)", "cameras")
+    try:
+        return BagTopics(cameras=in_bags, joint_names=tuple(names), tf=tf, **fields)
+    except ConfigError as exc:
+        raise root.error(str(exc), "bag") from None
 
 
 def load_robot_file(path: str | Path) -> RobotFileConfig:

@@ -25,10 +25,11 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.robots.base import HandoverTask, IKSolution, ImpedanceGains, Indicator, Robot, Wrench
+from handoverkit.control.robots.base import HandoverTask, IKSolution, Indicator, Robot, Wrench
 from handoverkit.control.robots.passthrough import PassThroughRobot
+from handoverkit.control.robots.playback import PlaybackCommands
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
-from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorKind, EffectorState
+from handoverkit.core.effector import EffectorInfo, EffectorKind, EffectorState
 from handoverkit.core.errors import HandoverkitError, PlanningError, SensorError, UnknownNameError
 from handoverkit.core.geometry import Pose
 from handoverkit.core.scan import LaserScan
@@ -307,7 +308,7 @@ class _ReplayCamera:
         pass
 
 
-class RecordedRobot(Robot):
+class RecordedRobot(PlaybackCommands, Robot):
     """Plays a RobotRecorder folder back through the Robot interface."""
 
     def __init__(self, folder: str | Path) -> None:
@@ -461,28 +462,6 @@ class RecordedRobot(Robot):
         self._ik_k += 1
         return IKSolution(q_rad=np.array(rec["q"]), position_error_m=rec["pos_err"],
                           rotation_error_rad=rec["rot_err"], converged=rec["converged"])
-
-    # ---- commands: the recording already holds their effect ------------------------------------
-    def command_effector(self, command: EffectorCommand) -> None:
-        pass
-
-    def servo_joints(self, q_rad: NDArray[np.float64]) -> None:
-        pass
-
-    def track_tool(self, pose: Pose) -> bool:
-        return True
-
-    def set_impedance(self, target: Pose, gains: ImpedanceGains, posture_rad: NDArray[np.float64] | None = None) -> None:
-        pass
-
-    def yield_to_contact(self) -> None:
-        pass
-
-    def stop(self) -> None:
-        pass
-
-    def show(self, indicator: Indicator) -> None:
-        self.indicator = indicator
 
 
 __all__ = ["RecordedRobot", "ReplayDivergedError", "RobotRecorder"]

@@ -14,6 +14,7 @@ from handoverkit.control.robots.base import HandoverTask
 from handoverkit.core.effector import EffectorInfo, EffectorKind
 from handoverkit.core.errors import UnknownNameError
 from handoverkit.core.geometry import Pose
+from handoverkit.sensors.bag_stream import BagTopics
 from handoverkit.sensors.base import CameraSource
 
 # ISO/TS 15066 Annex A: the permissible quasi-static contact force on the hand and fingers.
@@ -40,6 +41,11 @@ class CameraConfig:
     width: int = 640
     height: int = 480
     fps: int = 30
+    # In the robot's ROS bags (`handoverkit replay BAG`): the colour, camera-info and registered
+    # depth topics; None: the camera is not in bags (info None: `camera_info` beside the colour).
+    topic: str | None = None
+    info_topic: str | None = None
+    depth_topic: str | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -64,6 +70,7 @@ class RobotFileConfig:
     cameras: tuple[CameraConfig, ...] = ()
     limits: LimitsConfig = LimitsConfig()
     control_period_s: float = 0.01
+    bag: BagTopics | None = None  # the [bag] table with the cameras' topics: which topics of a bag are which sensor
 
     @property
     def handover_task(self) -> HandoverTask:
