@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from handoverkit.bench import ros_messages as ros
-from handoverkit.bench.recording import IMAGE_PERIOD_S, STEP_PERIOD_S, Every, PolicyWatch
+from handoverkit.bench.recording import IMAGE_PERIOD_S, STEP_PERIOD_S, CameraWatch, Every, PolicyWatch
 from handoverkit.control.robots.base import Robot
 from handoverkit.control.robots.passthrough import PassThroughRobot
 from handoverkit.core.camera import RGBDFrame
@@ -307,8 +307,8 @@ class EpisodeMcap:
     def __init__(self, logger: McapLogger, policy: Callable[[], Any] | None = None, *, camera: str | None = "overview",
                  step_period_s: float = STEP_PERIOD_S, image_period_s: float = IMAGE_PERIOD_S,
                  hand_period_s: float = HAND_PERIOD_S) -> None:
-        self.logger, self.policy, self.camera, self.step_period_s = logger, policy, camera, step_period_s
-        self._images, self._hands = Every(image_period_s), Every(hand_period_s)
+        self.logger, self.policy, self.step_period_s = logger, policy, step_period_s
+        self._camera, self._hands = CameraWatch(camera, image_period_s), Every(hand_period_s)
         self._watch = PolicyWatch()
 
     def on_robot(self, robot: Robot) -> McapRobot:
@@ -316,12 +316,9 @@ class EpisodeMcap:
 
     def on_step(self, world: SimWorld) -> None:
         t = world.time_s
-        if self.camera is not None and self._images.due(t):
-            if self.camera in [c.mount.name for c in world.scene.cameras]:
-                frame, _ = world.render(self.camera, noise=False)
-                self.logger.log_frame(frame, self.camera, depth=False, t_s=t)
-            else:
-                self.camera = None
+        frame = self._camera.frame(world)
+        if frame is not None:
+            self.logger.log_frame(frame, depth=False)
         if world.scene.config.giver is not None and self._hands.due(t):
             self.logger.log_hand(GIVER_HAND, t, world.ground_truth().hand_keypoints_m, color=GIVER_COLOR, ns="giver")
         policy = self.policy() if self.policy is not None else None

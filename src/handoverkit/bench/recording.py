@@ -14,6 +14,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, cast
 
+import numpy as np
+
+from handoverkit.core.camera import RGBDFrame
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.registry import Registry
 
@@ -41,6 +44,27 @@ class Every:
             return False
         self._next_s = t_s + self.period_s
         return True
+
+
+class CameraWatch:
+    """A scene camera that only watches the episode (none of the robot's reads): its colour image
+    once every `period_s`, without the depth pass that `SimWorld.render` adds (half its time)."""
+
+    def __init__(self, camera: str | None, period_s: float) -> None:
+        self.camera, self._due = camera, Every(period_s)
+
+    def frame(self, world: SimWorld) -> RGBDFrame | None:
+        """The colour frame when one is due (depth all 0: no reading), else None; None ever after
+        for a scene without the camera."""
+        if self.camera is None or not self._due.due(world.time_s):
+            return None
+        if self.camera not in [c.mount.name for c in world.scene.cameras]:
+            self.camera = None
+            return None
+        k = world.camera(self.camera).intrinsics
+        return RGBDFrame(rgb=world.render_rgb(self.camera), depth_m=np.broadcast_to(np.float32(0.0), (k.height_px, k.width_px)),
+                         intrinsics=k, T_world_camera=world.camera_pose(self.camera), timestamp_s=world.time_s,
+                         camera_name=self.camera)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -228,6 +252,6 @@ RECORDING_FORMATS.add("rerun", RecordingFormat(suffix=".rrd", open=_open_rerun, 
 RECORDING_FORMATS.add("mcap", RecordingFormat(suffix=".mcap", open=_open_mcap, check=_check_mcap,
                                               viewer="open in Foxglove, or `ros2 bag play FILE.mcap`"))
 
-__all__ = ["IMAGE_PERIOD_S", "RECORDING_FORMATS", "STEP_PERIOD_S", "EpisodeRecording", "Every", "PolicyNews",
+__all__ = ["IMAGE_PERIOD_S", "RECORDING_FORMATS", "STEP_PERIOD_S", "CameraWatch", "EpisodeRecording", "Every", "PolicyNews",
            "PolicyWatch", "RecordingFormat", "Recordings", "check_recordings", "open_recordings", "recording_paths",
            "run_job_recorded", "run_jobs_recorded"]

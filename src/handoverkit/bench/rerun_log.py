@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.bench.recording import IMAGE_PERIOD_S, STEP_PERIOD_S, Every, PolicyWatch, recording_paths
+from handoverkit.bench.recording import IMAGE_PERIOD_S, STEP_PERIOD_S, CameraWatch, Every, PolicyWatch, recording_paths
 from handoverkit.core.camera import RGBDFrame
 from handoverkit.core.errors import HandoverkitError
 from handoverkit.core.geometry import Pose
@@ -237,8 +237,8 @@ class EpisodeRerun:
 
     def __init__(self, logger: RerunLogger, policy: Callable[[], Any] | None = None, *, camera: str | None = "overview",
                  step_period_s: float = STEP_PERIOD_S, image_period_s: float = IMAGE_PERIOD_S) -> None:
-        self.logger, self.policy, self.camera = logger, policy, camera
-        self._steps, self._images = Every(step_period_s), Every(image_period_s)
+        self.logger, self.policy = logger, policy
+        self._steps, self._camera = Every(step_period_s), CameraWatch(camera, image_period_s)
         self._watch = PolicyWatch()
 
     def __call__(self, world: SimWorld) -> None:
@@ -247,12 +247,9 @@ class EpisodeRerun:
             log.log_step(t, world.tcp_pose(), {"human_contact_n": world.human_contact_force_n(),
                                                "grip_n": world.grasp_contacts()[1],
                                                "wrist_n": float(np.linalg.norm(world.wrist_force_world_n()))})
-        if self.camera is not None and self._images.due(t):
-            if self.camera in [c.mount.name for c in world.scene.cameras]:
-                frame, _ = world.render(self.camera, noise=False)
-                log.log_frame(frame, self.camera, depth=False, t_s=t)
-            else:
-                self.camera = None
+        frame = self._camera.frame(world)
+        if frame is not None:
+            log.log_frame(frame, depth=False)
         policy = self.policy() if self.policy is not None else None
         if policy is None:
             return
