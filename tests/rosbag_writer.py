@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 KINDS = ("db3", "mcap", "ros1")
+S = 10**9  # one second in the bags' nanoseconds
 
 
 def _store(kind: str) -> Any:
@@ -129,3 +130,86 @@ class BagWriter:
             for topic, msgtype, t_ns, msg in msgs:
                 w2.write(cons[(topic, msgtype)], t_ns, self.store.serialize_cdr(msg, msgtype))
         return path
+
+
+# ---- bags of the simulator's renders --------------------------------------------------------------
+PANDA_JOINTS = [f"panda_joint{j}" for j in range(1, 8)] + ["panda_finger_joint1", "panda_finger_joint2"]
+
+
+# the soft scene's palm camera; the parallel-jaw scene's two scene cameras (fed-hanet-mv)
+SCENES = {"open-palm-tennis-ball": ("palm-kinect",), "pinch-banana": ("front", "side")}
+
+
+def render_scene(scene: str, cameras: tuple[str, ...]) -> tuple[dict[str, Any], np.ndarray]:
+    """The cameras' frames after the giver has settled (0.5 s), each with its pose in the arm's base
+    frame, and the arm's joints (a MuJoCo world: the caller is a `sim` test)."""
+    from handoverkit.control.robots.sim import SimRobot
+    from handoverkit.sim.scene import build_scene
+    from handoverkit.sim.scenes import compose
+    from handoverkit.sim.world import SimWorld
+
+    world = SimWorld(build_scene(compose(scene)), seed=0)
+    q = world.data.qpos[world.arm_qpos].copy()
+    for _ in range(int(0.5 / world.dt)):
+        world.apply_joint_servo(q)
+        world.step()
+    robot = SimRobot(world)
+    base_inv = robot.base_pose().inverse()
+    frames = {}
+    for c in cameras:
+        frame = world.render(c)[0]
+        frames[c] = (frame, base_inv.compose(frame.T_world_camera))
+    q = robot.joint_positions_rad()
+    world.close()
+    return frames, q
+
+
+def scene_bag(folder: Path, kind: str, frames: dict[str, Any], q: np.ndarray, colour: str = "rgb8",
+              depth: str = "16UC1", n: int = 20) -> Path:
+    """n periods of 50 ms: every camera (colour, registered depth 1 ms later, info), static tf from the
+    base to each optical frame, the arm's joints (and fingers), the wrist wrench and a laser scan."""
+    import cv2
+
+    from handoverkit.core.geometry import Pose
+
+    w = BagWriter(kind)
+    flange = Pose(position_m=(0.4, 0.0, 0.5), quat_wxyz=(0.0, 1.0, 0.0, 0.0))  # the F/T sensor, facing down
+    w.tf("/tf_static", S // 10, [("panda_link0", f"{c}_optical", T) for c, (_, T) in frames.items()]
+         + [("panda_link0", "ft_sensor", flange)])
+    for k in range(n):
+        t = S + k * S // 20
+        for c, (f, _) in frames.items():
+            opt = f"{c}_optical"
+            if colour == "jpeg":
+                data = cv2.imencode(".jpg", f.rgb[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, 95])[1].tobytes()
+                w.compressed(f"/{c}/color/image_raw/compressed", t, data, "rgb8; jpeg compressed bgr8", frame_id=opt)
+            elif colour == "png":
+                w.compressed(f"/{c}/color/image_raw/compressed", t, cv2.imencode(".png", f.rgb[..., ::-1])[1].tobytes(),
+                             "png", frame_id=opt)
+            else:
+                w.image(f"/{c}/color/image_raw", t, f.rgb if colour == "rgb8" else f.rgb[..., ::-1], colour, frame_id=opt)
+            d = np.where(f.depth_m > 0, f.depth_m, np.nan).astype(np.float32)  # 32FC1 drivers write NaN for no reading
+            if depth == "16UC1":
+                w.image(f"/{c}/depth/image_raw", t + S // 1000, np.round(f.depth_m * 1000).astype(np.uint16), "16UC1",
+                        frame_id=opt)
+            elif depth == "32FC1":
+                w.image(f"/{c}/depth/image_raw", t + S // 1000, d, "32FC1", frame_id=opt)
+            else:
+                png = cv2.imencode(".png", np.round(f.depth_m * 1000).astype(np.uint16))[1].tobytes()
+                w.compressed(f"/{c}/depth/image_raw/compressedDepth", t + S // 1000, b"\0" * 12 + png,
+                             "16UC1; compressedDepth png", frame_id=opt)
+            w.camera_info(f"/{c}/color/camera_info", t, f.intrinsics, frame_id=opt)
+        w.joint_state("/joint_states", t + 2 * S // 1000, PANDA_JOINTS, np.concatenate([q, [0.04, 0.04]]))
+        w.wrench("/ft", t + 3 * S // 1000, (0.2, -0.1, 1.5 + 0.01 * k), frame_id="ft_sensor")
+        w.laser("/scan", t, np.full(181, 3.0))
+    return w.write(folder / (f"{kind}.bag" if kind == "ros1" else kind))
+
+
+def scene_topics(frames: dict[str, Any], colour: str = "rgb8", depth: str = "16UC1", **kw: Any) -> Any:
+    from handoverkit.sensors.bag_stream import BagCamera, BagTopics
+
+    cs = "/color/image_raw/compressed" if colour in ("jpeg", "png") else "/color/image_raw"
+    ds = "/depth/image_raw/compressedDepth" if depth == "png" else "/depth/image_raw"
+    return BagTopics(cameras=tuple(BagCamera(name=c, topic=f"/{c}{cs}", depth_topic=f"/{c}{ds}") for c in frames),
+                     joint_states="/joint_states", joint_names=tuple(PANDA_JOINTS[:7]), wrench="/ft", laser="/scan",
+                     tf=True, base_frame="panda_link0", **kw)

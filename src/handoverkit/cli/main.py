@@ -140,7 +140,10 @@ def cmd_episode(args: argparse.Namespace) -> int:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     from handoverkit.bench.replay import replay
+    from handoverkit.cli.bag_cmd import cmd_replay_bag, wants_bag
 
+    if wants_bag(args):  # a real robot's ROS bag, not a folder written by `episode --record`
+        return cmd_replay_bag(args)
     if args.mcap:
         from handoverkit.bench.mcap_log import replay_to_mcap
 
@@ -225,10 +228,14 @@ def cmd_perceive(args: argparse.Namespace) -> int:
     from handoverkit.perception.overlay import draw_overlay
     from handoverkit.perception.segmenter import make_segmenter
 
-    if (args.scene is None) == (args.recorded is None):
-        raise HandoverkitError("give exactly one of --scene NAME or --recorded FOLDER")
+    if [args.scene, args.recorded, args.bag].count(None) != 2:
+        raise HandoverkitError("give exactly one of --scene NAME or --recorded FOLDER (or --bag BAG)")
     segmenter = make_segmenter(args.segmenter)
-    if args.recorded is not None:
+    if args.bag is not None:
+        from handoverkit.cli.bag_cmd import bag_frame
+
+        frame, name = bag_frame(args)
+    elif args.recorded is not None:
         from handoverkit.sensors.recorded import read_recorded_frame
 
         frame = read_recorded_frame(args.recorded, args.index)
@@ -239,7 +246,7 @@ def cmd_perceive(args: argparse.Namespace) -> int:
         result = run_chain(frame, hands.detect, segmenter, ChainConfig(complete_hidden_side=args.complete_box))
     out = Path(args.out)
     save_png(out / f"{name}_overlay.png", draw_overlay(frame, result))
-    summary = {"source": args.recorded or args.scene, "camera": frame.camera_name, "segmenter": args.segmenter,
+    summary = {"source": args.bag or args.recorded or args.scene, "camera": frame.camera_name, "segmenter": args.segmenter,
                "box_hidden_side_completed": args.complete_box, **result.summary()}
     (out / f"{name}_perception.json").write_text(json.dumps(summary, indent=2))
     if args.rerun:
@@ -408,9 +415,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_episode)
 
     p = sub.add_parser("replay", help="re-run a recorded episode's pipeline offline and compare its decisions")
-    p.add_argument("recording", help="a folder written by `handoverkit episode --record`")
+    p.add_argument("recording", help="a folder written by `handoverkit episode --record`, or a ROS bag (.bag, .db3, "
+                                     ".mcap, a bag folder) to run --policy on (docs/ros_bags.md)")
     p.add_argument("--mcap", metavar="FILE.mcap",
                    help="also write what the replayed robot sensed and the pipeline decided as ROS 2 MCAP")
+    from handoverkit.cli.bag_cmd import add_perceive_bag_args, add_replay_bag_args
+
+    add_replay_bag_args(p)
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("demo", help="the main job: one recorded handover and its report")
@@ -428,7 +439,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("perceive", help="hand, object mask, points and box from one RGB-D frame, with overlays")
     p.add_argument("--scene", help="a registered scene to render (see `handoverkit scene list`)")
     p.add_argument("--recorded", help="a recorded folder (see docs/recorded_format.md)")
-    p.add_argument("--index", type=int, help="frame index in the recorded folder (default: the first frame present)")
+    p.add_argument("--index", type=int, help="frame index in the recorded folder, or with --bag the camera topic's "
+                                             "image index from 0 (default: the first frame present)")
     p.add_argument("--camera", default="front", help="the scene camera to use (default front)")
     for flag in ("--arm", "--effector", "--object", "--hold", "--presentation"):
         p.add_argument(flag, help=f"swap the scene's {flag[2:]}")
@@ -439,6 +451,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="runs/perceive", help="output folder (default runs/perceive)")
     p.add_argument("--rerun", metavar="FILE.rrd",
                    help="also write a rerun recording of the frame and what was found (needs the viewer extra)")
+    add_perceive_bag_args(p)
     p.set_defaults(func=cmd_perceive)
 
     pipe = sub.add_parser("pipeline", help="the registered pipelines").add_subparsers(dest="pipeline_cmd", required=True)
