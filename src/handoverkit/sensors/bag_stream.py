@@ -44,6 +44,7 @@ JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 WRENCH_TYPE = "geometry_msgs/msg/WrenchStamped"
 _IDENTITY = Pose(position_m=(0.0, 0.0, 0.0))
 TF_WAIT_S = 2.0  # how long after the cameras' first images tf may take to connect them
+JOINT_CHECK_MESSAGES = 100  # the named joints must be in one of the joint topic's first messages
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -139,6 +140,10 @@ class BagStream:
         self.tree = TransformTree()
         self.latest: dict[str, _Latest] = {}
         self.counts: dict[str, int] = dict.fromkeys(self.kinds, 0)
+        self._joints: dict[str, float] = {}  # every joint's latest finite position (publishers may split them)
+        self._joint_order: list[str] = list(t.joint_names)
+        if t.joint_states and t.joint_names:
+            self._check_joint_names(t.joint_states, t.joint_names)
         wanted = [c for c in self.reader.connections if c.topic in self.kinds or c.topic in self.tf_topics]
         self.start_bag_ns = int(self.reader.start_time)
         self.end_ns = int(self.reader.end_time)
@@ -183,6 +188,19 @@ class BagStream:
                                       "camera's optical frame with frame=, or the world with --base-frame") from None
                 self.advance_to(self._rel(self._next[1]))
 
+    def _check_joint_names(self, topic: str, names: tuple[str, ...], messages: int = JOINT_CHECK_MESSAGES) -> None:
+        """Every named joint is in one of the topic's first messages (before the stream is read)."""
+        seen: list[str] = []
+        cons = [c for c in self.reader.connections if c.topic == topic]
+        for k, (con, _, raw) in enumerate(self.reader.messages(connections=cons)):
+            seen += [n for n in self.reader.deserialize(raw, con.msgtype).name if n not in seen]
+            if all(n in seen for n in names) or k + 1 >= messages:
+                break
+        missing = [n for n in names if n not in seen]
+        if missing:
+            raise SensorError(f"{topic}: no joint {missing[0]!r} in its first {messages} messages; its joints: "
+                              f"{', '.join(seen) or 'none (unnamed)'}")
+
     def _find_info(self, cam: BagCamera, have: dict[str, str]) -> str:
         infos = topics_of_type(have, (CAMERA_INFO_TYPE,))
         guess = _sibling_info(cam.topic)
@@ -213,8 +231,28 @@ class BagStream:
                 raise SensorError(f"{self.path}: a {con.topic} message at {self._rel(t_ns):.3f} s does not decode "
                                   f"({' '.join(str(exc).split())})") from None
             return
-        self.latest[con.topic] = _Latest(t_ns, con.msgtype, bytes(raw))
         self.counts[con.topic] += 1
+        if con.topic == self.topics.joint_states:
+            self._merge_joints(self.reader.deserialize(raw, con.msgtype))
+        elif con.topic == self.topics.wrench and not self._finite_wrench(self.reader.deserialize(raw, con.msgtype)):
+            return  # a sensor glitch (NaN): the last good reading stays
+        self.latest[con.topic] = _Latest(t_ns, con.msgtype, bytes(raw))
+
+    def _merge_joints(self, msg: Any) -> None:
+        """A JointState into the latest position per joint: an arm and its gripper often publish
+        separate messages on one topic; a NaN position (a joint not reporting) keeps the last one."""
+        pos = np.asarray(msg.position, dtype=float)
+        names = list(msg.name) or [f"#{i}" for i in range(len(pos))]  # unnamed: by index
+        if not self._joint_order:
+            self._joint_order = names[: len(pos)]  # every joint of the first message, in its order
+        for name, value in zip(names, pos, strict=False):
+            if np.isfinite(value):
+                self._joints[name] = float(value)
+
+    @staticmethod
+    def _finite_wrench(msg: Any) -> bool:
+        f, tq = msg.wrench.force, msg.wrench.torque
+        return bool(np.isfinite([f.x, f.y, f.z, tq.x, tq.y, tq.z]).all())
 
     def _rel(self, t_ns: int) -> float:
         return (t_ns - self.start_bag_ns) * 1e-9
@@ -319,33 +357,20 @@ class BagStream:
                          timestamp_s=self._rel(self.latest[cam.topic].t_ns), camera_name=camera, metadata=meta)
 
     def joint_positions_rad(self) -> NDArray[np.float64] | None:
-        """The arm's joint positions now (`BagTopics.joint_names`, or all in message order); None before the first."""
-        topic = self.topics.joint_states
-        if not topic or topic not in self.latest:
+        """The arm's joint positions now (`BagTopics.joint_names`, or the first message's joints in
+        its order), each its latest finite value; None until every one has been heard."""
+        if not self._joint_order or any(n not in self._joints for n in self._joint_order):
             return None
-        msg = self._msg(topic)
-        pos = np.asarray(msg.position, dtype=float)
-        names = list(msg.name)
-        if self.topics.joint_names:
-            missing = [n for n in self.topics.joint_names if n not in names]
-            if missing:
-                raise SensorError(f"{topic}: no joint {missing[0]!r} in its message; its joints: "
-                                  f"{', '.join(names) or 'none (unnamed)'}")
-            if len(pos) < len(names):
-                raise SensorError(f"{topic}: {len(names)} joint names but {len(pos)} positions")
-            pos = np.array([pos[names.index(n)] for n in self.topics.joint_names])
-        return pos
+        return np.array([self._joints[n] for n in self._joint_order])
 
     def wrench(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
         """Force (N) and torque (N m) now, in the base frame with tf (else the sensor's frame); None before the first."""
         topic = self.topics.wrench
         if not topic or topic not in self.latest:
             return None
-        msg = self._msg(topic)
+        msg = self._msg(topic)  # finite (_take keeps the last finite one)
         f, tq = msg.wrench.force, msg.wrench.torque
         force, torque = np.array([f.x, f.y, f.z], dtype=float), np.array([tq.x, tq.y, tq.z], dtype=float)
-        if not (np.isfinite(force).all() and np.isfinite(torque).all()):
-            return None  # a sensor glitch: the wrench is unknown for this message, not NaN
         T = self._optional_pose(msg.header.frame_id, f"wrench ({topic})")
         return T.rotation @ force, T.rotation @ torque
 

@@ -98,12 +98,39 @@ def test_a_kinematic_model_gives_ik_and_the_tool_pose_from_the_joints(tmp_path):
     robot = BagRobot(BagStream(bag, BagTopics(cameras=TOPICS.cameras)), effector=JAW)  # no joints, no tf
     assert robot.tool_pose() == FIXED_TOOL_POSE and len(robot.joint_positions_rad()) == 7
     robot.close()
-    with pytest.raises(SensorError, match="no joint 'elbow' in its message; its joints: a, b, finger"):
+    with pytest.raises(SensorError, match="no joint 'elbow' in its first 100 messages; its joints: a, b, finger"):
         BagRobot(BagStream(bag, BagTopics(cameras=TOPICS.cameras, joint_states="/joint_states",
                                           joint_names=("a", "elbow"))), effector=JAW)
 
 
 # test_config's robot file with its front camera only in bags, and a [bag] table
+def test_split_joint_publishers_and_nan_readings_keep_the_last_good_value(tmp_path):
+    """An arm and its gripper publishing on one topic, a joint reporting NaN, a NaN wrench."""
+    w = BagWriter("db3")
+    w.image("/cam/image_raw", S, np.zeros((24, 32, 3), np.uint8), "rgb8")
+    w.camera_info("/cam/camera_info", S, K)
+    w.joint_state("/joint_states", S + 1, ["finger"], np.array([0.04]))
+    w.joint_state("/joint_states", S + 2, ["a", "b"], np.array([0.1, 0.2]))
+    w.joint_state("/joint_states", S + 3, ["finger"], np.array([0.03]))
+    w.joint_state("/joint_states", S + 4, ["a", "b"], np.array([np.nan, 0.3]))
+    w.wrench("/ft", S + 1, (0.0, 0.0, 2.0), frame_id="base")
+    w.wrench("/ft", S + 5, (np.nan, 0.0, 9.0), frame_id="base")
+    w.image("/cam/image_raw", 2 * S, np.zeros((24, 32, 3), np.uint8), "rgb8")
+    bag = w.write(tmp_path / "split")
+    topics = BagTopics(cameras=TOPICS.cameras, joint_states="/joint_states", joint_names=("a", "b"), wrench="/ft")
+    robot = BagRobot(BagStream(bag, topics), effector=JAW)
+    robot.tick()
+    np.testing.assert_allclose(robot.joint_positions_rad(), [0.1, 0.3])  # a's NaN kept its 0.1
+    np.testing.assert_allclose(robot.raw_wrist_force_n(), [0.0, 0.0, 2.0])  # the NaN wrench kept the last good one
+    robot.close()
+    # without names: the first message's joints (the gripper's), and the arm model's joints by home
+    robot = BagRobot(BagStream(bag, BagTopics(cameras=TOPICS.cameras, joint_states="/joint_states")), effector=JAW,
+                     kinematics=_TwoJoints())
+    robot.tick()
+    assert robot.stream.joint_positions_rad().tolist() == [0.03] and robot.joint_positions_rad().tolist() == [0.0] * 3
+    robot.close()
+
+
 ROBOT_FILE = VALID.replace('serial = "123456789012"\nwidth = 848\nheight = 480\nfps = 15\n',
                            'topic = "/front/color/image_raw"\ndepth_topic = "/front/aligned_depth_to_color/image_raw"\n')
 ROBOT_FILE = ROBOT_FILE.replace("[limits]", """[bag]

@@ -78,7 +78,8 @@ class BagRobot(PlaybackCommands, Robot):
         self._command = 0.0
         self.indicator = Indicator.READY
         q0 = stream.joint_positions_rad()
-        n = len(kinematics.home_rad) if kinematics is not None else (len(q0) if q0 is not None else DEFAULT_JOINTS)
+        named = len(stream.topics.joint_names) or DEFAULT_JOINTS
+        n = len(kinematics.home_rad) if kinematics is not None else (len(q0) if q0 is not None else named)
         if q0 is not None and len(q0) < n:
             raise SensorError(f"{stream.topics.joint_states}: {len(q0)} joint positions, the arm model has {n} joints; "
                               "name the arm's joints with --joint-names")
@@ -123,7 +124,7 @@ class BagRobot(PlaybackCommands, Robot):
 
     def joint_positions_rad(self) -> NDArray[np.float64]:
         q = self.stream.joint_positions_rad()
-        return self._home.copy() if q is None else q[: self.joints]
+        return self._home.copy() if q is None or len(q) < self.joints else q[: self.joints]
 
     def tool_pose(self) -> Pose:
         pose = self.stream.tool_pose()
