@@ -12,7 +12,7 @@ import numpy as np
 from handoverkit.bench.episode import EpisodeSpec
 from handoverkit.bench.painter import VIDEO_FPS, Painter, start_painter
 from handoverkit.bench.policies import POLICIES
-from handoverkit.bench.recording import check_recordings, open_recordings
+from handoverkit.bench.recordings import check_recordings, open_recordings
 from handoverkit.bench.report import format_markdown, summarize
 from handoverkit.bench.visuals import save_png
 from handoverkit.core.errors import ConfigError

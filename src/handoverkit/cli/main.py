@@ -115,7 +115,7 @@ def cmd_episode(args: argparse.Namespace) -> int:
             if (name, configs[name].object, policy_name, seed) not in done]
     recordings = {f: getattr(args, f) for f in ("rerun", "mcap") if getattr(args, f)}
     if recordings:  # one file per episode and format, run in this process
-        from handoverkit.bench.recording import run_jobs_recorded
+        from handoverkit.bench.recordings import run_jobs_recorded
 
         runs = run_jobs_recorded(jobs, recordings, workers=args.jobs)
     else:
@@ -126,7 +126,8 @@ def cmd_episode(args: argparse.Namespace) -> int:
     if args.record:
         print(f"recordings: {args.record} (replay one with `handoverkit replay DIR`)")
     if recordings and jobs:
-        from handoverkit.bench.recording import RECORDING_FORMATS, recording_paths
+        from handoverkit.bench.recording import recording_paths
+        from handoverkit.bench.recordings import RECORDING_FORMATS
 
         for f, path in recordings.items():
             form = RECORDING_FORMATS.get(f)
