@@ -89,9 +89,9 @@ def test_bench_settings_are_routed_to_the_pipelines_that_take_them_and_reach_the
     path = tmp_path / "mine.json"
     shutil.copy(DEFAULT_ORIENTATIONS_PATH, path)
     plan = plan_bench("smoke", ["r2h-observation", "r2h-rule", "soft-open-palm"], seeds=1,
-                      settings=(f"orientations={path}", "r2h-rule:lift_m=0.12"))
+                      settings=(f"orientations={path}", "r2h-rule:spine.lift_m=0.12"))
     overrides = {j.policy: j.overrides for j in plan.jobs}
-    assert overrides == {"r2h-observation": (f"orientations={path}",), "r2h-rule": ("lift_m=0.12",),
+    assert overrides == {"r2h-observation": (f"orientations={path}",), "r2h-rule": ("spine.lift_m=0.12",),
                          "soft-open-palm": ()}
     built = []
     monkeypatch.setattr(episode, "run_episode", lambda spec, make, **kw: built.append((make(), kw["overrides"])))
@@ -105,9 +105,9 @@ def test_bench_settings_are_routed_to_the_pipelines_that_take_them_and_reach_the
     with pytest.raises(ConfigError, match="r2h-observation is not among the pipelines of bench smoke"):
         plan_bench("smoke", ["r2h-rule"], settings=(f"r2h-observation:orientations={path}",))
     with pytest.raises(UnknownNameError):
-        plan_bench("smoke", ["r2h-rule"], settings=("no-such-pipeline:lift_m=0.1",))
+        plan_bench("smoke", ["r2h-rule"], settings=("no-such-pipeline:spine.lift_m=0.1",))
     with pytest.raises(ConfigError, match="oracle-r2h has no configuration"):
-        plan_bench("smoke", ["oracle-r2h"], settings=("oracle-r2h:lift_m=0.1",))
+        plan_bench("smoke", ["oracle-r2h"], settings=("oracle-r2h:spine.lift_m=0.1",))
     (tmp_path / "bad.json").write_text("[")
     with pytest.raises(ConfigError, match="bad.json: not JSON"):
         plan_bench("smoke", ["r2h-observation"], settings=(f"orientations={tmp_path / 'bad.json'}",))

@@ -46,16 +46,16 @@ def test_orientations_reach_r2h_observation_only_and_its_policy_config(orientati
 
 
 def test_a_shared_field_reaches_every_method_that_has_it_and_one_pipeline_can_be_named(orientations):
-    by_policy = {t.policy: t.overrides for t in plan("r2h", 1, overrides=("lift_m=0.12",))}
-    assert by_policy == {"r2h-rule": ("lift_m=0.12",), "r2h-observation": ("lift_m=0.12",),
-                         "r2h-random": ("lift_m=0.12",), "oracle-r2h": ()}  # the oracle has no settings
+    by_policy = {t.policy: t.overrides for t in plan("r2h", 1, overrides=("spine.lift_m=0.12",))}
+    assert by_policy == {"r2h-rule": ("spine.lift_m=0.12",), "r2h-observation": ("spine.lift_m=0.12",),
+                         "r2h-random": ("spine.lift_m=0.12",), "oracle-r2h": ()}  # the oracle has no settings
     by_policy = {t.policy: t.overrides for t in plan("r2h-all", 1, overrides=("r2h-random:random_draws=3",))}
     assert by_policy["r2h-random"] == ("random_draws=3",) and by_policy["r2h-rule"] == ()
 
 
 @pytest.mark.parametrize("setting, expected", [
     ("bogus=1", r"no pipeline of experiment r2h has a field 'bogus'; accepted: .*orientations"),
-    ("r2h-rule:orientations=x.json", r"r2h-rule: unknown field 'orientations'.*accepted: .*lift_m"),
+    ("r2h-rule:orientations=x.json", r"r2h-rule: unknown field 'orientations'.*accepted: .*spine"),
     ("fed-hanet-mv:depth_clip_m=0.7", "fed-hanet-mv is not among the pipelines of experiment r2h"),
     ("orientations", "takes"),
 ])

@@ -82,3 +82,53 @@ def test_a_pipeline_refuses_a_robot_with_the_wrong_hand():
             PIPELINES.get("soft-open-palm").build().reset(SimRobot(world), task_of(cfg))
     finally:
         world.close()
+
+
+def _leaves(config, prefix=""):
+    """(dotted name, value) of every field of a config dataclass, nested ones by dots."""
+    import dataclasses
+
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if dataclasses.is_dataclass(value):
+            yield from _leaves(value, f"{prefix}{f.name}.")
+        else:
+            yield f"{prefix}{f.name}", value
+
+
+def _as_text(value) -> str:
+    import enum
+
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, enum.Enum):
+        return str(value.value)
+    if isinstance(value, tuple):
+        return ",".join(_as_text(v) for v in value)
+    return str(value)
+
+
+@pytest.mark.parametrize("name", [n for n in PIPELINES.names() if PIPELINES.get(n).config is not None])
+def test_every_config_field_is_reachable_by_set(name):
+    """`--set FIELD=VALUE` reaches every field of a pipeline's config, the spine's included: each set
+    to its own default as text comes back the same."""
+    from handoverkit.core.overrides import apply_overrides
+
+    entry = PIPELINES.get(name)
+    default = entry.default_config()
+    leaves = dict(_leaves(default))
+    assert "spine.max_attempts" in leaves and "spine.safety_fraction" in leaves
+    unreachable = []
+    for field_name, value in leaves.items():
+        if isinstance(value, tuple) and not value:
+            continue  # an empty tuple has no text form ("" reads as no items only for some types)
+        try:
+            same = apply_overrides(default, [f"{field_name}={_as_text(value)}"]) == default
+        except Exception as exc:  # noqa: BLE001  (reported below, with the field)
+            same = False
+            value = f"{value!r}: {exc}"
+        if not same:
+            unreachable.append(f"{field_name} ({value})")
+    assert not unreachable, f"{name}: fields --set cannot reach: {', '.join(unreachable)}"

@@ -13,7 +13,13 @@ from handoverkit.core.camera import CameraIntrinsics, RGBDFrame  # noqa: E402
 from handoverkit.core.errors import ConfigError  # noqa: E402
 from handoverkit.core.geometry import Pose  # noqa: E402
 from handoverkit.learning.hanet.model import HANetConfig, build_hanet  # noqa: E402
-from handoverkit.pipelines.fed_hanet import FedHANetConfig, FedHANetFPP, FedHANetMV, finger_pinch_report  # noqa: E402
+from handoverkit.pipelines.fed_hanet import (  # noqa: E402
+    FedHANetConfig,
+    FedHANetFPP,
+    FedHANetFPPConfig,
+    FedHANetMV,
+    finger_pinch_report,
+)
 from handoverkit.pipelines.fed_hanet_views import (  # noqa: E402
     ViewCandidate,
     camera_pose_looking_at,
@@ -83,8 +89,9 @@ def test_mv_views_are_virtual_and_the_arm_stays_home_while_looking(micro):
 
 
 def test_both_pipelines_are_registered_with_their_config():
-    for name in ("fed-hanet-fpp", "fed-hanet-mv"):
-        assert PIPELINES.get(name).config is FedHANetConfig
+    assert PIPELINES.get("fed-hanet-mv").config is FedHANetConfig
+    assert PIPELINES.get("fed-hanet-fpp").config is FedHANetFPPConfig
+    assert FedHANetFPPConfig().spine.perception_period_s == 0.0  # its observe() drives the wrist camera's tour
 
 
 @pytest.mark.parametrize("change", [dict(pregrasp_m=0.0), dict(psi_deg=(0.0, 120.0)), dict(psi_deg=()),

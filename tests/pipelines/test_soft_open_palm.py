@@ -130,10 +130,10 @@ def test_no_stable_box_is_a_perception_failure():
     from dataclasses import replace
 
     from handoverkit.control.handover import HandoverSpine
-    from handoverkit.pipelines.soft_open_palm import SoftHandoverConfig, SoftOpenPalm
+    from handoverkit.pipelines.soft_open_palm import SOFT_SPINE, SoftHandoverConfig, SoftOpenPalm
 
     spec = EpisodeSpec(scene_name="open-palm-golf-ball", scene=compose("open-palm-golf-ball"), seed=0)
-    cfg = replace(SoftHandoverConfig(), camera="wrist", perception_timeout_s=0.3)  # sees no hand from home
+    cfg = replace(SoftHandoverConfig(), camera="wrist", spine=replace(SOFT_SPINE, perception_timeout_s=0.3))  # sees no hand from home
     out = run_episode(spec, lambda: HandoverSpine(SoftOpenPalm(cfg)))
     assert out.status is EpisodeStatus.PERCEPTION_FAILURE and "nothing to plan from within 0.3 s" in out.reason
 

@@ -6,7 +6,7 @@ handed over N times (the seed: 20) from the frontal and from the lateral positio
 
 Per object and position the report gives the success rate, the time to the handover (simulated
 seconds from the start to the sensed release, successes only) and the attempts (approaches per
-episode, the seed's count: a failed try is tried again up to `max_attempts`, default 3; 0 when
+episode, the seed's count: a failed try is tried again up to `spine.max_attempts`, default 3; 0 when
 no approach started), beside the seed's 83 % (frontal) and 84 % (lateral).
 
 The novel objects are registered as scene objects under their `novel-*` names when a trial runs

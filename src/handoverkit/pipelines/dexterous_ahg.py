@@ -22,7 +22,7 @@ handover spine (control/handover/), which runs every shared phase and senses hol
             back (a joint lags its target by `contact_lag_rad` more than the servo lags in free
             motion: the position-controlled hand's own contact sense) and then presses
             `squeeze_rad` further
-  then      the spine: a 3 cm lift (`lift_m`), the hold confirmed by sensing, the giver's
+  then      the spine: a 3 cm lift (`spine.lift_m`), the hold confirmed by sensing, the giver's
             release waited for, the object carried home and on to the goal
 
 The spine's REACH moves nothing here (its goal is where the tool is): the seed's reach is the
@@ -92,7 +92,7 @@ class DexterousAhg(HandoverStrategy):
 
     def __init__(self, config: DexterousAhgConfig | None = None, *, model: Any = None) -> None:
         self.config = config or DexterousAhgConfig()
-        self.spine = self.config.spine_config()
+        self.spine = self.config.spine
         self.model: Any = model  # tests may inject one; else loaded at start
         self.detector: Any = None
 
@@ -213,14 +213,14 @@ class DexterousAhg(HandoverStrategy):
                 counts["no_ik"] += 1
                 continue
             try:
-                path = robot.plan_joint_path(ik.q_rad, time_budget_s=cfg.planning_budget_s, algorithm=cfg.joint_planner)
+                path = robot.plan_joint_path(ik.q_rad, time_budget_s=cfg.spine.planning_budget_s, algorithm=cfg.joint_planner)
             except PlanningError as exc:
                 counts["no_path"] += 1
                 failures.append(str(exc))
                 if counts["no_path"] >= cfg.max_planning_failures:
                     self.trace.append({"plan": counts})
                     raise PlanningError(f"no joint path to the pre-grasp of {counts['no_path']} grasps within "
-                                        f"{cfg.planning_budget_s:.1f} s each (last: {exc})") from None
+                                        f"{cfg.spine.planning_budget_s:.1f} s each (last: {exc})") from None
                 continue
             self.chosen = ChosenGrasp(grasp=g, pose=pose, pregrasp=pre, path_rad=path, rank=rank)
             self.trace.append({"plan": counts, "taxonomy": g.taxonomy, "score": round(g.score, 4), "rank": rank,

@@ -1,5 +1,5 @@
 """The configuration of the dexterous-ahg pipeline (pipelines/dexterous_ahg.py): every seed value
-in one frozen dataclass, validated before a run starts, and the spine's phases set from it."""
+in one frozen dataclass, validated before a run starts, the spine's phases nested in it."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -21,6 +21,24 @@ MODULES = ("input", "points", "filter", "net")
 OBJECT_CLOUDS = ("high", "low")
 LOW_CAMERAS = ("dex-low", "side")
 HIGH_CAMERAS = ("dex-high", "front")
+
+
+DEX_SPINE = SpineConfig(
+    perception_period_s=0.1, perception_timeout_s=6.0,
+    transit_speed_mps=0.3, angular_speed_rps=1.2, settle_s=0.2, confirm_timeout_s=0.5,
+    # After closing, lift this far (world up) before waiting for the release: the giver lets go
+    # once the grip feels firm, which may be before the closure ends, and only a lifted object's
+    # steady load tells the robot that nobody else holds it (control/sensing.py).
+    lift_m=0.03, lift_speed_mps=0.05,
+    release_timeout_s=5.0, let_go_wait_s=0.2, retreat="home", carry_speed_mps=0.2,
+    planning_budget_s=1.0,  # the seed's 1 s for RRT-Connect
+    safety_fraction=0.5,
+    # A taxonomy's joint targets read as a partial closure (a pinch leaves fingers open), so
+    # "closing" is any posture past a fifth of the hand's free-air closure.
+    hold=HoldSensingConfig(commanded_above=0.2),
+    # Tries per delivery: the seed retries (1.26-1.94 approaches per delivery in its Table II) and
+    # names no limit; three fit the experiments' 30 s episodes (a try takes 8-10 s).
+    max_attempts=3)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -74,7 +92,6 @@ class DexterousAhgConfig:
     shadow_depth_m: float = 0.03
     max_candidates: int = 200  # grasps tried (collision check and IK) before giving up
     pregrasp_m: float = 0.15  # the seed: the path ends 15 cm back along the approach
-    planning_budget_s: float = 1.0  # the seed's 1 s for RRT-Connect
     # The joint-space planner (control/planning.py OMPL_PLANNERS): the seed's rrt-connect, or rrt-star
     # (its Table IV ablation).
     joint_planner: str = "rrt-connect"
@@ -94,17 +111,9 @@ class DexterousAhgConfig:
     # waits for before letting go (dex-1: 9 of 60 deliveries timed out waiting, 4 with 0.3).
     squeeze_rad: float = 0.3
     close_settle_s: float = 0.2
-    # After closing, lift this far (world up) before waiting for the release: the giver lets go
-    # once the grip feels firm, which may be before the closure ends, and only a lifted object's
-    # steady load tells the robot that nobody else holds it (control/sensing.py).
-    lift_m: float = 0.03
-    perception_period_s: float = 0.1
-    perception_timeout_s: float = 6.0
-    release_timeout_s: float = 5.0
-    safety_fraction: float = 0.5
-    # Tries per delivery: the seed retries (1.26-1.94 approaches per delivery in its Table II) and
-    # names no limit; three fit the experiments' 30 s episodes (a try takes 8-10 s).
-    max_attempts: int = 3
+    # The shared phases with this seed's values (`--set spine.FIELD=VALUE`); `spine.planning_budget_s`
+    # is also the reach's RRT-Connect budget.
+    spine: SpineConfig = field(default_factory=lambda: DEX_SPINE)
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, str) or not self.model:
@@ -130,38 +139,22 @@ class DexterousAhgConfig:
             raise ConfigError(f"giver_side must be one of {', '.join(GIVER_SIDES)}, got {self.giver_side!r}")
         if not 0.0 <= self.approach_filter_deg <= 180.0:
             raise ConfigError(f"approach_filter_deg must be in [0, 180], got {self.approach_filter_deg}")
-        for name in ("pregrasp_m", "planning_budget_s", "joint_speed_rps", "approach_speed_mps", "close_duration_s",
-                     "contact_lag_rad", "perception_period_s", "perception_timeout_s", "release_timeout_s"):
+        for name in ("pregrasp_m", "joint_speed_rps", "approach_speed_mps", "close_duration_s", "contact_lag_rad"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"{name} must be a positive number, got {value!r}")
         for name in ("collision_margin_m", "approach_penetration_m", "approach_clear_m", "shadow_depth_m", "squeeze_rad",
-                     "close_settle_s", "lift_m", "servo_lag_s"):
+                     "close_settle_s", "servo_lag_s"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"{name} must be at least 0, got {getattr(self, name)!r}")
         if not (isinstance(self.max_candidates, int) and self.max_candidates >= 1):
             raise ConfigError(f"max_candidates must be a positive integer, got {self.max_candidates!r}")
         if not (isinstance(self.max_planning_failures, int) and self.max_planning_failures >= 1):
             raise ConfigError(f"max_planning_failures must be a positive integer, got {self.max_planning_failures!r}")
-        if not 0.0 < self.safety_fraction <= 1.0:
-            raise ConfigError(f"safety_fraction must be in (0, 1], got {self.safety_fraction}")
-        if not (isinstance(self.max_attempts, int) and self.max_attempts >= 1):
-            raise ConfigError(f"max_attempts must be a positive integer, got {self.max_attempts!r}")
         if self.low_camera is not None and self.low_camera == self.high_camera:
             raise ConfigError("low_camera and high_camera must be two different cameras")
         if self.segmenter not in SEGMENTERS:
             raise ConfigError(f"unknown segmenter {self.segmenter!r}; accepted: {', '.join(SEGMENTERS.names())}")
 
-    def spine_config(self) -> SpineConfig:
-        # A taxonomy's joint targets read as a partial closure (a pinch leaves fingers open), so
-        # "closing" is any posture past a fifth of the hand's free-air closure.
-        return SpineConfig(perception_period_s=self.perception_period_s, perception_timeout_s=self.perception_timeout_s,
-                           transit_speed_mps=0.3, angular_speed_rps=1.2, settle_s=0.2, confirm_timeout_s=0.5,
-                           lift_m=self.lift_m, lift_speed_mps=0.05,
-                           release_timeout_s=self.release_timeout_s, let_go_wait_s=0.2, retreat="home",
-                           carry_speed_mps=0.2, planning_budget_s=self.planning_budget_s,
-                           safety_fraction=self.safety_fraction, hold=HoldSensingConfig(commanded_above=0.2),
-                           max_attempts=self.max_attempts)
 
-
-__all__ = ["GIVER_SIDES", "HIGH_CAMERAS", "LOW_CAMERAS", "MODULES", "OBJECT_CLOUDS", "TOWARD_ROBOT", "WEIGHTS_DIR", "DexterousAhgConfig"]
+__all__ = ["DEX_SPINE", "GIVER_SIDES", "HIGH_CAMERAS", "LOW_CAMERAS", "MODULES", "OBJECT_CLOUDS", "TOWARD_ROBOT", "WEIGHTS_DIR", "DexterousAhgConfig"]

@@ -22,7 +22,7 @@ arm moves, WAITING_FOR_HUMAN orange in hand-in mode and while the giver lets go 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any, cast
 
 import numpy as np
@@ -52,13 +52,23 @@ from handoverkit.pipelines.registry import register_pipeline
 
 DEPTH_SEARCH_PX = 4  # as learning/hanet/predict.py: a pixel takes valid depth from this near
 
-__all__ = ["PINCH_FORCE_N", "WEIGHTS", "FedHANetConfig", "FedHANetFPP", "FedHANetMV", "GraspChoice",
+__all__ = ["FED_SPINE", "PINCH_FORCE_N", "WEIGHTS", "FedHANetConfig", "FedHANetFPP", "FedHANetFPPConfig", "FedHANetMV", "GraspChoice",
            "finger_pinch_report"]
 
 WEIGHTS = ("fed-hanet", "fed-hanet-depth", "central-hanet")  # shipped in learning/hanet/weights/
 # A jaw squeezing a finger presses with the grip force (tens of N); a brush by the slowly moving
 # hand stays well under this. Our threshold: the seed reports only that no finger was pinched.
 PINCH_FORCE_N = 10.0
+
+
+FED_SPINE = SpineConfig(
+    perception_period_s=0.05,
+    perception_timeout_s=12.0,  # FPP tours five views (a few seconds of arm motion)
+    transit_speed_mps=0.35, angular_speed_rps=1.2, settle_s=0.15, confirm_timeout_s=1.5,
+    release_timeout_s=3.0, let_go_wait_s=0.3, retreat="home", carry_speed_mps=0.25, safety_fraction=0.5,
+    hand_in=True,  # the seed's hand-in mode for out-of-reach targets
+    hand_in_trigger_n=3.0,  # the seed's F/T threshold (no number given)
+    hand_in_timeout_s=10.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -90,12 +100,8 @@ class FedHANetConfig:
     min_separation_px: int = 8
     scene_cameras: tuple[str, ...] = ("front", "side")  # MV: the two calibrated scene cameras
     view_width_px: int = 320  # MV virtual views (the wrist camera's width here)
-    hand_in: bool = True  # the seed's hand-in mode for out-of-reach targets
-    hand_in_trigger_n: float = 3.0  # the seed's F/T threshold (no number given)
-    hand_in_timeout_s: float = 10.0
-    perception_timeout_s: float = 12.0  # FPP tours five views (a few seconds of arm motion)
-    release_timeout_s: float = 3.0
-    safety_fraction: float = 0.5
+    # The shared phases with this seed's values (`--set spine.FIELD=VALUE`), the hand-in mode included.
+    spine: SpineConfig = field(default_factory=lambda: FED_SPINE)
 
     def __post_init__(self) -> None:
         if self.weights not in WEIGHTS and not self.weights.endswith(".pt"):
@@ -103,8 +109,7 @@ class FedHANetConfig:
         if not self.psi_deg or any(not 0.0 <= p <= 90.0 for p in self.psi_deg):
             raise ConfigError(f"psi_deg must be directions in [0, 90] deg (the seed: 0, 22.5, 45, 67.5, 90), got {self.psi_deg}")
         for name in ("pregrasp_m", "approach_speed_mps", "view_distance_m", "view_joint_speed_rps", "missing_depth_step_m",
-                     "depth_clip_m", "closed_loop_hz", "track_gate_m", "track_speed_mps", "max_reach_from_home_m", "hand_in_trigger_n",
-                     "hand_in_timeout_s", "perception_timeout_s", "release_timeout_s"):
+                     "depth_clip_m", "closed_loop_hz", "track_gate_m", "track_speed_mps", "max_reach_from_home_m"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"{name} must be a positive number, got {value!r}")
@@ -119,15 +124,14 @@ class FedHANetConfig:
             raise ConfigError("missing_depth_retries and min_separation_px must be >= 0 and top_k >= 1")
         if not 64 <= self.view_width_px <= 1280:
             raise ConfigError(f"view_width_px must be in [64, 1280], got {self.view_width_px}")
-        if not 0.0 < self.safety_fraction <= 1.0:
-            raise ConfigError(f"safety_fraction must be in (0, 1], got {self.safety_fraction}")
 
-    def spine_config(self, *, perception_period_s: float) -> SpineConfig:
-        return SpineConfig(perception_period_s=perception_period_s, perception_timeout_s=self.perception_timeout_s,
-                           transit_speed_mps=0.35, angular_speed_rps=1.2, settle_s=0.15, confirm_timeout_s=1.5,
-                           release_timeout_s=self.release_timeout_s, let_go_wait_s=0.3, retreat="home",
-                           carry_speed_mps=0.25, safety_fraction=self.safety_fraction, hand_in=self.hand_in,
-                           hand_in_trigger_n=self.hand_in_trigger_n, hand_in_timeout_s=self.hand_in_timeout_s)
+
+@dataclass(frozen=True, kw_only=True)
+class FedHANetFPPConfig(FedHANetConfig):
+    """fed-hanet-fpp's: observed every control period (`spine.perception_period_s` 0), since its
+    `observe` drives the wrist camera's tour itself."""
+
+    spine: SpineConfig = field(default_factory=lambda: replace(FED_SPINE, perception_period_s=0.0))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -155,11 +159,11 @@ class _FedHANet(HandoverStrategy):
     """Inference, the grasp choice, planning, approach and closure; subclasses look."""
 
     effector_kind = EffectorKind.PARALLEL_JAW
-    perception_period_s = 0.05
+    config_class: type[FedHANetConfig] = FedHANetConfig
 
     def __init__(self, config: FedHANetConfig | None = None, *, model: Any = None) -> None:
-        self.config = config or FedHANetConfig()
-        self.spine = self.config.spine_config(perception_period_s=self.perception_period_s)
+        self.config = config or self.config_class()
+        self.spine = self.config.spine
         self._given_model = model  # tests inject an untrained net; else the shipped weights load at start
         self.model: Any = model
 
@@ -296,7 +300,7 @@ class FedHANetFPP(_FedHANet):
     """First-person perspective: the wrist camera visits the five directions, then a closed-loop approach."""
 
     name = "fed-hanet-fpp"
-    perception_period_s = 1e-4  # observe() every control period: it drives the wrist camera's tour itself
+    config_class = FedHANetFPPConfig
 
     def start(self, robot: Robot, task: HandoverTask) -> None:
         super().start(robot, task)
@@ -337,7 +341,7 @@ class FedHANetFPP(_FedHANet):
 
     def observe(self, robot: Robot) -> bool:
         cfg = self.config
-        if robot.contact_force_n() <= cfg.safety_fraction * self.task.contact_force_limit_n:
+        if robot.contact_force_n() <= cfg.spine.safety_fraction * self.task.contact_force_limit_n:
             self.clock_s += robot.control_period_s  # the tour's clock stops while the person is pressed
         if self.tour is None:
             q_goal: NDArray[np.float64] | None = None
@@ -489,7 +493,7 @@ class FedHANetMV(_FedHANet):
         return True
 
 
-register_pipeline(FedHANetFPP, FedHANetConfig,
+register_pipeline(FedHANetFPP, FedHANetFPPConfig,
                   "Fed-HANet (seed 001), first-person: the wrist camera visits 5 directions, closed-loop approach")
 register_pipeline(FedHANetMV, FedHANetConfig,
                   "Fed-HANet (seed 001), multi-view: 2 scene cameras fused, 5 re-projected views, narrow side")

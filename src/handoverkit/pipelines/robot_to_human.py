@@ -30,7 +30,7 @@ Orientation methods (grasping/orientation.py):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field
 from typing import Any, cast
 
 import numpy as np
@@ -48,6 +48,11 @@ from handoverkit.pipelines.registry import register_pipeline
 METHODS = ("rule", "observation", "random")
 
 
+R2H_SPINE = SpineConfig(perception_timeout_s=3.0, transit_speed_mps=0.35, angular_speed_rps=1.2, settle_s=0.15,
+                        lift_m=0.15, lift_speed_mps=0.12, confirm_timeout_s=1.5, back_out_m=0.10,
+                        back_out_speed_mps=0.12)
+
+
 @dataclass(frozen=True, kw_only=True)
 class RobotToHumanConfig:
     camera: str = "table"
@@ -59,12 +64,14 @@ class RobotToHumanConfig:
     handover_height_m: float = 1.10  # world height of the handover location: a standing adult's elbow to chest
     pregrasp_m: float = 0.10  # the reach ends this far above the grasp
     approach_speed_mps: float = 0.10
-    lift_m: float = 0.15
     random_draws: int = 20
     ik_seeds: int = 3
     # The affordance segmenter's weights: "" is the shipped default (the pretrained-encoder net),
     # "unet" the small net trained from scratch, else a path to a .pt with its .json.
     segmenter: str = ""
+    # The shared phases with this seed's values (`--set spine.FIELD=VALUE`): the pick lifts the
+    # object 15 cm off the table before presenting it.
+    spine: SpineConfig = field(default_factory=lambda: R2H_SPINE)
 
     def __post_init__(self) -> None:
         if self.segmenter not in ("", "unet"):
@@ -77,7 +84,7 @@ class RobotToHumanConfig:
             raise ConfigError(f"min_object_pixels must be at least 10, got {self.min_object_pixels}")
         if not 0.6 <= self.handover_height_m <= 1.6:
             raise ConfigError(f"handover_height_m must be in [0.6, 1.6] m, got {self.handover_height_m}")
-        for name in ("pregrasp_m", "approach_speed_mps", "lift_m", "max_object_range_m", "robot_base_radius_m"):
+        for name in ("pregrasp_m", "approach_speed_mps", "max_object_range_m", "robot_base_radius_m"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be positive, got {getattr(self, name)!r}")
         if not (-0.5 <= self.table_offset_m <= 0.5 and 0.0 <= self.crop_margin <= 1.0):
@@ -114,14 +121,10 @@ class RobotToHuman(HandoverStrategy):
     effector_kind = EffectorKind.PARALLEL_JAW
     robot_to_human = True
     approach_label = "descend"
-    spine = SpineConfig(perception_timeout_s=3.0, transit_speed_mps=0.35, angular_speed_rps=1.2, settle_s=0.15,
-                        lift_m=0.15, lift_speed_mps=0.12, confirm_timeout_s=1.5, back_out_m=0.10,
-                        back_out_speed_mps=0.12)
 
     def __init__(self, config: RobotToHumanConfig | None = None) -> None:
         self.config = config or RobotToHumanConfig()
-        if self.config.lift_m != self.spine.lift_m:
-            self.spine = replace(self.spine, lift_m=self.config.lift_m)
+        self.spine = self.config.spine
 
     # ---- perception ------------------------------------------------------------------------------
     def start(self, robot: Robot, task: HandoverTask) -> None:

@@ -3,17 +3,17 @@ strategies of the handover spine (control/handover/), which runs every shared ph
 
 Both share perception and planning; the spine does everything after the grasp:
 
-  perceive  render the scene's Kinect v1 every `perception_period_s` of simulated time, run the
+  perceive  render the scene's Kinect v1 every `spine.perception_period_s` of simulated time, run the
             perception chain (MediaPipe keypoints, hand plane, object mask, points, box on the
             hand plane), feed the world-frame box to the BoxStabilityMonitor until it is stable;
-            no stable box within `perception_timeout_s` ends the episode PERCEPTION_FAILURE
+            no stable box within `spine.perception_timeout_s` ends the episode PERCEPTION_FAILURE
   plan      the grasp pose from the box and the hand plane (soft_grasp.plan_soft_grasp), checked
             by IK from the initial configuration; unreachable ends it PLANNING_FAILURE
   reach     to the pose above the box (IK + the joint servo), the hand in its pre-shape
   ...       the method's own approach and closure (below)
   hold      lift along the hand normal, wait for the giver to let go; then back to the initial
             tool position with the palm kept facing down (the seed's "initial configuration",
-            less the wrist's turn, which pours a caged object out), hold there `home_hold_s`
+            less the wrist's turn, which pours a caged object out), hold there `spine.home_hold_s`
             (the seed's 2 s), carry the object to the scene's goal region and hold it (finished)
 
 soft-open-palm: a partially closed pre-shape, then a descent along the tool z axis under
@@ -40,7 +40,7 @@ sensed by the spine (control/sensing.py), as on a real robot.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
@@ -76,6 +76,16 @@ IK_SEEDS = 4
 PREFERRED_CAMERAS = ("palm-kinect", "side")  # the seed's Kinect v1 above the palm; else the side Kinect
 
 
+SOFT_SPINE = SpineConfig(
+    perception_period_s=0.05,  # simulated time between frames (render + chain ~50-80 ms wall)
+    perception_timeout_s=6.0,  # on a Kinect v1 the first stable box of a small object takes 1-4 s of frames
+    transit_speed_mps=0.45, angular_speed_rps=2.5, settle_s=0.25,
+    lift_m=0.08, lift_speed_mps=0.10, release_timeout_s=3.0, retreat="home",
+    carry_speed_mps=0.2,  # with the object: back to the initial position and on to the goal, palm down
+    home_hold_s=2.0,  # the seed: back to the initial configuration, held there 2 s
+    safety_fraction=0.5)
+
+
 @dataclass(frozen=True, kw_only=True)
 class SoftHandoverConfig:
     camera: str | None = None  # None: the first of PREFERRED_CAMERAS the scene has
@@ -86,9 +96,6 @@ class SoftHandoverConfig:
     # MediaPipe's tracking mode on the whole frames (the palm detector runs only while no hand is
     # followed: about half the keypoint time); False: every frame as a single image, as before.
     mediapipe_tracking: bool = True
-    perception_period_s: float = 0.05  # simulated time between frames (render + chain ~50-80 ms wall)
-    # 6 s: on a Kinect v1 the first stable box of a small object takes 1-4 s of frames.
-    perception_timeout_s: float = 6.0
     # The seed's "volume and position stop changing" on the running median of 5 boxes (a quarter
     # of a second at the 20 Hz frame rate here): 10 smoothed boxes within 1 cm of their mean and
     # within 20 % in volume (perception/box.py's defaults; the seed gives no numbers).
@@ -133,25 +140,18 @@ class SoftHandoverConfig:
     stiff_n_per_m: float = 2000.0
     palm_clearance_m: float = 0.01  # baseline: the closing hand stays this far above the hand plane
     pinch_margin_m: float = 0.015  # baseline, pinching hand: the pads' clearance on each side of the object before closing
-    transit_speed_mps: float = 0.45
-    settle_s: float = 0.25
     close_duration_s: float = 1.0  # the synergy ramps from the pre-shape to closed (the SoftHand's motor takes ~1 s)
-    release_timeout_s: float = 3.0
-    lift_m: float = 0.08
-    lift_speed_mps: float = 0.10
-    carry_speed_mps: float = 0.2  # with the object: back to the initial position and on to the goal, palm down
-    angular_speed_rps: float = 2.5  # tool rotation speed in transit
-    home_hold_s: float = 2.0  # the seed: back to the initial configuration, held there 2 s
-    safety_fraction: float = 0.5
     # Experiment 2 of the seed: an error added to the estimated box centre, along the box's
     # shortest and longest in-plane sides (m); the object itself stays where it is.
     center_error_m: tuple[float, float] = (0.0, 0.0)
+    # The shared phases with this seed's values (`--set spine.FIELD=VALUE`): lift along the hand
+    # normal, back to the initial position, hold there, carry. `settle_s` also settles the closed
+    # hand and the ended descent.
+    spine: SpineConfig = field(default_factory=lambda: SOFT_SPINE)
 
     def __post_init__(self) -> None:
-        for name in ("perception_period_s", "perception_timeout_s", "offset_m", "descent_speed_mps",
-                     "force_threshold_n", "z_stiffness_n_per_m", "stiff_n_per_m", "transit_speed_mps",
-                     "close_duration_s", "release_timeout_s", "lift_m", "lift_speed_mps", "carry_speed_mps",
-                     "approach_clearance_m"):
+        for name in ("offset_m", "descent_speed_mps", "force_threshold_n", "z_stiffness_n_per_m", "stiff_n_per_m",
+                     "close_duration_s", "approach_clearance_m"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")
         if not 0.0 <= self.preshape < 1.0:
@@ -164,19 +164,7 @@ class SoftHandoverConfig:
             raise ConfigError(f"press_while_closing_m must be in [0, 0.1] m, got {self.press_while_closing_m}")
         if not -60.0 <= self.approach_tilt_deg <= 60.0:
             raise ConfigError(f"approach_tilt_deg must be in [-60, 60] deg, got {self.approach_tilt_deg}")
-        if not 0.0 < self.safety_fraction <= 1.0:
-            raise ConfigError(f"safety_fraction must be in (0, 1], got {self.safety_fraction}")
         SEGMENTERS.get(self.segmenter)
-
-    def spine_config(self) -> SpineConfig:
-        """The shared phases with this seed's values: lift along the hand normal, back to the
-        initial position, hold there `home_hold_s`, carry."""
-        return SpineConfig(perception_period_s=self.perception_period_s, perception_timeout_s=self.perception_timeout_s,
-                           transit_speed_mps=self.transit_speed_mps, angular_speed_rps=self.angular_speed_rps,
-                           settle_s=self.settle_s, lift_m=self.lift_m, lift_speed_mps=self.lift_speed_mps,
-                           release_timeout_s=self.release_timeout_s, retreat="home",
-                           carry_speed_mps=self.carry_speed_mps, home_hold_s=self.home_hold_s,
-                           safety_fraction=self.safety_fraction)
 
 
 class _SoftHandover(HandoverStrategy):
@@ -187,7 +175,7 @@ class _SoftHandover(HandoverStrategy):
 
     def __init__(self, config: SoftHandoverConfig | None = None) -> None:
         self.config = config or SoftHandoverConfig()
-        self.spine = self.config.spine_config()
+        self.spine = self.config.spine
         self.detector: MediaPipeHands | None = None
         self.tracker: MediaPipeHands | None = None
         self.chain_config = ChainConfig()
@@ -363,7 +351,7 @@ class _SoftHandover(HandoverStrategy):
         s = min(1.0, motion.elapsed_s / cfg.close_duration_s)
         robot.command_effector(self.closing_command(robot, self._close_from + s * (1.0 - self._close_from)))
         self.hold_during_close(robot, s)
-        return motion.elapsed_s >= cfg.close_duration_s + cfg.settle_s
+        return motion.elapsed_s >= cfg.close_duration_s + cfg.spine.settle_s
 
 
 class SoftOpenPalm(_SoftHandover):
@@ -463,7 +451,7 @@ class SoftBaselinePinch(_SoftHandover):
         motion.start(self.pinch_pose, self.config.descent_speed_mps)
 
     def approach(self, robot: Robot, motion: Motion) -> bool:
-        return motion.follow() and motion.elapsed_s > cast(CartesianMove, motion.move).duration_s + self.config.settle_s
+        return motion.follow() and motion.elapsed_s > cast(CartesianMove, motion.move).duration_s + self.config.spine.settle_s
 
     def preshape_command(self, robot: Robot) -> EffectorCommand:
         """A pinching hand approaches with thumb and index already about the object: the most

@@ -14,7 +14,7 @@ YIELD_BEFORE_ABORT_S = 0.1
 class SpineConfig:
     """The shared phases' parameters; each pipeline sets its seed's values."""
 
-    perception_period_s: float = 0.05  # time between frames
+    perception_period_s: float = 0.05  # time between frames; 0: every control period
     perception_timeout_s: float = 6.0  # no plan by then: perception failure
     transit_speed_mps: float = 0.45
     angular_speed_rps: float = 2.5
@@ -65,7 +65,7 @@ class SpineConfig:
     release: ReleaseSensingConfig = field(default_factory=ReleaseSensingConfig)
 
     def __post_init__(self) -> None:
-        for name in ("perception_period_s", "perception_timeout_s", "transit_speed_mps", "angular_speed_rps",
+        for name in ("perception_timeout_s", "transit_speed_mps", "angular_speed_rps",
                      "lift_speed_mps", "confirm_timeout_s", "release_timeout_s", "back_out_m", "back_out_speed_mps",
                      "carry_speed_mps", "back_off_m", "back_off_speed_mps", "hand_in_trigger_n", "hand_in_timeout_s",
                      "present_speed_mps", "present_angular_speed_rps", "present_joint_speed_rps", "planning_budget_s",
@@ -73,7 +73,7 @@ class SpineConfig:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"{name} must be a positive number, got {value!r}")
-        for name in ("settle_s", "lift_m", "let_go_wait_s", "home_hold_s", "take_confirm_s", "open_wait_s"):
+        for name in ("perception_period_s", "settle_s", "lift_m", "let_go_wait_s", "home_hold_s", "take_confirm_s", "open_wait_s"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"{name} must be at least 0, got {getattr(self, name)!r}")
         if not (isinstance(self.max_attempts, int) and self.max_attempts >= 1):
