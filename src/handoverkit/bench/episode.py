@@ -12,6 +12,7 @@ import numpy as np
 
 from handoverkit.bench.h2r_judge import HumanToRobotJudge
 from handoverkit.bench.judge import SensingJudge
+from handoverkit.bench.oracle_robot import robot_for
 from handoverkit.bench.r2h_judge import RobotToHumanJudge
 from handoverkit.control.handover import HandoverSpine, HandoverStrategy
 from handoverkit.control.robots.base import HandoverTask
@@ -66,7 +67,10 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
     name and `overrides` are stored with it, so that the replay builds the same policy)."""
     t_start = time.perf_counter()
     world = episode_world(spec.scene, spec.seed)
-    robot = SimRobot(world)
+    policy = make_policy()
+    if isinstance(policy, HandoverStrategy):  # a bare strategy runs on the default spine
+        policy = HandoverSpine(policy)
+    robot = robot_for(policy.strategy, world)  # an OracleRobot, answering truth, for a ground-truth baseline only
     if on_robot is not None:
         robot = on_robot(robot)
     recorder = None
@@ -74,11 +78,6 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
         from handoverkit.control.robots.recorded import RobotRecorder
 
         robot = recorder = RobotRecorder(robot, record_dir)  # type: ignore[assignment]  # a Robot from here on
-    policy = make_policy()
-    if isinstance(policy, HandoverStrategy):  # a bare strategy runs on the default spine
-        policy = HandoverSpine(policy)
-    if policy.strategy.reads_ground_truth:  # a bench baseline (the oracle), never a pipeline
-        policy.strategy.world = world  # type: ignore[attr-defined]  # the oracle's `world`
     judge = SensingJudge(world)
     r2h = RobotToHumanJudge(world) if spec.scene.giver is None else None
     status, reason = None, ""

@@ -16,9 +16,12 @@ from typing import Any
 
 import numpy as np
 
+from handoverkit.control.robots.base import Robot, Wrench
+from handoverkit.control.robots.passthrough import PassThroughRobot
 from handoverkit.core.camera import RGBDFrame
 from handoverkit.core.errors import PlanningError, SensorError
 from handoverkit.core.registry import Registry
+from handoverkit.sensors.base import CameraSource
 
 
 @dataclass(frozen=True)
@@ -179,20 +182,18 @@ class _FaultyCamera:
         return getattr(self.inner, name)
 
 
-class FaultyRobot:
+class FaultyRobot(PassThroughRobot):
     """A robot whose sensors and planner misbehave as `fault` says; everything else passes through."""
 
-    def __init__(self, inner: Any, fault: Fault, seed: int) -> None:
-        self.inner, self.fault = inner, fault
+    def __init__(self, inner: Robot, fault: Fault, seed: int) -> None:
+        super().__init__(inner)
+        self.fault = fault
         self.rng = np.random.default_rng([29, seed])
         d = self.rng.normal(size=3)
         self._bias = fault.wrench_bias_n * d / np.linalg.norm(d)
         self._cameras: dict[str, _FaultyCamera] = {}
 
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self.inner, name)
-
-    def camera(self, name: str) -> Any:
+    def camera(self, name: str) -> CameraSource:
         if name not in self._cameras:
             self._cameras[name] = _FaultyCamera(self.inner.camera(name), self.fault, self.rng)
         return self._cameras[name]
@@ -203,7 +204,7 @@ class FaultyRobot:
     def raw_wrist_force_n(self) -> np.ndarray:
         return self.inner.raw_wrist_force_n() + self._noise()
 
-    def wrist_wrench(self) -> Any:
+    def wrist_wrench(self) -> Wrench:
         w = self.inner.wrist_wrench()
         return replace(w, force_n=w.force_n + self._noise())
 

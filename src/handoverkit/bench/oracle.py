@@ -15,11 +15,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.bench.oracle_grasp import GraspCandidate, grasp_candidates
+from handoverkit.bench.oracle_robot import GroundTruthBaseline, truth_of
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
 from handoverkit.control.motion import CartesianMove
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorKind, SetClosure
-from handoverkit.core.errors import ConfigError, PlanningError
+from handoverkit.core.errors import PlanningError
 from handoverkit.core.geometry import Pose
 from handoverkit.sim.world import SimWorld
 
@@ -38,19 +39,17 @@ MAX_TRIED = 25
 ARM_CLEARANCE_M = 0.01  # the arm's links (not the gripper) keep this far from the giver
 
 
-class OracleParallelJaw(HandoverStrategy):
+class OracleParallelJaw(GroundTruthBaseline, HandoverStrategy):
     name = "oracle-parallel-jaw"
     effector_kind = EffectorKind.PARALLEL_JAW
-    reads_ground_truth = True
     spine = SpineConfig(transit_speed_mps=TRANSIT_SPEED_MPS, angular_speed_rps=1.2, settle_s=0.0,
                         confirm_timeout_s=CLOSE_TIMEOUT_S, release_timeout_s=RELEASE_TIMEOUT_S,
                         let_go_wait_s=LET_GO_WAIT_S, retreat="back_out", back_out_m=BACKOUT_M,
                         back_out_speed_mps=BACKOUT_SPEED_MPS, carry_speed_mps=TRANSIT_SPEED_MPS)
-    world: SimWorld | None = None  # set by the episode runner: the oracle reads the simulator's truth
+    world: SimWorld | None = None  # the simulator's truth, from the OracleRobot at the start
 
     def start(self, robot: Robot, task: HandoverTask) -> None:
-        if self.world is None:
-            raise ConfigError("the oracle reads ground truth: it runs only in the simulated benchmark")
+        self.world = truth_of(robot)
         self.frozen: Pose | None = None
         self.last_failure = "not planned yet"
         self.trace = []

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from handoverkit.bench.oracle_robot import GroundTruthBaseline, truth_of
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import Pose
@@ -16,16 +17,14 @@ from handoverkit.pipelines.robot_to_human import ObjectEstimate, RobotToHuman
 from handoverkit.sim.world import SimWorld
 
 
-class OracleRobotToHuman(RobotToHuman):
+class OracleRobotToHuman(GroundTruthBaseline, RobotToHuman):
     name = "oracle-r2h"
-    reads_ground_truth = True
-    world: SimWorld | None = None  # set by the episode runner
+    world: SimWorld | None = None  # the simulator's truth, from the OracleRobot at the start
 
     def start(self, robot: Robot, task: HandoverTask) -> None:
         from handoverkit.perception.affordance_models import load_affordance_models
 
-        if self.world is None:
-            raise ConfigError("the oracle reads ground truth: it runs only in the simulated benchmark")
+        self.world = truth_of(robot)
         if not robot.has_laser():
             raise ConfigError("the robot-to-human oracle needs the scene's laser scanner")
         self.sources = load_affordance_models()

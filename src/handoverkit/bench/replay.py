@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from handoverkit.bench.oracle_robot import GroundTruthBaseline
 from handoverkit.control.handover import Phase
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.control.robots.recorded import RecordedRobot
@@ -36,7 +37,7 @@ def replay(folder: str | Path, *, on_robot: Callable[[Robot], Robot] | None = No
     if "policy" not in meta or "task" not in meta:
         raise SensorError(f"{folder}: the recording names no policy or task (record it with `handoverkit episode --record`)")
     entry = POLICIES.get(meta["policy"])
-    if entry.strategy.reads_ground_truth:
+    if issubclass(entry.strategy, GroundTruthBaseline):
         raise SensorError(f"{meta['policy']} reads the simulator's ground truth: it cannot be replayed from a recording")
     try:
         policy = entry.build(overrides=tuple(meta.get("overrides", ())))

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from handoverkit.bench.oracle_robot import GroundTruthBaseline
 from handoverkit.bench.recording import IMAGE_PERIOD_S, STEP_PERIOD_S, CameraWatch, Every, PolicyWatch, recording_paths
 from handoverkit.core.camera import RGBDFrame
 from handoverkit.core.errors import HandoverkitError
@@ -278,7 +279,7 @@ class EpisodeRerun:
         log = self.logger
         log.log_grasps([plan.pregrasp], [math.nan], t_s=t, entity="world/grasps/plan", labels=["planned pregrasp"])
         strategy = getattr(policy, "strategy", None)
-        if getattr(strategy, "reads_ground_truth", False):  # the oracle: the candidates it chose from
+        if isinstance(strategy, GroundTruthBaseline):  # the oracle: the candidates it chose from
             from handoverkit.bench.oracle_grasp import grasp_candidates
 
             cands = grasp_candidates(world)[:MAX_GRASPS]

@@ -53,7 +53,6 @@ class HandoverStrategy(ABC):
     approach_label = "approach"  # the seed's name for its approach, for the event log
     last_perception: PerceptionSnapshot | None = None  # what the plan came from, for reports
     last_failure: str = "no frame yet"  # why the last observation gave nothing to plan from
-    reads_ground_truth = False  # True only for bench baselines (the oracle), never for a pipeline
     robot_to_human = False  # True: the robot picks the object and presents it (`presentation_pose`)
     # What the strategy decided, one JSON-able entry per decision (e.g. each box it saw): written
     # into recordings and compared on replay. Reset it in `start`.
