@@ -41,25 +41,16 @@ def test_frame_faults():
     assert shifted.depth_m.shape == (48, 64)
 
 
-class _Inner:
-    name = "fake"
-
-    def raw_wrist_force_n(self):
-        return np.zeros(3)
-
-    def contact_force_n(self):
-        return 0.0
-
-    def plan_joint_path(self, q, *, time_budget_s=1.0, algorithm="rrt-connect"):
-        return np.array([q])
-
-
 def test_faulty_robot_biases_the_wrist_and_times_out_plans():
-    ft = FaultyRobot(_Inner(), FAULTS.get("ft-bias-noise"), seed=3)
+    from handoverkit.control.robots.base import Robot
+    from handoverkit.control.robots.fake import FakeRobot
+
+    ft = FaultyRobot(FakeRobot(), FAULTS.get("ft-bias-noise"), seed=3)
+    assert isinstance(ft, Robot)  # a Robot itself, not a forwarder by attribute
     readings = np.array([ft.raw_wrist_force_n() for _ in range(400)])
     assert abs(np.linalg.norm(readings.mean(axis=0)) - 3.0) < 0.3 and 0.8 < readings.std(axis=0).mean() < 1.2
     assert ft.name == "fake"  # everything else passes through
-    planner = FaultyRobot(_Inner(), FAULTS.get("planner-timeout"), seed=3)
+    planner = FaultyRobot(FakeRobot(), FAULTS.get("planner-timeout"), seed=3)
     failures = 0
     for _ in range(100):
         try:
