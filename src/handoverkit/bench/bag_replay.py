@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from handoverkit.bench.oracle_robot import GroundTruthBaseline
 from handoverkit.control.handover import GraspPlan, PerceptionSnapshot, Phase
 from handoverkit.control.robots.bag import ArmKinematics, BagRobot
 from handoverkit.control.robots.base import HandoverTask, Robot
@@ -72,7 +73,7 @@ def replay_bag(bag: str | Path, topics: BagTopics, *, policy: str, overrides: tu
     from handoverkit.bench.policies import POLICIES
 
     entry = POLICIES.get(policy)
-    if entry.strategy.reads_ground_truth:
+    if issubclass(entry.strategy, GroundTruthBaseline):
         raise ConfigError(f"{policy} reads the simulator's ground truth: it cannot run on a bag; pick a pipeline")
     if max_s is not None and not max_s > 0:
         raise ConfigError(f"--max-s must be positive, got {max_s}")

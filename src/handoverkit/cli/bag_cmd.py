@@ -33,7 +33,7 @@ def add_replay_bag_args(p: argparse.ArgumentParser) -> None:
                         "32FC1 m). NAME alone: the robot file's camera of that name")
     g.add_argument("--policy", metavar="PIPELINE", help="the pipeline to run (see `handoverkit pipeline list`)")
     g.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override a field of the pipeline's config, e.g. --set perception_timeout_s=60")
+                   help="override a field of the pipeline's config, e.g. --set spine.perception_timeout_s=60")
     g.add_argument("--joint-states", metavar="TOPIC", help="sensor_msgs/JointState of the arm")
     g.add_argument("--joint-names", metavar="A,B,...", help="the arm's joints in it, comma-separated, in order (default: as they come)")
     g.add_argument("--wrench", metavar="TOPIC", help="geometry_msgs/WrenchStamped of the wrist force/torque sensor")
