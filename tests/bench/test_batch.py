@@ -135,8 +135,10 @@ def test_a_dead_ray_worker_is_reported_after_the_other_results(ray_session):
     t = time.perf_counter()
     with pytest.raises(WorkerDied, match="--resume"):
         _collect(run_batch(_job, [1, 2, "die", 3], workers=2, progress=False, backend="ray"), got)
-    # max_retries=0: the dead job is not run again; the jobs beside it all end and are yielded first.
-    assert sorted(got) == [1, 2, 3] and time.perf_counter() - t < 30
+    # max_retries=0: the dead job is not run again (a retried one would die again and again: the run
+    # would not end); the jobs beside it all end and are yielded first. The bound is for a hang, far
+    # above the run's time on a loaded machine (55 s seen), not a speed check.
+    assert sorted(got) == [1, 2, 3] and time.perf_counter() - t < 240
     assert ray_session.is_initialized()  # not this call's Ray: left running
 
 
