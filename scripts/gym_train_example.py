@@ -1,6 +1,6 @@
 """Train a small policy on the simplest handover environment for a few minutes, and compare it with random actions.
 
-    .venv/bin/python scripts/gym_train_example.py [--minutes 3] [--episodes 20] [--out policy.json]
+    .venv/bin/python scripts/gym_train_example.py [--rounds 12] [--episodes 20] [--out policy.json]
 
 The environment: handoverkit/ParallelJawHandover-v0 without cameras (proprioception only: the tool's
 position and the jaw), 6 simulated seconds an episode, the default reward (the judge's statuses and
@@ -66,14 +66,18 @@ def episode_return(env: gymnasium.Env, params: NDArray[np.float64] | None, episo
             return total, str(info["status"])
 
 
-def train(env: gymnasium.Env, minutes: float, population: int, elites: int, per_candidate: int, seed: int,
-          log=print) -> tuple[NDArray[np.float64], list[dict]]:
+def train(env: gymnasium.Env, rounds: int, max_minutes: float, population: int, elites: int, per_candidate: int,
+          seed: int, log=print) -> tuple[NDArray[np.float64], list[dict]]:
+    """`rounds` rounds (the same policy for the same seed, however fast the machine), fewer if `max_minutes` of wall
+    time run out first."""
     rng = np.random.default_rng(seed)
     mean, std = INITIAL_MEAN.copy(), INITIAL_STD.copy()
     history: list[dict] = []
     t0 = time.perf_counter()
-    round_ = 0
-    while time.perf_counter() - t0 < minutes * 60:
+    for round_ in range(1, rounds + 1):
+        if time.perf_counter() - t0 > max_minutes * 60:
+            log(f"stopped after {round_ - 1} rounds: --max-minutes {max_minutes:g} reached")
+            break
         # every candidate of a round meets the same offers: their scores differ by the policy alone
         episodes = [int(e) for e in rng.integers(EVAL_SEED0, size=per_candidate)]
         candidates = mean + std * rng.standard_normal((population, mean.size))
@@ -82,7 +86,6 @@ def train(env: gymnasium.Env, minutes: float, population: int, elites: int, per_
         best = candidates[np.argsort(scores)[::-1][:elites]]
         mean = best.mean(axis=0)
         std = np.maximum(best.std(axis=0), STD_FLOOR)  # the search keeps looking around: few elites agree early
-        round_ += 1
         history.append({"round": round_, "best": float(scores.max()), "mean": float(scores.mean()),
                         "elapsed_s": round(time.perf_counter() - t0, 1)})
         log(f"round {round_}: best {scores.max():.3f}, mean {scores.mean():.3f} ({time.perf_counter() - t0:.0f} s)")
@@ -101,7 +104,9 @@ def evaluate(env: gymnasium.Env, params: NDArray[np.float64] | None, episodes: i
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--minutes", type=float, default=3.0, help="training time budget in wall-clock minutes (default 3)")
+    ap.add_argument("--rounds", type=int, default=12, help="rounds of the cross-entropy method (default 12: about 3 minutes "
+                    "on a 2-core machine)")
+    ap.add_argument("--max-minutes", type=float, default=30.0, help="stop training after this much wall time (default 30)")
     ap.add_argument("--episodes", type=int, default=20, help="held-out episodes each for random and trained (default 20)")
     ap.add_argument("--population", type=int, default=10, help="candidates per round (default 10)")
     ap.add_argument("--elites", type=int, default=3, help="the best this many make the next mean (default 3)")
@@ -109,13 +114,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, help="write the trained parameters and the figures here (JSON)")
     args = ap.parse_args(argv)
-    if args.minutes <= 0 or args.episodes < 1 or not 1 <= args.elites < args.population:
-        ap.error("--minutes must be positive, --episodes at least 1, and 1 <= --elites < --population")
+    if args.rounds < 1 or args.max_minutes <= 0 or args.episodes < 1 or args.per_candidate < 1 \
+            or not 1 <= args.elites < args.population:
+        ap.error("--rounds, --episodes and --per-candidate must be at least 1, --max-minutes positive, "
+                 "and 1 <= --elites < --population")
     try:
         env = gymnasium.make(ENV_ID, **ENV_OPTIONS)
         try:
             t0 = time.perf_counter()
-            params, history = train(env, args.minutes, args.population, args.elites, args.per_candidate, args.seed)
+            params, history = train(env, args.rounds, args.max_minutes, args.population, args.elites,
+                                    args.per_candidate, args.seed, log=lambda line: print(line, flush=True))
             train_s = time.perf_counter() - t0
             random_result = evaluate(env, None, args.episodes, args.seed)
             trained_result = evaluate(env, params, args.episodes, args.seed)

@@ -29,7 +29,7 @@ def test_the_vector_example_steps_two_workers_through_an_episode_end():
 def test_the_training_example_trains_a_round_and_compares_with_random(tmp_path, capsys):
     script = _script("gym_train_example")
     out = tmp_path / "policy.json"
-    assert script.main(["--minutes", "0.001", "--episodes", "1", "--population", "2", "--elites", "1",
+    assert script.main(["--rounds", "1", "--episodes", "1", "--population", "2", "--elites", "1",
                         "--per-candidate", "1", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "random: mean return" in printed and "trained: mean return" in printed and "1 rounds of 2 candidates" in printed

@@ -189,3 +189,32 @@ def test_bad_configuration_is_refused_before_a_world_is_built():
         HandoverEnv(PARALLEL, cameras=("palm-kinect",))
     with pytest.raises(UnknownNameError, match="unknown scene 'nowhere'"):
         HandoverEnv(PARALLEL, scene="nowhere")
+
+
+@pytest.mark.sim
+def test_an_agent_that_knows_where_the_object_is_succeeds_through_the_actions():
+    """Through the twist and closure actions alone, steered by the simulator's truth (which an agent
+    never gets): straight to the object, close, wait for the giver to let go, carry it to the goal."""
+    env = HandoverEnv(PARALLEL, cameras=())
+    obs, _ = env.reset(options={"episode_seed": 0})
+    world = env._world
+    goal = np.asarray(world.scene.config.goal_position_m)
+    closed_at, total = None, 0.0
+    for k in range(200):
+        obj = world.data.xpos[world.object_body].copy()
+        action = np.zeros(7, np.float32)
+        if closed_at is None:
+            error = obj - obs["tool_position_m"]
+            action[:3] = np.clip(6 * error, -1, 1)
+            closed_at = k if np.linalg.norm(error) < 0.008 else None
+        else:
+            action[6] = 1.0
+            if k - closed_at > 10 and world.giver_state.value == "released":
+                action[:3] = np.clip(4 * (goal - obj), -1, 1)
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        if terminated or truncated:
+            break
+    assert (info["status"], terminated, info["is_success"]) == ("success", True, True)
+    assert total > env.config.reward.success  # plus the shaping: reach, hold, release, carry
+    env.close()
