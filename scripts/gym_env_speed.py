@@ -17,6 +17,7 @@ import gymnasium
 
 import handoverkit.envs
 from handoverkit.core.errors import HandoverkitError
+from handoverkit.messages import fail
 
 
 def measure(env_id: str, steps: int, **options) -> tuple[float, float]:
@@ -57,8 +58,7 @@ def main(argv: list[str] | None = None) -> int:
                 shown = f"{', '.join(cameras)} at {args.width} px" if cameras else "none"
                 print(f"| {env_id} | {shown} | {reset_s:.2f} | {rate:.1f} | {rate * task.config.control_period_s:.2f} |")
     except HandoverkitError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return fail(str(exc))  # one line, as the handoverkit command prints it
     return 0
 
 

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 import handoverkit.envs  # noqa: F401  (registers the environments)
 from handoverkit.core.errors import HandoverkitError
+from handoverkit.messages import fail
 
 ENV_ID = "handoverkit/ParallelJawHandover-v0"
 ENV_OPTIONS = {"cameras": (), "max_episode_s": 6.0}
@@ -130,8 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             env.close()
     except HandoverkitError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return fail(str(exc))  # one line, as the handoverkit command prints it
     for name, r in (("random", random_result), ("trained", trained_result)):
         statuses = ", ".join(f"{n} {s}" for s, n in sorted(r["statuses"].items()))
         print(f"{name}: mean return {r['mean_return']:.3f} (std {r['std_return']:.3f}) over {args.episodes} "

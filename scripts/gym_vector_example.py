@@ -17,8 +17,9 @@ from functools import partial
 import gymnasium
 import numpy as np
 
-import handoverkit.envs  # noqa: F401  (registers the environments in this process)
+import handoverkit.envs
 from handoverkit.core.errors import HandoverkitError
+from handoverkit.messages import fail
 
 
 def make_vector_env(env_id: str, workers: int = 2, **options) -> gymnasium.vector.AsyncVectorEnv:
@@ -26,6 +27,7 @@ def make_vector_env(env_id: str, workers: int = 2, **options) -> gymnasium.vecto
     runner's workers are (handoverkit/batch.py): MuJoCo's renderers do not survive a fork. A spawned
     worker starts with Gymnasium's own registry: the module-prefixed id makes it import
     handoverkit.envs, which registers the environments there."""
+    handoverkit.envs.ENV_TASKS.get(env_id)  # an unknown id fails here, listing the registered ones
     make = partial(gymnasium.make, f"handoverkit.envs:{env_id}", **options)
     return gymnasium.vector.AsyncVectorEnv([make] * workers, context="spawn")
 
@@ -69,8 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         out = run(args.env, args.steps, args.workers, args.width, args.episode_s, args.seed)
     except HandoverkitError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return fail(str(exc))  # one line, as the handoverkit command prints it
     print(f"{args.workers} workers of {args.env}; batched observation:")
     for key, shape in out["shapes"].items():
         print(f"  {key}: {shape}")
