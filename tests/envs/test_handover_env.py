@@ -19,9 +19,10 @@ SMALL = {"image_width_px": 64}
 
 
 @pytest.mark.sim
-@pytest.mark.parametrize("env_id", ENV_TASKS.names())
-def test_gymnasiums_checker_passes_for_every_environment(env_id, recwarn):
-    env = gymnasium.make(env_id, **SMALL)
+@pytest.mark.parametrize("env_id, options", [(name, {}) for name in ENV_TASKS.names()]
+                         + [(PARALLEL, {"action_mode": "joints", "cameras": ("side",), "depth": False})])
+def test_gymnasiums_checker_passes_for_every_environment(env_id, options, recwarn):
+    env = gymnasium.make(env_id, **SMALL, **options)
     check_env(env.unwrapped)  # spaces, seeded resets, a deterministic step, rgb_array rendering, close twice
     assert not [str(w.message) for w in recwarn if "WARN:" in str(w.message)]  # gymnasium.logger.warn
     obs, _ = env.reset(seed=3)
