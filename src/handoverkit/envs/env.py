@@ -13,7 +13,8 @@ of the protocol's statuses, decided from the simulator's truth by the same judge
 
 Each `reset` builds the scene afresh with an offer drawn for the episode's seed, as the
 benchmark's episodes are (`bench.episode.episode_world`); `options={"episode_seed": k}` gives the
-benchmark's episode k exactly.
+world of the benchmark's episode k on this scene (the same offer; camera noise is drawn as the
+frames are read, so it follows the reads).
 """
 from __future__ import annotations
 
@@ -44,9 +45,6 @@ from handoverkit.sim.world import SimWorld
 
 RENDER_MODES = ("rgb_array",)
 RESET_OPTIONS = ("episode_seed",)
-# The agent has no "delivered, holding still" signal of its own, as the spine has: the judges see
-# it as always finished, so success is the held object in the goal region (the receiver holding it).
-_FINISHED = PolicyReport(finished=True)
 
 
 class HandoverEnv(gymnasium.Env[dict[str, NDArray], NDArray[np.float32]]):
@@ -101,6 +99,9 @@ class HandoverEnv(gymnasium.Env[dict[str, NDArray], NDArray[np.float32]]):
         robot.set_wrist_tare(robot.raw_wrist_force_n())  # at rest in free space: the wrench reads contact only
         self._actuator.reset(robot)
         self._judge = RobotToHumanJudge(world) if world.scene.config.giver is None else HumanToRobotJudge(world)
+        # The agent has no "delivered, holding still" signal of its own, as the spine has: the judges see
+        # it as always finished, so success is the held object in the goal region (the receiver holding it).
+        self._report = PolicyReport(finished=True)
         self._potential = Potential(world)
         self._phi = self._potential()
         self._ended = None
@@ -129,7 +130,7 @@ class HandoverEnv(gymnasium.Env[dict[str, NDArray], NDArray[np.float32]]):
                 robot.stop()  # the safety stop, in the physics step that saw the force: no motion after it
                 status, reason = EpisodeStatus.HUMAN_CONTACT, f"contact force on the human {force:.0f} N > {limit:.0f} N"
                 break
-            ended = self._judge.step(_FINISHED)
+            ended = self._judge.step(self._report)
             if ended is not None:
                 status, reason = ended
                 break
