@@ -302,6 +302,15 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     results = out / "episodes.jsonl"
     done = done_keys(results, trials)
     todo = [t for t in trials if t.key not in done]
+    from handoverkit.bench.experiment_estimate import Progress, duration, listing, measured_speeds
+
+    # this run's own episodes first (resuming), then a previous run's, then each family's default
+    speeds = measured_speeds(dict.fromkeys(t.policy for t in trials),
+                             [results, *(Path(p) for p in args.speed_from)])
+    if args.list:
+        print("\n".join(listing(args.name, trials, done, speeds, args.jobs)))
+        print(f"(list: nothing run; results would go to {results})")
+        return 0
     print(f"experiment {args.name}: {len(trials)} episodes, {len(trials) - len(todo)} already in {results}")
     if args.dry_run:
         from collections import Counter
@@ -314,10 +323,15 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         return 0
     from handoverkit.bench.batch import note, run_batch
 
+    progress = Progress(todo, speeds, args.jobs)
+    if todo:
+        note(f"estimated wall time {duration(progress.expected_s())} for {len(todo)} episode(s) on {args.jobs} "
+             "worker(s) (`--list` says from which episode speeds)")
     for outcome in run_batch(run_trial, todo, workers=args.jobs, desc=args.name, kwargs={"max_sim_s": args.max_sim_s},
                              backend=args.backend, address=args.address):
         record(results, outcome)
-        note(f"{outcome.metrics.get('trial')}: {outcome.status.value}")
+        key = str(outcome.metrics.get("trial"))
+        note(f"{key}: {outcome.status.value} {progress.done(key)}")
     report = write_report(args.name, results, out)
     print(f"report: {report}")
     return 0
@@ -470,6 +484,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, default=1, help="episodes run in parallel processes (default 1)")
     p.add_argument("--dry-run", action="store_true",
                    help="list the episodes still to run per pipeline and where results go, and run none")
+    for flag, text in (("--list", "a table of the episodes per pipeline and condition (planned, done, to run), the "
+                                  "total and an estimated wall time from the measured episode speed; run none"),
+                       ("--resume", "finish the episodes missing from the results file; an experiment always does (the "
+                                    "flag is accepted as for `bench`), and refuses results run under other settings")):
+        p.add_argument(flag, action="store_true", help=text)
+    p.add_argument("--speed-from", action="append", default=[], metavar="EPISODES.jsonl",
+                   help="a previous run's results file to take each pipeline's wall time per episode from, for the "
+                        "estimate (default: this experiment's own results, else a measured figure per family)")
     add_backend_args(p)
     p.add_argument("--segmenter", default="model-free",
                    help="the pipelines' object mask: model-free (default, as measured in docs/soft_handover.md) or learned")
