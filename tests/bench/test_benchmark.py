@@ -47,7 +47,7 @@ def test_the_leaderboard_from_results(tmp_path):
     assert a["success"] == 0.5 and a["human_contact"] == 0.5 and a["max_human_force_n"] == 150.0
     assert a["time_to_handover_s"] == 4.0 and time_to_handover_s(outs[1]) is None
     report = write_leaderboard(outs, tmp_path, "t").read_text()
-    assert "| a | parallel-jaw | 2 | 50 % | 50 % |" in report and "75.23 %" in report
+    assert "| a | parallel-jaw | 2 | 50 % (1/2) | 9-91 % | 50 % (1) |" in report and "75.23 %" in report
     with (tmp_path / "leaderboard.csv").open() as f:
         assert [r["pipeline"] for r in csv.DictReader(f)] == ["b", "a"]
     # A results file of another suite or version is refused, not mixed in.

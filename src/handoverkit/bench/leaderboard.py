@@ -1,5 +1,7 @@
-"""The benchmark's leaderboard: per pipeline the success and failure rates, times and forces, as a
-markdown table, a CSV file and a figure, from a results file alone.
+"""The benchmark's leaderboard: per pipeline and family the success and failure rates (each with
+its count; success with its 95 % Wilson interval), times and forces, as a markdown table, a CSV
+file and a figure, from a results file alone. A pipeline run on two families' scenes gets a row
+per family: their rates are of different tasks and are never pooled. No figure prints as "-".
 
 Beside it, labelled as other benchmarks' figures and not comparable one to one (other robots,
 objects, hands and protocols): HandoverSim's s0 setup, sequential, Christen et al. 2023 75.23 %
@@ -14,13 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
+from handoverkit.bench.rates import interval_cell, number_cell, rate_cell, wilson_interval
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 
 STATUSES = tuple(EpisodeStatus)
 ANCHORS = ("HandoverSim s0 (sequential), Christen et al. 2023: 75.23 % success, 7.92 s",
            "GenH2R on HandoverSim s0: 86.57 % success")
-COLUMNS = ("pipeline", "family", "episodes", *(s.value for s in STATUSES), "time_to_handover_s", "total_sim_s",
-           "max_human_force_n", "perception_wall_s", "planning_wall_s")
+COLUMNS = ("pipeline", "family", "episodes", "successes", "success_ci95_low", "success_ci95_high",
+           *(s.value for s in STATUSES), "time_to_handover_s", "total_sim_s", "max_human_force_n", "perception_wall_s",
+           "planning_wall_s")
 
 
 def time_to_handover_s(o: EpisodeOutcome) -> float | None:
@@ -37,14 +41,16 @@ def _mean(values: list[float]) -> float:
 
 
 def rows(outcomes: list[EpisodeOutcome]) -> list[dict[str, object]]:
-    by: defaultdict[str, list[EpisodeOutcome]] = defaultdict(list)
+    by: defaultdict[tuple[str, str], list[EpisodeOutcome]] = defaultdict(list)
     for o in outcomes:
-        by[o.policy].append(o)
+        by[(o.policy, str(o.metrics.get("family") or "-"))].append(o)
     table = []
-    for policy, sel in by.items():
+    for (policy, family), sel in by.items():
         n = len(sel)
-        row: dict[str, object] = {"pipeline": policy, "family": ", ".join(sorted({str(o.metrics.get("family")) for o in sel})),
-                                  "episodes": n}
+        wins = sum(o.status is EpisodeStatus.SUCCESS for o in sel)
+        lo, hi = wilson_interval(wins, n)
+        row: dict[str, object] = {"pipeline": policy, "family": family, "episodes": n, "successes": wins,
+                                  "success_ci95_low": lo, "success_ci95_high": hi}
         for s in STATUSES:
             row[s.value] = sum(o.status is s for o in sel) / n
         row["time_to_handover_s"] = _mean([t for t in map(time_to_handover_s, sel) if t is not None])
@@ -53,23 +59,26 @@ def rows(outcomes: list[EpisodeOutcome]) -> list[dict[str, object]]:
         row["perception_wall_s"] = _mean([o.timings.perception_s for o in sel])
         row["planning_wall_s"] = _mean([o.timings.planning_s for o in sel])
         table.append(row)
-    return sorted(table, key=lambda r: (-float(r["success"]), str(r["pipeline"])))  # type: ignore[arg-type]
+    return sorted(table, key=lambda r: (-float(r["success"]), str(r["pipeline"]), str(r["family"])))  # type: ignore[arg-type]
 
 
 def _number(value: object, digits: int) -> str:
     """A figure with `digits` decimals, or "-" where there is none (no handover to time)."""
-    v = float(value)  # type: ignore[arg-type]
-    return "-" if math.isnan(v) else f"{v:.{digits}f}"
+    return number_cell(float(value), digits)  # type: ignore[arg-type]
 
 
 def markdown(table: list[dict[str, object]]) -> list[str]:
-    head = ["pipeline", "family", "episodes", "success", "human contact", "drop", "timeout", "grasp f.",
+    head = ["pipeline", "family", "episodes", "success", "success 95 % CI", "human contact", "drop", "timeout", "grasp f.",
             "planning f.", "perception f.", "wrong orient.", "to handover (s)", "total (s, sim)", "max force (N)",
             "perception (s, wall)", "planning (s, wall)"]
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     for r in table:
-        cells = [str(r["pipeline"]), str(r["family"]), str(r["episodes"])]
-        cells += [f"{100 * float(r[s.value]):.0f} %" for s in STATUSES]  # type: ignore[arg-type]
+        n = int(r["episodes"])  # type: ignore[call-overload]
+        cells = [str(r["pipeline"]), str(r["family"]), str(n), rate_cell(int(r["successes"]), n),  # type: ignore[call-overload]
+                 interval_cell(int(r["successes"]), n)]  # type: ignore[call-overload]
+        # each failure's share with its count: "50 % (1)"
+        cells += [f"{100 * float(r[s.value]):.0f} % ({round(float(r[s.value]) * n)})"  # type: ignore[arg-type]
+                  for s in STATUSES if s is not EpisodeStatus.SUCCESS]
         cells += [_number(r[k], 2) for k in ("time_to_handover_s", "total_sim_s")]
         cells += [_number(r["max_human_force_n"], 1)]
         cells += [_number(r[k], 2) for k in ("perception_wall_s", "planning_wall_s")]
@@ -84,7 +93,9 @@ def write_csv(table: list[dict[str, object]], path: Path) -> Path:
         w = csv.DictWriter(f, fieldnames=COLUMNS)
         w.writeheader()
         for r in table:
-            w.writerow({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()})
+            # no figure (NaN) is an empty cell, which CSV readers take as missing
+            w.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else round(v, 4) if isinstance(v, float) else v)
+                        for k, v in r.items()})
     return path
 
 
@@ -103,9 +114,19 @@ def figure(table: list[dict[str, object]], path: Path) -> Path | None:
         if share.any():
             ax.bar(range(len(table)), share, bottom=bottom, label=s.value.replace("_", " "))
             bottom += share
-    ax.set_xticks(range(len(table)), [str(r["pipeline"]) for r in table], rotation=30, ha="right", fontsize=7)
+    # each bar's count and its success rate's 95 % interval: a bar of n = 2 must not read like one of 200
+    x = np.arange(len(table))
+    share = np.array([100 * float(r["success"]) for r in table])  # type: ignore[arg-type]
+    lo = np.array([100 * float(r["success_ci95_low"]) for r in table])  # type: ignore[arg-type]
+    hi = np.array([100 * float(r["success_ci95_high"]) for r in table])  # type: ignore[arg-type]
+    ax.errorbar(x, share, yerr=[share - lo, hi - share], fmt="none", ecolor="black", capsize=3, lw=1,
+                label="success, 95 % interval")
+    for k, r in enumerate(table):
+        ax.text(k, 101, f"n={r['episodes']}", ha="center", va="bottom", fontsize=6)
+    ax.set_xticks(range(len(table)), [f"{r['pipeline']}\n{r['family']}" for r in table], rotation=30, ha="right",
+                  fontsize=7)
     ax.set_ylabel("% of episodes")
-    ax.set_ylim(0, 100)
+    ax.set_ylim(0, 108)
     ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=110)

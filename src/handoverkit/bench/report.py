@@ -1,4 +1,8 @@
-"""Summaries of episode results: tables and a figure, from the JSON lines alone (no re-runs)."""
+"""Summaries of episode results: tables and a figure, from the JSON lines alone (no re-runs).
+
+Every row is of one family (parallel-jaw, soft, dexterous, robot-to-human: different tasks): when
+the results hold several, the family is a column and each gets its own ALL row. Success prints
+with its count and 95 % Wilson interval (bench/rates.py); no value prints as "-"."""
 from __future__ import annotations
 
 import os
@@ -7,14 +11,29 @@ from pathlib import Path
 
 import numpy as np
 
-from handoverkit.core.errors import ConfigError, ResultsError
+from handoverkit.bench.rates import NO_VALUE, interval_cell, rate_cell, wilson_interval
+from handoverkit.core.errors import ConfigError, ResultsError, UnknownNameError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 
 STATUS_ORDER = [s.value for s in EpisodeStatus]
-KEYS = ("setup", "scene", "policy", "object", "hold", "arm", "effector")
+KEYS = ("setup", "scene", "policy", "family", "object", "hold", "arm", "effector")
+
+
+def family(o: EpisodeOutcome) -> str:
+    """The episode's family: stamped by the benchmark, else its policy's (a policy not registered here: "-")."""
+    if o.metrics.get("family"):
+        return str(o.metrics["family"])
+    from handoverkit.bench.experiment_estimate import family_of
+
+    try:
+        return family_of(o.policy)
+    except UnknownNameError:
+        return NO_VALUE
 
 
 def _value(o: EpisodeOutcome, key: str) -> str:
+    if key == "family":
+        return family(o)
     if key == "setup":  # the scene's name with what was swapped (`pinch-banana+lime`), from the episode id
         return o.episode_id.split("/")[0]
     if key in ("scene", "policy"):
@@ -26,14 +45,16 @@ def summarize(outcomes: list[EpisodeOutcome], key: str = "setup") -> list[dict]:
     """One row per group: counts of each status, timings and the commonest failure reason. `key`
     is one of KEYS or several joined by commas (`object,policy`)."""
     keys = key.split(",")
-    groups: dict[str, list[EpisodeOutcome]] = defaultdict(list)
-    for o in outcomes:
-        groups[" / ".join(_value(o, k) for k in keys)].append(o)
+    groups: dict[tuple[str, str], list[EpisodeOutcome]] = defaultdict(list)
+    for o in outcomes:  # grouped by family as well, whatever the key: families are never pooled
+        groups[(family(o), " / ".join(_value(o, k) for k in keys))].append(o)
     rows = []
-    for name, items in sorted(groups.items()):
+    for (fam, name), items in sorted(groups.items()):
         counts = Counter(o.status.value for o in items)
+        lo, hi = wilson_interval(counts["success"], len(items))
         rows.append({
-            key: name, "episodes": len(items), "success_rate": counts["success"] / len(items),
+            key: name, "family": fam, "episodes": len(items), "success_rate": counts["success"] / len(items),
+            "success_ci95": (lo, hi),
             **{s: counts.get(s, 0) for s in STATUS_ORDER},
             "median_total_s": float(np.median([o.timings.total_s for o in items])),
             "median_sim_s": float(np.median([o.timings.sim_time_s for o in items])),
@@ -55,20 +76,22 @@ def _reasons(items: list[EpisodeOutcome]) -> str:
 
 def _cells(rows: list[dict], key: str, reasons: bool = False) -> tuple[list[str], list[list[str]]]:
     used = [s for s in STATUS_ORDER if s != "success" and any(r[s] for r in rows)]
-    head = [key.replace(",", " / "), "n", "success", *used, "max F human (N)", "median wall (s)"]
-    body = [[r[key], str(r["episodes"]), f"{100 * r['success_rate']:.0f}%", *(str(r[s]) for s in used),
-             f"{r['max_human_force_n']:.0f}", f"{r['median_total_s']:.1f}"] for r in rows]
-    if len(rows) > 1:
-        total = sum(r["episodes"] for r in rows)
-        succ = sum(r["success"] for r in rows)
-        body.append(["ALL", str(total), f"{100 * succ / total:.0f}%", *(str(sum(r[s] for r in rows)) for s in used),
-                     f"{max(r['max_human_force_n'] for r in rows):.0f}", ""])
-    if reasons:
-        head.append("commonest failure reason")
-        for r, b in zip(rows, body):
-            b.append(r["reasons"])
-        if len(body) > len(rows):
-            body[-1].append("")
+    families = sorted({r["family"] for r in rows})
+    by_family = len(families) > 1 and "family" not in key.split(",")  # a column only where it tells rows apart
+    head = [key.replace(",", " / "), *(["family"] * by_family), "n", "success", "95 % CI", *used, "max F human (N)",
+            "median wall (s)", *(["commonest failure reason"] * reasons)]
+    body = []
+    for fam in families:  # each family's rows, then its ALL row: never one over two families
+        mine = [r for r in rows if r["family"] == fam]
+        body += [[r[key], *([fam] * by_family), str(r["episodes"]), rate_cell(r["success"], r["episodes"]),
+                  interval_cell(r["success"], r["episodes"]), *(str(r[s]) for s in used),
+                  f"{r['max_human_force_n']:.0f}", f"{r['median_total_s']:.1f}", *([r["reasons"] or NO_VALUE] * reasons)]
+                 for r in mine]
+        if len(mine) > 1:
+            total, succ = sum(r["episodes"] for r in mine), sum(r["success"] for r in mine)
+            body.append(["ALL", *([fam] * by_family), str(total), rate_cell(succ, total), interval_cell(succ, total),
+                         *(str(sum(r[s] for r in mine)) for s in used), f"{max(r['max_human_force_n'] for r in mine):.0f}",
+                         NO_VALUE, *([NO_VALUE] * reasons)])
     return head, body
 
 
@@ -107,7 +130,8 @@ def plot_outcomes(rows: list[dict], path: Path, key: str = "setup", title: str =
         raise ConfigError(f"figure {path}: format {fmt or '(none)'!r} is not supported; accepted: {', '.join(sorted(accepted))}")
     if path.is_dir():
         raise ConfigError(f"figure {path} is a folder; name a file such as {path / 'outcomes.png'}")
-    names = [r[key] for r in rows]
+    several = len({r["family"] for r in rows}) > 1
+    names = [f"{r[key]}\n{r['family']}" if several else r[key] for r in rows]  # one object in two families: two bars
     fig, ax = plt.subplots(figsize=(max(6, 0.55 * len(names) + 2), 4))
     bottom = np.zeros(len(rows))
     colors = {"success": "#2e7d32", "human_contact": "#c62828", "object_drop": "#ef6c00", "timeout": "#6d4c41",
@@ -118,8 +142,17 @@ def plot_outcomes(rows: list[dict], path: Path, key: str = "setup", title: str =
         if vals.any():
             ax.bar(names, vals, bottom=bottom, label=s.replace("_", " "), color=colors[s])
             bottom += vals
+    # each bar's count and its success rate's 95 % Wilson interval: n = 2 must not read like n = 200
+    x = np.arange(len(rows))
+    share = np.array([r["success_rate"] for r in rows])
+    lo, hi = (np.array([r["success_ci95"][k] for r in rows]) for k in (0, 1))
+    ax.errorbar(x, share, yerr=[share - lo, hi - share], fmt="none", ecolor="black", capsize=3, lw=1,
+                label="success, 95 % interval")
+    for k, r in enumerate(rows):
+        ax.text(k, 1.01, f"n={r['episodes']}", ha="center", va="bottom", fontsize=7)
+    ax.set_xticks(x, names)
     ax.set_ylabel("fraction of episodes")
-    ax.set_ylim(0, 1)
+    ax.set_ylim(0, 1.1)
     ax.set_title(title)
     ax.legend(fontsize=7, loc="lower right")
     plt.setp(ax.get_xticklabels(), rotation=45, ha="right", fontsize=8)
