@@ -11,11 +11,11 @@ from handoverkit.sim.scenes import SCENES
 @pytest.mark.sim
 def test_the_main_job_writes_a_report_with_video_images_and_outcomes(tmp_path):
     outcome = run_demo(tmp_path)
-    for name in ("report.md", "episode.mp4", "timeline.png", "outcome.json", "episodes.jsonl", "perception_overlay.png"):
+    for name in ("report.md", "episode.mp4", "timeline.png", "outcome.json", "episodes.jsonl", "perception.png"):
         assert (tmp_path / name).stat().st_size > 100, name
     assert len(list((tmp_path / "images").glob("*.png"))) >= 4
     text = (tmp_path / "report.md").read_text()
-    assert outcome.status.value in text and "perception_overlay.png" in text
+    assert outcome.status.value in text and "perception.png" in text and "MediaPipe keypoints" in text
     # The same seed without the recorder: the report's snapshots draw their sensor noise apart.
     plain = run_episode(EpisodeSpec(scene_name="open-palm-tennis-ball", scene=SCENES.get("open-palm-tennis-ball"), seed=0),
                         POLICIES.get("soft-open-palm").build)
@@ -25,12 +25,12 @@ def test_the_main_job_writes_a_report_with_video_images_and_outcomes(tmp_path):
 @pytest.mark.episode
 @pytest.mark.sim
 def test_a_scene_without_the_default_cameras_records_with_its_own(tmp_path):
-    """The dexterous scene has only its two handover cameras; its pipeline keeps no soft chain result."""
+    """The dexterous scene has only its two handover cameras; its picture shows both clouds."""
     outcome = run_demo(tmp_path, scene_name="dexterous-ur5e-tennis-ball", policy="dexterous-ahg",
                        overrides=("model=ahg-small",))  # as the README runs it
-    assert (tmp_path / "episode.mp4").stat().st_size > 100 and not (tmp_path / "perception_overlay.png").exists()
+    assert (tmp_path / "episode.mp4").stat().st_size > 100 and (tmp_path / "perception.png").stat().st_size > 100
     text = (tmp_path / "report.md").read_text()
-    assert outcome.status.value in text and "The dex-high camera" in text
+    assert outcome.status.value in text and "The dex-high camera" in text and "precise object points" in text
 
 
 def test_the_demo_takes_config_overrides_and_refuses_bad_ones_before_writing(tmp_path):

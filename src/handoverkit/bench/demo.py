@@ -6,6 +6,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,11 +15,16 @@ from handoverkit.bench.painter import VIDEO_FPS, Painter, start_painter
 from handoverkit.bench.policies import POLICIES
 from handoverkit.bench.recordings import check_recordings, open_recordings
 from handoverkit.bench.report import format_markdown, summarize
+from handoverkit.bench.timeline import plot_timeline
 from handoverkit.bench.visuals import save_png
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.outcomes import EpisodeOutcome, append_outcome
 from handoverkit.sim.scenes import SCENES
 from handoverkit.sim.world import SimWorld
+
+if TYPE_CHECKING:
+    from handoverkit.bench.perception_pictures import PerceptionPicture
+    from handoverkit.control.handover import HandoverSpine
 
 
 @dataclass
@@ -53,41 +59,7 @@ class Recorder:
             self.painter.snapshot(world, f"{len(self.phases_seen):02d}_{phase}")
 
     def plot_timeline(self, path: Path, outcome: EpisodeOutcome, limit_n: float) -> None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(10, 4.2))
-        ax.plot(self.times_s, self.human_force_n, label="contact force on the human", color="#c62828")
-        ax.plot(self.times_s, self.grip_force_n, label="grip force on the object", color="#2e7d32")
-        ax.plot(self.times_s, self.wrist_force_n, label="wrist F/T |force|", color="#555", lw=0.8)
-        # Scaled to the data, so that forces of a few newtons are not flattened by a 140 N limit.
-        peak = max([1.0, *self.human_force_n, *self.grip_force_n, *self.wrist_force_n])
-        top = 1.35 * peak
-        ax.set_ylim(0, top)
-        if limit_n <= top:
-            ax.axhline(limit_n, ls="--", color="#c62828", lw=0.8, label=f"limit {limit_n:.0f} N")
-        else:
-            ax.text(0.995, 0.97, f"force limit on the human: {limit_n:.0f} N (above this scale)",
-                    transform=ax.transAxes, ha="right", va="top", fontsize=7, color="#c62828")
-        # Events closer than 0.2 s share a label; labels step down in three rows so they do not overlap.
-        merged: list[tuple[float, list[str]]] = []
-        for t, name in outcome.events:
-            if merged and t - merged[-1][0] < 0.2:
-                merged[-1][1].append(name)
-            else:
-                merged.append((t, [name]))
-        for k, (t, names) in enumerate(merged):
-            ax.axvline(t, color="#888", lw=0.6)
-            ax.text(t, top * (0.97 - 0.2 * (k % 3)), " " + " / ".join(names)[:48], rotation=90, va="top", fontsize=6.5)
-        ax.set_xlabel("simulated time (s)")
-        ax.set_ylabel("force (N)")
-        ax.set_title(f"{outcome.scene}: {outcome.status.value}")
-        ax.legend(fontsize=7, loc="upper left")
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
+        plot_timeline(path, self.times_s, self.human_force_n, self.grip_force_n, self.wrist_force_n, outcome, limit_n)
 
 
 def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str = "soft-open-palm", seed: int = 0,
@@ -132,13 +104,9 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
     # the timeline and the overlay are drawn here while the painter finishes the video
     try:
         recorder.plot_timeline(out / "timeline.png", outcome, spec.scene.contact_force_limit_n)
-        perception = holder["policy"].last_perception
-        if perception is not None and perception.chain is not None:  # the soft pipelines' hand and box
-            from handoverkit.perception.overlay import draw_overlay
-
-            save_png(out / "perception_overlay.png", draw_overlay(perception.frame, perception.chain))
-        else:
-            perception = None
+        picture = _perception_picture(holder["policy"])
+        if picture is not None:
+            save_png(out / "perception.png", picture.image)
     finally:
         painter.close()
     images = sorted(p.name for p in (out / "images").glob("*.png"))
@@ -155,9 +123,19 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
              f"The {cameras[1]} camera (colour, simulated depth with sensor noise, ground-truth "
              "segmentation) at each phase:", ""]
     lines += [f"![{name}](images/{name})" for name in images]
-    if perception is not None:
-        lines += ["", f"What the pipeline saw when it planned ({perception.frame.camera_name} camera: keypoints, hand "
-                  "frame, cube region, object mask and points, box):", "", "![perception](perception_overlay.png)"]
+    if picture is not None:
+        lines += ["", f"What the pipeline saw when it planned. {picture.caption}", "", "![perception](perception.png)"]
     lines += ["", "Phase transitions (simulated s): " + ", ".join(f"{n} {t:.2f}" for t, n in outcome.events)]
     (out / "report.md").write_text("\n".join(lines) + "\n")
     return outcome
+
+
+def _perception_picture(policy: HandoverSpine) -> PerceptionPicture | None:
+    """The picture of what the policy's strategy planned from (None: it never perceived, or it is
+    not a spine). The dexterous strategy keeps its chosen grasp (`chosen`) apart from its snapshot."""
+    from handoverkit.bench.perception_pictures import perception_picture
+
+    snapshot = getattr(policy, "last_perception", None)
+    if snapshot is None:
+        return None
+    return perception_picture(snapshot, policy.plan, decision=getattr(policy.strategy, "chosen", None))

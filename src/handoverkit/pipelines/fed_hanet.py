@@ -143,6 +143,11 @@ class GraspChoice:
     grasp: Pose
     surface_m: NDArray[np.float64]  # the seen surface point at the pixel
     jaw_width_m: float | None
+    # For reports: the view the pixel is in (FPP the wrist frame, MV the re-projected view) and its
+    # graspable probability per jaw angle (T x H x W, angles `thetas_deg`).
+    image: RGBDFrame | None = None
+    maps: NDArray[np.float32] | None = None
+    thetas_deg: tuple[float, ...] = ()
 
 
 def finger_pinch_report(outcome: EpisodeOutcome, pinch_force_n: float = PINCH_FORCE_N) -> dict[str, Any]:
@@ -189,13 +194,21 @@ class _FedHANet(HandoverStrategy):
     def predict(self, rgb: NDArray[np.uint8], depth: NDArray[Any], k: CameraIntrinsics,
                 psi: float | None) -> tuple[list[ViewCandidate], ViewCandidate]:
         """Candidates with depth, best first, and the best pixel of all (see predict_view)."""
+        from handoverkit.learning.hanet.predict import graspable_maps
+
         t0 = time.perf_counter()
+        self.maps = graspable_maps(self.model, rgb, np.asarray(depth, np.float32))  # kept for the chosen view's report
         out = predict_view(self.model, rgb, depth, k, top_k=self.config.top_k,
-                           min_separation_px=self.config.min_separation_px, psi_deg=psi)
+                           min_separation_px=self.config.min_separation_px, psi_deg=psi, maps=self.maps)
         self.infer_s.append(time.perf_counter() - t0)
         return out
 
+    def shown(self, choice: GraspChoice, image: RGBDFrame) -> GraspChoice:
+        """`choice` with its view and the maps of the last prediction (on that view), for reports."""
+        return replace(choice, image=image, maps=self.maps, thetas_deg=tuple(float(t) for t in self.model.config.thetas_deg))
+
     infer_s: list[float]
+    maps: NDArray[np.float32] | None = None  # the last prediction's graspable maps
 
     def choose(self, robot: Robot, view: int, cands: list[ViewCandidate], T_world_camera: Pose, k: CameraIntrinsics,
                depth: NDArray[Any], points_m: NDArray[np.float64]) -> GraspChoice | None:
@@ -395,7 +408,7 @@ class FedHANetFPP(_FedHANet):
                              "chosen": choice is not None})
         self.trace.append(self.visited[-1])
         if choice is not None and (self.best is None or choice.candidate.score > self.best.candidate.score):
-            self.best = self.choice = choice
+            self.best = self.choice = choice = self.shown(choice, frame)
             self.last_perception = PerceptionSnapshot(frames=(frame,), detail=choice)
 
     def track(self, robot: Robot, motion: Motion) -> None:
@@ -483,7 +496,8 @@ class FedHANetMV(_FedHANet):
                                "best_score": cands[0].score if cands else None, "chosen": choice is not None,
                                "render_s": round(render_s, 4), "valid_px": int((depth > 0).sum())})
             if choice is not None and (best is None or choice.candidate.score > best.candidate.score):
-                best = choice
+                best = choice = self.shown(choice, RGBDFrame(rgb=rgb, depth_m=np.asarray(depth, np.float32), intrinsics=self.view_k,
+                                                             T_world_camera=cam, camera_name=f"virtual view psi {psi:g} deg"))
                 self.last_perception = PerceptionSnapshot(frames=tuple(frames), detail=choice)
         self.trace.extend(self.views)
         if best is None:

@@ -170,14 +170,16 @@ def render_view(points_m: NDArray[np.float64], colors: NDArray[np.uint8], T_worl
 
 def predict_view(model: Any, rgb: NDArray[np.uint8], depth_m: NDArray[Any], intrinsics: CameraIntrinsics, *,
                  top_k: int, min_separation_px: int,
-                 psi_deg: float | None = None) -> tuple[list[ViewCandidate], ViewCandidate]:
+                 psi_deg: float | None = None, maps: NDArray[np.float32] | None = None
+                 ) -> tuple[list[ViewCandidate], ViewCandidate]:
     """HANet's best pixels of one view that have depth, best first (learning/hanet/predict.py),
     and the highest-scoring pixel of all, depth or not: the seed's target, whose missing depth
-    makes FPP move closer."""
+    makes FPP move closer. `maps`: the view's graspable maps when already computed."""
     from handoverkit.learning.hanet.predict import graspable_maps, predict_grasps
 
     k = intrinsics
-    maps = graspable_maps(model, rgb, np.asarray(depth_m, np.float32))  # T x H x W at the frame's size
+    if maps is None:
+        maps = graspable_maps(model, rgb, np.asarray(depth_m, np.float32))  # T x H x W at the frame's size
     t, v, u = np.unravel_index(int(np.argmax(maps)), maps.shape)
     top = ViewCandidate(pixel=(int(u), int(v)), theta_deg=float(model.config.thetas_deg[int(t)]),
                         score=float(maps[t, v, u]), psi_deg=psi_deg)

@@ -30,13 +30,13 @@ Orientation methods (grasping/orientation.py):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
+from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, PerceptionSnapshot, SpineConfig
 from handoverkit.control.motion import CartesianMove, line_followable
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorKind, SetClosure
@@ -44,6 +44,7 @@ from handoverkit.core.errors import ConfigError, PerceptionError, PlanningError
 from handoverkit.core.geometry import Pose, axis_angle_to_quat, matrix_to_quat, quat_to_matrix
 from handoverkit.grasping.utility_grasp import UtilityGrasp, UtilityGraspConfig, plan_utility_grasp
 from handoverkit.pipelines.registry import register_pipeline
+from handoverkit.pipelines.robot_to_human_seen import ObjectEstimate, R2HSeen
 
 METHODS = ("rule", "observation", "random")
 
@@ -94,17 +95,6 @@ class RobotToHumanConfig:
             raise ConfigError("random_draws and ik_seeds must be at least 1")
 
 
-@dataclass(frozen=True, kw_only=True)
-class ObjectEstimate:
-    """What perception found: the labelled points seen and the pose of the matched source."""
-
-    points_m: NDArray[np.float64]  # N x 3 world, the object's observed points
-    labels: NDArray[np.uint8]  # N UMD ids
-    labels_present: frozenset[int]
-    T_world_object: Pose  # the source cloud's object frame (handle at -x, opening at +z)
-    source: str
-
-
 def _rot_z(deg: float) -> NDArray[np.float64]:
     return quat_to_matrix(axis_angle_to_quat(np.array([0.0, 0.0, 1.0]), math.radians(deg)))
 
@@ -147,6 +137,8 @@ class RobotToHuman(HandoverStrategy):
         self.towards_receiver: NDArray[np.float64] | None = None
         self.trace = []
         self.last_failure = "no frame yet"
+        self.last_perception = None
+        self._look: tuple[Any, ...] | None = None  # the last look's frame, affordance map, crop, fitted model
 
     def locate(self, robot: Robot) -> ObjectEstimate:
         """The object from one frame of the table camera: what stands on the table (from depth), the
@@ -177,7 +169,8 @@ class RobotToHuman(HandoverStrategy):
         standing = _touching_table(pts, table_z)
         if int(standing.sum()) >= cfg.min_object_pixels:
             u, v, pts = u[standing], v[standing], pts[standing]
-        labels = self._segment_region(frame.rgb, depth, u, v)[v, u]
+        label_map = self._segment_region(frame.rgb, depth, u, v)
+        labels = label_map[v, u]
         keep = labels > 0
         if int(keep.sum()) < cfg.min_object_pixels:
             raise PerceptionError(f"the segmenter labelled {int(keep.sum())} of the object's {len(u)} pixels "
@@ -185,9 +178,12 @@ class RobotToHuman(HandoverStrategy):
         pts, lab = pts[keep], labels[keep].astype(np.uint8)
         seen = frozenset(present_labels(lab))
         if select_source(seen, "rule", self.sources) is self.sources["rule:container"]:
+            self._look = (frame, label_map, self._crop, None, None)
             return self._container(pts, lab, seen, table_z)
         source = select_source(seen, "observation" if self.method == "observation" else "rule", self.sources)
         est = affordance_icp(pts, lab, source, config=_icp_config())
+        # for the report: the source cloud where the fit put it
+        self._look = (frame, label_map, self._crop, est.T_frame_object.transform_points(source.points_m), source.labels)
         return ObjectEstimate(points_m=pts, labels=lab, labels_present=seen, T_world_object=est.T_frame_object,
                               source=source.name)
 
@@ -225,6 +221,7 @@ class RobotToHuman(HandoverStrategy):
         a, b = int(max(0, cu - half)), int(min(w, cu + half + 1))
         c, d = int(max(0, cv - half)), int(min(h, cv + half + 1))
         out = np.zeros((h, w), np.uint8)
+        self._crop = (a, c, b, d)  # kept for the report's picture
         out[c:d, a:b] = self.segmenter.segment(np.ascontiguousarray(rgb[c:d, a:b]), np.ascontiguousarray(depth[c:d, a:b]))
         return out
 
@@ -235,6 +232,11 @@ class RobotToHuman(HandoverStrategy):
             self.last_failure = str(exc)
             return False
         e = self.estimate
+        look, self._look = self._look, None
+        if look is not None:  # a locate of this class (the oracle's answers from the truth, unseen)
+            frame, label_map, crop, model_m, model_labels = look
+            self.last_perception = PerceptionSnapshot(frames=(frame,), detail=R2HSeen(
+                estimate=e, affordance_px=label_map, crop_px=crop, model_points_m=model_m, model_labels=model_labels))
         self.trace.append({"t_s": round(robot.time_s, 3), "labels": sorted(e.labels_present), "source": e.source,
                            "T_world_object": [round(float(x), 4) for x in (*e.T_world_object.position_m, *e.T_world_object.quat_wxyz)]})
         return True
@@ -291,7 +293,8 @@ class RobotToHuman(HandoverStrategy):
         from handoverkit.perception.receiver_laser import giver_frame
 
         self._relocate(robot)
-        receiver = estimate_receiver(robot.laser_scan())
+        scan = robot.laser_scan()
+        receiver = estimate_receiver(scan)
         frame = giver_frame(receiver.position_m, robot.base_pose())
         location = frame.handover_location_m(self.config.handover_height_m)
         R_world_giver = frame.T_world_giver.rotation
@@ -325,9 +328,17 @@ class RobotToHuman(HandoverStrategy):
             self.trace.append({"receiver_m": [round(float(x), 3) for x in receiver.position_m],
                                "location_m": [round(float(x), 3) for x in where],
                                "R_giver_object": np.round(R_giver_object, 3).tolist()})
+            self._show_receiver(scan, receiver.position_m, where)
             return pose
         raise PlanningError(f"none of the {tried} {self.method} handover orientations is reachable at or near the "
                             f"handover location {np.round(location, 2).tolist()} m")
+
+    def _show_receiver(self, scan: Any, receiver_m: NDArray[np.float64], location_m: NDArray[np.float64]) -> None:
+        """The report's snapshot gains the sweep, the receiver and the handover location."""
+        snap = self.last_perception
+        if snap is not None and isinstance(snap.detail, R2HSeen):
+            self.last_perception = replace(snap, detail=replace(snap.detail, scan=scan, receiver_m=np.asarray(receiver_m),
+                                                                handover_location_m=np.asarray(location_m)))
 
     def back_out_direction(self, robot: Robot) -> NDArray[np.float64]:
         """Out of the grasp and away from the receiver at once: the tool axis reversed plus the
