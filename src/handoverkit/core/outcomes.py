@@ -7,7 +7,7 @@ from collections.abc import Callable
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 
 class EpisodeStatus(str, Enum):
@@ -42,6 +42,9 @@ class EpisodeOutcome:
     reason: str
     timings: Timings
     max_human_force_n: float
+    # Simulated s at which the simulated giver let go: the simulator's truth, which the robot never
+    # sees; its own decision is the "release sensed" event, later by the sensing latency (or earlier when
+    # wrong: metrics.sensing.release_decision_correct). None: no giver, or it never let go.
     release_time_s: float | None = None
     metrics: dict[str, Any] = field(default_factory=dict)
     events: list[Any] = field(default_factory=list)  # (sim time s, event name) pairs
@@ -101,6 +104,14 @@ def _check_fields(d: dict[str, Any]) -> None:
         raise ValueError(f"metrics: expected an object, got {d['metrics']!r}")
     if not isinstance(d.get("events", []), list):
         raise ValueError(f"events: expected a list of [time (s), name] pairs, got {d['events']!r}")
+
+
+def outcome_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of one outcome line, shipped as core/outcome_schema.json;
+    docs/results_format.md describes the same fields for people."""
+    from importlib.resources import files
+
+    return cast(dict[str, Any], json.loads(files("handoverkit.core").joinpath("outcome_schema.json").read_text()))
 
 
 def append_outcome(path: Path, outcome: EpisodeOutcome) -> None:
