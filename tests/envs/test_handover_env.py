@@ -159,6 +159,24 @@ def test_the_time_limit_truncates():
 
 
 @pytest.mark.sim
+def test_diverged_physics_truncates_as_the_benchmark_counts_it(monkeypatch):
+    from handoverkit.control.robots.sim import SimRobot
+    from handoverkit.core.errors import SimulationError
+
+    env = HandoverEnv(PARALLEL, cameras=())
+    first, _ = env.reset(seed=0)
+
+    def diverge(robot):
+        raise SimulationError("physics diverged at t=0.002 s (NaN or exploding velocity)")
+
+    monkeypatch.setattr(SimRobot, "tick", diverge)
+    obs, reward, terminated, truncated, info = env.step(np.zeros(7, np.float32))
+    assert (terminated, truncated, info["status"], reward) == (False, True, "timeout", 0.0)
+    assert info["reason"].startswith("simulation diverged") and obs is first  # the last observation stands
+    env.close()
+
+
+@pytest.mark.sim
 def test_bad_actions_and_options_name_what_is_accepted():
     env = HandoverEnv(PARALLEL, cameras=())
     with pytest.raises(EpisodeEndedError, match="not been reset"):

@@ -116,13 +116,13 @@ class HandoverEnv(gymnasium.Env[dict[str, NDArray], NDArray[np.float32]]):
         self._actuator.begin(robot, action)
         limit = world.scene.config.contact_force_limit_n
         status: EpisodeStatus | None = None
-        reason, peak_n, t0 = "", 0.0, world.time_s
+        reason, peak_n, t0, diverged = "", 0.0, world.time_s, False
         for _ in range(self.substeps):
             self._actuator.tick(robot)
             try:
                 robot.tick()
-            except SimulationError as exc:
-                status, reason = EpisodeStatus.TIMEOUT, f"simulation diverged: {exc}"
+            except SimulationError as exc:  # counted as the benchmark counts it: a timeout
+                status, reason, diverged = EpisodeStatus.TIMEOUT, f"simulation diverged: {exc}", True
                 break
             force = world.human_contact_force_n()
             peak_n = max(peak_n, force)
@@ -136,7 +136,6 @@ class HandoverEnv(gymnasium.Env[dict[str, NDArray], NDArray[np.float32]]):
                 break
         if status is None and world.time_s >= cfg.max_episode_s - 1e-9:
             status, reason = EpisodeStatus.TIMEOUT, f"no outcome after {cfg.max_episode_s:g} simulated seconds"
-        diverged = status is EpisodeStatus.TIMEOUT and reason.startswith("simulation diverged")
         reward = self._reward(status, world.time_s - t0, shaped=not diverged)
         if not diverged:  # a diverged state renders nothing sensible: the last observation stands
             self._obs = self._reader.read(robot)
