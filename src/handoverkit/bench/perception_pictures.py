@@ -75,7 +75,8 @@ def _(detail: GraspChoice, snapshot: PerceptionSnapshot, decision: Any) -> tuple
         jaw_line(view, c.pixel, c.theta_deg)
         panels.append(titled(view, f"{detail.image.camera_name}: the chosen pixel"))
     if detail.maps is not None:
-        panels.append(grasp_maps(detail.maps, detail.thetas_deg, c.pixel, c.theta_deg))
+        panels.append(grasp_maps(detail.maps, detail.thetas_deg, c.pixel, c.theta_deg,
+                                  None if detail.image is None else detail.image.rgb))
     psi = "" if c.psi_deg is None else f", approach psi {c.psi_deg:g} deg"
     width = "" if detail.jaw_width_m is None else f", jaws {100 * detail.jaw_width_m:.1f} cm apart"
     return panels, (f"HANet's graspable probability per jaw angle on the view it chose from, the chosen pixel "
@@ -87,14 +88,21 @@ def _(detail: DexObservation, snapshot: PerceptionSnapshot, decision: Any) -> tu
     return dex_panels(detail, snapshot.frames, decision)
 
 
-def grasp_maps(maps: NDArray[np.float32], thetas_deg: tuple[float, ...], pixel: tuple[int, int],
-               theta_deg: float) -> NDArray[np.uint8]:
-    """The T maps in a 2-column grid, each titled with its angle; the chosen angle's framed."""
+def grasp_maps(maps: NDArray[np.float32], thetas_deg: tuple[float, ...], pixel: tuple[int, int], theta_deg: float,
+               under: NDArray[np.uint8] | None = None) -> NDArray[np.uint8]:
+    """The T maps in a 2-column grid, each titled with its angle, the chosen angle's framed; all on
+    one colour scale (0 to the largest value of any map), over the view in grey when `under` is given."""
     import cv2
 
+    maps = np.asarray(maps, np.float32)
+    top = max(float(maps.max()), 1e-6)
+    grey = None if under is None else np.repeat(under.mean(axis=2, keepdims=True), 3, axis=2)
     tiles = []
-    for t, m in enumerate(np.asarray(maps)):
-        heat = cv2.applyColorMap((np.clip(m, 0, 1) * 255).astype(np.uint8), cv2.COLORMAP_INFERNO)[..., ::-1].copy()
+    for t, m in enumerate(maps):
+        heat = cv2.applyColorMap((np.clip(m / top, 0, 1) * 255).astype(np.uint8), cv2.COLORMAP_INFERNO)[..., ::-1]
+        if grey is not None and grey.shape[:2] == heat.shape[:2]:
+            heat = 0.35 * grey + 0.65 * heat
+        heat = np.ascontiguousarray(heat.astype(np.uint8))
         angle = thetas_deg[t] if t < len(thetas_deg) else float("nan")
         chosen = abs(angle - theta_deg) < 1e-6
         if chosen:
@@ -118,10 +126,11 @@ def plan_marks(frame: RGBDFrame, plan: GraspPlan | None) -> NDArray[np.uint8]:
         a, b, centre = project(frame, np.stack([pre, tip, np.asarray(plan.object_center_m, float)]))
         if a is not None and b is not None:
             cv2.arrowedLine(img, a, b, MAGENTA, 2, cv2.LINE_AA, tipLength=0.25)
-        for p, colour, label in ((a, MAGENTA, "pre-grasp"), (centre, YELLOW, "object centre")):
+        # the labels on opposite sides: seen along the approach the two marks nearly coincide
+        for p, colour, label, (du, dv) in ((a, MAGENTA, "pre-grasp", (-88, -9)), (centre, YELLOW, "object centre", (9, 18))):
             if p is not None:
                 cv2.drawMarker(img, p, colour, cv2.MARKER_CROSS, 18, 2)
-                cv2.putText(img, label, (p[0] + 9, p[1] - 7), cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv2.LINE_AA)
+                cv2.putText(img, label, (p[0] + du, p[1] + dv), cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv2.LINE_AA)
     return titled(img, f"{frame.camera_name}: the plan")
 
 
