@@ -49,8 +49,8 @@ def timeline_figure(times_s: Sequence[float], human_force_n: Sequence[float], gr
     groups = merged_events(outcome.events)
     labels = [" / ".join(names) for _, names in groups]
     longest = max((len(text) for text in labels), default=10)
-    # The phase strip is as tall as its longest label set upright (about 0.05 in a character at 7 pt).
-    strip_in = min(4.0, 0.4 + 0.045 * longest)
+    # The phase strip is as tall as its longest label set upright (about 0.055 in a character at 7 pt) and the title.
+    strip_in = min(4.5, 0.6 + 0.055 * longest)
     fig, (ax_ph, ax_h, ax_r) = plt.subplots(3, 1, sharex=True, figsize=(11, strip_in + 4.8),
                                            gridspec_kw={"height_ratios": [strip_in, 2.0, 2.2]}, layout="constrained")
     for ax in (ax_ph, ax_h, ax_r):
