@@ -496,6 +496,28 @@ def test_a_yield_that_lasts_during_the_reach_ends_the_try_in_grasp_failure():
     assert spine.report.failure is EpisodeStatus.GRASP_FAILURE and "reach was blocked by the person" in spine.report.reason
 
 
+def test_a_person_who_keeps_pushing_the_reach_back_in_short_pushes_ends_the_try():
+    spine, robot = _in_reach()
+    t0 = robot.time_s
+    # 40 ms pushes above the yield fraction, 40 ms apart: none lasts the 0.1 s, together they do
+    robot.contact_force = lambda t: 15.0 if (t - t0) % 0.08 < 0.04 else 0.0
+    run(spine, robot)
+    assert spine.report.failure is EpisodeStatus.GRASP_FAILURE and "reach was blocked by the person" in spine.report.reason
+    assert spine.yields >= 3 and robot.time_s - t0 < 0.4
+
+
+def test_a_closed_hand_that_keeps_pressing_the_person_opens_and_ends_the_try():
+    spine, robot = episode()
+    assert run(spine, robot, in_phase(spine, "wait_release"))
+    t0 = robot.time_s
+    robot.contact_force = 15.0  # above the yield fraction, below the limit: a finger caught in the jaws
+    run(spine, robot)
+    assert spine.report.failure is EpisodeStatus.GRASP_FAILURE
+    assert spine.report.reason.startswith("the closed hand pressed the person in the wait_release: 15 N")
+    opened = [a for t, m, a in robot.commands if t >= t0 and m == "command_effector"]
+    assert opened and opened[0] == (SetClosure(closure=0.0),)
+
+
 # ---- sensor errors ----------------------------------------------------------------------------------
 def test_a_camera_that_fails_while_perceiving_only_delays_the_plan():
     camera = FlakyCamera()
@@ -578,7 +600,7 @@ def test_a_person_still_pressing_below_the_limit_is_yielded_to_or_backed_away_fr
     assert "yield_to_contact" in later or spine.phase is Phase.ENDED
 
 
-def test_the_hand_in_move_peaks_at_the_near_person_speed():
+def test_the_hand_in_move_peaks_at_its_speed():
     spine, robot = _hand_in()
     track = []
     while not robot.calls("set_wrist_tare") and robot.time_s < 10.0:
@@ -586,4 +608,5 @@ def test_the_hand_in_move_peaks_at_the_near_person_speed():
         robot.tick()
         track.append(np.asarray(robot.tool_pose().position_m))
     speeds = np.linalg.norm(np.diff(np.asarray(track), axis=0), axis=1) / robot.control_period_s
-    assert speeds.max() == pytest.approx(min(spine.config.near_person_speed_mps, spine.config.transit_speed_mps), rel=0.03)
+    cfg = spine.config
+    assert speeds.max() == pytest.approx(min(cfg.near_person_speed_mps, cfg.transit_speed_mps, cfg.hand_in_speed_mps), rel=0.03)

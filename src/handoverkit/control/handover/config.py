@@ -45,6 +45,10 @@ class SpineConfig:
     hand_in: bool = False  # an unreachable grasp waits for the object to be handed in
     hand_in_trigger_n: float = 3.0  # tared wrist force that says the object was pushed into the hand
     hand_in_timeout_s: float = 10.0
+    # The hand-in move's peak speed: all the way toward the person's hand, which may be in its path.
+    # At the near-person 0.12 m/s it hit the giver's palm with 144-188 N in two v2 offers (at 0.064
+    # m/s: 71-90 N); the seed gives no speed.
+    hand_in_speed_mps: float = 0.06
     # Robot-to-human: carrying the object to the receiver, gently (a heavy head held at one end
     # creeps in the jaws): along a straight tool line, or in joint space where it cannot be followed.
     present_speed_mps: float = 0.25
@@ -68,6 +72,7 @@ class SpineConfig:
         for name in ("perception_timeout_s", "transit_speed_mps", "angular_speed_rps",
                      "lift_speed_mps", "confirm_timeout_s", "release_timeout_s", "back_out_m", "back_out_speed_mps",
                      "carry_speed_mps", "back_off_m", "back_off_speed_mps", "hand_in_trigger_n", "hand_in_timeout_s",
+                     "hand_in_speed_mps",
                      "present_speed_mps", "present_angular_speed_rps", "present_joint_speed_rps", "planning_budget_s",
                      "take_trigger_n", "take_timeout_s", "sensor_timeout_s"):
             value = getattr(self, name)

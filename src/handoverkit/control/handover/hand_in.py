@@ -23,8 +23,9 @@ def start(spine: SpineState, robot: Robot, exc: UnreachableError) -> None:
     spine.tare_samples = []  # tared again at the waiting pose, not with an earlier try's samples
     preshape = cast(EffectorCommand, exc.preshape)  # given with `closest`
     robot.command_effector(preshape)
-    # Toward the person's hand all the way: at the near-person speed (its peak).
-    speed = min(spine.config.transit_speed_mps, spine.config.near_person_speed_mps)
+    # Toward the person's hand all the way: at most the near-person speed (peaks).
+    cfg = spine.config
+    speed = min(cfg.transit_speed_mps, cfg.near_person_speed_mps, cfg.hand_in_speed_mps)
     closest = cast(Pose, exc.closest)  # the caller checked
     spine.motion.start(closest, speed)
     spine.plan = GraspPlan(pregrasp=closest, preshape=preshape, object_center_m=closest.position_m)

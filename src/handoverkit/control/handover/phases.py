@@ -44,7 +44,8 @@ class Phase(str, Enum):
     ENDED = "ended"
 
 
-_RETRY_FROM = (Phase.REACH, Phase.SETTLE, Phase.APPROACH, Phase.HAND_IN, Phase.CONFIRM_HOLD, Phase.WAIT_RELEASE)
+_RETRY_FROM = (Phase.REACH, Phase.SETTLE, Phase.APPROACH, Phase.HAND_IN, Phase.CLOSE, Phase.LIFT, Phase.CONFIRM_HOLD,
+               Phase.WAIT_RELEASE, Phase.LET_GO, Phase.RETREAT, Phase.HOLD_HOME, Phase.CARRY)
 
 TRANSITIONS: dict[Phase, frozenset[Phase]] = {
     Phase.PERCEIVE: frozenset({Phase.REACH, Phase.HAND_IN, Phase.PERCEIVE}),
@@ -98,3 +99,7 @@ HOLDING = frozenset({Phase.CONFIRM_HOLD, Phase.WAIT_RELEASE, Phase.LET_GO, Phase
 # Phases whose moves go toward the person's hand; a force still on the person after the arm gave
 # way there ends the try (`YIELD_BEFORE_ABORT_S`).
 TOWARD_PERSON = frozenset({Phase.REACH, Phase.SETTLE, Phase.APPROACH, Phase.HAND_IN})
+# Human-to-robot phases with the hand closed: a force still on the person after the arm gave way
+# there is the hand itself holding the person (a finger caught between the jaws): it opens.
+CLOSED_ON = frozenset({Phase.CLOSE, Phase.LIFT, Phase.CONFIRM_HOLD, Phase.WAIT_RELEASE, Phase.LET_GO, Phase.RETREAT,
+                       Phase.HOLD_HOME, Phase.CARRY})

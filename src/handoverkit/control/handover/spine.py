@@ -20,13 +20,14 @@ from numpy.typing import NDArray
 from handoverkit.control.handover import back_off, hand_in, human_to_robot, pick, retry, robot_to_human
 from handoverkit.control.handover.config import YIELD_BEFORE_ABORT_S, SpineConfig
 from handoverkit.control.handover.motion_clock import Motion
-from handoverkit.control.handover.phases import HOLDING, TOWARD_PERSON, Phase
+from handoverkit.control.handover.phases import CLOSED_ON, HOLDING, TOWARD_PERSON, Phase
 from handoverkit.control.handover.report import PolicyReport
 from handoverkit.control.handover.state import SpineState
 from handoverkit.control.handover.strategy import GraspPlan, HandoverStrategy, PerceptionSnapshot
 from handoverkit.control.motion import MIN_JERK_PEAK_RATIO, CartesianMove
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
 from handoverkit.control.sensing import Debounced, HoldEstimator, ReleaseDetector
+from handoverkit.core.effector import SetClosure
 from handoverkit.core.errors import ConfigError, HandoverkitError, SensorError
 from handoverkit.core.geometry import Pose
 from handoverkit.core.outcomes import EpisodeStatus
@@ -75,7 +76,9 @@ class HandoverSpine(SpineState):
         self.pull = Debounced(self.config.take_confirm_s)  # robot-to-human: the receiver's pull
         self._sensor_failing_since: float | None = None
         self.tries = 0  # failed tries so far (max_attempts)
-        self._yielding, self._yield_since_s = False, 0.0
+        self._yielding = False
+        self._yield_phase: Phase | None = None  # the phase `_yielded_s` was counted in
+        self._yielded_s = 0.0  # time given way to a person in this phase, in all
         self.yields = 0  # times the arm yielded to a person (yield_fraction)
         self.phase = Phase.PERCEIVE
         self.report.enter(robot.time_s, Phase.PERCEIVE.value)
@@ -139,22 +142,29 @@ class HandoverSpine(SpineState):
     def _yield_to_person(self, robot: Robot, force: float, limit: float) -> bool:
         """Power and force limiting: above `yield_fraction` of the limit the arm gives way at once
         and no phase commands it; the yield lasts until the force is under `safety_fraction`.
-        True while yielding (this period's phase step is skipped)."""
+        A person still pressed above `yield_fraction` once the arm has given way for
+        `YIELD_BEFORE_ABORT_S` in a phase, in one yield or several, ends the try: on the way to the
+        person's hand the arm is held against them; with the hand closed, the hand holds them, and
+        it opens. True while yielding (this period's phase step is skipped)."""
         cfg = self.config
         high = max(cfg.yield_fraction, cfg.safety_fraction) * limit
         if force > high or (self._yielding and force > cfg.safety_fraction * limit):
             if not self._yielding:
-                self._yielding, self._yield_since_s = True, robot.time_s
+                self._yielding = True
                 self.yields += 1
                 self.event(f"yield: contact force on the person {force:.0f} N")
-            if (force > high and robot.time_s - self._yield_since_s > YIELD_BEFORE_ABORT_S
-                    and self.phase in TOWARD_PERSON):
-                # Still pressed after giving way: the arm is held against the person (a joint at its
-                # limit, the tool caught in the giver's hand). This try ends here, the arm stopped
-                # (with tries left: open, back out, home, perceive again).
-                retry.retry_or_fail(self, robot, EpisodeStatus.GRASP_FAILURE,
-                                    f"the {self.phase.value} was blocked by the person: {force:.0f} N held after "
-                                    f"the arm gave way")
+            if self._yield_phase is not self.phase:
+                self._yield_phase, self._yielded_s = self.phase, 0.0
+            self._yielded_s += robot.control_period_s
+            if force > high and self._yielded_s > YIELD_BEFORE_ABORT_S and self.phase in TOWARD_PERSON | CLOSED_ON:
+                if self.phase in CLOSED_ON:
+                    robot.command_effector(SetClosure(closure=0.0))
+                    what = f"the closed hand pressed the person in the {self.phase.value}"
+                    reason = f"{what}: {force:.0f} N held after the arm gave way; the hand opened"
+                else:
+                    reason = f"the {self.phase.value} was blocked by the person: {force:.0f} N held after the arm gave way"
+                # The try ends here, the arm stopped (with tries left: open, back out, home, perceive again).
+                retry.retry_or_fail(self, robot, EpisodeStatus.GRASP_FAILURE, reason)
                 self._yielding = False
                 return True
             robot.yield_to_contact()
