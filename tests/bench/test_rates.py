@@ -64,3 +64,9 @@ def test_the_leaderboard_gives_a_row_per_pipeline_and_family_with_counts_and_int
     assert got[0]["successes"] == "2" and float(got[0]["success_ci95_low"]) == pytest.approx(0.2077, abs=1e-4)
     assert got[2]["time_to_handover_s"] == ""  # no handover to time: an empty cell, not nan
     assert (tmp_path / "leaderboard.png").stat().st_size > 1000
+
+
+def test_the_experiments_count_cell_gives_the_count_and_the_share():
+    from handoverkit.bench.rates import count_cell
+
+    assert count_cell(9, 20) == "9/20 (45 %)" and count_cell(1, 3, 1) == "1/3 (33.3 %)" and count_cell(0, 0) == "-"

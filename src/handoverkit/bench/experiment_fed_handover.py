@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 from typing import Any, cast
 
@@ -24,11 +25,14 @@ import numpy as np
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.experiment_registry import Experiment, Trial, new_figure, register_experiment, save_figure
 from handoverkit.bench.policies import POLICIES
+from handoverkit.bench.rates import count_cell
 from handoverkit.bench.suite import OPEN_PALM_ONLY
 from handoverkit.core.errors import SceneError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 from handoverkit.sim.config import GiverConfig
 from handoverkit.sim.scenes import compose
+
+_pct = partial(count_cell, digits=1)  # this report's shares, with one decimal
 
 SCENE = "pinch-banana"  # the parallel-jaw arm with its wrist and two scene cameras
 MODES = ("fed-hanet-fpp", "fed-hanet-mv")
@@ -96,10 +100,6 @@ def run_fed_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "object": trial.object, "hold": trial.condition,
                                      "offer": the_offer, "offer_redraws": attempt - 1, "hand_in": used_hand_in(outcome),
                                      **finger_pinch_report(outcome)})
-
-
-def _pct(k: int, n: int) -> str:
-    return f"{k}/{n} ({100 * k / n:.1f} %)" if n else "-"
 
 
 def _ok(o: EpisodeOutcome) -> bool:

@@ -30,6 +30,7 @@ import numpy as np
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.experiment_registry import Experiment, Trial, new_figure, register_experiment, save_figure
 from handoverkit.bench.policies import POLICIES
+from handoverkit.bench.rates import count_cell
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 from handoverkit.sim.receiver import ReceiverConfig
 from handoverkit.sim.scenes import compose
@@ -72,10 +73,6 @@ def run_r2h_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "layout": lay, "settings": list(trial.overrides)})
 
 
-def _pct(k: int, n: int) -> str:
-    return f"{k}/{n} ({100 * k / n:.0f} %)" if n else "-"
-
-
 def _error(o: EpisodeOutcome) -> float | None:
     ori = (o.metrics.get("r2h") or {}).get("orientation") or {}
     return ori.get("handle_deg", ori.get("tilt_deg"))
@@ -92,14 +89,14 @@ def _table(objects: tuple[str, ...]):
             cells = []
             for m in METHODS:
                 sel = by[(obj, m)]
-                cells.append(f"{_pct(sum(o.status in HANDED for o in sel), len(sel))} / "
-                             f"{_pct(sum(o.status is EpisodeStatus.SUCCESS for o in sel), len(sel))}")
+                cells.append(f"{count_cell(sum(o.status in HANDED for o in sel), len(sel))} / "
+                             f"{count_cell(sum(o.status is EpisodeStatus.SUCCESS for o in sel), len(sel))}")
             lines.append(f"| {obj} | " + " | ".join(cells) + " |")
         cells = []
         for m in METHODS:
             sel = [o for o in outcomes if o.policy == m]
-            cells.append(f"**{_pct(sum(o.status in HANDED for o in sel), len(sel))} / "
-                         f"{_pct(sum(o.status is EpisodeStatus.SUCCESS for o in sel), len(sel))}**")
+            cells.append(f"**{count_cell(sum(o.status in HANDED for o in sel), len(sel))} / "
+                         f"{count_cell(sum(o.status is EpisodeStatus.SUCCESS for o in sel), len(sel))}**")
         lines.append("| **overall** | " + " | ".join(cells) + " |")
         seed = [f"{100 * SEED_TABLE3[m][0]:.2f} % / {100 * SEED_TABLE3[m][1]:.2f} %" if m in SEED_TABLE3 else "(not run)"
                 for m in METHODS]

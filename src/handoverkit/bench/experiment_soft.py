@@ -23,6 +23,7 @@ from typing import Any, cast
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.experiment_registry import Experiment, Trial, new_figure, register_experiment, save_figure
 from handoverkit.bench.policies import POLICIES
+from handoverkit.bench.rates import count_cell
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 from handoverkit.sim.config import GiverConfig, MotionConfig, MotionKind
 from handoverkit.sim.objects import OBJECTS
@@ -77,9 +78,7 @@ def _givers(trials: int) -> Iterator[Trial]:
 
 
 def _rate(outcomes: list[EpisodeOutcome]) -> str:
-    n = len(outcomes)
-    k = sum(o.status is EpisodeStatus.SUCCESS for o in outcomes)
-    return f"{k}/{n} ({100 * k / n:.0f} %)" if n else "-"
+    return count_cell(sum(o.status is EpisodeStatus.SUCCESS for o in outcomes), len(outcomes))
 
 
 

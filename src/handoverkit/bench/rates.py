@@ -27,6 +27,11 @@ def rate_cell(k: int, n: int) -> str:
     return NO_VALUE if n <= 0 else f"{100 * k / n:.0f} % ({k}/{n})"
 
 
+def count_cell(k: int, n: int, digits: int = 0) -> str:
+    """'9/20 (45 %)' (the share with `digits` decimals), or '-' without episodes: the experiments' reports."""
+    return NO_VALUE if n <= 0 else f"{k}/{n} ({100 * k / n:.{digits}f} %)"
+
+
 def interval_cell(k: int, n: int) -> str:
     """The 95 % Wilson interval in percent, '26-66 %', or '-' without episodes."""
     if n <= 0:
@@ -40,4 +45,4 @@ def number_cell(value: float | None, digits: int) -> str:
     return NO_VALUE if value is None or math.isnan(value) else f"{value:.{digits}f}"
 
 
-__all__ = ["NO_VALUE", "Z_95", "interval_cell", "number_cell", "rate_cell", "wilson_interval"]
+__all__ = ["NO_VALUE", "Z_95", "count_cell", "interval_cell", "number_cell", "rate_cell", "wilson_interval"]

@@ -11,11 +11,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from handoverkit.bench.rates import count_cell
 from handoverkit.core.outcomes import EpisodeOutcome
-
-
-def _pct(k: int, n: int) -> str:
-    return f"{k}/{n} ({100 * k / n:.1f} %)" if n else "-"
 
 
 def _ms(values: list[float]) -> str:
@@ -51,8 +48,8 @@ def _row(policy: str, hold: str, items: list[dict]) -> str:
     right = sum(bool(s["release_decision_correct"]) for s in decisions)
     hold_lat = [s["hold_latency_s"] for s in believed if s.get("hold_latency_s") is not None]
     rel_lat = [s["release_latency_s"] for s in decisions if s.get("release_latency_s") is not None]
-    return (f"| {policy} | {hold} | {len(items)} | {len(believed)} | {_pct(agree, periods)} | {_ms(hold_lat)} | "
-            f"{_pct(right, len(decisions))} | {_ms(rel_lat)} |")
+    return (f"| {policy} | {hold} | {len(items)} | {len(believed)} | {count_cell(agree, periods, 1)} | {_ms(hold_lat)} | "
+            f"{count_cell(right, len(decisions), 1)} | {_ms(rel_lat)} |")
 
 
 __all__ = ["sensing_table"]
