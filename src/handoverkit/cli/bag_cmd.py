@@ -117,7 +117,7 @@ def _kinematics(args: argparse.Namespace, cfg: Any) -> Any:
     arm = args.arm or ("panda" if cfg is not None and cfg.backend == "franka" else "none")
     if arm == "none":
         return None
-    from handoverkit.control.robots.franka import PandaKinematics
+    from handoverkit.control.robots.panda_kinematics import PandaKinematics
 
     return PandaKinematics()
 

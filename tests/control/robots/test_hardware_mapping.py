@@ -108,7 +108,6 @@ def test_every_ur_rtde_name_the_driver_uses_exists_in_ur_rtde():
 
 
 # ---- the Panda's kinematic model --------------------------------------------------------------------
-@pytest.mark.sim
 def test_the_panda_model_puts_the_hand_tcp_where_libfranka_does():
     k = PandaKinematics()
     pose = k.forward(np.zeros(7))
@@ -121,7 +120,6 @@ def test_the_panda_model_puts_the_hand_tcp_where_libfranka_does():
     assert np.allclose(k.upper_rad, [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973])
 
 
-@pytest.mark.sim
 def test_the_panda_model_follows_the_ee_frame_set_in_desk_and_solves_ik():
     F_T_EE = np.eye(4)
     F_T_EE[2, 3] = 0.2  # a longer tool, no rotation
@@ -183,3 +181,39 @@ def test_the_driver_modules_import_without_their_vendor_libraries():
         text = Path(module.__file__).read_text()
         top = text.split("\nclass ")[0]
         assert not re.search(r"^import (franky|rtde_control|rtde_receive)|^from (franky|rtde_\w+) import", top, re.M)
+
+
+@pytest.mark.sim
+def test_the_panda_model_is_the_vendored_mujoco_panda():
+    """Franka's parameters in NumPy against the simulator's Panda (the driver no longer needs it)."""
+    import mujoco
+
+    from handoverkit.control.robots.panda_kinematics import FLANGE_Z_M, HAND_F_T_EE
+    from handoverkit.core.geometry import matrix_to_quat
+    from handoverkit.sim.arms import ARMS
+
+    spec = ARMS.get("panda").build()
+    T = np.eye(4)
+    T[2, 3] = FLANGE_Z_M
+    T = T @ HAND_F_T_EE
+    spec.body("link7").add_site(name="tool", pos=T[:3, 3], quat=matrix_to_quat(T[:3, :3]))
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    qadr = [model.jnt_qposadr[model.joint(f"joint{i}").id] for i in range(1, 8)]
+    k = PandaKinematics()
+    for q in np.random.default_rng(0).uniform(k.lower_rad, k.upper_rad, size=(50, 7)):
+        data.qpos[qadr] = q
+        mujoco.mj_kinematics(model, data)
+        pose = k.forward(q)
+        assert np.allclose(pose.position_m, data.site("tool").xpos, atol=1e-9)
+        assert np.allclose(pose.rotation, data.site("tool").xmat.reshape(3, 3), atol=1e-9)
+
+
+def test_the_franka_driver_needs_no_simulator():
+    import subprocess
+    import sys
+
+    code = ("import sys, handoverkit.control.robots.franka; "
+            "print(sorted(m for m in sys.modules if m.startswith('handoverkit.sim') or m == 'mujoco'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "[]", out

@@ -40,7 +40,7 @@ REACH_M = 0.85  # a Panda's reach, for IK without a kinematic model
 
 
 class ArmKinematics(Protocol):
-    """What the bag robot needs of an arm model (control/robots/franka.py's PandaKinematics is one)."""
+    """What the bag robot needs of an arm model (control/robots/panda_kinematics.py's PandaKinematics is one)."""
 
     lower_rad: NDArray[np.float64]
     upper_rad: NDArray[np.float64]

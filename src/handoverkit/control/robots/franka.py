@@ -24,10 +24,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, Robot, Wrench
+from handoverkit.control.robots.panda_kinematics import PandaKinematics
 from handoverkit.control.robots.robot_file import RobotFileCameras, RobotFileConfig
 from handoverkit.core.effector import EffectorCommand, EffectorKind, EffectorState, Grip, SetClosure
 from handoverkit.core.errors import ConfigError, HandoverkitError, RobotConnectionError
-from handoverkit.core.geometry import Pose, matrix_to_quat
+from handoverkit.core.geometry import Pose
 from handoverkit.sensors.base import CameraSource
 
 # Every franky name this driver touches, by owner: the tests assert each exists in the installed franky.
@@ -49,9 +50,6 @@ FRANKY_API: dict[str, tuple[str, ...]] = {
 }
 
 FRANKA_MAX_SPEED_MPS = 1.7  # the Panda's Cartesian speed limit: max_speed_mps is a fraction of it
-FLANGE_Z_M = 0.107  # link7 to flange F, from Franka's kinematic parameters
-HAND_F_T_EE = np.array([[np.sqrt(0.5), np.sqrt(0.5), 0, 0], [-np.sqrt(0.5), np.sqrt(0.5), 0, 0],
-                        [0, 0, 1, 0.1034], [0, 0, 0, 1]])  # the Franka Hand's TCP: Desk's default F_T_EE
 _GRIPPER_SPEED_MPS = 0.1
 _GRASP_EPSILON_M = 0.1  # accept any final width: hold sensing reads the width, not grasp()'s verdict
 _POSTURE_STIFFNESS = 5.0  # N m/rad, nullspace pull toward the posture
@@ -61,48 +59,6 @@ _GAINS_TIME_CONSTANT_S = 0.02
 
 def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
-
-
-class PandaKinematics:
-    """Forward and inverse kinematics of the vendored MuJoCo Panda, with the tool at F_T_EE.
-
-    MuJoCo here is a kinematic model only (no simulation): the Panda's base is MuJoCo's origin and
-    the tool site sits on link7 at the flange times the EE transform set in Desk, so its pose is
-    the O_T_EE that libfranka reports."""
-
-    def __init__(self, F_T_EE: NDArray[np.float64] = HAND_F_T_EE) -> None:
-        import mujoco
-
-        from handoverkit.control.ik import SiteIK
-        from handoverkit.sim.arms import ARMS
-
-        arm = ARMS.get("panda")
-        spec = arm.build()
-        T = np.eye(4)
-        T[2, 3] = FLANGE_Z_M
-        T = T @ np.asarray(F_T_EE, dtype=float)
-        spec.body("link7").add_site(name="tool", pos=T[:3, 3], quat=matrix_to_quat(T[:3, :3]))
-        self.model = spec.compile()
-        self._data = mujoco.MjData(self.model)
-        self._site = self.model.site("tool").id
-        joints = [self.model.joint(f"joint{i}").id for i in range(1, 8)]
-        self._qadr = [self.model.jnt_qposadr[j] for j in joints]
-        self._ik = SiteIK(self.model, self._site, joints)
-        self.lower_rad, self.upper_rad = (np.array(v) for v in self.model.jnt_range[joints].T)
-        self.home_rad = np.array(arm.home_qpos_rad)
-
-    def forward(self, q_rad: NDArray[np.float64]) -> Pose:
-        import mujoco
-
-        self._data.qpos[self._qadr] = q_rad
-        mujoco.mj_kinematics(self.model, self._data)
-        T = np.eye(4)
-        T[:3, :3] = self._data.site_xmat[self._site].reshape(3, 3)
-        T[:3, 3] = self._data.site_xpos[self._site]
-        return Pose.from_matrix(T)
-
-    def solve(self, pose: Pose, q_seed_rad: NDArray[np.float64], *, max_iters: int = 300, tol_pos_m: float = 1e-3) -> IKSolution:
-        return self._ik.solve(pose, np.asarray(q_seed_rad, dtype=float), max_iters=max_iters, tol_pos_m=tol_pos_m)
 
 
 def tool_to_base_gains(R_base_tool: NDArray[np.float64], gains: ImpedanceGains) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
