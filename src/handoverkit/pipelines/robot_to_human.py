@@ -111,6 +111,9 @@ class RobotToHuman(HandoverStrategy):
     effector_kind = EffectorKind.PARALLEL_JAW
     robot_to_human = True
     approach_label = "descend"
+    # the last look's frame, affordance map, crop and fitted model (None: a locate that did not look,
+    # such as the oracle's from the truth, which sets up in its own `start`)
+    _look: tuple[Any, ...] | None = None
 
     def __init__(self, config: RobotToHumanConfig | None = None) -> None:
         self.config = config or RobotToHumanConfig()
@@ -138,7 +141,7 @@ class RobotToHuman(HandoverStrategy):
         self.trace = []
         self.last_failure = "no frame yet"
         self.last_perception = None
-        self._look: tuple[Any, ...] | None = None  # the last look's frame, affordance map, crop, fitted model
+        self._look = None
 
     def locate(self, robot: Robot) -> ObjectEstimate:
         """The object from one frame of the table camera: what stands on the table (from depth), the
