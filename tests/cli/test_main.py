@@ -172,3 +172,20 @@ def test_experiment_dry_run_lists_the_episodes_per_pipeline_and_runs_none(tmp_pa
     assert "soft-2: 156 episodes, 0 already in" in text
     assert "soft-open-palm: 78 to run over 3 object(s)" in text and "soft-baseline-pinch: 78 to run" in text
     assert not out.exists()  # nothing run, nothing written
+
+
+def test_a_bug_is_one_line_naming_it_and_the_traceback_comes_on_request(monkeypatch, capsys):
+    import handoverkit.cli.main as cli
+
+    def broken(args):
+        raise AttributeError("'Thing' object has no attribute '_look'")
+
+    monkeypatch.setattr(cli, "cmd_pipeline_list", broken)  # bound when main builds its parser
+    monkeypatch.delenv("HANDOVERKIT_TRACEBACK", raising=False)
+    assert main(["pipeline", "list"]) == 3
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and err.startswith("internal error, a bug in handoverkit: AttributeError:")
+    assert "_look" in err and "HANDOVERKIT_TRACEBACK=1" in err
+    monkeypatch.setenv("HANDOVERKIT_TRACEBACK", "1")
+    with pytest.raises(AttributeError):
+        main(["pipeline", "list"])

@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import traceback
 from pathlib import Path
 from typing import cast
 
@@ -561,6 +563,14 @@ def _guarded(run) -> int:
     except KeyboardInterrupt:
         print("interrupted; finished episodes are kept in the results file", file=sys.stderr)
         return 130
+    except Exception as exc:  # noqa: BLE001  (a bug: one line, the traceback on request)
+        if os.environ.get("HANDOVERKIT_TRACEBACK"):
+            raise
+        where = traceback.extract_tb(exc.__traceback__)[-1]
+        print(f"internal error, a bug in handoverkit: {type(exc).__name__}: {exc} ({Path(where.filename).name}:"
+              f"{where.lineno}); finished episodes are kept in the results file; HANDOVERKIT_TRACEBACK=1 shows the "
+              "traceback", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":
