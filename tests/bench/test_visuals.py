@@ -19,7 +19,7 @@ def test_a_panel_gets_a_title_strip_and_the_depth_panel_a_colour_bar():
     assert 0.5 <= near < far <= 2.0
 
 
-def test_the_timeline_is_scaled_to_its_forces_and_notes_a_limit_above_them(tmp_path, monkeypatch):
+def test_the_timeline_draws_the_limit_on_the_human_force_and_scales_the_robots_forces_to_them(tmp_path, monkeypatch):
     import matplotlib.axes
 
     rec = Recorder(out=tmp_path)
@@ -39,8 +39,8 @@ def test_the_timeline_is_scaled_to_its_forces_and_notes_a_limit_above_them(tmp_p
                         lambda self, *a, **k: (texts.append(a[2] if len(a) > 2 else ""), original(self, *a, **k))[1])
     rec.plot_timeline(tmp_path / "timeline.png", outcome, 140.0)
     assert Path(tmp_path / "timeline.png").stat().st_size > 1000
-    assert limits and limits[0] < 10.0  # 6 N of grip force are not flattened by the 140 N limit
-    assert any("140 N (above this scale)" in t for t in texts)
+    # the force on the human against its 140 N limit; the robot's 6 N grip on its own scale, not flattened by it
+    assert any(top >= 140.0 for top in limits) and any(top < 10.0 for top in limits)
     assert any("perceive / reach" in t for t in texts) and any("close / lift" in t for t in texts)
 
 
