@@ -42,7 +42,7 @@ def test_ik_reaches_poses_of_random_configurations_within_the_joint_limits(arm):
 
 def _plain_dls(ik, target, q_init, qpos_full, max_iters, tol_pos_m, tol_rot_rad=1e-2, damping=1e-2):
     """The textbook damped least-squares loop the solver's buffers and skipped passes must match."""
-    from handoverkit.control.ik import _rotation_error
+    from handoverkit.core.geometry import rotation_error_vec
 
     m, d = ik.model, mujoco.MjData(ik.model)
     d.qpos[:] = qpos_full
@@ -55,7 +55,7 @@ def _plain_dls(ik, target, q_init, qpos_full, max_iters, tol_pos_m, tol_rot_rad=
         mujoco.mj_comPos(m, d)
         ep = np.array(target.position_m) - d.site_xpos[ik.site_id]
         mujoco.mju_mat2Quat(site_q, d.site_xmat[ik.site_id])
-        er = _rotation_error(np.array(target.quat_wxyz), site_q)
+        er = rotation_error_vec(np.array(target.quat_wxyz), site_q)
         if np.linalg.norm(ep) < tol_pos_m and np.linalg.norm(er) < tol_rot_rad:
             return q, True
         mujoco.mj_jacSite(m, d, jp, jr, ik.site_id)

@@ -8,21 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.control.robots.base import IKSolution
-from handoverkit.core.geometry import Pose
-
-
-def _rotation_error(q_target: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """2 x the vector part of q_target * conj(q): quat_multiply's products and sums, in Python floats
-    (the same IEEE operations as NumPy's scalars, several times faster, every control period)."""
-    w1, x1, y1, z1 = (float(v) for v in q_target)
-    w2, x2, y2, z2 = float(q[0]), -float(q[1]), -float(q[2]), -float(q[3])
-    e = [w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-         w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-         w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-         w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2]
-    if e[0] < 0:
-        e = [-v for v in e]
-    return 2.0 * np.array(e[1:])
+from handoverkit.core.geometry import Pose, rotation_error_vec
 
 
 class SiteIK:
@@ -59,7 +45,7 @@ class SiteIK:
             mujoco.mj_kinematics(m, d)
             ep = target_p - d.site_xpos[self.site_id]
             mujoco.mju_mat2Quat(site_q, d.site_xmat[self.site_id])
-            er = np.zeros(3) if position_only else _rotation_error(target_q, site_q)
+            er = np.zeros(3) if position_only else rotation_error_vec(target_q, site_q)
             pos_err, rot_err = math.sqrt(ep.dot(ep)), math.sqrt(er.dot(er))  # np.linalg.norm's own sums
             if pos_err < tol_pos_m and rot_err < tol_rot_rad:
                 return IKSolution(q_rad=q, position_error_m=pos_err, rotation_error_rad=rot_err, converged=True)

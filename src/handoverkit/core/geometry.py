@@ -77,6 +77,21 @@ def euler_xyz_to_quat(rx: float, ry: float, rz: float) -> NDArray[np.float64]:
     return quat_multiply(qz, quat_multiply(qy, qx))
 
 
+def rotation_error_vec(q_target: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The rotation from `q` to `q_target` as a small-angle vector (IK's error): 2 x the vector part of
+    q_target * conj(q), the shorter way round; quat_multiply's products and sums, in Python floats
+    (the same IEEE operations as NumPy's scalars, several times faster, every control period)."""
+    w1, x1, y1, z1 = (float(v) for v in q_target)
+    w2, x2, y2, z2 = float(q[0]), -float(q[1]), -float(q[2]), -float(q[3])
+    e = [w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+         w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+         w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+         w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2]
+    if e[0] < 0:
+        e = [-v for v in e]
+    return 2.0 * np.array(e[1:])
+
+
 def rotation_angle_rad(R_a: NDArray[np.float64], R_b: NDArray[np.float64]) -> float:
     """Angle of the rotation that takes R_a to R_b."""
     c = (np.trace(R_a.T @ R_b) - 1.0) / 2.0

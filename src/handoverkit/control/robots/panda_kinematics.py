@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.control.robots.base import IKSolution
-from handoverkit.core.geometry import Pose, matrix_to_quat, quat_multiply
+from handoverkit.core.geometry import Pose, matrix_to_quat, rotation_error_vec
 
 # (a_{i-1} m, d_i m, alpha_{i-1} rad) of joints 1-7, then the flange
 DH = ((0.0, 0.333, 0.0), (0.0, 0.0, -math.pi / 2), (0.0, 0.316, math.pi / 2), (0.0825, 0.0, math.pi / 2),
@@ -61,9 +61,7 @@ class PandaKinematics:
         for _ in range(max_iters):
             frames, tool = self._frames(q)
             ep = target_p - tool[:3, 3]
-            q_now = matrix_to_quat(tool[:3, :3])
-            dq_err = quat_multiply(target_q, q_now * np.array([1.0, -1.0, -1.0, -1.0]))
-            er = 2.0 * (dq_err[1:] if dq_err[0] >= 0 else -dq_err[1:])
+            er = rotation_error_vec(target_q, matrix_to_quat(tool[:3, :3]))
             pos_err, rot_err = float(np.linalg.norm(ep)), float(np.linalg.norm(er))
             if pos_err < tol_pos_m and rot_err < tol_rot_rad:
                 return IKSolution(q_rad=q, position_error_m=pos_err, rotation_error_rad=rot_err, converged=True)
