@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import Enum
 
@@ -24,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorState
-from handoverkit.core.errors import ConfigError, SensorError
+from handoverkit.core.errors import ConfigError, SensorError, UnknownNameError
 from handoverkit.core.geometry import Pose
 from handoverkit.core.scan import LaserScan
 from handoverkit.sensors.base import CameraSource
@@ -99,6 +100,13 @@ class PeriodClock:
         now = time.monotonic()
         self._next = max(self._next + self.period_s, now)
         time.sleep(self._next - now)
+
+
+def named_camera(cameras: Mapping[str, CameraSource], name: str) -> CameraSource:
+    """`cameras[name]`, or the UnknownNameError `Robot.camera` promises, listing the names there are."""
+    if name not in cameras:
+        raise UnknownNameError("camera", name, cameras)
+    return cameras[name]
 
 
 class Robot(ABC):
@@ -221,4 +229,4 @@ class Robot(ABC):
         """Release the connection and the cameras; safe to call twice."""
 
 
-__all__ = ["HandoverTask", "IKSolution", "ImpedanceGains", "Indicator", "PeriodClock", "Robot", "Wrench"]
+__all__ = ["HandoverTask", "IKSolution", "ImpedanceGains", "Indicator", "PeriodClock", "Robot", "Wrench", "named_camera"]

@@ -21,9 +21,9 @@ from typing import Any, TypeAlias, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Indicator, Robot, Wrench
+from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Indicator, Robot, Wrench, named_camera
 from handoverkit.core.effector import EffectorCommand, EffectorInfo, EffectorKind, EffectorState, Grip, SetClosure
-from handoverkit.core.errors import ConfigError, UnknownNameError
+from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import Pose
 from handoverkit.sensors.base import CameraSource
 
@@ -102,9 +102,7 @@ class FakeRobot(Robot):
         return tuple(self._cameras)
 
     def camera(self, name: str) -> CameraSource:
-        if name not in self._cameras:
-            raise UnknownNameError("camera", name, self._cameras)
-        return self._cameras[name]
+        return named_camera(self._cameras, name)
 
     def joint_positions_rad(self) -> NDArray[np.float64]:
         return self._q.copy()

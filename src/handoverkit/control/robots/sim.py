@@ -21,7 +21,7 @@ from handoverkit.control.ik import SiteIK
 from handoverkit.control.impedance import CartesianImpedance
 from handoverkit.control.planning import RRTConnectPlanner
 from handoverkit.control.robots import sim_effectors as ec
-from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Indicator, Robot, Wrench
+from handoverkit.control.robots.base import IKSolution, ImpedanceGains, Indicator, Robot, Wrench, named_camera
 from handoverkit.core.effector import (
     EffectorCommand,
     EffectorInfo,
@@ -32,7 +32,7 @@ from handoverkit.core.effector import (
     SetJoints,
     SetPinch,
 )
-from handoverkit.core.errors import ConfigError, PlanningError, UnknownNameError
+from handoverkit.core.errors import ConfigError, PlanningError
 from handoverkit.core.geometry import Pose
 from handoverkit.core.scan import LaserScan
 from handoverkit.sensors.base import CameraSource
@@ -101,9 +101,7 @@ class SimRobot(Robot):
         return tuple(self._cameras)
 
     def camera(self, name: str) -> CameraSource:
-        if name not in self._cameras:
-            raise UnknownNameError("camera", name, self._cameras)
-        return self._cameras[name]
+        return named_camera(self._cameras, name)
 
     def base_pose(self) -> Pose:
         return Pose(position_m=ROBOT_BASE_M, quat_wxyz=(1.0, 0.0, 0.0, 0.0))  # world-aligned on the table
