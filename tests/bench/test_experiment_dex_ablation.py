@@ -11,7 +11,7 @@ from handoverkit.bench.experiment_registry import Trial
 from handoverkit.bench.experiments import EXPERIMENTS, plan
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
-from handoverkit.pipelines.dexterous_config import DexterousAhgConfig
+from handoverkit.pipelines.dexterous.config import DexterousAhgConfig
 
 
 @pytest.fixture(autouse=True)

@@ -16,11 +16,11 @@ from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
 from handoverkit.core.scan import LaserScan
 from handoverkit.grasping.dex_filter import DexGrasp
 from handoverkit.perception.handover_points import Box2D
-from handoverkit.pipelines.dexterous_ahg import ChosenGrasp
-from handoverkit.pipelines.dexterous_points import DexObservation
-from handoverkit.pipelines.fed_hanet import GraspChoice
-from handoverkit.pipelines.fed_hanet_views import ViewCandidate
-from handoverkit.pipelines.robot_to_human_seen import ObjectEstimate, R2HSeen
+from handoverkit.pipelines.dexterous.grasp import ChosenGrasp
+from handoverkit.pipelines.dexterous.perception import DexObservation
+from handoverkit.pipelines.fed_hanet.grasp import GraspChoice
+from handoverkit.pipelines.fed_hanet.views import ViewCandidate
+from handoverkit.pipelines.robot_to_human.perception import ObjectEstimate, R2HSeen
 
 W, H = 160, 120
 K = CameraIntrinsics(width_px=W, height_px=H, fx_px=100.0, fy_px=100.0, cx_px=80.0, cy_px=60.0)

@@ -7,7 +7,7 @@ from handoverkit.grasping.dex_hand_model import hand_shape, signed_distance
 from handoverkit.grasping.dex_planner_base import PlannerContext, TaxonomyJoints
 from handoverkit.grasping.dex_planners import DEX_PLANNERS
 from handoverkit.learning.dex_data.taxonomy import TAXONOMIES, TAXONOMY_NAMES
-from handoverkit.pipelines.dexterous_config import DexterousAhgConfig
+from handoverkit.pipelines.dexterous.config import DexterousAhgConfig
 
 TOWARD = np.array([-1.0, 0.0, 0.0])  # the giver across the table: the robot at -x
 CENTER = np.array([0.55, 0.0, 1.0])

@@ -58,7 +58,7 @@ def test_every_pipeline_builds_resets_and_runs_a_few_periods(name):
 
 
 def test_no_pipeline_module_mentions_the_simulator():
-    offenders = [f"{p.name}:{i + 1}" for p in PIPELINE_SRC.glob("*.py")
+    offenders = [f"{p.relative_to(PIPELINE_SRC)}:{i + 1}" for p in PIPELINE_SRC.rglob("*.py")
                  for i, line in enumerate(p.read_text().splitlines())
                  if "handoverkit.sim" in line or "world." in line]
     assert not offenders, offenders

@@ -82,7 +82,7 @@ def used_hand_in(outcome: EpisodeOutcome) -> bool:
 
 
 def run_fed_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
-    from handoverkit.pipelines.fed_hanet import finger_pinch_report
+    from handoverkit.pipelines.fed_hanet.report import finger_pinch_report
 
     base = compose(SCENE, object=trial.object, hold=trial.condition)
     entry = POLICIES.get(trial.policy)

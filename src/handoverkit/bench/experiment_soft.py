@@ -22,6 +22,7 @@ from typing import Any, cast
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
 from handoverkit.bench.experiment_registry import Experiment, Trial, new_figure, register_experiment, save_figure
+from handoverkit.bench.perturbations import with_center_error
 from handoverkit.bench.policies import POLICIES
 from handoverkit.bench.rates import count_cell
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
@@ -128,8 +129,8 @@ register_experiment(Experiment("soft-givers", "in place of the soft seed's user 
 
 
 def _policy(trial: Trial):
-    entry = POLICIES.get(trial.policy)
-    config = replace(entry.default_config(), center_error_m=trial.center_error_m, segmenter=trial.segmenter)
+    entry = with_center_error(POLICIES.get(trial.policy), trial.center_error_m)
+    config = replace(entry.default_config(), segmenter=trial.segmenter)
     return lambda: entry.build(config, overrides=trial.overrides)
 
 

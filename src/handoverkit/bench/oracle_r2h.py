@@ -13,7 +13,8 @@ from handoverkit.bench.oracle_robot import GroundTruthBaseline, truth_of
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import Pose
-from handoverkit.pipelines.robot_to_human import ObjectEstimate, RobotToHuman
+from handoverkit.pipelines.robot_to_human.perception import ObjectEstimate
+from handoverkit.pipelines.robot_to_human.strategy import RobotToHuman
 from handoverkit.sim.world import SimWorld
 
 

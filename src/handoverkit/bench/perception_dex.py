@@ -13,8 +13,8 @@ from handoverkit.bench.picture_marks import CYAN, MAGENTA, ORANGE, WHITE, YELLOW
 from handoverkit.bench.visuals import titled
 from handoverkit.core.camera import RGBDFrame
 from handoverkit.grasping.dex_hand_model import hand_shape
-from handoverkit.pipelines.dexterous_ahg import ChosenGrasp
-from handoverkit.pipelines.dexterous_points import DexObservation
+from handoverkit.pipelines.dexterous.grasp import ChosenGrasp
+from handoverkit.pipelines.dexterous.perception import DexObservation
 
 LEGEND = ((ORANGE, "giver's hand points"), (YELLOW, "coarse object points"), (CYAN, "precise object points (FPS)"),
           (MAGENTA, "robot hand at the grasp"))

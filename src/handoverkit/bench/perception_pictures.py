@@ -28,9 +28,9 @@ from handoverkit.bench.picture_marks import CYAN, MAGENTA, YELLOW, jaw_line, pro
 from handoverkit.bench.visuals import titled
 from handoverkit.control.handover import GraspPlan, PerceptionSnapshot
 from handoverkit.core.camera import RGBDFrame
-from handoverkit.pipelines.dexterous_points import DexObservation
-from handoverkit.pipelines.fed_hanet import GraspChoice
-from handoverkit.pipelines.robot_to_human_seen import R2HSeen
+from handoverkit.pipelines.dexterous.perception import DexObservation
+from handoverkit.pipelines.fed_hanet.grasp import GraspChoice
+from handoverkit.pipelines.robot_to_human.perception import R2HSeen
 
 
 @dataclass(frozen=True, kw_only=True)

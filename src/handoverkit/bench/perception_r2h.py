@@ -10,7 +10,7 @@ from handoverkit.bench.picture_marks import MAGENTA, WHITE, YELLOW, dots, projec
 from handoverkit.bench.visuals import titled
 from handoverkit.core.affordance import UMD_AFFORDANCES
 from handoverkit.core.camera import RGBDFrame
-from handoverkit.pipelines.robot_to_human_seen import R2HSeen
+from handoverkit.pipelines.robot_to_human.perception import R2HSeen
 
 # One colour per UMD id (0, background, is never drawn).
 AFFORDANCE_RGB = np.array([(0, 0, 0), (30, 136, 229), (229, 57, 53), (67, 160, 71), (251, 192, 45),

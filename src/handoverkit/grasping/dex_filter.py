@@ -10,7 +10,7 @@ lies within 85 deg of it comes at the object from between the giver and the obje
 direction is `toward_robot`, a unit vector in the world: with the giver across the table
 (frontal, at +x of the robot) it is -x; with the giver at the robot's left (lateral, +y) it is -y.
 The pipeline estimates it from where the giver's hand is relative to the object (pipelines/
-dexterous_ahg.py), so the same filter serves both positions, as the seed's fixed axis served its
+dexterous/grasp.py), so the same filter serves both positions, as the seed's fixed axis served its
 one camera set-up.
 
 Collision check. The seed computes the SDF between the recovered hand mesh and the human hand

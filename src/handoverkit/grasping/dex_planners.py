@@ -1,7 +1,7 @@
 """Grasp planners for the five-finger hand, one registry, selectable by name in the dexterous
 pipeline's configuration (`DexterousAhgConfig.planner`): each turns the precise object points
 (world) into `DexGrasp` candidates, best first, which the pipeline then filters by approach,
-checks against the giver's hand and plans a path to (pipelines/dexterous_ahg.py), so planners can
+checks against the giver's hand and plans a path to (pipelines/dexterous/strategy.py), so planners can
 be compared with the rest of the system unchanged (the seed's Table V, 002 Sec. VII-G).
 
 - `ahg`: AHG-Net (the seed's planner; learning/ahg, loaded on first use: the net's adapter is the

@@ -1,7 +1,7 @@
 """The pipeline registry: one entry per seed system, with its strategy class and config class.
 
-A new pipeline is one module that ends with `register_pipeline(...)`, plus one import line in
-`pipelines/__init__.py`. Everything else (CLI choices and help, `--set`, the experiments, the
+A new pipeline is one folder (config.py, perception.py, grasp.py, strategy.py) whose `__init__.py`
+calls `register_pipeline(...)`, plus one import line in `pipelines/__init__.py`. Everything else (CLI choices and help, `--set`, the experiments, the
 contract test) reads this registry.
 """
 from __future__ import annotations

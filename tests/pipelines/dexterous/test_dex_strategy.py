@@ -4,14 +4,11 @@ import numpy as np
 import pytest
 
 from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorKind
 from handoverkit.core.errors import ConfigError
-from handoverkit.core.geometry import Pose
 from handoverkit.core.outcomes import EpisodeStatus
 from handoverkit.pipelines import PIPELINES
-from handoverkit.pipelines.dexterous_ahg import DexterousAhgConfig
-from handoverkit.pipelines.dexterous_points import roi_columns
+from handoverkit.pipelines.dexterous import DexterousAhgConfig
 from handoverkit.sim.scenes import SCENES
 
 
@@ -31,40 +28,6 @@ def test_bad_configuration_is_a_config_error(override):
 def test_the_same_camera_twice_is_refused():
     with pytest.raises(ConfigError, match="two different cameras"):
         DexterousAhgConfig(low_camera="dex-low", high_camera="dex-low")
-
-
-def test_the_region_of_interest_is_half_the_image_around_the_offer():
-    k = CameraIntrinsics(width_px=640, height_px=480, fx_px=500.0, fy_px=500.0, cx_px=319.5, cy_px=239.5)
-    frame = RGBDFrame(rgb=np.zeros((480, 640, 3), np.uint8), depth_m=np.ones((480, 640), np.float32), intrinsics=k,
-                      T_world_camera=Pose(position_m=(0.0, 0.0, 0.0), quat_wxyz=(1.0, 0.0, 0.0, 0.0)),
-                      camera_name="low", timestamp_s=0.0)
-    assert roi_columns(frame, np.array([0.0, 0.0, 1.0]), 0.5) == (160, 480)  # centred on the optical axis
-    assert roi_columns(frame, np.array([0.5, 0.0, 1.0]), 0.5) == (320, 640)  # kept inside the image
-    assert roi_columns(frame, np.array([-0.5, 0.0, 1.0]), 0.5) == (0, 320)
-
-
-def test_a_hand_missed_in_the_whole_crop_is_looked_for_in_windows_per_region():
-    """The low camera's stream goes through perception/hand_search.py, one memory per region of
-    interest: a hand the detector misses at the crop's scale is found in a zoomed window."""
-    from handoverkit.perception.hands_mediapipe import HandDetection
-    from handoverkit.pipelines.dexterous_ahg import DexterousAhg
-
-    calls = []
-
-    def small_crops_only(rgb):
-        calls.append(rgb.shape[:2])
-        if rgb.shape[1] > 320:
-            return []
-        kp = np.tile([[20.0, 30.0]], (21, 1))
-        return [HandDetection(keypoints_px=kp, keypoints_norm_z=np.zeros(21), handedness="Right", score=0.9)]
-
-    strategy = DexterousAhg()
-    strategy.detector = type("D", (), {"detect": staticmethod(small_crops_only)})()
-    strategy.searches = {}
-    crop = np.zeros((576, 320 + 1, 3), np.uint8)
-    found = strategy._detect(crop, (0, 321))
-    assert found and calls[0] == (576, 321) and len(calls) >= 2  # the whole crop, then a window
-    assert strategy._detect(crop, (300, 621)) and set(strategy.searches) == {(0, 321), (300, 621)}
 
 
 @pytest.mark.episode

@@ -1,5 +1,6 @@
-"""The configuration of the dexterous-ahg pipeline (pipelines/dexterous_ahg.py): every seed value
-in one frozen dataclass, validated before a run starts, the spine's phases nested in it."""
+"""The configuration of the dexterous-ahg pipeline (pipelines/dexterous/): every seed value in one
+frozen dataclass, validated before a run starts, the spine's phases and the perception's settings
+nested in it."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -10,9 +11,9 @@ from handoverkit.control.sensing import HoldSensingConfig
 from handoverkit.core.errors import ConfigError
 from handoverkit.perception.hand_search import HandSearchConfig
 from handoverkit.perception.segmenter import SEGMENTERS
-from handoverkit.pipelines.dexterous_points import DexPerceptionSettings
+from handoverkit.perception.skin import SkinThresholds
 
-WEIGHTS_DIR = Path(__file__).resolve().parents[1] / "learning" / "ahg" / "weights"
+WEIGHTS_DIR = Path(__file__).resolve().parents[2] / "learning" / "ahg" / "weights"
 GIVER_SIDES = ("auto", "frontal", "lateral")
 # The giver-to-robot direction for a known position (world): frontal, the giver across the
 # table at +x; lateral, at the robot's left, +y (sim/config.py Presentation).
@@ -21,6 +22,19 @@ MODULES = ("input", "points", "filter", "net")
 OBJECT_CLOUDS = ("high", "low")
 LOW_CAMERAS = ("dex-low", "side")
 HIGH_CAMERAS = ("dex-high", "front")
+
+
+@dataclass(frozen=True, kw_only=True)
+class DexPerceptionSettings:
+    roi_fraction: float = 0.5  # of the low camera's image width kept (the seed: half)
+    cube_side_m: float = 0.5  # the seed's 50 cm cube on the high camera's cloud
+    radius_m: float = 0.03  # the seed's KD-tree radius
+    fps_points: int = 256  # the seed's FPS on the query clouds
+    icp: bool = True  # refine the low camera's cloud onto the high one (the seed's calibration fix)
+    icp_max_correspondence_m: float = 0.02
+    min_object_points: int = 20  # fewer precise object points: wait for the next frame
+    skin: SkinThresholds = field(default_factory=SkinThresholds)
+
 
 
 DEX_SPINE = SpineConfig(
@@ -157,4 +171,12 @@ class DexterousAhgConfig:
             raise ConfigError(f"unknown segmenter {self.segmenter!r}; accepted: {', '.join(SEGMENTERS.names())}")
 
 
-__all__ = ["DEX_SPINE", "GIVER_SIDES", "HIGH_CAMERAS", "LOW_CAMERAS", "MODULES", "OBJECT_CLOUDS", "TOWARD_ROBOT", "WEIGHTS_DIR", "DexterousAhgConfig"]
+
+
+def default_config() -> DexterousAhgConfig:
+    """The seed's values, with the shipped ahg-sim weights."""
+    return DexterousAhgConfig()
+
+
+__all__ = ["DEX_SPINE", "GIVER_SIDES", "HIGH_CAMERAS", "LOW_CAMERAS", "MODULES", "OBJECT_CLOUDS", "TOWARD_ROBOT", "WEIGHTS_DIR",
+           "DexPerceptionSettings", "DexterousAhgConfig", "default_config"]

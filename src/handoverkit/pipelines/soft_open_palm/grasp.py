@@ -1,5 +1,5 @@
 """The soft open-palm grasp, planned from the object's box and the giver's hand plane (the
-soft-handover seed, 004, III-B).
+soft-handover seed, 004, III-B), and the baseline pinch's pose and pre-shape: pure functions.
 
 The soft hand is placed above the box centre at a fixed offset along the hand-plane normal, its
 tool z axis (the approach, out of the robot's palm) against the normal, i.e. pointing into the
@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.core.errors import ConfigError
+from handoverkit.core.effector import EffectorInfo
+from handoverkit.core.errors import ConfigError, HandoverkitError
 from handoverkit.core.geometry import Pose, matrix_to_quat
 from handoverkit.core.observations import OrientedBox
 
@@ -100,5 +101,78 @@ def plan_soft_grasp(world_box: OrientedBox, *, offset_m: float, below_plane_m: f
     return SoftGraspPlan(above=above, deepest=deepest, descent_m=descent, box_center_m=c, hand_normal=n)
 
 
-__all__ = ["SoftGraspPlan", "box_to_world", "grasp_rotation", "plan_soft_grasp",
-           "rotation_with_fingers_along", "tilt_about_tool_y"]
+def grasp_rotations(box: OrientedBox, hand_x_world: NDArray[np.float64] | None, round_ratio: float) -> list[NDArray[np.float64]]:
+    """Tool orientations to try over a world box, best first: the seed's (y along the shortest
+    in-plane side, either sign), the same about the other side, and the fingers laid along the
+    giver's hand (`hand_x_world`, toward its wrist first); a box whose in-plane sides are within
+    `round_ratio` of each other ("round") tries the giver's hand first."""
+    major, minor = float(box.extent_m[0]), float(box.extent_m[1])
+    seed_rule = [grasp_rotation(box, np.array([sign, 0.0, 0.0])) for sign in (1.0, -1.0)]
+    swapped_box = OrientedBox(center_m=box.center_m, R_frame_box=box.R_frame_box[:, [1, 0, 2]] * [1, -1, 1],
+                              extent_m=box.extent_m[[1, 0, 2]], frame=box.frame)
+    swapped = [grasp_rotation(swapped_box, np.array([sign, 0.0, 0.0])) for sign in (1.0, -1.0)]
+    along_hand: list[NDArray[np.float64]] = []
+    if hand_x_world is not None:
+        for sign in (-1.0, 1.0):  # fingers toward the giver's wrist first, then toward its fingers
+            try:
+                along_hand.append(rotation_with_fingers_along(box, sign * hand_x_world))
+            except HandoverkitError:
+                pass
+    if major > 0 and minor / major >= round_ratio:
+        return along_hand + seed_rule + swapped
+    return seed_rule + swapped + along_hand
+
+
+def approach_offset_m(box: OrientedBox, *, offset_m: float, closing_reach_m: float, clearance_m: float) -> float:
+    """The seed's offset above the box centre, raised where the closing hand (reaching
+    `closing_reach_m` past the tool point) would not clear the box top by `clearance_m`."""
+    return max(offset_m, 0.5 * float(box.extent_m[2]) + closing_reach_m + clearance_m)
+
+
+def pinch_pose(plan: SoftGraspPlan, box: OrientedBox, hand_points_world: list[NDArray[np.float64]],
+               effector: EffectorInfo, palm_clearance_m: float) -> Pose:
+    """Where the baseline's tool stops before it closes.
+
+    A hand with a thumb-index synergy (`EffectorInfo.pinch_point_tool_m`) pinches: its pinch
+    point goes over the box centre, at the centre's height or, if that is lower, as low as
+    keeps every part of the closing pinch `palm_clearance_m` above the estimated hand plane.
+    A one-synergy hand closes whole: the tool stops where the hand's whole closing motion
+    stays `palm_clearance_m` above the plane."""
+    n, c = np.asarray(plan.hand_normal), np.asarray(plan.box_center_m)
+    half_height = 0.5 * float(box.extent_m[2])
+    # The palm under the object: the box's bottom face sits on the points seen above the
+    # palm, which for a ball or a brick on its side miss its lower part (points 8 mm above the
+    # plane, the sides the camera does not see), so the palm is taken from the hand frames
+    # of the last frames (median distance along the normal) unless they disagree with the box.
+    below = [float((c - np.asarray(q)) @ n) for q in hand_points_world]
+    center_height = float(np.median(below)) if below else half_height
+    if not half_height <= center_height <= half_height + 0.04:
+        center_height = half_height
+    plane = c - center_height * n
+    e, clearance = effector, palm_clearance_m
+    if e.pinch_point_tool_m is not None:
+        pp = np.asarray(e.pinch_point_tool_m)
+        R = plan.above.rotation
+        # the tool z axis points into the plane: the tool sits pp[2] above the pinch point
+        pinch_height = max(center_height, e.pinch_reach_m + clearance - float(pp[2]))
+        p = plane + pinch_height * n - R @ pp
+    else:
+        p = plane + (e.closing_reach_m + clearance) * n
+    above = np.asarray(plan.above.position_m)
+    if (p - above) @ n > 0:  # the pinch point must not be above the start of the approach
+        p = above + (p - above) - ((p - above) @ n) * n
+    return Pose(position_m=tuple(p), quat_wxyz=plan.above.quat_wxyz)
+
+
+def pinch_preshape(box: OrientedBox, pinch_gaps_m: tuple[float, ...], margin_m: float) -> float:
+    """The baseline's pinch pre-shape: the most closed pinch (of `pinch_gaps_m`, the pads' gap at
+    evenly spaced closures from 0 to 1) whose pads stay `margin_m` clear of each side of the box's
+    shorter in-plane side (like a gripper opened a little wider than the object); 0 if none does."""
+    need = float(box.extent_m[1]) + 2 * margin_m
+    closures = np.linspace(0.0, 1.0, len(pinch_gaps_m))
+    wide = [c for c, g in zip(closures, pinch_gaps_m) if g >= need]
+    return float(max(wide)) if wide else 0.0
+
+
+__all__ = ["SoftGraspPlan", "approach_offset_m", "box_to_world", "grasp_rotation", "grasp_rotations", "pinch_pose",
+           "pinch_preshape", "plan_soft_grasp", "rotation_with_fingers_along", "tilt_about_tool_y"]

@@ -18,12 +18,13 @@ stage with wall times (its Table III: input, points, filter):
            coarse hand points (both FPS-reduced to 256) are the precise object points
 
 Nothing here reads the simulator; a stage that cannot produce its output raises PerceptionError
-with the reason (the pipeline then waits for the next frame).
+with the reason (the pipeline then waits for the next frame). `DexPerception` keeps what lives
+across one episode's frames: the hand searches per region of interest, the segmenter, the times.
 """
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -32,25 +33,15 @@ from numpy.typing import NDArray
 from handoverkit.core.camera import RGBDFrame
 from handoverkit.core.errors import HandoverkitError, PerceptionError
 from handoverkit.core.observations import PointCloud
+from handoverkit.perception.hand_detectors import HandDetectors
 from handoverkit.perception.hand_pose import estimate_hand_pose
-from handoverkit.perception.hand_search import from_crop
+from handoverkit.perception.hand_search import HandSearch, from_crop
 from handoverkit.perception.handover_points import Box2D, coarse_points, giving_hand, object_box
 from handoverkit.perception.pointcloud import cloud_from_frame, extract_object_points, icp
-from handoverkit.perception.skin import SkinThresholds
+from handoverkit.perception.segmenter import make_segmenter
+from handoverkit.pipelines.dexterous.config import MODULES, DexPerceptionSettings, DexterousAhgConfig
 
 ICP_POINTS = 4000
-
-
-@dataclass(frozen=True, kw_only=True)
-class DexPerceptionSettings:
-    roi_fraction: float = 0.5  # of the low camera's image width kept (the seed: half)
-    cube_side_m: float = 0.5  # the seed's 50 cm cube on the high camera's cloud
-    radius_m: float = 0.03  # the seed's KD-tree radius
-    fps_points: int = 256  # the seed's FPS on the query clouds
-    icp: bool = True  # refine the low camera's cloud onto the high one (the seed's calibration fix)
-    icp_max_correspondence_m: float = 0.02
-    min_object_points: int = 20  # fewer precise object points: wait for the next frame
-    skin: SkinThresholds = field(default_factory=SkinThresholds)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -155,4 +146,32 @@ def perceive(low: RGBDFrame, high: RGBDFrame, detect: Any, segmenter: Any, setti
                           object_box=obj_box, roi_u=(u0, u1), icp_fitness=fitness, timings_s=dict(timings_s))
 
 
-__all__ = ["DexObservation", "DexPerceptionSettings", "perceive", "roi_columns"]
+
+class DexPerception:
+    """One episode's perception: MediaPipe's single-image detector under one hand search per region
+    of interest (perception/hand_search.py), the object segmenter, and each module's wall time
+    summed over the frames (`timings_s`, the seed's Table III; `input` is the caller's)."""
+
+    def __init__(self, config: DexterousAhgConfig) -> None:
+        self.config = config
+        self.detectors = HandDetectors(tracking=False)
+        self.searches: dict[tuple[int, int], HandSearch] = {}  # one per region of interest
+        self.segmenter = make_segmenter(config.segmenter)
+        self.timings_s: dict[str, float] = {m: 0.0 for m in MODULES}
+
+    def close(self) -> None:
+        self.detectors.close()
+
+    def detect(self, crop: NDArray[np.uint8], roi: tuple[int, int]) -> list[Any]:
+        if roi not in self.searches:
+            self.searches[roi] = HandSearch(self.detectors.detect_single, self.config.hand_search)
+        return self.searches[roi].detect(crop)
+
+    def look(self, low: RGBDFrame, high: RGBDFrame) -> DexObservation:
+        """`perceive` on one pair of frames (PerceptionError: nothing to plan from in them)."""
+        cfg = self.config
+        return perceive(low, high, self.detect, self.segmenter, cfg.perception, np.asarray(cfg.search_point_m, float),
+                        self.timings_s)
+
+
+__all__ = ["DexObservation", "DexPerception", "perceive", "roi_columns"]

@@ -2,7 +2,7 @@
 handover spine (control/handover/), which runs every shared phase and senses hold and release.
 
   perceive  the input module reads both cameras; the points and filter modules
-            (pipelines/dexterous_points.py) give the giver's hand points and the precise object
+            (perception.py) give the giver's hand points and the precise object
             points; a frame pair without enough object points waits for the next one
   plan      the grasp planner (`planner`: grasping/dex_planners.py; default AHG-Net with
             `model`, the shipped `ahg-sim`) predicts per point and taxonomy a
@@ -37,52 +37,27 @@ the robot does not really hold it -> grasp failure.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Any, cast
 
 import numpy as np
-from numpy.typing import NDArray
 
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, PerceptionSnapshot
 from handoverkit.control.motion import line_followable
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorKind, SetJoints
 from handoverkit.core.errors import HandoverkitError, PlanningError
-from handoverkit.core.geometry import Pose, Vec3, matrix_to_quat
-from handoverkit.grasping.dex_filter import (
-    DexGrasp,
-    collides_with_hand,
-    filter_and_sort,
-    sweep_penetration_m,
-    with_shadow,
-)
+from handoverkit.grasping.dex_filter import filter_and_sort, with_shadow
 from handoverkit.grasping.dex_planners import DEX_PLANNERS, PlannerContext, TaxonomyJoints
-from handoverkit.perception.hand_search import HandSearch
-from handoverkit.perception.segmenter import make_segmenter
-from handoverkit.pipelines.dexterous_config import (
-    HIGH_CAMERAS,
-    LOW_CAMERAS,
-    MODULES,
-    TOWARD_ROBOT,
-    WEIGHTS_DIR,
-    DexterousAhgConfig,
+from handoverkit.pipelines.dexterous.config import HIGH_CAMERAS, LOW_CAMERAS, MODULES, WEIGHTS_DIR, DexterousAhgConfig
+from handoverkit.pipelines.dexterous.grasp import (
+    ChosenGrasp,
+    finger_targets,
+    object_center_m,
+    rejection,
+    tool_pose,
+    toward_robot,
 )
-from handoverkit.pipelines.dexterous_points import DexObservation, perceive
-from handoverkit.pipelines.registry import register_pipeline
-
-
-@dataclass(frozen=True, kw_only=True)
-class ChosenGrasp:
-    grasp: DexGrasp
-    pose: Pose  # the tcp at the grasp
-    pregrasp: Pose
-    path_rad: NDArray[np.float64]  # home to the pre-grasp
-    rank: int  # among the filtered and sorted grasps
-
-
-def _pose(position: NDArray[np.float64], rotation: NDArray[np.float64]) -> Pose:
-    return Pose(position_m=cast(Vec3, tuple(float(v) for v in position)),
-                quat_wxyz=cast(Any, tuple(float(v) for v in matrix_to_quat(rotation))))
+from handoverkit.pipelines.dexterous.perception import DexObservation, DexPerception
 
 
 class DexterousAhg(HandoverStrategy):
@@ -94,7 +69,7 @@ class DexterousAhg(HandoverStrategy):
         self.config = config or DexterousAhgConfig()
         self.spine = self.config.spine
         self.model: Any = model  # tests may inject one; else loaded at start
-        self.detector: Any = None
+        self.seen: DexPerception | None = None
 
     # ---- perception --------------------------------------------------------------------------
     def start(self, robot: Robot, task: HandoverTask) -> None:
@@ -118,14 +93,10 @@ class DexterousAhg(HandoverStrategy):
                                      for t in TAXONOMIES if not cfg.taxonomies or t.name in cfg.taxonomies))
         self.planner = DEX_PLANNERS.get(cfg.planner)(context)
         self.planner.prepare()  # loads a net before the episode, not in its planning time
-        from handoverkit.perception.hands_mediapipe import MediaPipeHands
-
-        self.detector = MediaPipeHands(max_num_hands=2)
-        self.searches: dict[tuple[int, int], HandSearch] = {}  # one per region of interest
-        self.segmenter = make_segmenter(cfg.segmenter)
+        self.seen = DexPerception(cfg)
         self.base_m = np.asarray(robot.base_pose().position_m, float)
         self.trace: list[Any] = []
-        self.timings_s: dict[str, float] = {m: 0.0 for m in MODULES}
+        self.timings_s = self.seen.timings_s
         self.observation: DexObservation | None = None
         self.chosen: ChosenGrasp | None = None
         self.frames = 0  # frame pairs read before the plan
@@ -133,9 +104,9 @@ class DexterousAhg(HandoverStrategy):
         self.last_perception = None
 
     def shutdown(self) -> None:
-        detector, self.detector = self.detector, None
-        if detector is not None:
-            detector.close()
+        seen, self.seen = self.seen, None
+        if seen is not None:
+            seen.close()
 
     def observe(self, robot: Robot) -> bool:
         cfg = self.config
@@ -146,8 +117,7 @@ class DexterousAhg(HandoverStrategy):
         self.timings_s["input"] += time.perf_counter() - t0
         self.frames += 1
         try:
-            obs = perceive(low, high, self._detect, self.segmenter, cfg.perception,
-                           np.asarray(cfg.search_point_m, float), self.timings_s)
+            obs = cast(DexPerception, self.seen).look(low, high)  # set by start
         except HandoverkitError as exc:
             self.last_failure = str(exc)
             return False
@@ -158,30 +128,12 @@ class DexterousAhg(HandoverStrategy):
                            "roi_u": list(obs.roi_u)})
         return True
 
-    def _detect(self, crop: NDArray[np.uint8], roi: tuple[int, int]) -> list[Any]:
-        if roi not in self.searches:
-            self.searches[roi] = HandSearch(self.detector.detect, self.config.hand_search)
-        return self.searches[roi].detect(crop)
-
     # ---- planning ------------------------------------------------------------------------------
-    def toward_robot(self, obs: DexObservation) -> NDArray[np.float64]:
-        """The giver-to-robot direction (horizontal unit vector, world): the seed's -y axis."""
-        if self.config.giver_side in TOWARD_ROBOT:
-            return np.array(TOWARD_ROBOT[self.config.giver_side])
-        # The seed's axis is fixed in its robot's frame: it points from where the giver stands to
-        # the robot. "auto" takes the giver to stand beyond the object as seen from the robot (the
-        # horizontal direction from the object to the robot's base), which holds for a giver who
-        # faces the robot from any side; the hand's own direction is no guide (a fist around the
-        # object points anywhere).
-        d = self.base_m - np.median(obs.object_points_m, axis=0)
-        d[2] = 0.0
-        return d / max(float(np.linalg.norm(d)), 1e-9)
-
     def plan(self, robot: Robot) -> GraspPlan:
         from handoverkit.learning.dex_data.taxonomy import taxonomy
 
         cfg, obs = self.config, cast(DexObservation, self.observation)  # observe() returned True
-        toward = self.toward_robot(obs)
+        toward = toward_robot(cfg.giver_side, self.base_m, obs.object_points_m)
         t0 = time.perf_counter()
         proposed = self.planner.propose(obs.object_points_m, viewpoint_m=obs.high_camera_m, toward_robot=toward)
         self.timings_s["net"] += time.perf_counter() - t0
@@ -199,15 +151,12 @@ class DexterousAhg(HandoverStrategy):
         failures: list[str] = []
         for rank, g in enumerate(ranked[:cfg.max_candidates]):
             tax = taxonomy(g.taxonomy)
-            if collides_with_hand(g, obs.hand_points_m, margin_m=cfg.collision_margin_m, initial_joints_rad=tax.initial):
-                counts["collide"] += 1
+            skip = rejection(g, tax.initial, obs.hand_points_m, solid, cfg)
+            if skip is not None:
+                counts[skip] += 1
                 continue
-            if sweep_penetration_m(g, solid, tax.initial, travel_m=cfg.pregrasp_m,
-                                   start_m=min(cfg.approach_clear_m, cfg.pregrasp_m)) > cfg.approach_penetration_m:
-                counts["through_object"] += 1
-                continue
-            pose = _pose(g.position_m, g.rotation)
-            pre = _pose(g.position_m - cfg.pregrasp_m * g.approach, g.rotation)
+            pose = tool_pose(g.position_m, g.rotation)
+            pre = tool_pose(g.position_m - cfg.pregrasp_m * g.approach, g.rotation)
             ik = robot.solve_ik(pre, q_home)
             if not ik.converged or not line_followable(robot, pre, pose, ik.q_rad):
                 counts["no_ik"] += 1
@@ -229,12 +178,8 @@ class DexterousAhg(HandoverStrategy):
                                "toward_robot": [round(float(v), 3) for v in toward], "path_waypoints": len(path)})
             self.q_initial, self.q_final = tax.initial, tax.final
             here = robot.tool_pose()
-            # The middle of the seen points' extent (robust to a few stray points), not their median:
-            # for the hammer and the bottle the median lay 7.8-9.0 cm from the object's origin (the
-            # judge's goal point) and left them outside the 10 cm goal region, the extent 4.1-6.8 cm.
-            center = (np.percentile(obs.object_points_m, 2, axis=0) + np.percentile(obs.object_points_m, 98, axis=0)) / 2
             return GraspPlan(pregrasp=here, preshape=SetJoints(q_rad=tuple(float(v) for v in tax.initial)),
-                             object_center_m=cast(Vec3, tuple(float(v) for v in center)))
+                             object_center_m=object_center_m(obs.object_points_m))
         self.trace.append({"plan": counts})
         raise PlanningError(f"no feasible grasp among {len(proposed)} proposed: {counts['after_filter']} left "
                             f"after the approach filter, {counts['collide']} collide with the giver's hand, "
@@ -267,20 +212,8 @@ class DexterousAhg(HandoverStrategy):
             self._closing = {"t0": motion.clock_s, "stopped": {}, "done_at": None}
         c = self._closing
         s = min(1.0, (motion.clock_s - c["t0"]) / cfg.close_duration_s)
-        q = self.q_initial + s * (self.q_final - self.q_initial)
         measured = np.asarray(robot.effector_state().joint_positions_rad, float)
-        direction = np.sign(self.q_final - self.q_initial)
-        speed = np.abs(self.q_final - self.q_initial) / cfg.close_duration_s
-        if len(measured) == 20:
-            for k in range(5):
-                sl = slice(4 * k, 4 * k + 4)
-                # Behind its target by more than the servo's own lag in free motion (speed x lag time)
-                # plus `contact_lag_rad`: something holds the finger back.
-                lag = (q[sl] - measured[sl]) * direction[sl] - cfg.servo_lag_s * speed[sl] * (s < 1.0)
-                if k not in c["stopped"] and float(lag.max()) > cfg.contact_lag_rad:
-                    c["stopped"][k] = measured[sl] + cfg.squeeze_rad * direction[sl]
-        for k, stop in c["stopped"].items():
-            q[4 * k:4 * k + 4] = stop
+        q = finger_targets(self.q_initial, self.q_final, s, measured, c["stopped"], cfg)
         robot.command_effector(SetJoints(q_rad=tuple(float(v) for v in q)))
         if c["done_at"] is None and (s >= 1.0 or len(c["stopped"]) == 5):
             c["done_at"] = motion.clock_s
@@ -288,7 +221,4 @@ class DexterousAhg(HandoverStrategy):
         return c["done_at"] is not None and motion.clock_s - c["done_at"] >= cfg.close_settle_s
 
 
-register_pipeline(DexterousAhg, DexterousAhgConfig,
-                  "dexterous five-finger handover (seed 002): two cameras, AHG-Net, approach filter, RRT-Connect")
-
-__all__ = ["DexterousAhg", "DexterousAhgConfig"]
+__all__ = ["DexterousAhg"]

@@ -22,143 +22,42 @@ arm moves, WAITING_FOR_HUMAN orange in hand-in mode and while the giver lets go 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, PerceptionSnapshot, SpineConfig
+from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, PerceptionSnapshot
 from handoverkit.control.motion import MIN_JERK_PEAK_RATIO, CartesianMove, min_jerk
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorKind, SetClosure
-from handoverkit.core.errors import ConfigError, PerceptionError
+from handoverkit.core.errors import PerceptionError
 from handoverkit.core.geometry import Pose
-from handoverkit.core.outcomes import EpisodeOutcome
 from handoverkit.core.unreachable import UnreachableError
-from handoverkit.pipelines.fed_hanet_views import (
+from handoverkit.pipelines.fed_hanet.config import FedHANetConfig, FedHANetFPPConfig
+from handoverkit.pipelines.fed_hanet.grasp import (
+    GraspChoice,
+    backed_off,
+    choose_in_view,
+    closer_camera,
+    flipped,
+    followed_target,
+)
+from handoverkit.pipelines.fed_hanet.perception import frame_points, offered_cloud, virtual_intrinsics
+from handoverkit.pipelines.fed_hanet.views import (
     ViewCandidate,
     depth_at,
     foreground_center,
-    fuse_frames,
-    grasp_from_pixel,
-    jaw_width_m,
     predict_view,
     render_view,
     view_pose,
 )
-from handoverkit.pipelines.registry import register_pipeline
 
 DEPTH_SEARCH_PX = 4  # as learning/hanet/predict.py: a pixel takes valid depth from this near
 
-__all__ = ["FED_SPINE", "PINCH_FORCE_N", "WEIGHTS", "FedHANetConfig", "FedHANetFPP", "FedHANetFPPConfig", "FedHANetMV", "GraspChoice",
-           "finger_pinch_report"]
-
-WEIGHTS = ("fed-hanet", "fed-hanet-depth", "central-hanet")  # shipped in learning/hanet/weights/
-# A jaw squeezing a finger presses with the grip force (tens of N); a brush by the slowly moving
-# hand stays well under this. Our threshold: the seed reports only that no finger was pinched.
-PINCH_FORCE_N = 10.0
-
-
-FED_SPINE = SpineConfig(
-    perception_period_s=0.05,
-    perception_timeout_s=12.0,  # FPP tours five views (a few seconds of arm motion)
-    transit_speed_mps=0.35, angular_speed_rps=1.2, settle_s=0.15, confirm_timeout_s=1.5,
-    release_timeout_s=3.0, let_go_wait_s=0.3, retreat="home", carry_speed_mps=0.25, safety_fraction=0.5,
-    hand_in=True,  # the seed's hand-in mode for out-of-reach targets
-    hand_in_trigger_n=3.0,  # the seed's F/T threshold (no number given)
-    hand_in_timeout_s=10.0)
-
-
-@dataclass(frozen=True, kw_only=True)
-class FedHANetConfig:
-    weights: str = "fed-hanet"  # a name in WEIGHTS or a path to a .pt with its .pt.json sidecar
-    psi_deg: tuple[float, ...] = (0.0, 22.5, 45.0, 67.5, 90.0)  # the seed's five approach directions
-    pregrasp_m: float = 0.04  # the seed: pre-grasp 4 cm before the target, from the finger length
-    approach_speed_mps: float = 0.02  # the seed's slowed final approach (no number given)
-    grasp_depth_m: float = 0.015  # the pads' centre this far past the seen surface (the pads are 2 cm long)
-    view_distance_m: float = 0.30  # camera to the object in each view (HA-Rotated: 10-40 cm ranges)
-    view_elevation_deg: float = 45.0  # views look down on the object by this much (the wrist stays near home)
-    view_settle_s: float = 0.2  # still this long at a view pose before the frame is taken
-    view_joint_speed_rps: float = 1.5  # the tour moves in joint space, fastest joint at most this fast
-    search_point_m: tuple[float, float, float] = (0.55, 0.0, 0.25)  # robot base frame: where offers are looked for
-    missing_depth_step_m: float = 0.02  # the seed: no depth at the target, move 2 cm toward it, retry
-    missing_depth_retries: int = 2
-    depth_clip_m: float = 0.75  # the seed's clip: farther is background
-    closed_loop: bool = True  # FPP: re-predict while approaching (the seed's closed-loop design)
-    closed_loop_hz: float = 10.0  # the seed: 0.031 s per frame, 10 fps
-    freeze_within_m: float = 0.015  # the target stops following once the jaws are this near
-    track_gate_m: float = 0.03  # a re-predicted target farther than this from the last one is another grasp
-    # The target follows a re-prediction at most this fast (a step of speed / closed_loop_hz per
-    # frame): a target that jumped the whole gap at once drove the open jaws into the giver's
-    # fingers at 0.1-0.13 m/s (docs/safety.md).
-    track_speed_mps: float = 0.05
-    jaw_clearance_m: float = 0.005  # each jaw clears the object by this much when it closes over it
-    max_reach_from_home_m: float = 0.60  # the seed: reachable within 50-60 cm of the home position
-    top_k: int = 10
-    min_separation_px: int = 8
-    scene_cameras: tuple[str, ...] = ("front", "side")  # MV: the two calibrated scene cameras
-    view_width_px: int = 320  # MV virtual views (the wrist camera's width here)
-    # The shared phases with this seed's values (`--set spine.FIELD=VALUE`), the hand-in mode included.
-    spine: SpineConfig = field(default_factory=lambda: FED_SPINE)
-
-    def __post_init__(self) -> None:
-        if self.weights not in WEIGHTS and not self.weights.endswith(".pt"):
-            raise ConfigError(f"weights must be one of {', '.join(WEIGHTS)} or a path ending in .pt, got {self.weights!r}")
-        if not self.psi_deg or any(not 0.0 <= p <= 90.0 for p in self.psi_deg):
-            raise ConfigError(f"psi_deg must be directions in [0, 90] deg (the seed: 0, 22.5, 45, 67.5, 90), got {self.psi_deg}")
-        for name in ("pregrasp_m", "approach_speed_mps", "view_distance_m", "view_joint_speed_rps", "missing_depth_step_m",
-                     "depth_clip_m", "closed_loop_hz", "track_gate_m", "track_speed_mps", "max_reach_from_home_m"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and value > 0):
-                raise ConfigError(f"{name} must be a positive number, got {value!r}")
-        for name in ("grasp_depth_m", "view_settle_s", "freeze_within_m", "jaw_clearance_m"):
-            if not getattr(self, name) >= 0:
-                raise ConfigError(f"{name} must be at least 0, got {getattr(self, name)!r}")
-        if not 0.0 <= self.view_elevation_deg <= 60.0:
-            raise ConfigError(f"view_elevation_deg must be in [0, 60] deg, got {self.view_elevation_deg}")
-        if self.freeze_within_m >= self.pregrasp_m:
-            raise ConfigError(f"freeze_within_m ({self.freeze_within_m}) must be below pregrasp_m ({self.pregrasp_m})")
-        if self.missing_depth_retries < 0 or self.top_k < 1 or self.min_separation_px < 0:
-            raise ConfigError("missing_depth_retries and min_separation_px must be >= 0 and top_k >= 1")
-        if not 64 <= self.view_width_px <= 1280:
-            raise ConfigError(f"view_width_px must be in [64, 1280], got {self.view_width_px}")
-
-
-@dataclass(frozen=True, kw_only=True)
-class FedHANetFPPConfig(FedHANetConfig):
-    """fed-hanet-fpp's: observed every control period (`spine.perception_period_s` 0), since its
-    `observe` drives the wrist camera's tour itself."""
-
-    spine: SpineConfig = field(default_factory=lambda: replace(FED_SPINE, perception_period_s=0.0))
-
-
-@dataclass(frozen=True, kw_only=True)
-class GraspChoice:
-    """The chosen target: the pixel of a view and the 6-DoF grasp made from it (world frame)."""
-
-    view: int  # index into the strategy's views
-    candidate: ViewCandidate
-    grasp: Pose
-    surface_m: NDArray[np.float64]  # the seen surface point at the pixel
-    jaw_width_m: float | None
-    # For reports: the view the pixel is in (FPP the wrist frame, MV the re-projected view) and its
-    # graspable probability per jaw angle (T x H x W, angles `thetas_deg`).
-    image: RGBDFrame | None = None
-    maps: NDArray[np.float32] | None = None
-    thetas_deg: tuple[float, ...] = ()
-
-
-def finger_pinch_report(outcome: EpisodeOutcome, pinch_force_n: float = PINCH_FORCE_N) -> dict[str, Any]:
-    """The seed's "no finger pinched", per episode, from the judge's peak contact force on the giver."""
-    return {"max_human_force_n": round(float(outcome.max_human_force_n), 2), "pinch_force_n": pinch_force_n,
-            "no_finger_pinched": bool(outcome.max_human_force_n < pinch_force_n)}
-
-
-def _backed_off(pose: Pose, distance_m: float) -> Pose:
-    return Pose(position_m=tuple(np.asarray(pose.position_m) - pose.rotation[:, 2] * distance_m), quat_wxyz=pose.quat_wxyz)
-
+__all__ = ["FedHANetFPP", "FedHANetMV"]
 
 class _FedHANet(HandoverStrategy):
     """Inference, the grasp choice, planning, approach and closure; subclasses look."""
@@ -212,18 +111,10 @@ class _FedHANet(HandoverStrategy):
 
     def choose(self, robot: Robot, view: int, cands: list[ViewCandidate], T_world_camera: Pose, k: CameraIntrinsics,
                depth: NDArray[Any], points_m: NDArray[np.float64]) -> GraspChoice | None:
-        """The best candidate of a view that has depth and fits between the jaws."""
-        cfg, aperture = self.config, robot.effector.max_aperture_m
-        for c in cands:
-            d = depth_at(depth, *c.pixel)
-            if d is None:
-                continue
-            grasp, surface = grasp_from_pixel(T_world_camera, k, c.pixel, d, c.theta_deg, grasp_depth_m=cfg.grasp_depth_m)
-            width = jaw_width_m(points_m, grasp, reach_m=aperture / 2 + 0.03)
-            if width is not None and width + 2 * cfg.jaw_clearance_m > aperture:
-                continue  # the wide side: the seed grips large objects by their narrowest side
-            return GraspChoice(view=view, candidate=c, grasp=grasp, surface_m=surface, jaw_width_m=width)
-        return None
+        """The best candidate of a view that has depth and fits between the jaws (grasp.py choose_in_view)."""
+        cfg = self.config
+        return choose_in_view(view, cands, T_world_camera, k, depth, points_m, aperture_m=robot.effector.max_aperture_m,
+                              grasp_depth_m=cfg.grasp_depth_m, jaw_clearance_m=cfg.jaw_clearance_m)
 
     def toward_user(self, object_m: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(object_m) - self.base
@@ -234,8 +125,8 @@ class _FedHANet(HandoverStrategy):
         cfg = self.config
         q_home = robot.home_joints_rad
         open_jaws = SetClosure(closure=0.0)
-        for grasp in (choice.grasp, _flipped(choice.grasp)):  # the jaws are symmetric: half a turn about z is the same grasp
-            pre = _backed_off(grasp, cfg.pregrasp_m)
+        for grasp in (choice.grasp, flipped(choice.grasp)):  # the jaws are symmetric: half a turn about z is the same grasp
+            pre = backed_off(grasp, cfg.pregrasp_m)
             far = float(np.linalg.norm(np.asarray(grasp.position_m) - self.home_tcp)) > cfg.max_reach_from_home_m
             r_pre = robot.solve_ik(pre, q_home)
             if far or not r_pre.converged or not robot.solve_ik(grasp, r_pre.q_rad).converged:
@@ -279,7 +170,7 @@ class _FedHANet(HandoverStrategy):
         """Along the tool axis at the slow speed to the grasp; `track` may move the target."""
         cfg = self.config
         if motion.move is None:
-            motion.start(self.grasp, cfg.approach_speed_mps, start=_backed_off(self.grasp, cfg.pregrasp_m))
+            motion.start(self.grasp, cfg.approach_speed_mps, start=backed_off(self.grasp, cfg.pregrasp_m))
         move = cast(CartesianMove, motion.move)
         left = float(np.linalg.norm(np.subtract(move.pose_at(motion.clock_s).position_m, self.grasp.position_m)))
         if self.frozen is None and left < cfg.freeze_within_m:
@@ -302,11 +193,6 @@ class _FedHANet(HandoverStrategy):
         robot.command_effector(SetClosure(closure=1.0))
         robot.track_tool(self.frozen)
         return True
-
-
-def _flipped(pose: Pose) -> Pose:
-    R = pose.rotation @ np.diag([-1.0, -1.0, 1.0])
-    return Pose.from_matrix(np.block([[R, np.asarray(pose.position_m)[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]]))
 
 
 class FedHANetFPP(_FedHANet):
@@ -401,7 +287,7 @@ class FedHANetFPP(_FedHANet):
             return
         self.retries = 0
         self.queue.pop(0)
-        pts = _frame_points(frame, cfg.depth_clip_m)
+        pts = frame_points(frame, cfg.depth_clip_m)
         choice = self.choose(robot, len(self.visited), cands, frame.T_world_camera, frame.intrinsics, frame.depth_m, pts)
         self.visited.append({"psi_deg": psi, "camera_m": [float(v) for v in frame.T_world_camera.position_m],
                              "candidates": len(cands), "best_score": cands[0].score if cands else None,
@@ -422,34 +308,15 @@ class FedHANetFPP(_FedHANet):
         cands, _ = self.predict(frame.rgb, frame.depth_m, frame.intrinsics, None)
         self.updates.append(motion.clock_s)
         choice = cast(GraspChoice, self.choice)
-        for c in cands:
-            d = depth_at(frame.depth_m, *c.pixel)
-            if d is None:
-                continue
-            _, surface = grasp_from_pixel(frame.T_world_camera, frame.intrinsics, c.pixel, d, c.theta_deg, grasp_depth_m=0.0)
-            if float(np.linalg.norm(surface - choice.surface_m)) < cfg.track_gate_m:
-                shift = surface - choice.surface_m
-                step = cfg.track_speed_mps / cfg.closed_loop_hz
-                length = float(np.linalg.norm(shift))
-                if length > step:
-                    shift, surface = shift * (step / length), choice.surface_m + shift * (step / length)
-                self.grasp = Pose(position_m=tuple(np.asarray(self.grasp.position_m) + shift), quat_wxyz=self.grasp.quat_wxyz)
-                self.choice = replace(choice, surface_m=surface)
-                move = cast(CartesianMove, motion.move)
-                move.start, move.goal = _backed_off(self.grasp, cfg.pregrasp_m), self.grasp
-                return
-
-
-def closer_camera(frame: RGBDFrame, pixel: tuple[int, int], step_m: float) -> Pose:
-    """The camera pose `step_m` nearer along the ray through `pixel`, same orientation."""
-    k, T = frame.intrinsics, frame.T_world_camera
-    ray = np.array([(pixel[0] - k.cx_px) / k.fx_px, (pixel[1] - k.cy_px) / k.fy_px, 1.0])
-    ray = T.rotation @ (ray / np.linalg.norm(ray))
-    return Pose(position_m=tuple(np.asarray(T.position_m) + step_m * ray), quat_wxyz=T.quat_wxyz)
-
-
-def _frame_points(frame: RGBDFrame, clip_m: float) -> NDArray[np.float64]:
-    return fuse_frames([frame], max_range_m=clip_m)[0]
+        followed = followed_target(cands, frame, choice.surface_m, gate_m=cfg.track_gate_m,
+                                   max_step_m=cfg.track_speed_mps / cfg.closed_loop_hz)
+        if followed is None:
+            return
+        shift, surface = followed
+        self.grasp = Pose(position_m=tuple(np.asarray(self.grasp.position_m) + shift), quat_wxyz=self.grasp.quat_wxyz)
+        self.choice = replace(choice, surface_m=surface)
+        move = cast(CartesianMove, motion.move)
+        move.start, move.goal = backed_off(self.grasp, cfg.pregrasp_m), self.grasp
 
 
 class FedHANetMV(_FedHANet):
@@ -465,23 +332,17 @@ class FedHANetMV(_FedHANet):
                                   f"{', '.join(missing)} (the robot has {', '.join(robot.camera_names())})")
         self.infer_s = []
         self.view_width = self.config.view_width_px
-        w = self.view_width
-        h = round(w * 0.75)
-        f = 615.0 * w / 640  # the D435's colour focal length, scaled
-        self.view_k = CameraIntrinsics(width_px=w, height_px=h, fx_px=f, fy_px=f, cx_px=(w - 1) / 2, cy_px=(h - 1) / 2)
+        self.view_k = virtual_intrinsics(self.view_width)
 
     def observe(self, robot: Robot) -> bool:
         cfg = self.config
         frames = [robot.camera(c).read() for c in cfg.scene_cameras]
-        pts, cols = fuse_frames(frames)
-        search = self.base + np.asarray(cfg.search_point_m)
-        near = (np.linalg.norm(pts - search, axis=1) < 0.3) & (pts[:, 2] > self.base[2] + 0.05)
-        if int(near.sum()) < 50:
-            self.last_failure = f"only {int(near.sum())} points within 0.3 m of the search point {search.round(2).tolist()}"
+        try:
+            offer = offered_cloud(frames, self.base, np.asarray(cfg.search_point_m), cfg.depth_clip_m)
+        except PerceptionError as exc:
+            self.last_failure = str(exc)
             return False
-        obj = np.median(pts[near], axis=0)
-        keep = np.linalg.norm(pts - obj, axis=1) < cfg.depth_clip_m / 2  # the rest is background beyond the clip
-        pts, cols = pts[keep], cols[keep]
+        pts, cols, obj = offer.points_m, offer.colors, offer.object_m
         best: GraspChoice | None = None
         self.views = []
         for i, psi in enumerate(cfg.psi_deg):
@@ -506,8 +367,3 @@ class FedHANetMV(_FedHANet):
         self.choice = best
         return True
 
-
-register_pipeline(FedHANetFPP, FedHANetFPPConfig,
-                  "Fed-HANet (seed 001), first-person: the wrist camera visits 5 directions, closed-loop approach")
-register_pipeline(FedHANetMV, FedHANetConfig,
-                  "Fed-HANet (seed 001), multi-view: 2 scene cameras fused, 5 re-projected views, narrow side")

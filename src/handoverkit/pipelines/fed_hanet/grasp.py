@@ -1,0 +1,86 @@
+"""The Fed-HANet grasp choice (seed 001, Sec. III-B and IV) as pure functions: a view's best pixel
+that has depth and fits between the jaws as a 6-DoF grasp, the pre-grasp before it, the jaws' half
+turn, the camera moved toward a pixel without depth, and the closed loop's step toward a re-seen target.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
+from handoverkit.core.geometry import Pose
+from handoverkit.pipelines.fed_hanet.views import ViewCandidate, depth_at, grasp_from_pixel, jaw_width_m
+
+
+@dataclass(frozen=True, kw_only=True)
+class GraspChoice:
+    """The chosen target: the pixel of a view and the 6-DoF grasp made from it (world frame)."""
+
+    view: int  # index into the strategy's views
+    candidate: ViewCandidate
+    grasp: Pose
+    surface_m: NDArray[np.float64]  # the seen surface point at the pixel
+    jaw_width_m: float | None
+    # For reports: the view the pixel is in (FPP the wrist frame, MV the re-projected view) and its
+    # graspable probability per jaw angle (T x H x W, angles `thetas_deg`).
+    image: RGBDFrame | None = None
+    maps: NDArray[np.float32] | None = None
+    thetas_deg: tuple[float, ...] = ()
+
+
+def choose_in_view(view: int, cands: list[ViewCandidate], T_world_camera: Pose, k: CameraIntrinsics,
+                   depth: NDArray[Any], points_m: NDArray[np.float64], *, aperture_m: float, grasp_depth_m: float,
+                   jaw_clearance_m: float) -> GraspChoice | None:
+    """The best candidate of a view that has depth and fits between jaws opening `aperture_m`."""
+    for c in cands:
+        d = depth_at(depth, *c.pixel)
+        if d is None:
+            continue
+        grasp, surface = grasp_from_pixel(T_world_camera, k, c.pixel, d, c.theta_deg, grasp_depth_m=grasp_depth_m)
+        width = jaw_width_m(points_m, grasp, reach_m=aperture_m / 2 + 0.03)
+        if width is not None and width + 2 * jaw_clearance_m > aperture_m:
+            continue  # the wide side: the seed grips large objects by their narrowest side
+        return GraspChoice(view=view, candidate=c, grasp=grasp, surface_m=surface, jaw_width_m=width)
+    return None
+
+
+def followed_target(cands: list[ViewCandidate], frame: RGBDFrame, surface_m: NDArray[np.float64], *, gate_m: float,
+                    max_step_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """The closed loop's step: the first re-predicted pixel with depth whose surface point lies within
+    `gate_m` of the target's (`surface_m`), as (shift, new surface point), the shift at most
+    `max_step_m` long; None when no candidate is that near (another grasp)."""
+    for c in cands:
+        d = depth_at(frame.depth_m, *c.pixel)
+        if d is None:
+            continue
+        _, surface = grasp_from_pixel(frame.T_world_camera, frame.intrinsics, c.pixel, d, c.theta_deg, grasp_depth_m=0.0)
+        if float(np.linalg.norm(surface - surface_m)) < gate_m:
+            shift = surface - surface_m
+            length = float(np.linalg.norm(shift))
+            if length > max_step_m:
+                shift, surface = shift * (max_step_m / length), surface_m + shift * (max_step_m / length)
+            return shift, surface
+    return None
+
+
+def backed_off(pose: Pose, distance_m: float) -> Pose:
+    return Pose(position_m=tuple(np.asarray(pose.position_m) - pose.rotation[:, 2] * distance_m), quat_wxyz=pose.quat_wxyz)
+
+
+def flipped(pose: Pose) -> Pose:
+    R = pose.rotation @ np.diag([-1.0, -1.0, 1.0])
+    return Pose.from_matrix(np.block([[R, np.asarray(pose.position_m)[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]]))
+
+
+def closer_camera(frame: RGBDFrame, pixel: tuple[int, int], step_m: float) -> Pose:
+    """The camera pose `step_m` nearer along the ray through `pixel`, same orientation."""
+    k, T = frame.intrinsics, frame.T_world_camera
+    ray = np.array([(pixel[0] - k.cx_px) / k.fx_px, (pixel[1] - k.cy_px) / k.fy_px, 1.0])
+    ray = T.rotation @ (ray / np.linalg.norm(ray))
+    return Pose(position_m=tuple(np.asarray(T.position_m) + step_m * ray), quat_wxyz=T.quat_wxyz)
+
+
+__all__ = ["GraspChoice", "backed_off", "choose_in_view", "closer_camera", "flipped", "followed_target"]
