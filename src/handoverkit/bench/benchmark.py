@@ -22,9 +22,12 @@ from handoverkit.bench.episode import EpisodeJob, EpisodeSpec
 from handoverkit.bench.policies import POLICIES
 from handoverkit.bench.suite import SUITE_VERSION, BenchScene, suite_scenes
 from handoverkit.core.errors import ConfigError
+from handoverkit.core.giver_motion import GiverMotion
 from handoverkit.core.outcomes import EpisodeOutcome, read_outcomes
 from handoverkit.pipelines import PIPELINES
+from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.effectors import EFFECTORS
+from handoverkit.sim.scenes import with_recorded_giver
 
 
 @dataclass(frozen=True)
@@ -86,7 +89,9 @@ def settings_suffix(settings: Sequence[str]) -> str:
 
 
 def plan_bench(suite: str, pipelines: list[str] | None = None, seeds: int = 2, max_sim_s: float = 30.0,
-               settings: Sequence[str] = ()) -> BenchPlan:
+               settings: Sequence[str] = (), giver_motion: GiverMotion | None = None) -> BenchPlan:
+    """The suite's episodes for these pipelines; with `giver_motion`, every scene's giver follows
+    that recorded motion (robot-to-human scenes, which have none, as they are)."""
     if seeds < 1:
         raise ConfigError(f"--seeds must be at least 1, got {seeds}")
     if max_sim_s <= 0:
@@ -104,10 +109,17 @@ def plan_bench(suite: str, pipelines: list[str] | None = None, seeds: int = 2, m
             skipped.append(f"{name} (no scene of suite {suite!r} has its end-effector and direction)")
         # A robot-to-human episode picks, carries and presents: it needs a longer limit than a take.
         limit = max(max_sim_s, 40.0) if POLICIES.get(name).strategy.robot_to_human else max_sim_s
-        jobs += [EpisodeJob(spec=EpisodeSpec(scene_name=s.key, scene=s.config, seed=seed, max_sim_s=limit), policy=name,
+        jobs += [EpisodeJob(spec=EpisodeSpec(scene_name=s.key, scene=_with_giver(s.config, giver_motion, s.key), seed=seed,
+                                             max_sim_s=limit), policy=name,
                             overrides=routed.get(name, ()))
                  for s in mine for seed in (range(seeds) if s.seeds is None else s.seeds[:seeds])]
     return BenchPlan(suite, tuple(jobs), tuple(skipped))
+
+
+def _with_giver(config: SceneConfig, motion: GiverMotion | None, name: str) -> SceneConfig:
+    if motion is None or config.giver is None:
+        return config
+    return with_recorded_giver(config, motion, f"suite scene {name!r}")
 
 
 def job_key(scene: str, policy: str, seed: int) -> tuple[str, str, int]:

@@ -18,8 +18,9 @@ from handoverkit.bench.report import format_markdown, summarize
 from handoverkit.bench.timeline import plot_timeline
 from handoverkit.bench.visuals import save_png
 from handoverkit.core.errors import ConfigError
+from handoverkit.core.giver_motion import GiverMotion
 from handoverkit.core.outcomes import EpisodeOutcome, append_outcome
-from handoverkit.sim.scenes import SCENES
+from handoverkit.sim.scenes import SCENES, with_recorded_giver
 from handoverkit.sim.world import SimWorld
 
 if TYPE_CHECKING:
@@ -64,22 +65,27 @@ class Recorder:
 
 def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str = "soft-open-palm", seed: int = 0,
              rerun_path: Path | str | None = None, paint_apart: bool = True,
-             overrides: tuple[str, ...] = (), mcap_path: Path | str | None = None) -> EpisodeOutcome:
+             overrides: tuple[str, ...] = (), mcap_path: Path | str | None = None,
+             giver_motion: GiverMotion | None = None) -> EpisodeOutcome:
     """Run one episode with recording and write its report folder; with `rerun_path`, also a rerun
     recording of it (bench/rerun_log.py, the viewer extra), with `mcap_path` a ROS 2 MCAP one
     (bench/mcap_log.py). `paint_apart` renders the video and the
     snapshots in a second process (the same pictures; False renders them in this one).
-    `overrides`: FIELD=VALUE changes of the policy's config, as `episode --set` takes them."""
+    `overrides`: FIELD=VALUE changes of the policy's config, as `episode --set` takes them;
+    `giver_motion`: the giver follows a person's recorded motion (`giver from-video`)."""
     t_start = time.perf_counter()
     entry = POLICIES.get(policy)
     entry.build(overrides=overrides).close()  # bad values fail before anything is written
+    scene = SCENES.get(scene_name)
+    if giver_motion is not None:
+        scene = with_recorded_giver(scene, giver_motion, f"scene {scene_name!r}")
     paths = {f: p for f, p in (("rerun", rerun_path), ("mcap", mcap_path)) if p is not None}
     check_recordings(paths)  # so do unwritable recording paths
     out.mkdir(parents=True, exist_ok=True)
 
     def make_policy():
         return entry.build(overrides=overrides)
-    spec = EpisodeSpec(scene_name=scene_name, scene=SCENES.get(scene_name), seed=seed)
+    spec = EpisodeSpec(scene_name=scene_name, scene=scene, seed=seed)
     holder: dict = {}
 
     def make_and_keep():

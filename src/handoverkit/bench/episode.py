@@ -146,6 +146,8 @@ def _scene_label(spec: EpisodeSpec) -> str:
     swapped += [getattr(cfg, k) for k in ("arm", "effector") if getattr(cfg, k) != getattr(reg, k)]
     if cfg.giver is not None and reg.giver is not None and cfg.giver.hold is not reg.giver.hold:
         swapped.append(cfg.giver.hold.value)
+    if cfg.giver is not None and cfg.giver.motion.recorded is not None:  # `--giver FILE`: named after its video
+        swapped.append("giver-" + (Path(cfg.giver.motion.recorded.source).stem or "recorded"))
     return "+".join([spec.scene_name, *swapped])
 
 

@@ -57,8 +57,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from handoverkit.core.errors import ConfigError
 
     if args.faults:
-        if args.set:
-            raise ConfigError("--set changes the benchmark's pipelines, not the fault suite's (--faults)")
+        if args.set or args.giver:
+            raise ConfigError("--set and --giver change the benchmark's episodes, not the fault suite's (--faults)")
         return cmd_faults(args)
     from handoverkit.bench.batch import note, run_batch
     from handoverkit.bench.benchmark import finished, job_key, plan_bench, settings_suffix, stamp
@@ -68,8 +68,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     pipelines = [p for p in (args.pipelines or "").split(",") if p] or None
     settings = tuple(args.set)
-    plan = plan_bench(args.suite, pipelines, seeds=args.seeds or 2, max_sim_s=args.max_sim_s, settings=settings)
-    out = Path(args.out or f"runs/bench/{args.suite}{settings_suffix(settings)}")
+    giver = None
+    if args.giver:
+        from handoverkit.core.giver_motion import load_giver_motion
+
+        giver = load_giver_motion(args.giver)
+    plan = plan_bench(args.suite, pipelines, seeds=args.seeds or 2, max_sim_s=args.max_sim_s, settings=settings,
+                      giver_motion=giver)
+    giver_suffix = f"_giver-{Path(args.giver).stem}" if args.giver else ""
+    out = Path(args.out or f"runs/bench/{args.suite}{settings_suffix(settings)}{giver_suffix}")
     results = out / "episodes.jsonl"
     if results.exists() and not args.resume:
         raise ConfigError(f"{results} exists: add --resume to finish it, or choose another --out")
@@ -114,7 +121,10 @@ def add_bench_parser(sub: argparse._SubParsersAction) -> None:
                    help="a setting of every benchmarked pipeline whose config has FIELD, or of PIPELINE only "
                         "(repeatable), e.g. --set r2h-observation:orientations=FILE; checked before any episode; "
                         "the default output folder is named after it")
-    p.add_argument("--out", help="output folder (default runs/bench/SUITE, plus the --set settings)")
+    p.add_argument("--giver", metavar="GIVER.json",
+                   help="every human-to-robot scene's giver follows this recorded motion (`handoverkit giver "
+                        "from-video`); the default output folder is named after it")
+    p.add_argument("--out", help="output folder (default runs/bench/SUITE, plus the --set settings and --giver)")
     p.add_argument("--resume", action="store_true", help="finish the episodes missing from --out's results")
     p.add_argument("--list", action="store_true", help="print the episodes that would run, run nothing")
     p.add_argument("--jobs", type=int, default=1, help="episodes in parallel (default 1)")

@@ -22,13 +22,28 @@ def _add_scene_args(p: argparse.ArgumentParser, many: bool = False) -> None:
     p.add_argument("--object", help="swap the object (see `handoverkit scene list`)")
     p.add_argument("--hold", help="swap the giver's hold (pinch, multi-finger, open-palm)")
     p.add_argument("--presentation", help="frontal or lateral giver")
+    _add_giver_arg(p)
+
+
+def _add_giver_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--giver", metavar="GIVER.json",
+                   help="the giver follows a person's recorded hand motion (`handoverkit giver from-video`)")
+
+
+def _giver_motion(args: argparse.Namespace):
+    """The recorded giver motion that --giver names, or None."""
+    if not getattr(args, "giver", None):
+        return None
+    from handoverkit.core.giver_motion import load_giver_motion
+
+    return load_giver_motion(args.giver)
 
 
 def _scene_from(args: argparse.Namespace, name: str | None = None):
     from handoverkit.sim.scenes import compose
 
     return compose(name or args.scene, arm=args.arm, effector=args.effector, object=args.object, hold=args.hold,
-                   presentation=args.presentation)
+                   presentation=args.presentation, giver_motion=_giver_motion(args))
 
 
 def cmd_scene_list(args: argparse.Namespace) -> int:
@@ -170,7 +185,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from handoverkit.bench.demo import run_demo
 
     outcome = run_demo(Path(args.out), scene_name=args.scene, policy=args.policy, seed=args.seed, rerun_path=args.rerun,
-                       overrides=tuple(args.set), mcap_path=args.mcap)
+                       overrides=tuple(args.set), mcap_path=args.mcap, giver_motion=_giver_motion(args))
     print(f"{outcome.episode_id}: {outcome.status.value} ({outcome.reason})")
     print(f"report: {Path(args.out) / 'report.md'}")
     if args.rerun:
@@ -387,6 +402,9 @@ def build_parser() -> argparse.ArgumentParser:
     from handoverkit.cli.receiver_cmd import add_parser as add_receiver_parser
 
     add_receiver_parser(sub)
+    from handoverkit.cli.giver_cmd import add_giver_parser
+
+    add_giver_parser(sub)
     from handoverkit.cli.evaluate_cmd import add_evaluate_parser
 
     add_evaluate_parser(sub)
@@ -451,6 +469,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mcap", metavar="FILE.mcap", help="also write a ROS 2 MCAP recording of the episode (Foxglove, ros2 bag play)")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override a field of the policy's config (repeatable), as for `episode`")
+    _add_giver_arg(p)
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("perceive", help="hand, object mask, points and box from one RGB-D frame, with overlays")

@@ -29,6 +29,9 @@ class HandDetection:
     keypoints_norm_z: NDArray[np.float64]  # (21,) MediaPipe's relative depth (wrist = 0, smaller = nearer)
     handedness: str  # "Left" or "Right" as MediaPipe reports it (it assumes a mirrored, selfie image)
     score: float  # handedness classification score in [0, 1]
+    # 21 x 3 metric keypoints (MediaPipe's world landmarks): camera-aligned axes, origin at the
+    # hand's approximate centre, MediaPipe's size of an average hand
+    keypoints_world_m: NDArray[np.float64] | None = None
 
 
 def _check_rgb(rgb: object) -> NDArray[np.uint8]:
@@ -117,12 +120,14 @@ class MediaPipeHands:
             return []
         self._first_call = False
         out = []
-        for landmarks, handed in zip(result.multi_hand_landmarks, result.multi_handedness):
+        worlds = result.multi_hand_world_landmarks or [None] * len(result.multi_hand_landmarks)
+        for landmarks, handed, world in zip(result.multi_hand_landmarks, result.multi_handedness, worlds):
             lm = np.array([(p.x, p.y, p.z) for p in landmarks.landmark], dtype=np.float64)
             cls = handed.classification[0]
+            wm = None if world is None else np.array([(p.x, p.y, p.z) for p in world.landmark], dtype=np.float64)
             out.append(HandDetection(keypoints_px=lm[:, :2] * np.array([w, h], dtype=np.float64),
                                      keypoints_norm_z=lm[:, 2].copy(), handedness=cls.label,
-                                     score=float(cls.score)))
+                                     score=float(cls.score), keypoints_world_m=wm))
         return out
 
     def close(self) -> None:

@@ -10,6 +10,7 @@ import numpy as np
 
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.geometry import Vec3
+from handoverkit.core.giver_motion import GiverMotion, giver_axes_world
 
 if TYPE_CHECKING:
     from handoverkit.sim.receiver import ReceiverConfig
@@ -31,6 +32,7 @@ class MotionKind(str, Enum):
     STILL = "still"
     DRIFT = "drift"  # slow constant drift, as a hand that does not hold quite still
     TRAJECTORY = "trajectory"  # a slow figure-eight around the presentation point
+    RECORDED = "recorded"  # a person's recorded hand motion (core.giver_motion, `giver from-video`)
 
 
 def _check(cond: bool | np.bool_, message: str) -> None:
@@ -45,15 +47,22 @@ class MotionConfig:
     direction: Vec3 = (0.0, 1.0, 0.0)  # drift direction in the world
     amplitude_m: float = 0.03  # trajectory amplitude
     period_s: float = 6.0  # trajectory period
+    recorded: GiverMotion | None = None  # the recorded motion (kind RECORDED only)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kind", MotionKind(self.kind))
+        _check((self.kind is MotionKind.RECORDED) == (self.recorded is not None),
+               "a recorded motion needs kind 'recorded' and a GiverMotion in `recorded` (and only it has one)")
         _check(0 <= self.speed_mps <= 0.1, f"motion speed_mps must be in [0, 0.1] m/s, got {self.speed_mps}")
         _check(0 <= self.amplitude_m <= 0.1, f"motion amplitude_m must be in [0, 0.1] m, got {self.amplitude_m}")
         _check(self.period_s > 0.5, f"motion period_s must be above 0.5 s, got {self.period_s}")
         _check(np.linalg.norm(self.direction) > 0, "motion direction must not be zero")
 
-    def offset_m(self, t_s: float) -> np.ndarray:
+    def offset_m(self, t_s: float, facing_rad: float = math.pi) -> np.ndarray:
+        """The hand's displacement from its offer at `t_s`, in the world; a recorded motion is turned
+        from the giver's frame by the heading the giver faces (`facing_rad`)."""
+        if self.recorded is not None:
+            return giver_axes_world(facing_rad) @ self.recorded.offset_m(t_s)
         if self.kind is MotionKind.DRIFT:
             d = np.asarray(self.direction, float)
             return d / np.linalg.norm(d) * self.speed_mps * t_s
@@ -87,6 +96,26 @@ class GiverConfig:
         _check(-60 <= self.roll_deg <= 60, f"roll_deg must be in [-60, 60], got {self.roll_deg}")
         _check(-45 <= self.pitch_deg <= 45, f"pitch_deg must be in [-45, 45], got {self.pitch_deg}")
         _check(0 < self.release_after_s <= 5, f"release_after_s must be in (0, 5] s, got {self.release_after_s}")
+        if self.motion.recorded is not None:
+            # the recorded hand must stay where the scene can hold it: above the table, in front of the robot
+            path = p + (giver_axes_world(self.facing_rad) @ np.asarray(self.motion.recorded.offsets_m).T).T
+            _check(bool(np.all(path[:, 2] >= 0.8)),
+                   f"the recorded giver motion takes the object {0.8 - path[:, 2].min():.2f} m below the lowest offer "
+                   "height (0.8 m, above the table): offer it higher, or record less downward motion")
+            reach = np.hypot(path[:, 0], path[:, 1])
+            _check(bool(np.all((reach >= 0.25) & (reach <= 1.1))),
+                   f"the recorded giver motion takes the object {reach.min():.2f}-{reach.max():.2f} m from the robot "
+                   "base; it must stay 0.25-1.1 m (record a shorter approach, or `giver from-video --max-travel-m`)")
+
+    @property
+    def facing_rad(self) -> float:
+        """The heading the giver faces: a frontal giver looks along -x at the robot, a lateral one
+        (at the robot's left) along -y."""
+        return math.pi if self.presentation is Presentation.FRONTAL else -math.pi / 2
+
+    def offset_m(self, t_s: float) -> np.ndarray:
+        """Where the giver's hand is at `t_s` relative to its offer, in the world."""
+        return self.motion.offset_m(t_s, self.facing_rad)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -9,6 +9,7 @@ from dataclasses import replace
 from typing import Any
 
 from handoverkit.core.errors import ConfigError
+from handoverkit.core.giver_motion import GiverMotion
 from handoverkit.core.registry import Registry
 from handoverkit.sim.arms import ARMS
 from handoverkit.sim.config import (
@@ -56,9 +57,19 @@ SCENES.add("robot-to-human-hammer", SceneConfig(object="hammer", giver=None, cam
                                                 receiver=ReceiverConfig(position_m=(0.9, 0.1))))
 
 
+def with_recorded_giver(config: SceneConfig, motion: GiverMotion, name: str = "the scene") -> SceneConfig:
+    """The scene with its giver following `motion` in place of its scripted motion."""
+    if config.giver is None:
+        raise ConfigError(f"{name} has no giver (a robot-to-human scene): a recorded giver motion applies to "
+                          "human-to-robot scenes")
+    return replace(config, giver=replace(config.giver, motion=MotionConfig(kind=MotionKind.RECORDED, recorded=motion)))
+
+
 def compose(base: str, *, arm: str | None = None, effector: str | None = None, object: str | None = None,
-            hold: str | None = None, presentation: str | None = None) -> SceneConfig:
-    """A registered scene with some parts swapped by name; raises for unknown names."""
+            hold: str | None = None, presentation: str | None = None,
+            giver_motion: GiverMotion | None = None) -> SceneConfig:
+    """A registered scene with some parts swapped by name, and its giver following a recorded
+    motion (`giver_motion`, from `giver from-video`) if given; raises for unknown names."""
     if not isinstance(base, str):  # a config's repr is pages long: name only its type
         got = ("a SceneConfig: use dataclasses.replace(config, ...) to change a config" if isinstance(base, SceneConfig)
                else f"a value of type {type(base).__name__}")
@@ -77,6 +88,8 @@ def compose(base: str, *, arm: str | None = None, effector: str | None = None, o
             raise ConfigError(f"{exc}; accepted holds and presentations: {', '.join(accepted)}") from None
         changes["giver"] = g
     composed = replace(config, **changes)
+    if giver_motion is not None:
+        composed = with_recorded_giver(composed, giver_motion, base)
     # Names are checked here, before any episode starts, so a typo fails at once with the accepted names.
     ARMS.get(composed.arm), EFFECTORS.get(composed.effector), OBJECTS.get(composed.object)
     return composed

@@ -156,6 +156,7 @@ class SimWorld:
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = self.scene.home_qpos
         self.data.ctrl[:] = ctrl
+        self._start_giver_where_its_motion_starts()
         for a, v in zip(self.ee_actuators, self.scene.effector.ctrl_open):
             self.data.ctrl[a] = v
         mujoco.mj_forward(self.model, self.data)
@@ -168,6 +169,18 @@ class SimWorld:
         self.data.time = 0.0
         self._version += 1
         self.max_human_force_n = 0.0
+
+    def _start_giver_where_its_motion_starts(self) -> None:
+        """A recorded giver starts away from its offer (it approaches): the hand and the object it
+        holds start there together, as the built scene places them at the offer."""
+        if self.scene.placement is None:
+            return
+        start = cast(GiverConfig, self.scene.config.giver).offset_m(0.0)
+        if not np.any(start):
+            return
+        self.data.mocap_pos[self.giver_mocap] += start
+        adr = self.model.jnt_qposadr[self.model.body_jntadr[self.object_body]]
+        self.data.qpos[adr:adr + 3] += start
 
     def apply_joint_servo(self, q_target: NDArray, qd_target: NDArray | None = None,
                           kp: float = 400.0, kd: float = 40.0) -> None:
@@ -203,7 +216,7 @@ class SimWorld:
     def _update_giver(self) -> None:
         # only called for a scene with a giver
         cfg, placement, d = cast(GiverConfig, self.scene.config.giver), cast(GiverPlacement, self.scene.placement), self.data
-        pos = placement.root_position_m + cfg.motion.offset_m(self.time_s) + self.giver_offset_m
+        pos = placement.root_position_m + cfg.offset_m(self.time_s) + self.giver_offset_m
         if self.giver_state is GiverState.HOLDING:
             if self.robot_holds_object():
                 self._held_since_s = self._held_since_s if self._held_since_s is not None else self.time_s
