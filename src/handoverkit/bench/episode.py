@@ -10,10 +10,10 @@ from typing import cast
 
 import numpy as np
 
-from handoverkit.bench.h2r_judge import HumanToRobotJudge
-from handoverkit.bench.judge import SensingJudge
+from handoverkit.bench.judges.human_to_robot import HumanToRobotJudge
+from handoverkit.bench.judges.robot_to_human import RobotToHumanJudge
+from handoverkit.bench.judges.sensing import SensingJudge
 from handoverkit.bench.oracle_robot import robot_for
-from handoverkit.bench.r2h_judge import RobotToHumanJudge
 from handoverkit.control.handover import HandoverSpine, HandoverStrategy
 from handoverkit.control.robots.base import HandoverTask
 from handoverkit.control.robots.sim import SimRobot

@@ -1,6 +1,6 @@
 """How well the spine's sensing agrees with the simulator's truth, from results files only.
 
-Every episode's outcome carries `metrics["sensing"]` (bench/judge.py): per-period agreement of
+Every episode's outcome carries `metrics["sensing"]` (bench/judges/sensing.py): per-period agreement of
 the hold belief, and the release decision (right or wrong, and how late). This module pools them
 by policy and hold and prints one table; it never re-runs episodes.
 """

@@ -3,7 +3,7 @@
 The agent plays the part a pipeline plays in an episode (bench/episode.py): it sees what the
 `SimRobot` reports and commands it (envs/observation.py, envs/action.py); the episode ends in one
 of the protocol's statuses, decided from the simulator's truth by the same judges
-(bench/h2r_judge.py, bench/r2h_judge.py), checked after every physics step:
+(bench/judges/human_to_robot.py, bench/judges/robot_to_human.py), checked after every physics step:
 
 - success, object_drop, wrong_orientation (robot to human): terminated, with that status's reward;
 - human_contact: the force on a person above the scene's limit. The arm is stopped in the
@@ -27,8 +27,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.bench.episode import episode_world
-from handoverkit.bench.h2r_judge import HumanToRobotJudge
-from handoverkit.bench.r2h_judge import RobotToHumanJudge
+from handoverkit.bench.judges.human_to_robot import HumanToRobotJudge
+from handoverkit.bench.judges.robot_to_human import RobotToHumanJudge
 from handoverkit.control.handover import PolicyReport
 from handoverkit.control.robots.sim import SimRobot
 from handoverkit.core.errors import ConfigError, EpisodeEndedError, SimulationError, UnknownNameError

@@ -1,7 +1,7 @@
 """The robot-to-human judge's orientation rules (the affordance seed's two rules)."""
 import numpy as np
 
-from handoverkit.bench.r2h_judge import orientation_check
+from handoverkit.bench.judges.robot_to_human import orientation_check
 from handoverkit.core.geometry import axis_angle_to_quat, quat_to_matrix
 from handoverkit.sim.objects import OBJECTS
 
