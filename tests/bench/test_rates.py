@@ -5,7 +5,17 @@ import csv
 import pytest
 
 from handoverkit.bench.leaderboard import rows, write_leaderboard
-from handoverkit.bench.rates import interval_cell, number_cell, rate_cell, wilson_interval
+from handoverkit.bench.rates import (
+    interval_cell,
+    number_cell,
+    rate_cell,
+    spread_cell,
+    statuses_cell,
+    success_cell,
+    success_pct,
+    successes,
+    wilson_interval,
+)
 from handoverkit.bench.report import format_table, plot_outcomes, summarize
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
 
@@ -31,6 +41,13 @@ def test_wilson_intervals_match_the_textbook():
     assert wilson_interval(0, 2)[0] == 0.0 and wilson_interval(2, 2)[1] == 1.0 and wilson_interval(0, 0) == (0.0, 1.0)
     assert (rate_cell(1, 2), interval_cell(1, 2), rate_cell(0, 0), interval_cell(0, 0)) == ("50 % (1/2)", "9-91 %", "-", "-")
     assert (number_cell(None, 2), number_cell(float("nan"), 2), number_cell(1.234, 1)) == ("-", "-", "1.2")
+
+
+def test_the_experiments_success_spread_and_status_cells():
+    assert successes(OUTS) == 2 and success_cell(OUTS) == "2/5 (40 %)" and success_pct(OUTS) == 40.0
+    assert success_cell([]) == "-" and success_pct([]) == 0.0
+    assert spread_cell([1.0, 3.0]) == "2.00 +- 1.00" and spread_cell([2.0], 1) == "2.0 +- 0.0" and spread_cell([]) == "-"
+    assert statuses_cell(OUTS) == "object_drop 3, success 2" and statuses_cell([]) == ""
 
 
 def test_report_by_object_splits_families_with_an_all_row_each(tmp_path):

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from handoverkit.bench.rates import interval_cell, number_cell, rate_cell, wilson_interval
+from handoverkit.bench.rates import interval_cell, number_cell, rate_cell, successes, wilson_interval
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 
 STATUSES = tuple(EpisodeStatus)
@@ -47,7 +47,7 @@ def rows(outcomes: list[EpisodeOutcome]) -> list[dict[str, object]]:
     table = []
     for (policy, family), sel in by.items():
         n = len(sel)
-        wins = sum(o.status is EpisodeStatus.SUCCESS for o in sel)
+        wins = successes(sel)
         lo, hi = wilson_interval(wins, n)
         row: dict[str, object] = {"pipeline": policy, "family": family, "episodes": n, "successes": wins,
                                   "success_ci95_low": lo, "success_ci95_high": hi}

@@ -1,4 +1,5 @@
-"""Rates as reports print them: the count, the share and its 95 % Wilson interval.
+"""Rates as reports print them: the count, the share and its 95 % Wilson interval; the success
+counts, shares, spreads and status tallies every report's tables and figures take from outcomes.
 
 Wilson's score interval, not the normal approximation: with the few episodes a cell of a benchmark
 or an experiment has (n = 2 is common) the normal interval collapses to zero width at 0 % and
@@ -7,6 +8,10 @@ or an experiment has (n = 2 is common) the normal interval collapses to zero wid
 from __future__ import annotations
 
 import math
+from collections import Counter
+from collections.abc import Iterable, Sequence
+
+from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 
 Z_95 = 1.959964  # the standard normal quantile of a two-sided 95 % interval
 NO_VALUE = "-"  # what every table prints where there is no figure (no episode, nothing to time)
@@ -45,4 +50,35 @@ def number_cell(value: float | None, digits: int) -> str:
     return NO_VALUE if value is None or math.isnan(value) else f"{value:.{digits}f}"
 
 
-__all__ = ["NO_VALUE", "Z_95", "count_cell", "interval_cell", "number_cell", "rate_cell", "wilson_interval"]
+def successes(outcomes: Iterable[EpisodeOutcome]) -> int:
+    """How many of the outcomes are successes."""
+    return sum(o.status is EpisodeStatus.SUCCESS for o in outcomes)
+
+
+def success_cell(outcomes: Sequence[EpisodeOutcome]) -> str:
+    """'9/20 (45 %)' of the outcomes' successes, or '-' without outcomes."""
+    return count_cell(successes(outcomes), len(outcomes))
+
+
+def success_pct(outcomes: Sequence[EpisodeOutcome]) -> float:
+    """The successes' share in percent, 0 without outcomes (a figure's bar)."""
+    return 100 * successes(outcomes) / max(len(outcomes), 1)
+
+
+def spread_cell(values: Sequence[float], digits: int = 2) -> str:
+    """'19.42 +- 1.03': the mean and the standard deviation, or '-' without values."""
+    if not values:
+        return NO_VALUE
+    import numpy as np
+
+    return f"{np.mean(values):.{digits}f} +- {np.std(values):.{digits}f}"
+
+
+def statuses_cell(outcomes: Iterable[EpisodeOutcome]) -> str:
+    """'grasp_failure 2, success 7': how many outcomes ended in each status, by status name."""
+    counts = Counter(o.status.value for o in outcomes)
+    return ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+
+
+__all__ = ["NO_VALUE", "Z_95", "count_cell", "interval_cell", "number_cell", "rate_cell", "spread_cell",
+           "statuses_cell", "success_cell", "success_pct", "successes", "wilson_interval"]
