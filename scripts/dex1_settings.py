@@ -17,7 +17,7 @@ from pathlib import Path
 
 import handoverkit  # noqa: F401  (thread settings before numpy's first use)
 from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiment_dex import NOVEL, SCENES_BY_POSITION, trial_scene
+from handoverkit.bench.experiments.dex import NOVEL, SCENES_BY_POSITION, trial_scene
 from handoverkit.bench.policies import POLICIES
 from handoverkit.core.errors import HandoverkitError
 

@@ -13,7 +13,7 @@ its schedule, its time and its grasp-point success per test set.
         --work runs/hanet_train_lite0 --weights-dir runs/hanet_train_lite0/weights   # frozen ImageNet colour encoder
 
 Data: office, medbed, multiview and the four test sets, each the first complete folder under
-runs/hanet_data and runs/hanet_data_small (bench.experiment_fed.site_dir), or --sites / --tests.
+runs/hanet_data and runs/hanet_data_small (bench.experiments.fed.site_dir), or --sites / --tests.
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ from pathlib import Path
 
 import torch
 
-from handoverkit.bench.experiment_fed import SITES, TESTS, site_dir
+from handoverkit.bench.experiments.fed import SITES, TESTS, site_dir
 from handoverkit.learning.hanet.dataset import load_site
 from handoverkit.learning.hanet.federated.simulate import run_simulation
 from handoverkit.learning.hanet.model import RGB_ENCODERS, HANetConfig, load_hanet, save_hanet

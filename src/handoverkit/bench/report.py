@@ -23,7 +23,7 @@ def family(o: EpisodeOutcome) -> str:
     """The episode's family: stamped by the benchmark, else its policy's (a policy not registered here: "-")."""
     if o.metrics.get("family"):
         return str(o.metrics["family"])
-    from handoverkit.bench.experiment_estimate import family_of
+    from handoverkit.bench.experiments.estimate import family_of
 
     try:
         return family_of(o.policy)

@@ -319,7 +319,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     results = out / "episodes.jsonl"
     done = done_keys(results, trials)
     todo = [t for t in trials if t.key not in done]
-    from handoverkit.bench.experiment_estimate import Progress, duration, listing, measured_speeds
+    from handoverkit.bench.experiments.estimate import Progress, duration, listing, measured_speeds
 
     # this run's own episodes first (resuming), then a previous run's, then each family's default
     speeds = measured_speeds(dict.fromkeys(t.policy for t in trials),

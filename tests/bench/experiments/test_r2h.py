@@ -5,8 +5,7 @@ import shutil
 
 import pytest
 
-from handoverkit.bench import experiment_r2h
-from handoverkit.bench.experiments import done_keys, plan, run_trial
+from handoverkit.bench.experiments import base, done_keys, plan, r2h, run_trial
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings, append_outcome
 from handoverkit.grasping.orientation import DEFAULT_ORIENTATIONS_PATH
@@ -20,7 +19,7 @@ def orientations(tmp_path):
 
 
 def _outcome(trial, settings):
-    return EpisodeOutcome(episode_id=trial.key, scene=experiment_r2h.SCENE, policy=trial.policy, seed=trial.seed,
+    return EpisodeOutcome(episode_id=trial.key, scene=r2h.SCENE, policy=trial.policy, seed=trial.seed,
                           status=EpisodeStatus.SUCCESS, reason="", timings=Timings(), max_human_force_n=0.0,
                           metrics={"object": trial.object, "trial": trial.key, "settings": list(settings)})
 
@@ -36,7 +35,7 @@ def test_orientations_reach_r2h_observation_only_and_its_policy_config(orientati
         built.append(make_policy())
         return _outcome(trial, ())
 
-    monkeypatch.setattr(experiment_r2h, "run_episode", fake_episode)
+    monkeypatch.setattr(base, "run_episode", fake_episode)
     trial = next(t for t in trials if t.policy == "r2h-observation")
     outcome = run_trial(trial)
     assert built[0].strategy.config.orientations == str(orientations)

@@ -19,13 +19,14 @@ from __future__ import annotations
 
 from collections import defaultdict
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
-from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiment_registry import Experiment, Trial, register_experiment
+from handoverkit.bench.experiments.base import Experiment, Trial, run_trial_episode, trial_outcome
+from handoverkit.bench.experiments.figures import report_figure
+from handoverkit.bench.experiments.registry import register_experiment
 from handoverkit.bench.policies import POLICIES
+from handoverkit.bench.rates import count_cell, spread_cell, statuses_cell, success_pct, successes
 from handoverkit.core.errors import SceneError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 from handoverkit.sim.config import SceneConfig
@@ -53,8 +54,6 @@ def register_novel_objects() -> tuple[str, ...]:
 NOVEL = tuple(model.name for model in novel_objects())  # registered only when a trial runs
 
 
-
-
 def hold_for(obj: str, position: str) -> str | None:
     """The first giver hold the object fits at the start of the scene, None if none does."""
     register_novel_objects()
@@ -71,7 +70,7 @@ def _trials(n: int):
     for obj in NOVEL:
         for position in SCENES_BY_POSITION:
             for seed in range(n):
-                yield Trial(f"{POLICY}/{obj}/{position}/{seed}", POLICY, obj, seed, {}, condition=position)
+                yield Trial(f"{POLICY}/{obj}/{position}/{seed}", POLICY, obj, seed, condition=position)
 
 
 def trial_scene(obj: str, position: str) -> tuple[SceneConfig, str]:
@@ -93,22 +92,29 @@ def run_dex_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     position = trial.condition
     config, hold = trial_scene(trial.object, position)
     entry = POLICIES.get(trial.policy)
-    outcome = run_episode(EpisodeSpec(scene_name=SCENES_BY_POSITION[position], scene=config, seed=trial.seed,
-                                      max_sim_s=max(max_sim_s, 30.0)), lambda: entry.build())
-    released = next((t for t, e in outcome.events if e == "release sensed"), None)
+    outcome = run_trial_episode(trial, SCENES_BY_POSITION[position], config, lambda: entry.build(),
+                                max(max_sim_s, 30.0))
     attempts = sum(e == "approach" for _, e in outcome.events)  # the seed's count: approaches per delivery
-    return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "position": position, "hold": hold,
-                                     "time_to_handover_s": released, "attempts": attempts})
+    return trial_outcome(outcome, trial, position=position, hold=hold, time_to_handover_s=release_sensed_s(outcome),
+                         attempts=attempts)
+
+
+def release_sensed_s(outcome: EpisodeOutcome) -> float | None:
+    """The simulated time the robot sensed the giver's release (the seed's time to the handover), or None."""
+    return next((t for t, e in outcome.events if e == "release sensed"), None)
 
 
 def _cell(sel: list[EpisodeOutcome]) -> str:
     if not sel:
         return "- | - | -"
-    ok = [o for o in sel if o.status is EpisodeStatus.SUCCESS]
-    times = [float(o.metrics["time_to_handover_s"]) for o in ok if o.metrics.get("time_to_handover_s") is not None]
-    time = f"{np.mean(times):.2f} +- {np.std(times):.2f}" if times else "-"
     attempts = np.mean([o.metrics.get("attempts", 0) for o in sel])
-    return f"{len(ok)}/{len(sel)} ({100 * len(ok) / len(sel):.0f} %) | {time} | {attempts:.2f}"
+    return f"{count_cell(successes(sel), len(sel))} | {spread_cell(handover_times(sel))} | {attempts:.2f}"
+
+
+def handover_times(outcomes: list[EpisodeOutcome]) -> list[float]:
+    """The successes' times to the handover (`metrics["time_to_handover_s"]`), where recorded."""
+    return [float(o.metrics["time_to_handover_s"]) for o in outcomes
+            if o.status is EpisodeStatus.SUCCESS and o.metrics.get("time_to_handover_s") is not None]
 
 
 def table(outcomes: list[EpisodeOutcome]) -> list[str]:
@@ -123,10 +129,7 @@ def table(outcomes: list[EpisodeOutcome]) -> list[str]:
     lines.append(f"| **overall** | {overall[0]} | {overall[1]} |")
     lines.append(f"| seed, Table II (15 x 20) | {100 * SEED_TABLE2['frontal']:.0f} % | 18.2-19.5 | 1.26-1.94 | "
                  f"{100 * SEED_TABLE2['lateral']:.0f} % | 19.5-21.2 | 1.26-1.94 |")
-    statuses: defaultdict[str, int] = defaultdict(int)
-    for o in outcomes:
-        statuses[o.status.value] += 1
-    lines += ["", "Statuses: " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))]
+    lines += ["", "Statuses: " + statuses_cell(outcomes)]
     fell = [o for o in outcomes if o.status is EpisodeStatus.OBJECT_DROP and not o.metrics.get("attempts")]
     if fell:  # the giver's hold, not the robot: no approach had begun
         lines.append(f"Of the drops, {len(fell)} fell before the robot's first approach (the simulated giver's offer did "
@@ -134,33 +137,23 @@ def table(outcomes: list[EpisodeOutcome]) -> list[str]:
     return lines
 
 
-def figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    if not outcomes:
-        return None
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{name}.png"
-    fig, ax = plt.subplots(figsize=(4, 3))
+def _draw(fig, ax, outcomes: list[EpisodeOutcome]) -> None:
     for k, position in enumerate(SCENES_BY_POSITION):
         sel = [o for o in outcomes if o.metrics.get("position") == position]
-        rate = 100 * sum(o.status is EpisodeStatus.SUCCESS for o in sel) / max(len(sel), 1)
+        rate = success_pct(sel)
         ax.bar(k, rate, width=0.5, color="tab:blue", label="measured" if k == 0 else None)
         ax.scatter([k], [100 * SEED_TABLE2[position]], marker="_", s=600, c="k", label="seed, Table II" if k == 0 else None)
     ax.set_xticks(range(len(SCENES_BY_POSITION)), list(SCENES_BY_POSITION))
     ax.set_ylabel("% success")
     ax.set_ylim(0, 105)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+
+
+figure = report_figure(_draw, figsize=(4, 3))
 
 
 register_experiment(Experiment("dex-1", "dexterous seed, Table II: 15 novel objects x frontal / lateral by dexterous-ahg",
                                _trials, 20, table, figure, run=run_dex_trial))
 
-__all__ = ["HOLDS", "NOVEL", "SCENES_BY_POSITION", "hold_for", "register_novel_objects", "run_dex_trial"]
+__all__ = ["HOLDS", "NOVEL", "SCENES_BY_POSITION", "handover_times", "hold_for", "register_novel_objects",
+           "release_sensed_s", "run_dex_trial", "trial_scene"]

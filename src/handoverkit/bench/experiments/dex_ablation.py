@@ -1,6 +1,6 @@
 """The dexterous seed's system ablation (002, Sec. VII-F, Table IV) and grasp-planner comparison
 (Sec. VII-G, Table V) as `handoverkit experiment dex-ablation` and `dex-compare`: the novel objects
-of dex-1 (bench/experiment_dex.py) handed over N times (the seed: 6) from the frontal position by
+of dex-1 (bench/experiments/dex.py) handed over N times (the seed: 6) from the frontal position by
 variants of the `dexterous-ahg` pipeline, everything else unchanged.
 
 dex-ablation rows (DexterousAhgConfig changes):
@@ -23,7 +23,7 @@ grasping/dex_analytic.py) and a small DVGG-like conditional VAE (`planner=cvae`,
 no point completion; the seed's DVGG row); the seed's HGC-Net has no counterpart here.
 
 A smaller run than the CLI's (a subset of the objects): `python -c "from
-handoverkit.bench.experiment_dex_ablation import main; main()" dex-ablation --objects novel-apple,novel-can
+handoverkit.bench.experiments.dex_ablation import main; main()" dex-ablation --objects novel-apple,novel-can
 --trials 1`.
 """
 from __future__ import annotations
@@ -34,14 +34,13 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from handoverkit.bench import experiment_dex as dex
-from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiment_registry import Experiment, Trial, register_experiment
+from handoverkit.bench.experiments import dex
+from handoverkit.bench.experiments.base import Experiment, Trial, run_trial_episode, trial_outcome
+from handoverkit.bench.experiments.registry import register_experiment
 from handoverkit.bench.policies import POLICIES
+from handoverkit.bench.rates import count_cell, spread_cell, statuses_cell, successes
 from handoverkit.core.errors import ConfigError
-from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
+from handoverkit.core.outcomes import EpisodeOutcome
 
 POLICY = "dexterous-ahg"
 POSITION = "frontal"  # the seed's ablation and comparison: frontal deliveries only
@@ -80,7 +79,7 @@ def _trials_for(rows: dict[str, tuple[dict[str, Any] | None, str, float, float]]
                 continue
             for obj in dex.NOVEL:
                 for seed in range(n):
-                    yield Trial(f"{variant}/{obj}/{seed}", POLICY, obj, seed, {}, condition=variant)
+                    yield Trial(f"{variant}/{obj}/{seed}", POLICY, obj, seed, condition=variant)
     return trials
 
 
@@ -93,11 +92,9 @@ def run_variant_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     scene = dex.SCENES_BY_POSITION[POSITION]
     entry = POLICIES.get(trial.policy)
     config = replace(entry.default_config(), **{**BASE_CHANGES, **changes})
-    outcome = run_episode(EpisodeSpec(scene_name=scene, scene=scene_config,
-                                      seed=trial.seed, max_sim_s=max(max_sim_s, 30.0)), lambda: entry.build(config))
-    released = next((t for t, e in outcome.events if e == "release sensed"), None)
-    return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "variant": trial.condition,
-                                     "position": POSITION, "hold": hold, "time_to_handover_s": released})
+    outcome = run_trial_episode(trial, scene, scene_config, lambda: entry.build(config), max(max_sim_s, 30.0))
+    return trial_outcome(outcome, trial, variant=trial.condition, position=POSITION, hold=hold,
+                         time_to_handover_s=dex.release_sensed_s(outcome))
 
 
 def _with(outcomes: list[EpisodeOutcome], phase: str) -> int:
@@ -120,16 +117,11 @@ def _table_for(rows: dict[str, tuple[dict[str, Any] | None, str, float, float]],
                 lines.append(f"| {variant} | {what} | - | {'not run' if changes is None else '-'} | - | - | - | - | "
                              f"{seed_cells[0]} | {seed_cells[1]} |")
                 continue
-            ok = [o for o in sel if o.status is EpisodeStatus.SUCCESS]
-            times = [float(o.metrics["time_to_handover_s"]) for o in ok if o.metrics.get("time_to_handover_s") is not None]
-            statuses: defaultdict[str, int] = defaultdict(int)
-            for o in sel:
-                statuses[o.status.value] += 1
             objects = len({o.metrics.get("object") or o.metrics.get("trial", "").split("/")[1] for o in sel})
-            lines.append(f"| {variant} | {what} | {objects} | {len(ok)}/{len(sel)} ({100 * len(ok) / len(sel):.0f} %) | "
-                         f"{f'{np.mean(times):.2f} +- {np.std(times):.2f}' if times else '-'} | "
+            lines.append(f"| {variant} | {what} | {objects} | {count_cell(successes(sel), len(sel))} | "
+                         f"{spread_cell(dex.handover_times(sel))} | "
                          f"{_with(sel, 'approach')}/{len(sel)} | {_with(sel, 'lift')}/{len(sel)} | "
-                         f"{', '.join(f'{k} {v}' for k, v in sorted(statuses.items()))} | {seed_cells[0]} | {seed_cells[1]} |")
+                         f"{statuses_cell(sel)} | {seed_cells[0]} | {seed_cells[1]} |")
         return lines + extra
     return table
 
@@ -151,7 +143,9 @@ register_experiment(Experiment("dex-compare", "dexterous seed, Table V: AHG-Net 
 def main(argv: list[str] | None = None) -> int:
     """Runs one of the two experiments on the first `--objects` novel objects (the CLI runs all)."""
     from handoverkit.bench.batch import run_batch
-    from handoverkit.bench.experiment_registry import EXPERIMENTS, done_keys, record, write_report
+    from handoverkit.bench.experiments.base import done_keys, record
+    from handoverkit.bench.experiments.registry import EXPERIMENTS
+    from handoverkit.bench.experiments.runner import write_report
 
     p = argparse.ArgumentParser(prog="experiment_dex_ablation")
     p.add_argument("name", choices=("dex-ablation", "dex-compare"))

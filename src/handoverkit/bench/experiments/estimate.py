@@ -18,7 +18,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from handoverkit.bench.experiment_registry import Trial
+from handoverkit.bench.experiments.base import Trial
 from handoverkit.core.outcomes import EpisodeOutcome, read_outcomes
 
 # Mean wall seconds per episode (`timings.total_s`), by family, from `handoverkit bench --suite v2

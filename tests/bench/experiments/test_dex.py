@@ -2,8 +2,8 @@
 report's table (episodes themselves run in tests/pipelines/test_dexterous_ahg.py)."""
 import pytest
 
-from handoverkit.bench.experiment_dex import NOVEL, hold_for, table, trial_scene
 from handoverkit.bench.experiments import EXPERIMENTS, plan
+from handoverkit.bench.experiments.dex import NOVEL, hold_for, table, trial_scene
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
 from handoverkit.sim.objects import OBJECTS
 

@@ -34,6 +34,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from handoverkit.bench.experiments.base import OfflineExperiment
+from handoverkit.bench.experiments.registry import register_offline_experiment
 from handoverkit.core.errors import ConfigError, HandoverkitError
 
 # Seed Table I: success rate %, penetration (val, test); the seed gives no unit for penetration.
@@ -285,8 +287,8 @@ def main(argv: list[str] | None = None, prog: str = "handoverkit experiment dex-
     return 0
 
 
+register_offline_experiment(OfflineExperiment(
+    "dex-sim", "dexterous seed, Table I: AHG-Net's grasps hold-tested in MuJoCo per taxonomy", main))
+
 __all__ = ["SEED_TABLE1", "evaluate", "load_objects", "main", "nearest_taxonomy", "read_grasps", "report", "view_grasps"]
 
-
-if __name__ == "__main__":
-    sys.exit(main())

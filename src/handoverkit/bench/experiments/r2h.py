@@ -21,16 +21,15 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from dataclasses import replace
-from pathlib import Path
-from typing import Any
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiment_registry import Experiment, Trial, new_figure, register_experiment, save_figure
+from handoverkit.bench.experiments.base import Experiment, Trial, run_trial_episode, trial_outcome
+from handoverkit.bench.experiments.figures import report_figure
+from handoverkit.bench.experiments.registry import register_experiment
 from handoverkit.bench.policies import POLICIES
-from handoverkit.bench.rates import count_cell
+from handoverkit.bench.rates import count_cell, success_cell, success_pct
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
 from handoverkit.sim.receiver import ReceiverConfig
 from handoverkit.sim.scenes import compose
@@ -45,13 +44,22 @@ SEED_TABLE3 = {"r2h-rule": (0.9167, 0.75), "r2h-observation": (0.7833, 0.50)}
 HANDED = (EpisodeStatus.SUCCESS, EpisodeStatus.WRONG_ORIENTATION)
 
 
-def layout(seed: int) -> dict[str, Any]:
+@dataclass(frozen=True)
+class Layout:
+    """A trial's own settings (`Trial.setup`): where the receiver stands and the object lies."""
+
+    receiver_xy_m: tuple[float, float]  # the receiver's position on the floor, world frame
+    object_xy_m: tuple[float, float]  # the object's place on the table, world frame
+    object_yaw_rad: float  # the object's yaw on the table
+
+
+def layout(seed: int) -> Layout:
     """The seeded receiver position and object placement of one trial."""
     rng = np.random.default_rng([7, seed])
     dist, bearing = rng.uniform(0.8, 0.95), math.radians(rng.uniform(-25, 25))
-    return {"receiver_xy_m": (round(dist * math.cos(bearing), 3), round(dist * math.sin(bearing), 3)),
-            "object_xy_m": (round(float(rng.uniform(0.2, 0.3)), 3), round(float(rng.uniform(-0.28, -0.16)), 3)),
-            "object_yaw_rad": round(float(rng.uniform(-math.pi, math.pi)), 3)}
+    return Layout(receiver_xy_m=(round(dist * math.cos(bearing), 3), round(dist * math.sin(bearing), 3)),
+                  object_xy_m=(round(float(rng.uniform(0.2, 0.3)), 3), round(float(rng.uniform(-0.28, -0.16)), 3)),
+                  object_yaw_rad=round(float(rng.uniform(-math.pi, math.pi)), 3))
 
 
 def _trials(objects: tuple[str, ...]):
@@ -59,18 +67,18 @@ def _trials(objects: tuple[str, ...]):
         for obj in objects:
             for policy in METHODS:
                 for seed in range(n):
-                    yield Trial(f"{policy}/{obj}/{seed}", policy, obj, seed, {}, extra=tuple(layout(seed).items()))
+                    yield Trial(f"{policy}/{obj}/{seed}", policy, obj, seed, setup=layout(seed))
     return make
 
 
 def run_r2h_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
-    lay = dict(trial.extra)
-    config = replace(compose(SCENE, object=trial.object), receiver=ReceiverConfig(position_m=lay["receiver_xy_m"]),
-                     table_object_xy_m=lay["object_xy_m"], table_object_yaw_rad=lay["object_yaw_rad"])
+    lay: Layout = trial.setup
+    config = replace(compose(SCENE, object=trial.object), receiver=ReceiverConfig(position_m=lay.receiver_xy_m),
+                     table_object_xy_m=lay.object_xy_m, table_object_yaw_rad=lay.object_yaw_rad)
     entry = POLICIES.get(trial.policy)
-    outcome = run_episode(EpisodeSpec(scene_name=SCENE, scene=config, seed=trial.seed, max_sim_s=max(max_sim_s, 40.0)),
-                          lambda: entry.build(overrides=trial.overrides))
-    return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "layout": lay, "settings": list(trial.overrides)})
+    outcome = run_trial_episode(trial, SCENE, config, lambda: entry.build(overrides=trial.overrides),
+                                max(max_sim_s, 40.0))
+    return trial_outcome(outcome, trial, layout=asdict(lay), settings=list(trial.overrides))
 
 
 def _error(o: EpisodeOutcome) -> float | None:
@@ -89,14 +97,12 @@ def _table(objects: tuple[str, ...]):
             cells = []
             for m in METHODS:
                 sel = by[(obj, m)]
-                cells.append(f"{count_cell(sum(o.status in HANDED for o in sel), len(sel))} / "
-                             f"{count_cell(sum(o.status is EpisodeStatus.SUCCESS for o in sel), len(sel))}")
+                cells.append(f"{count_cell(sum(o.status in HANDED for o in sel), len(sel))} / {success_cell(sel)}")
             lines.append(f"| {obj} | " + " | ".join(cells) + " |")
         cells = []
         for m in METHODS:
             sel = [o for o in outcomes if o.policy == m]
-            cells.append(f"**{count_cell(sum(o.status in HANDED for o in sel), len(sel))} / "
-                         f"{count_cell(sum(o.status is EpisodeStatus.SUCCESS for o in sel), len(sel))}**")
+            cells.append(f"**{count_cell(sum(o.status in HANDED for o in sel), len(sel))} / {success_cell(sel)}**")
         lines.append("| **overall** | " + " | ".join(cells) + " |")
         seed = [f"{100 * SEED_TABLE3[m][0]:.2f} % / {100 * SEED_TABLE3[m][1]:.2f} %" if m in SEED_TABLE3 else "(not run)"
                 for m in METHODS]
@@ -117,16 +123,12 @@ def _table(objects: tuple[str, ...]):
     return table
 
 
-def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
-    made = new_figure(name, outcomes, out, figsize=(6, 3.2))
-    if made is None:
-        return None
-    fig, ax, path = made
+def _draw(fig, ax, outcomes: list[EpisodeOutcome]) -> None:
     for k, m in enumerate(METHODS):
         sel = [o for o in outcomes if o.policy == m]
         n = max(len(sel), 1)
         handed = 100 * sum(o.status in HANDED for o in sel) / n
-        correct = 100 * sum(o.status is EpisodeStatus.SUCCESS for o in sel) / n
+        correct = success_pct(sel)
         ax.bar(k - 0.2, handed, width=0.4, color="tab:blue", label="handed over" if k == 0 else None)
         ax.bar(k + 0.2, correct, width=0.4, color="tab:green", label="with correct orientation" if k == 0 else None)
         if m in SEED_TABLE3:
@@ -136,7 +138,9 @@ def _figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None
     ax.set_ylabel("% of trials")
     ax.set_ylim(0, 105)
     ax.legend(fontsize=7, loc="lower left")
-    return save_figure(fig, path)
+
+
+_figure = report_figure(_draw, figsize=(6, 3.2))
 
 
 register_experiment(Experiment("r2h", "affordance seed, Table III: 6 objects x rule / observation / random orientation",
@@ -146,4 +150,4 @@ register_experiment(Experiment("r2h-all", "affordance seed's system test over al
                                _trials(ALL_OBJECTS), 3, _table(ALL_OBJECTS), _figure, run=run_r2h_trial,
                                settable=METHODS))
 
-__all__ = ["ALL_OBJECTS", "METHODS", "SEED_OBJECTS", "layout", "run_r2h_trial"]
+__all__ = ["ALL_OBJECTS", "METHODS", "SEED_OBJECTS", "Layout", "layout", "run_r2h_trial"]

@@ -2,8 +2,8 @@
 results files alone."""
 import pytest
 
-from handoverkit.bench.experiment_soft import EXP1_OBJECTS, GRID, _policy
 from handoverkit.bench.experiments import plan, write_report
+from handoverkit.bench.experiments.soft import EXP1_OBJECTS, GRID, _policy
 from handoverkit.core.errors import ConfigError, UnknownNameError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings, append_outcome
 from handoverkit.sim.objects import OBJECTS
@@ -16,7 +16,7 @@ def test_the_plans_follow_the_seeds_protocol():
     assert len(GRID) == 13 and len(exp2) == 3 * 2 * 13 * 2  # 26 attempts per object and strategy
     for t in exp2:  # at most a third of each side
         L, l = sorted(OBJECTS.get(t.object).size_m, reverse=True)[:2]  # noqa: E741  (the paper's L and l)
-        assert abs(t.center_error_m[0]) <= l / 3 + 1e-12 and abs(t.center_error_m[1]) <= L / 3 + 1e-12
+        assert abs(t.setup.center_error_m[0]) <= l / 3 + 1e-12 and abs(t.setup.center_error_m[1]) <= L / 3 + 1e-12
     assert len({t.key for t in exp2}) == len(exp2)
     with pytest.raises(UnknownNameError):
         plan("soft-9")
@@ -60,7 +60,7 @@ def test_a_report_is_written_from_the_results_file(tmp_path):
         append_outcome(results, EpisodeOutcome(
             episode_id=trial.key, scene="open-palm-golf-ball", policy=trial.policy, seed=0, status=status, reason="",
             timings=Timings(), max_human_force_n=3.0,
-            metrics={"object": trial.object, "trial": trial.key, "cell": list(trial.cell), "condition": ""}))
+            metrics={"object": trial.object, "trial": trial.key, "cell": list(trial.setup.cell), "condition": ""}))
     report = write_report("soft-2", results, tmp_path)
     text = report.read_text()
     assert "| golf-ball | soft-open-palm | 3/6 (50 %) | 81 % |" in text

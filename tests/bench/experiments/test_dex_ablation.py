@@ -5,10 +5,10 @@ from dataclasses import replace
 
 import pytest
 
-from handoverkit.bench import experiment_dex_ablation as abl
-from handoverkit.bench.experiment_dex import NOVEL
-from handoverkit.bench.experiment_registry import Trial
 from handoverkit.bench.experiments import EXPERIMENTS, plan
+from handoverkit.bench.experiments import dex_ablation as abl
+from handoverkit.bench.experiments.base import Trial
+from handoverkit.bench.experiments.dex import NOVEL
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
 from handoverkit.pipelines.dexterous.config import DexterousAhgConfig
@@ -45,7 +45,7 @@ def test_every_variants_changes_make_a_valid_configuration():
 def test_a_variant_that_cannot_run_says_why(monkeypatch):
     monkeypatch.setitem(abl.ABLATION, "hgc", (None, "no HGC-Net weights here", 0.7, 19.86))
     with pytest.raises(ConfigError, match="no HGC-Net weights"):
-        abl.run_variant_trial(Trial("hgc/novel-ball/0", "dexterous-ahg", "novel-ball", 0, {}, condition="hgc"), 30.0)
+        abl.run_variant_trial(Trial("hgc/novel-ball/0", "dexterous-ahg", "novel-ball", 0, condition="hgc"), 30.0)
     row = next(line for line in EXPERIMENTS.get("dex-ablation").table([]) if line.startswith("| hgc |"))
     assert "not run" in row
 
@@ -79,7 +79,7 @@ def test_the_tables_give_each_row_beside_the_seeds():
 def test_one_episode_with_the_analytic_planner_reaches_a_judged_end():
     """The analytic planner's grasps flow through the unchanged filter, IK, path and closure."""
     t0 = time.perf_counter()
-    out = abl.run_variant_trial(Trial("analytic/novel-apple/0", "dexterous-ahg", "novel-apple", 0, {},
+    out = abl.run_variant_trial(Trial("analytic/novel-apple/0", "dexterous-ahg", "novel-apple", 0,
                                       condition="analytic"), 30.0)
     assert out.metrics["variant"] == "analytic" and out.metrics["hold"] == "multi-finger"
     phases = [e for _, e in out.events]

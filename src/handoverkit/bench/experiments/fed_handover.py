@@ -15,17 +15,17 @@ pinched" (the judge's largest contact force on the giver under `PINCH_FORCE_N`).
 from __future__ import annotations
 
 from collections import defaultdict
-from dataclasses import replace
+from dataclasses import asdict, dataclass, replace
 from functools import partial
-from pathlib import Path
-from typing import Any, cast
+from typing import cast
 
 import numpy as np
 
-from handoverkit.bench.episode import EpisodeSpec, run_episode
-from handoverkit.bench.experiment_registry import Experiment, Trial, new_figure, register_experiment, save_figure
+from handoverkit.bench.experiments.base import Experiment, Trial, run_trial_episode, trial_outcome
+from handoverkit.bench.experiments.figures import report_figure
+from handoverkit.bench.experiments.registry import register_experiment
 from handoverkit.bench.policies import POLICIES
-from handoverkit.bench.rates import count_cell
+from handoverkit.bench.rates import count_cell, success_pct, successes
 from handoverkit.bench.suite import OPEN_PALM_ONLY
 from handoverkit.core.errors import SceneError
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus
@@ -43,6 +43,8 @@ EVERYDAY = ("banana", "tennis-ball", "marker", "box", "orange", "bottle", "mug",
 ONE_SIDE = ("side-box-long", "side-box-flat", "side-box-tall", "side-box-thin", "side-box-wide", "side-box-slim")
 OBJECTS = EVERYDAY + ONE_SIDE
 HOLDS = ("pinch", "multi-finger", "open-palm")
+
+
 def holds_for(obj: str) -> tuple[str, ...]:
     """The holds the simulated giver can make around the object (bench/suite.py: OPEN_PALM_ONLY)."""
     return ("open-palm",) if obj in OPEN_PALM_ONLY else HOLDS
@@ -54,7 +56,16 @@ SEED = {"fed-hanet-fpp": {"success": 0.965, "time_s": 48.2, "hand_in": 0.299, "h
         "fed-hanet-mv": {"success": 0.869, "time_s": 24.8, "hand_in": 0.257, "hand_in_success": 0.983}}
 
 
-def offer(seed: int, attempt: int = 0) -> dict[str, Any]:
+@dataclass(frozen=True)
+class Offer:
+    """A trial's own settings (`Trial.setup`): the giver's offer, as GiverConfig fields."""
+
+    object_position_m: tuple[float, float, float]  # where the object is held, world frame
+    roll_deg: float  # the hand's roll
+    pitch_deg: float  # the hand's pitch
+
+
+def offer(seed: int, attempt: int = 0) -> Offer:
     """The seeded offer of one trial: where the object is held and how the hand is turned.
 
     The seed did not ask its participants to hold the object in a zone; the range here reaches past
@@ -62,9 +73,9 @@ def offer(seed: int, attempt: int = 0) -> dict[str, Any]:
     offer that a hold cannot make (the object would sit inside a finger) is drawn again
     (`attempt`), as a participant would shift the grip."""
     rng = np.random.default_rng([11, seed, attempt])
-    return {"object_position_m": (round(float(rng.uniform(0.45, 0.68)), 3), round(float(rng.uniform(-0.15, 0.15)), 3),
-                                  round(float(rng.uniform(0.95, 1.15)), 3)),
-            "roll_deg": round(float(rng.uniform(-45, 45)), 1), "pitch_deg": round(float(rng.uniform(-20, 20)), 1)}
+    return Offer(object_position_m=(round(float(rng.uniform(0.45, 0.68)), 3), round(float(rng.uniform(-0.15, 0.15)), 3),
+                                    round(float(rng.uniform(0.95, 1.15)), 3)),
+                 roll_deg=round(float(rng.uniform(-45, 45)), 1), pitch_deg=round(float(rng.uniform(-20, 20)), 1))
 
 
 def _trials(n: int):
@@ -73,8 +84,7 @@ def _trials(n: int):
             for policy in METHODS:
                 for k in range(n):
                     seed = 1000 * OBJECTS.index(obj) + 10 * HOLDS.index(hold) + k  # every method sees the same offer
-                    yield Trial(f"{policy}/{obj}/{hold}/{k}", policy, obj, seed, {}, condition=hold,
-                                extra=tuple(offer(seed).items()))
+                    yield Trial(f"{policy}/{obj}/{hold}/{k}", policy, obj, seed, condition=hold, setup=offer(seed))
 
 
 def used_hand_in(outcome: EpisodeOutcome) -> bool:
@@ -86,20 +96,18 @@ def run_fed_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
 
     base = compose(SCENE, object=trial.object, hold=trial.condition)
     entry = POLICIES.get(trial.policy)
-    the_offer = dict(trial.extra)
+    the_offer: Offer = trial.setup
     for attempt in range(1, REDRAWS + 2):
-        config = replace(base, giver=replace(cast(GiverConfig, base.giver), **the_offer))
+        config = replace(base, giver=replace(cast(GiverConfig, base.giver), **asdict(the_offer)))
         try:
-            outcome = run_episode(EpisodeSpec(scene_name=SCENE, scene=config, seed=trial.seed,
-                                              max_sim_s=max(max_sim_s, 40.0)), lambda: entry.build())
+            outcome = run_trial_episode(trial, SCENE, config, lambda: entry.build(), max(max_sim_s, 40.0))
             break
         except SceneError:
             if attempt > REDRAWS:
                 raise
             the_offer = offer(trial.seed, attempt)
-    return replace(outcome, metrics={**outcome.metrics, "trial": trial.key, "object": trial.object, "hold": trial.condition,
-                                     "offer": the_offer, "offer_redraws": attempt - 1, "hand_in": used_hand_in(outcome),
-                                     **finger_pinch_report(outcome)})
+    return trial_outcome(outcome, trial, object=trial.object, hold=trial.condition, offer=asdict(the_offer),
+                         offer_redraws=attempt - 1, hand_in=used_hand_in(outcome), **finger_pinch_report(outcome))
 
 
 def _ok(o: EpisodeOutcome) -> bool:
@@ -114,9 +122,9 @@ def table(outcomes: list[EpisodeOutcome]) -> list[str]:
         hin = [o for o in sel if o.metrics.get("hand_in")]
         times = [o.timings.sim_time_s for o in sel if _ok(o)]
         s = {k: f"{100 * v:.1f} %" if k != "time_s" else f"{v}" for k, v in SEED[m].items()} if m in SEED else {}
-        lines.append(f"| {m} | {_pct(sum(map(_ok, sel)), len(sel))} | {s.get('success', '-')} | "
+        lines.append(f"| {m} | {_pct(successes(sel), len(sel))} | {s.get('success', '-')} | "
                      f"{np.mean(times) if times else float('nan'):.1f} | {s.get('time_s', '-')} | {_pct(len(hin), len(sel))} | "
-                     f"{s.get('hand_in', '-')} | {_pct(sum(map(_ok, hin)), len(hin))} | {s.get('hand_in_success', '-')} | "
+                     f"{s.get('hand_in', '-')} | {_pct(successes(hin), len(hin))} | {s.get('hand_in_success', '-')} | "
                      f"{_pct(sum(bool(o.metrics.get('no_finger_pinched')) for o in sel), len(sel))} |")
     lines += ["", "Per object and hold (success; the one-side boxes last):", "",
               "| object | " + " | ".join(METHODS) + " |", "|---" * (len(METHODS) + 1) + "|"]
@@ -126,23 +134,19 @@ def table(outcomes: list[EpisodeOutcome]) -> list[str]:
         by[("hold:" + str(o.metrics.get("hold", "")), o.policy)].append(o)
     for key in (*OBJECTS, *(f"hold:{h}" for h in HOLDS)):
         if any(by[(key, m)] for m in METHODS):
-            lines.append(f"| {key} | " + " | ".join(_pct(sum(map(_ok, by[(key, m)])), len(by[(key, m)]))
+            lines.append(f"| {key} | " + " | ".join(_pct(successes(by[(key, m)]), len(by[(key, m)]))
                                                    for m in METHODS) + " |")
     for label, group in (("everyday objects", EVERYDAY), ("one-side boxes", ONE_SIDE)):
-        cells = [_pct(sum(_ok(o) for o in outcomes if o.policy == m and o.metrics.get("object") in group),
+        cells = [_pct(successes(o for o in outcomes if o.policy == m and o.metrics.get("object") in group),
                       sum(o.policy == m and o.metrics.get("object") in group for o in outcomes)) for m in METHODS]
         lines.append(f"| **{label}** | " + " | ".join(cells) + " |")
     return lines
 
 
-def figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
-    made = new_figure(name, outcomes, out, 1, 2, figsize=(8, 3.2))
-    if made is None:
-        return None
-    fig, axes, path = made
+def _draw(fig, axes, outcomes: list[EpisodeOutcome]) -> None:
     for k, m in enumerate(MODES):
         sel = [o for o in outcomes if o.policy == m]
-        rate = 100 * sum(map(_ok, sel)) / max(len(sel), 1)
+        rate = success_pct(sel)
         times = [o.timings.sim_time_s for o in sel if _ok(o)]
         axes[0].bar(k, rate, color="tab:blue", label="here" if k == 0 else None)
         axes[0].scatter([k], [100 * SEED[m]["success"]], marker="_", s=600, c="k", label="seed" if k == 0 else None)
@@ -154,10 +158,12 @@ def figure(name: str, outcomes: list[EpisodeOutcome], out: Path) -> Path | None:
     axes[1].set_ylabel("time to completion (s)")
     for ax in axes:
         ax.set_xticks(range(len(MODES)), ["FPP", "MV"])
-    return save_figure(fig, path)
+
+
+figure = report_figure(_draw, 1, 2, figsize=(8, 3.2))
 
 
 register_experiment(Experiment("fed-handover", "parallel-jaw seed, Sec. IV: 16 objects x holds x FPP / MV (and the oracle) handovers",
                                _trials, 2, table, figure, run=run_fed_trial))
 
-__all__ = ["HOLDS", "METHODS", "OBJECTS", "holds_for", "offer", "run_fed_trial", "used_hand_in"]
+__all__ = ["HOLDS", "METHODS", "OBJECTS", "Offer", "holds_for", "offer", "run_fed_trial", "used_hand_in"]

@@ -1,10 +1,20 @@
 """The parallel-jaw seed's user study as an experiment: its plan follows the seed's protocol, one
 trial runs through the real pipeline, and the report is made from the results file alone."""
+from dataclasses import asdict
+
 import numpy as np
 import pytest
 
-from handoverkit.bench.experiment_fed_handover import HOLDS, METHODS, OBJECTS, ONE_SIDE, holds_for, offer, run_fed_trial
 from handoverkit.bench.experiments import plan, write_report
+from handoverkit.bench.experiments.fed_handover import (
+    HOLDS,
+    METHODS,
+    OBJECTS,
+    ONE_SIDE,
+    holds_for,
+    offer,
+    run_fed_trial,
+)
 from handoverkit.cli.main import main
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings, append_outcome
 from handoverkit.sim.objects import OBJECTS as REGISTERED
@@ -17,11 +27,11 @@ def test_the_plan_is_the_seeds_study():
     # Both modes see the same offer, so FPP and MV are compared on the same scenes.
     by_cell: dict[tuple, set] = {}
     for t in trials:
-        by_cell.setdefault((t.object, t.condition, t.key.rsplit("/", 1)[1]), set()).add((t.seed, t.extra))
+        by_cell.setdefault((t.object, t.condition, t.key.rsplit("/", 1)[1]), set()).add((t.seed, t.setup))
     assert all(len(v) == 1 for v in by_cell.values())
     assert {t.condition for t in trials} == set(HOLDS) and {t.policy for t in trials} == set(METHODS)
     assert all(holds_for(o) == ("open-palm",) for o in ONE_SIDE) and holds_for("banana") == HOLDS
-    reach = [np.hypot(*offer(s)["object_position_m"][:2]) for s in range(200)]
+    reach = [np.hypot(*offer(s).object_position_m[:2]) for s in range(200)]
     assert min(reach) < 0.55 < max(reach)  # some offers are near, some past the comfortable reach
 
 
@@ -32,7 +42,7 @@ def test_one_trial_runs_the_real_pipeline():
     outcome = run_fed_trial(trial, 10.0)
     assert outcome.policy == "fed-hanet-mv" and outcome.metrics["object"] == "side-box-long"
     assert isinstance(outcome.metrics["no_finger_pinched"], bool) and isinstance(outcome.metrics["hand_in"], bool)
-    assert outcome.metrics["offer"] == dict(trial.extra)
+    assert outcome.metrics["offer"] == asdict(trial.setup)
     outcome.to_json()  # the metrics are plain JSON
 
 

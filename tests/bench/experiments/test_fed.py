@@ -6,7 +6,8 @@ import sys
 import numpy as np
 import pytest
 
-from handoverkit.bench import experiment_fed as ef
+from handoverkit.bench.experiments import OFFLINE_EXPERIMENTS
+from handoverkit.bench.experiments import fed as ef
 from handoverkit.core.errors import ConfigError
 from handoverkit.learning.hanet.model import HANetConfig, build_hanet, save_hanet
 from handoverkit.learning.hanet.toy import make_toy_sites
@@ -25,7 +26,7 @@ def toy(tmp_path_factory):
 
 
 def test_import_has_no_side_effects():
-    code = ("import sys, handoverkit.bench.experiment_fed; "
+    code = ("import sys, handoverkit.bench.experiments.fed; "
             "bad = [m for m in ('torch', 'flwr', 'matplotlib') if m in sys.modules]; assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)
 
@@ -75,7 +76,7 @@ def test_fed_train_writes_report_and_figure(toy, tmp_path, monkeypatch):
 
 def test_fed_compare_table(toy, tmp_path, capsys):
     path = save_hanet(tmp_path / "m.pt", build_hanet(HANetConfig(backbone="micro")))
-    assert ef.main(["fed-compare", "--out", str(tmp_path / "rep"), "--model", f"Micro={path}",
+    assert OFFLINE_EXPERIMENTS.get("fed-compare").run(["--out", str(tmp_path / "rep"), "--model", f"Micro={path}",
                     "--tests", ",".join(map(str, toy["test"]))]) == 0
     table = (tmp_path / "rep" / "table3.md").read_text()
     assert "| Micro |" in table and "| Geometric (farthest from hand) |" in table
@@ -88,6 +89,6 @@ def test_bad_arguments():
     with pytest.raises(ConfigError, match="rounds and epochs"):
         ef.fed_train(out="unused", rounds=0, epochs=1)
     with pytest.raises(ConfigError, match="NAME=REF"):
-        ef.main(["fed-compare", "--out", "x", "--model", "justaname"])
+        OFFLINE_EXPERIMENTS.get("fed-compare").run(["--out", "x", "--model", "justaname"])
     with pytest.raises(ConfigError, match="no complete HANet data"):
         ef.site_dir("office", roots=["/nonexistent"])

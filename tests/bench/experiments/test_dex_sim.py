@@ -3,7 +3,7 @@ import json
 import numpy as np
 import pytest
 
-from handoverkit.bench.experiment_dex_sim import SEED_TABLE1, main, nearest_taxonomy
+from handoverkit.bench.experiments.dex_sim import SEED_TABLE1, main, nearest_taxonomy
 from handoverkit.learning.dex_data.taxonomy import TAXONOMIES
 
 TINY = ["--model", "ahg-small", "--split", "novel", "--objects-limit", "1", "--views", "1", "--top-k", "1",

@@ -17,7 +17,7 @@ the object is the foreground component that is not hand and touches the hand's d
 largest component when no hand is seen); its grasp point is the object pixel farthest from the
 hand (the object's innermost pixel without a hand) and theta the object's minor axis (PCA).
 
-Importing this module runs nothing; torch and Flower load inside the functions.
+Importing this module registers the two and runs nothing; torch and Flower load inside the functions.
 """
 from __future__ import annotations
 
@@ -25,7 +25,6 @@ import argparse
 import itertools
 import json
 import math
-import sys
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -33,9 +32,12 @@ from typing import Any
 
 import numpy as np
 
+from handoverkit.bench.experiments.base import OfflineExperiment
+from handoverkit.bench.experiments.registry import register_offline_experiment
 from handoverkit.core.errors import ConfigError
 
-__all__ = ["SEED_FIGURES", "SITES", "TESTS", "fed_compare", "fed_train", "geometric_grasp", "main", "site_dir"]
+__all__ = ["SEED_FIGURES", "SITES", "TESTS", "fed_compare", "fed_train", "geometric_grasp", "main_fed_compare",
+           "main_fed_train", "site_dir"]
 
 SITES = ("office", "medbed", "multiview")  # the seed's subsets 1, 2, 3
 TESTS = ("test-rotated", "test-upright", "test-table", "test-clutter")  # HA-Rotated, HA-Upright, YCB-Obj, ARC
@@ -321,15 +323,7 @@ def main_fed_compare(argv: Sequence[str] | None = None, prog: str = "handoverkit
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """`python -m handoverkit.bench.experiment_fed fed-train|fed-compare ...` (as `handoverkit experiment`)."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    runs = {"fed-train": main_fed_train, "fed-compare": main_fed_compare}
-    if not argv or argv[0] not in runs:
-        print(f"usage: python -m handoverkit.bench.experiment_fed {{{','.join(runs)}}} ...", file=sys.stderr)
-        return 2
-    return runs[argv[0]](argv[1:], prog=f"python -m handoverkit.bench.experiment_fed {argv[0]}")
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+register_offline_experiment(OfflineExperiment(
+    "fed-train", "parallel-jaw seed, Fig. 4: FedAvg schedules, centralised, fine-tuning orders, depth-only", main_fed_train))
+register_offline_experiment(OfflineExperiment(
+    "fed-compare", "parallel-jaw seed, Table III: trained HANets and a geometric baseline per test set", main_fed_compare))

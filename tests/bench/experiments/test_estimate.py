@@ -2,7 +2,8 @@
 wall time, and the ETA while a run goes on; resuming runs only what is missing. No episode runs:
 the trials' runner is replaced by one that makes outcomes."""
 import handoverkit.bench.experiments as experiments
-from handoverkit.bench.experiment_estimate import (
+from handoverkit.bench.experiments import plan
+from handoverkit.bench.experiments.estimate import (
     DEFAULT_EPISODE_WALL_S,
     EpisodeSpeed,
     Progress,
@@ -11,7 +12,6 @@ from handoverkit.bench.experiment_estimate import (
     listing,
     measured_speeds,
 )
-from handoverkit.bench.experiments import plan
 from handoverkit.cli.main import main
 from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings, append_outcome, read_outcomes
 
