@@ -38,11 +38,11 @@ def test_the_perturbed_strategy_plans_from_the_moved_box_and_the_pipeline_stays_
             return type("C", (), {"read": staticmethod(lambda: None)})()
 
     strategy.seen, strategy.camera = _Seen(), "side"
-    assert strategy.observe(_Robot()) is True
+    assert strategy.observe(_Robot(), None) is True
     assert np.allclose(strategy.box.center_m, [0.49, 0.0, 1.0])
     plain = entry.strategy(entry.default_config())
     plain.seen, plain.camera = _Seen(), "side"
-    plain.observe(_Robot())
+    plain.observe(_Robot(), None)
     assert np.allclose(plain.box.center_m, [0.5, 0.0, 1.0])
 
 

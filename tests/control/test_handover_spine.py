@@ -51,7 +51,7 @@ class _IntoThePalm(HandoverStrategy):
     def __init__(self, palm_position_m):
         self.palm = np.asarray(palm_position_m)
 
-    def observe(self, robot):
+    def observe(self, robot, motion):
         return True
 
     def plan(self, robot):

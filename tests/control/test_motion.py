@@ -1,7 +1,10 @@
 """Straight tool lines: the cached line is the direct interpolation to the last bit."""
-import numpy as np
+import dataclasses
 
-from handoverkit.control.motion import CartesianMove, PoseLine, min_jerk
+import numpy as np
+import pytest
+
+from handoverkit.control.motion import CartesianMove, JointTour, PoseLine, min_jerk
 from handoverkit.core.geometry import Pose, matrix_to_quat, quat_to_matrix
 
 
@@ -27,11 +30,19 @@ def test_the_line_matches_the_direct_slerp_for_far_near_and_equal_orientations()
             assert line.at(s) == _direct(a, b, s)
 
 
-def test_a_move_follows_its_start_and_goal_when_they_are_reassigned():
+def test_a_move_is_fixed_once_made():
     a = Pose(position_m=(0.0, 0.0, 0.0))
     b = Pose(position_m=(1.0, 0.0, 0.0), quat_wxyz=(0.0, 0.0, 0.0, 1.0))
     move = CartesianMove(start=a, goal=b, t0_s=0.0, duration_s=2.0)
     assert move.pose_at(1.0) == _direct(a, b, min_jerk(0.5))
-    move.start, move.goal = b, a  # a pipeline re-aims a move in place (fed_hanet, the oracle)
-    assert move.pose_at(1.0) == _direct(b, a, min_jerk(0.5))
-    assert move.pose_at(2.0).position_m == a.position_m
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        move.goal = a  # type: ignore[misc]  # re-aiming is Motion.retarget's: a new move on the same clock
+
+
+def test_a_joint_tour_is_minimum_jerk_then_settles():
+    q0, q1 = np.zeros(3), np.array([1.0, -0.5, 0.25])
+    tour = JointTour(q0_rad=q0, q1_rad=q1, t0_s=2.0, duration_s=1.0, settle_s=0.5)
+    np.testing.assert_array_equal(tour.q_at(2.0), q0)
+    np.testing.assert_allclose(tour.q_at(2.5), 0.5 * q1)
+    np.testing.assert_allclose(tour.q_at(9.0), q1)
+    assert not tour.settled(3.2) and tour.settled(3.5)

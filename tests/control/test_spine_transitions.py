@@ -54,7 +54,7 @@ class Scripted(HandoverStrategy):
     def start(self, robot: Robot, task: HandoverTask) -> None:
         self.trace = []
 
-    def observe(self, robot: Robot) -> bool:
+    def observe(self, robot: Robot, motion: Motion) -> bool:
         if self.camera is not None:
             robot.camera(self.camera).read()
         self.observed += 1

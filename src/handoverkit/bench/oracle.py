@@ -54,7 +54,7 @@ class OracleParallelJaw(GroundTruthBaseline, HandoverStrategy):
         self.last_failure = "not planned yet"
         self.trace = []
 
-    def observe(self, robot: Robot) -> bool:
+    def observe(self, robot: Robot, motion: Motion) -> bool:
         return True  # the truth is known at once
 
     def plan(self, robot: Robot) -> GraspPlan:
@@ -105,8 +105,8 @@ class OracleParallelJaw(GroundTruthBaseline, HandoverStrategy):
         pre = _backed_off(goal, PREGRASP_BACKOFF_M)
         if motion.move is None:
             motion.start(goal, APPROACH_SPEED_MPS, start=pre)
+        motion.retarget(goal, start=pre)  # the grasp follows the object
         move = cast(CartesianMove, motion.move)
-        move.start, move.goal = pre, goal
         pose = move.pose_at(t)
         touching = bool(cast(SimWorld, self.world).grasp_contacts()[0])
         if self.frozen is None and (np.linalg.norm(np.subtract(pose.position_m, goal.position_m)) < FREEZE_WITHIN_M

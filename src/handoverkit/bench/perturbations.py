@@ -10,6 +10,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from handoverkit.control.handover import Motion
 from handoverkit.control.robots.base import Robot
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.observations import OrientedBox
@@ -37,8 +38,8 @@ def with_center_error(entry: PipelineEntry, error_m: tuple[float, float]) -> Pip
         raise ConfigError(f"a box-centre error applies to the soft pipelines; {entry.name} is not one")
     error = (float(error_m[0]), float(error_m[1]))
 
-    def observe(self: SoftHandover, robot: Robot) -> bool:
-        stable = base.observe(self, robot)
+    def observe(self: SoftHandover, robot: Robot, motion: Motion) -> bool:
+        stable = base.observe(self, robot, motion)
         if self.box is not None:
             self.box = shifted_box(self.box, error)
         return stable

@@ -49,7 +49,7 @@ def interpolate_pose(a: Pose, b: Pose, s: float) -> Pose:
     return PoseLine(a, b).at(s)
 
 
-@dataclass
+@dataclass(frozen=True)
 class CartesianMove:
     """A tool move from `start` to `goal` in `duration_s`, evaluated at any time since `t0_s`."""
 
@@ -61,8 +61,9 @@ class CartesianMove:
 
     def pose_at(self, t_s: float) -> Pose:
         line = self._line
-        if line is None or line.a != self.start or line.b != self.goal:  # start and goal may be reassigned
-            line = self._line = PoseLine(self.start, self.goal)
+        if line is None:  # worked out once: a move is evaluated every control period
+            line = PoseLine(self.start, self.goal)
+            object.__setattr__(self, "_line", line)
         return line.at(min_jerk((t_s - self.t0_s) / self.duration_s))
 
     def done(self, t_s: float) -> bool:
@@ -92,6 +93,24 @@ class JointMove:
 
     def done(self, t_s: float) -> bool:
         return t_s - self.t0_s >= self.trajectory.duration_s
+
+
+@dataclass(frozen=True)
+class JointTour:
+    """A minimum-jerk joint move from `q0_rad` to `q1_rad` in `duration_s`, then `settle_s` at rest:
+    a wrist camera's move from one view to the next (the strategy looks once it has settled)."""
+
+    q0_rad: NDArray[np.float64]
+    q1_rad: NDArray[np.float64]
+    t0_s: float
+    duration_s: float
+    settle_s: float = 0.0
+
+    def q_at(self, t_s: float) -> NDArray[np.float64]:
+        return cast(NDArray[np.float64], self.q0_rad + (self.q1_rad - self.q0_rad) * min_jerk((t_s - self.t0_s) / self.duration_s))
+
+    def settled(self, t_s: float) -> bool:
+        return t_s - self.t0_s >= self.duration_s + self.settle_s
 
 
 def line_followable(robot: Robot, start: Pose, goal: Pose, q_rad: NDArray[np.float64], steps: int = 12) -> bool:

@@ -12,6 +12,7 @@ from handoverkit.control.handover import hand_in, retry
 from handoverkit.control.handover.phases import Phase
 from handoverkit.control.handover.state import SpineState
 from handoverkit.control.handover.strategy import GraspPlan
+from handoverkit.control.motion import JointTour
 from handoverkit.control.robots.base import Robot
 from handoverkit.core.errors import PlanningError
 from handoverkit.core.geometry import Pose
@@ -20,21 +21,33 @@ from handoverkit.core.unreachable import UnreachableError
 
 
 def on_perceive(spine: SpineState, robot: Robot) -> None:
-    cfg, r, s = spine.config, spine.report, spine.strategy
-    robot.servo_joints(robot.home_joints_rad)
+    """The arm waits at home, or follows the strategy's tour to its next view (`Motion.tour`); the
+    strategy observes at its cadence (`perception_period_s`), and at once when a tour has settled."""
+    cfg, r, s, m = spine.config, spine.report, spine.strategy, spine.motion
+    touring, arrived = isinstance(m.move, JointTour), False
+    if touring:
+        arrived = m.follow()
+    else:
+        robot.servo_joints(robot.home_joints_rad)
     t = robot.time_s
     if t - spine.perceive_since_s > cfg.perception_timeout_s:
         spine.fail(EpisodeStatus.PERCEPTION_FAILURE, f"nothing to plan from within {cfg.perception_timeout_s:.1f} s "
                                                      f"(last frame: {s.last_failure})")
         return
-    if t + 1e-9 < spine.next_frame_s:
+    if touring:
+        if not arrived:
+            return
+        m.move = None
+    elif t + 1e-9 < spine.next_frame_s:
         return
     spine.next_frame_s = t + cfg.perception_period_s
     t0 = time.perf_counter()
     try:
-        ready = s.observe(robot)
+        ready = s.observe(robot, m)
     finally:
         r.perception_s += time.perf_counter() - t0
+    if isinstance(m.move, JointTour):
+        m.follow()  # a tour asked for in this observation starts in this period
     if ready:
         _plan(spine, robot)
 

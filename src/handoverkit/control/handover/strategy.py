@@ -63,8 +63,10 @@ class HandoverStrategy(ABC):
         """Called once per episode before the first period (build detectors here)."""
 
     @abstractmethod
-    def observe(self, robot: Robot) -> bool:
-        """Take one observation; True once the pipeline is ready to plan."""
+    def observe(self, robot: Robot, motion: Motion) -> bool:
+        """Take one observation; True once the pipeline is ready to plan. Called every
+        `spine.perception_period_s` while the arm waits at home; a strategy that moves its camera
+        asks for the move with `motion.tour(...)` and is called again once the arm has settled."""
 
     @abstractmethod
     def plan(self, robot: Robot) -> GraspPlan:

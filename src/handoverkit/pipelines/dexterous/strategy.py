@@ -108,7 +108,7 @@ class DexterousAhg(HandoverStrategy):
         if seen is not None:
             seen.close()
 
-    def observe(self, robot: Robot) -> bool:
+    def observe(self, robot: Robot, motion: Motion) -> bool:
         cfg = self.config
         t0 = time.perf_counter()
         low = robot.camera(cast(str, self.low)).read()  # set by start

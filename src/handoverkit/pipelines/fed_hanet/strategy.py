@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, PerceptionSnapshot
-from handoverkit.control.motion import MIN_JERK_PEAK_RATIO, CartesianMove, min_jerk
+from handoverkit.control.motion import MIN_JERK_PEAK_RATIO, CartesianMove
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorKind, SetClosure
@@ -178,6 +178,7 @@ class _FedHANet(HandoverStrategy):
             motion.note(f"target frozen {left * 100:.1f} cm before the grasp")
         if self.frozen is None:
             self.track(robot, motion)
+        move = cast(CartesianMove, motion.move)  # `track` may have retargeted it
         robot.track_tool(move.pose_at(motion.clock_s))
         if move.done(motion.clock_s) and motion.clock_s - move.t0_s > move.duration_s + 0.1:
             self.frozen = self.frozen or self.grasp
@@ -215,8 +216,7 @@ class FedHANetFPP(_FedHANet):
         self.located = False
         self.best: GraspChoice | None = None
         self.retries = 0
-        self.tour: tuple[NDArray[np.float64], NDArray[np.float64], float, float] | None = None  # q0, q1, t0, duration
-        self.clock_s = 0.0
+        self.touring = False  # a tour to queue[0]'s view is under way (the spine follows it: Motion.tour)
         self.visited: list[dict[str, Any]] = []
         self.q_last = robot.joint_positions_rad()
 
@@ -238,35 +238,32 @@ class FedHANetFPP(_FedHANet):
                 best = res.q_rad
         return best
 
-    def observe(self, robot: Robot) -> bool:
+    def observe(self, robot: Robot, motion: Motion) -> bool:
+        """The wrist camera's tour of the views: the arm is sent to the next view (the spine follows
+        the tour, pausing it while a person is pressed), and looks once it has settled there."""
         cfg = self.config
-        if robot.contact_force_n() <= cfg.spine.safety_fraction * self.task.contact_force_limit_n:
-            self.clock_s += robot.control_period_s  # the tour's clock stops while the person is pressed
-        if self.tour is None:
-            q_goal: NDArray[np.float64] | None = None
-            while self.queue:
-                q_goal = self._joints_for(robot, self.queue[0][1])
-                if q_goal is not None:
-                    break
-                self.visited.append({"psi_deg": self.queue.pop(0)[0], "skipped": "view pose out of reach"})
-            if not self.queue:
-                robot.servo_joints(self.q_last)
-                if self.best is None:
-                    self.last_failure = f"no view of {len(self.visited)} gave a target with depth that fits the jaws"
-                return self.best is not None
-            q_goal = cast(NDArray[np.float64], q_goal)  # found before the loop ended
-            dist = float(np.abs(q_goal - self.q_last).max())
-            self.tour = (self.q_last, q_goal, self.clock_s, max(0.3, MIN_JERK_PEAK_RATIO * dist / cfg.view_joint_speed_rps))
-            robot.show(Indicator.MOVING)
-        q0, q1, t0, duration = self.tour
-        q = q0 + (q1 - q0) * min_jerk((self.clock_s - t0) / duration)
-        robot.servo_joints(q)  # the spine servos home while perceiving: this period's command is the tour's
-        if self.clock_s - t0 < duration + cfg.view_settle_s:
+        if self.touring:  # arrived: look from here
+            self.touring = False
+            robot.show(Indicator.READY)
+            self._look(robot, self.queue[0][0])
             return False
-        self.q_last = q1
-        robot.show(Indicator.READY)
-        self.tour = None
-        self._look(robot, self.queue[0][0])
+        q_goal: NDArray[np.float64] | None = None
+        while self.queue:
+            q_goal = self._joints_for(robot, self.queue[0][1])
+            if q_goal is not None:
+                break
+            self.visited.append({"psi_deg": self.queue.pop(0)[0], "skipped": "view pose out of reach"})
+        if not self.queue:
+            robot.servo_joints(self.q_last)
+            if self.best is None:
+                self.last_failure = f"no view of {len(self.visited)} gave a target with depth that fits the jaws"
+            return self.best is not None
+        q_goal = cast(NDArray[np.float64], q_goal)  # found before the loop ended
+        dist = float(np.abs(q_goal - self.q_last).max())
+        motion.tour(self.q_last, q_goal, max(0.3, MIN_JERK_PEAK_RATIO * dist / cfg.view_joint_speed_rps),
+                    settle_s=cfg.view_settle_s)
+        self.q_last, self.touring = q_goal, True
+        robot.show(Indicator.MOVING)
         return False
 
     def _look(self, robot: Robot, psi: float) -> None:
@@ -315,8 +312,7 @@ class FedHANetFPP(_FedHANet):
         shift, surface = followed
         self.grasp = Pose(position_m=tuple(np.asarray(self.grasp.position_m) + shift), quat_wxyz=self.grasp.quat_wxyz)
         self.choice = replace(choice, surface_m=surface)
-        move = cast(CartesianMove, motion.move)
-        move.start, move.goal = backed_off(self.grasp, cfg.pregrasp_m), self.grasp
+        motion.retarget(self.grasp, start=backed_off(self.grasp, cfg.pregrasp_m))
 
 
 class FedHANetMV(_FedHANet):
@@ -334,7 +330,7 @@ class FedHANetMV(_FedHANet):
         self.view_width = self.config.view_width_px
         self.view_k = virtual_intrinsics(self.view_width)
 
-    def observe(self, robot: Robot) -> bool:
+    def observe(self, robot: Robot, motion: Motion) -> bool:
         cfg = self.config
         frames = [robot.camera(c).read() for c in cfg.scene_cameras]
         try:

@@ -100,7 +100,7 @@ class RobotToHuman(HandoverStrategy):
         """The table top's world height: the robot stands on it, `table_offset_m` above or below."""
         return float(robot.base_pose().position_m[2]) + self.config.table_offset_m
 
-    def observe(self, robot: Robot) -> bool:
+    def observe(self, robot: Robot, motion: Motion) -> bool:
         try:
             self.estimate = self.locate(robot)
         except PerceptionError as exc:

@@ -102,7 +102,7 @@ class SoftHandover(HandoverStrategy):
         if seen is not None:
             seen.close()
 
-    def observe(self, robot: Robot) -> bool:
+    def observe(self, robot: Robot, motion: Motion) -> bool:
         seen = cast(SoftPerception, self.seen)  # set by start()
         stable = seen.update(robot.camera(cast(str, self.camera)).read())
         self.box, self.last_failure, self.last_perception = seen.box, seen.last_failure, seen.last_perception
