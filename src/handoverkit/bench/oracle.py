@@ -18,7 +18,8 @@ from handoverkit.bench.oracle_grasp import GraspCandidate, grasp_candidates
 from handoverkit.bench.oracle_robot import GroundTruthBaseline, truth_of
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
 from handoverkit.control.motion import CartesianMove
-from handoverkit.control.robots.base import HandoverTask, Robot
+from handoverkit.control.reach import ik_seeds, reach
+from handoverkit.control.robots.base import HandoverTask, IKSolution, Robot
 from handoverkit.core.effector import EffectorKind, SetClosure
 from handoverkit.core.errors import PlanningError
 from handoverkit.core.geometry import Pose
@@ -74,20 +75,13 @@ class OracleParallelJaw(GroundTruthBaseline, HandoverStrategy):
                          preshape=SetClosure(closure=float(np.clip(closure, 0.0, 1.0))), object_center_m=obj.position_m)
 
     def _reachable(self, robot: Robot, cand: GraspCandidate) -> bool:
+        world = cast(SimWorld, self.world)
+
+        def no_jump_and_clear(chain: tuple[IKSolution, ...]) -> bool:
+            pre, at = chain
+            return bool(np.abs(at.q_rad - pre.q_rad).max() < 0.8) and _arm_clear(world, at.q_rad)
         pre = _backed_off(cand.grasp, PREGRASP_BACKOFF_M)
-        q_home = robot.home_joints_rad
-        lo, hi = robot.joint_limits_rad
-        rng = np.random.default_rng(0)
-        for attempt in range(IK_SEEDS):
-            # Seeds near home: a forward reach has several IK branches, the nearest is best.
-            seed = q_home if attempt == 0 else np.clip(q_home + rng.normal(0, 0.5, q_home.shape), lo, hi)
-            res_pre = robot.solve_ik(pre, seed)
-            if not res_pre.converged:
-                continue
-            res = robot.solve_ik(cand.grasp, res_pre.q_rad)
-            if res.converged and np.abs(res.q_rad - res_pre.q_rad).max() < 0.8 and _arm_clear(cast(SimWorld, self.world), res.q_rad):
-                return True
-        return False
+        return reach(robot, (pre, cand.grasp), ik_seeds(robot, IK_SEEDS), accept=no_jump_and_clear).reached
 
     def _tracked_grasp(self) -> Pose:
         if self.frozen is not None:

@@ -10,6 +10,7 @@ from handoverkit.control.handover import retry
 from handoverkit.control.handover.phases import Phase
 from handoverkit.control.handover.state import SpineState
 from handoverkit.control.motion import CartesianMove
+from handoverkit.control.reach import first_reached
 from handoverkit.control.robots.base import Robot
 from handoverkit.core.geometry import Pose, axis_angle_to_quat, matrix_to_quat, quat_to_matrix
 from handoverkit.core.outcomes import EpisodeStatus
@@ -82,13 +83,13 @@ def delivery_pose(spine: SpineState, robot: Robot) -> Pose:
     orientation the arm reaches: the present one first, then turned about the vertical."""
     start = robot.tool_pose()
     goal = np.asarray(spine.task.goal_position_m)
-    q_now = robot.joint_positions_rad()
-    for deg in (0, 45, -45, 90, -90, 135, -135, 180):
+
+    def turned(deg: float) -> Pose:
         R = quat_to_matrix(axis_angle_to_quat(np.array([0.0, 0.0, 1.0]), np.radians(deg))) @ start.rotation
-        pose = Pose(position_m=tuple(goal - R @ spine.object_in_tool), quat_wxyz=tuple(matrix_to_quat(R)))
-        if robot.solve_ik(pose, q_now).converged:
-            return pose
-    return Pose(position_m=tuple(goal - start.rotation @ spine.object_in_tool), quat_wxyz=start.quat_wxyz)
+        return Pose(position_m=tuple(goal - R @ spine.object_in_tool), quat_wxyz=tuple(matrix_to_quat(R)))
+    reachable = first_reached(robot, (turned(d) for d in (0, 45, -45, 90, -90, 135, -135, 180)),
+                              (robot.joint_positions_rad(),))
+    return reachable or Pose(position_m=tuple(goal - start.rotation @ spine.object_in_tool), quat_wxyz=start.quat_wxyz)
 
 
 HANDLERS = {Phase.WAIT_RELEASE: on_wait_release, Phase.LET_GO: on_let_go, Phase.RETREAT: on_retreat,

@@ -13,6 +13,7 @@ from handoverkit.control.handover.phases import Phase
 from handoverkit.control.handover.retry import back_out_once_open
 from handoverkit.control.handover.state import SpineState
 from handoverkit.control.motion import CartesianMove, JointMove, line_followable
+from handoverkit.control.reach import reach
 from handoverkit.control.robots.base import Robot
 from handoverkit.control.sensing import Debounced
 from handoverkit.core.effector import SetClosure
@@ -44,11 +45,11 @@ def start(spine: SpineState, robot: Robot) -> None:
         spine.motion.start(pose, cfg.present_speed_mps, angular_speed_rps=cfg.present_angular_speed_rps)
         return
     for seed in (q_now, robot.home_joints_rad):
-        ik = robot.solve_ik(pose, seed)
-        if not ik.converged:
+        reached = reach(robot, (pose,), (seed,))
+        if not reached:
             continue
         try:
-            path = robot.plan_joint_path(ik.q_rad, time_budget_s=cfg.planning_budget_s)
+            path = robot.plan_joint_path(reached.q_rad, time_budget_s=cfg.planning_budget_s)
         except PlanningError as exc:
             spine.event(f"no joint path to the presentation pose from this IK branch: {exc}")
             continue

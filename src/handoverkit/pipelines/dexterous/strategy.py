@@ -43,6 +43,7 @@ import numpy as np
 
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, PerceptionSnapshot
 from handoverkit.control.motion import line_followable
+from handoverkit.control.reach import reach
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorKind, SetJoints
 from handoverkit.core.errors import HandoverkitError, PlanningError
@@ -157,12 +158,12 @@ class DexterousAhg(HandoverStrategy):
                 continue
             pose = tool_pose(g.position_m, g.rotation)
             pre = tool_pose(g.position_m - cfg.pregrasp_m * g.approach, g.rotation)
-            ik = robot.solve_ik(pre, q_home)
-            if not ik.converged or not line_followable(robot, pre, pose, ik.q_rad):
+            reached = reach(robot, (pre,), (q_home,))
+            if not reached or not line_followable(robot, pre, pose, reached.q_rad):
                 counts["no_ik"] += 1
                 continue
             try:
-                path = robot.plan_joint_path(ik.q_rad, time_budget_s=cfg.spine.planning_budget_s, algorithm=cfg.joint_planner)
+                path = robot.plan_joint_path(reached.q_rad, time_budget_s=cfg.spine.planning_budget_s, algorithm=cfg.joint_planner)
             except PlanningError as exc:
                 counts["no_path"] += 1
                 failures.append(str(exc))

@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, PerceptionSnapshot
 from handoverkit.control.motion import MIN_JERK_PEAK_RATIO, CartesianMove
+from handoverkit.control.reach import reach
 from handoverkit.control.robots.base import HandoverTask, Indicator, Robot
 from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorKind, SetClosure
@@ -128,8 +129,7 @@ class _FedHANet(HandoverStrategy):
         for grasp in (choice.grasp, flipped(choice.grasp)):  # the jaws are symmetric: half a turn about z is the same grasp
             pre = backed_off(grasp, cfg.pregrasp_m)
             far = float(np.linalg.norm(np.asarray(grasp.position_m) - self.home_tcp)) > cfg.max_reach_from_home_m
-            r_pre = robot.solve_ik(pre, q_home)
-            if far or not r_pre.converged or not robot.solve_ik(grasp, r_pre.q_rad).converged:
+            if far or not reach(robot, (pre, grasp), (q_home,)):
                 continue
             self.grasp = grasp
             self.trace.append({"grasp_m": list(grasp.position_m), "pregrasp_m": list(pre.position_m),
@@ -152,7 +152,7 @@ class _FedHANet(HandoverStrategy):
                 p = target + (self.home_tcp - target) * s / max(steps[-1], 1e-9)
                 pose = Pose(position_m=tuple(p), quat_wxyz=quat)
                 if (np.linalg.norm(p - self.home_tcp) <= self.config.max_reach_from_home_m
-                        and robot.solve_ik(pose, robot.home_joints_rad).converged):
+                        and reach(robot, (pose,), (robot.home_joints_rad,))):
                     return pose
         return None
 

@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, PerceptionSnapshot
 from handoverkit.control.motion import CartesianMove, line_followable
+from handoverkit.control.reach import ik_seeds, reach
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorKind, SetClosure
 from handoverkit.core.errors import PerceptionError, PlanningError
@@ -133,14 +134,7 @@ class RobotToHuman(HandoverStrategy):
                          object_center_m=cast(Any, tuple(float(c) for c in centre)))
 
     def _reachable(self, robot: Robot, pose: Pose) -> bool:
-        q0 = robot.home_joints_rad
-        lo, hi = robot.joint_limits_rad
-        rng = np.random.default_rng(0)
-        for k in range(self.config.ik_seeds):
-            seed = q0 if k == 0 else np.clip(q0 + rng.normal(0, 0.5, q0.shape), lo, hi)
-            if robot.solve_ik(pose, seed).converged:
-                return True
-        return False
+        return reach(robot, (pose,), ik_seeds(robot, self.config.ik_seeds)).reached
 
     def begin_approach(self, robot: Robot, motion: Motion) -> None:
         g = cast(UtilityGrasp, self.grasp).grasp
@@ -182,8 +176,8 @@ class RobotToHuman(HandoverStrategy):
         tool, q_now = robot.tool_pose(), seeds[0]
         # Best: reached along a straight tool line (the object carried steadily); else any pose the
         # arm reaches, in joint space (the spine decides how to move).
-        chosen = next((p for p in poses if robot.solve_ik(p[0], q_now).converged and line_followable(robot, tool, p[0], q_now)),
-                      None) or next((p for p in poses if any(robot.solve_ik(p[0], q).converged for q in seeds)), None)
+        chosen = next((p for p in poses if reach(robot, (p[0],), (q_now,)) and line_followable(robot, tool, p[0], q_now)),
+                      None) or next((p for p in poses if reach(robot, (p[0],), seeds)), None)
         tried = len(orientations)
         if chosen is not None:
             pose, where, R_giver_object = chosen

@@ -49,6 +49,7 @@ from numpy.typing import NDArray
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion
 from handoverkit.control.impedance import GuardedMove, GuardStatus, compliant_z
 from handoverkit.control.motion import CartesianMove
+from handoverkit.control.reach import ik_seeds, reach
 from handoverkit.control.robots.base import HandoverTask, Robot
 from handoverkit.core.effector import EffectorCommand, EffectorKind, SetClosure, SetPinch
 from handoverkit.core.errors import HandoverkitError, PlanningError
@@ -126,19 +127,12 @@ class SoftHandover(HandoverStrategy):
         hand_x = self.seen.hand_x_world if self.seen is not None else None
         plans = [plan_soft_grasp(box, offset_m=offset, below_plane_m=cfg.below_plane_m, rotation=R,
                                  tilt_rad=self.approach_tilt_rad) for R in grasp_rotations(box, hand_x, cfg.round_ratio)]
-        q_home = robot.home_joints_rad
-        lo, hi = robot.joint_limits_rad
         tried = []
         for plan in plans:
-            end = self.descent_end(robot, plan)
-            rng = np.random.default_rng(0)
-            for attempt in range(IK_SEEDS):  # the nearest branch first, then seeds around home
-                seed = q_home if attempt == 0 else np.clip(q_home + rng.normal(0, 0.5, q_home.shape), lo, hi)
-                above = robot.solve_ik(plan.above, seed)
-                low = robot.solve_ik(end, above.q_rad) if above.converged else None
-                if above.converged and low is not None and low.converged:
-                    return plan
-            tried.append("above" if not above.converged else "at the grasp")
+            reached = reach(robot, (plan.above, self.descent_end(robot, plan)), ik_seeds(robot, IK_SEEDS))
+            if reached:
+                return plan
+            tried.append("above" if reached.missed_at == 0 else "at the grasp")
         raise PlanningError(f"the arm reaches none of {len(plans)} grasp orientations over the box at "
                             f"{np.round(box.center_m, 3).tolist()} (IK failed: {', '.join(tried)})")
 
