@@ -26,7 +26,7 @@ def test_every_subcommand_has_help(args, capsys):
     (["scene", "render", "no-such-scene"], "unknown scene 'no-such-scene'; accepted: "),
     (["scene", "render", "pinch-banana", "--object", "anvil"], "unknown object 'anvil'; accepted: "),
     (["scene", "render", "pinch-banana", "--camera", "nope"], "unknown camera 'nope'; accepted: "),
-    (["scene", "render", "pinch-banana", "--hold", "fist"], "accepted holds and presentations"),
+    (["scene", "render", "pinch-banana", "--hold", "fist"], "unknown hold 'fist'; accepted: multi-finger, open-palm, pinch"),
     (["scene", "render", "robot-to-human-hammer", "--hold", "pinch"], "has no giver"),
     (["episode", "pinch-banana", "--policy", "magic"], "unknown policy 'magic'; accepted: "),
     (["episode", "pinch-banana", "--episodes", "0"], "--episodes must be at least 1"),

@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from handoverkit.core.errors import ConfigError
+from handoverkit.core.errors import ConfigError, UnknownNameError
 from handoverkit.core.giver_motion import GiverMotion
 from handoverkit.core.registry import Registry
 from handoverkit.sim.arms import ARMS
@@ -65,6 +65,40 @@ def with_recorded_giver(config: SceneConfig, motion: GiverMotion, name: str = "t
     return replace(config, giver=replace(config.giver, motion=MotionConfig(kind=MotionKind.RECORDED, recorded=motion)))
 
 
+# The parts `with_parts` and `compose` swap by name (the giver's motion is swapped by value).
+SCENE_PARTS = ("arm", "effector", "object", "hold", "presentation")
+
+
+def _enum_value(kind: str, enum: type[HoldType] | type[Presentation], value: str):
+    try:
+        return enum(value)
+    except ValueError:
+        raise UnknownNameError(kind, value, [e.value for e in enum]) from None
+
+
+def with_parts(config: SceneConfig, *, arm: str | None = None, effector: str | None = None, object: str | None = None,
+               hold: str | None = None, presentation: str | None = None, giver_motion: GiverMotion | None = None,
+               name: str = "the scene") -> SceneConfig:
+    """`config` with some parts swapped by name, and its giver following a recorded motion
+    (`giver_motion`) if given; raises for unknown names, and for a giver's part (hold,
+    presentation, motion) on a scene without a giver. `name` names the scene in messages."""
+    changes: dict[str, Any] = {k: v for k, v in (("arm", arm), ("effector", effector), ("object", object)) if v is not None}
+    if hold is not None or presentation is not None:
+        new_hold = _enum_value("hold", HoldType, hold) if hold is not None else None
+        new_presentation = _enum_value("presentation", Presentation, presentation) if presentation is not None else None
+        if config.giver is None:
+            raise ConfigError(f"{name} has no giver (a robot-to-human scene): a hold or a presentation applies to "
+                              "human-to-robot scenes")
+        changes["giver"] = replace(config.giver, hold=new_hold or config.giver.hold,
+                                   presentation=new_presentation or config.giver.presentation)
+    composed = replace(config, **changes)
+    if giver_motion is not None:
+        composed = with_recorded_giver(composed, giver_motion, name)
+    # Names are checked here, before any episode starts, so a typo fails at once with the accepted names.
+    ARMS.get(composed.arm), EFFECTORS.get(composed.effector), OBJECTS.get(composed.object)
+    return composed
+
+
 def compose(base: str, *, arm: str | None = None, effector: str | None = None, object: str | None = None,
             hold: str | None = None, presentation: str | None = None,
             giver_motion: GiverMotion | None = None) -> SceneConfig:
@@ -74,25 +108,8 @@ def compose(base: str, *, arm: str | None = None, effector: str | None = None, o
         got = ("a SceneConfig: use dataclasses.replace(config, ...) to change a config" if isinstance(base, SceneConfig)
                else f"a value of type {type(base).__name__}")
         raise ConfigError(f"compose() takes a registered scene name (see SCENES.names()); got {got}")
-    config = SCENES.get(base)
-    changes: dict[str, Any] = {k: v for k, v in (("arm", arm), ("effector", effector), ("object", object)) if v is not None}
-    if hold is not None or presentation is not None:
-        if config.giver is None:
-            raise ConfigError(f"scene {base!r} has no giver; --hold and --presentation apply to human-to-robot scenes")
-        g = config.giver
-        try:
-            g = replace(g, hold=HoldType(hold) if hold else g.hold,
-                        presentation=Presentation(presentation) if presentation else g.presentation)
-        except ValueError as exc:
-            accepted = [h.value for h in HoldType] + [p.value for p in Presentation]
-            raise ConfigError(f"{exc}; accepted holds and presentations: {', '.join(accepted)}") from None
-        changes["giver"] = g
-    composed = replace(config, **changes)
-    if giver_motion is not None:
-        composed = with_recorded_giver(composed, giver_motion, base)
-    # Names are checked here, before any episode starts, so a typo fails at once with the accepted names.
-    ARMS.get(composed.arm), EFFECTORS.get(composed.effector), OBJECTS.get(composed.object)
-    return composed
+    return with_parts(SCENES.get(base), arm=arm, effector=effector, object=object, hold=hold, presentation=presentation,
+                      giver_motion=giver_motion, name=f"scene {base!r}")
 
 
 # The dexterous seed's set-up (002, Sec. VII-A, Fig. 10): a UR5e with the 20-joint hand, and two
