@@ -12,14 +12,15 @@ import numpy as np
 
 from handoverkit.bench.episode import EpisodeSpec
 from handoverkit.bench.painter import VIDEO_FPS, Painter, start_painter
-from handoverkit.bench.policies import POLICIES
+from handoverkit.bench.policies import POLICIES, effector_mismatch
 from handoverkit.bench.recordings import check_recordings, open_recordings
 from handoverkit.bench.report import format_markdown, summarize
 from handoverkit.bench.timeline import plot_timeline
 from handoverkit.bench.visuals import save_png
-from handoverkit.core.errors import ConfigError
+from handoverkit.core.errors import ConfigError, UnknownNameError
 from handoverkit.core.giver_motion import GiverMotion
 from handoverkit.core.outcomes import EpisodeOutcome, append_outcome
+from handoverkit.sim.config import SceneConfig
 from handoverkit.sim.scenes import SCENES, with_recorded_giver
 from handoverkit.sim.world import SimWorld
 
@@ -66,19 +67,27 @@ class Recorder:
 def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str = "soft-open-palm", seed: int = 0,
              rerun_path: Path | str | None = None, paint_apart: bool = True,
              overrides: tuple[str, ...] = (), mcap_path: Path | str | None = None,
-             giver_motion: GiverMotion | None = None) -> EpisodeOutcome:
+             giver_motion: GiverMotion | None = None, scene: SceneConfig | None = None,
+             camera: str | None = None) -> EpisodeOutcome:
     """Run one episode with recording and write its report folder; with `rerun_path`, also a rerun
     recording of it (bench/rerun_log.py, the viewer extra), with `mcap_path` a ROS 2 MCAP one
     (bench/mcap_log.py). `paint_apart` renders the video and the
     snapshots in a second process (the same pictures; False renders them in this one).
     `overrides`: FIELD=VALUE changes of the policy's config, as `episode --set` takes them;
-    `giver_motion`: the giver follows a person's recorded motion (`giver from-video`)."""
+    `giver_motion`: the giver follows a person's recorded motion (`giver from-video`);
+    `scene`: the scene to run (e.g. `compose(scene_name, object=...)`), named `scene_name` in the
+    report and the outcome (default: the registered scene of that name); `camera`: the camera of
+    the phase images (default front, else the scene's last)."""
     t_start = time.perf_counter()
     entry = POLICIES.get(policy)
     entry.build(overrides=overrides).close()  # bad values fail before anything is written
-    scene = SCENES.get(scene_name)
+    if scene is None:
+        scene = SCENES.get(scene_name)
     if giver_motion is not None:
         scene = with_recorded_giver(scene, giver_motion, f"scene {scene_name!r}")
+    mismatch = effector_mismatch(policy, scene.effector, f"scene {scene_name!r}")
+    if mismatch is not None:
+        raise ConfigError(mismatch)
     paths = {f: p for f, p in (("rerun", rerun_path), ("mcap", mcap_path)) if p is not None}
     check_recordings(paths)  # so do unwritable recording paths
     out.mkdir(parents=True, exist_ok=True)
@@ -95,8 +104,10 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
     names = [c.name for c in spec.scene.cameras]
     if not names:
         raise ConfigError(f"scene {scene_name!r} has no camera to record the demo with")
+    if camera is not None and camera not in names:
+        raise UnknownNameError("camera", camera, names)
     # a scene of its own (the dexterous one has only its two handover cameras) records with what it has
-    cameras = ("overview" if "overview" in names else names[0], "front" if "front" in names else names[-1])
+    cameras = ("overview" if "overview" in names else names[0], camera or ("front" if "front" in names else names[-1]))
     painter = start_painter(spec.scene, seed, out, out / "episode.mp4", *cameras, apart=paint_apart)
     recorder = Recorder(out=out, painter=painter, phase_source=lambda: holder["policy"].report.phase)
     try:
@@ -118,6 +129,7 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
     images = sorted(p.name for p in (out / "images").glob("*.png"))
     lines = [f"# Handover report: {scene_name}", "",
              f"Policy `{policy}`, seed {seed}: **{outcome.status.value}** ({outcome.reason}).", "",
+             f"Scene `{scene_name}`: {_parts(scene)}.", "",
              format_markdown(summarize([outcome])), "",
              f"Simulated {outcome.timings.sim_time_s:.1f} s in {outcome.timings.total_s:.1f} s of wall time; the "
              f"report with its video and images was complete {time.perf_counter() - t_start:.1f} s after the start "
@@ -134,6 +146,13 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
     lines += ["", "Phase transitions (simulated s): " + ", ".join(f"{n} {t:.2f}" for t, n in outcome.events)]
     (out / "report.md").write_text("\n".join(lines) + "\n")
     return outcome
+
+
+def _parts(scene: SceneConfig) -> str:
+    """The scene's parts in words, swapped ones included."""
+    who = (f"the giver's {scene.giver.hold.value} hold, {scene.giver.presentation.value}" if scene.giver is not None
+           else "a receiver")
+    return f"{scene.arm} arm, {scene.effector}, object {scene.object}, {who}"
 
 
 def _perception_picture(policy: HandoverSpine) -> PerceptionPicture | None:

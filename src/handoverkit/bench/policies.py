@@ -15,4 +15,19 @@ register_pipeline(OracleRobotToHuman, None, "bench baseline: r2h-rule with the o
 for _name in PIPELINES:
     POLICIES.add(_name, PIPELINES.get(_name))
 
-__all__ = ["POLICIES"]
+
+
+def effector_mismatch(policy: str, effector: str, where: str = "the scene") -> str | None:
+    """Why `policy` cannot drive the end-effector `effector` of `where` (it is made for another
+    kind), naming the end-effectors that fit; None when it can. Both names are checked."""
+    from handoverkit.sim.effectors import EFFECTORS
+
+    kind = POLICIES.get(policy).effector_kind
+    if kind is None or EFFECTORS.get(effector).kind is kind:
+        return None
+    fitting = [e for e in EFFECTORS.names() if EFFECTORS.get(e).kind is kind]
+    return (f"policy {policy!r} needs a {kind.value.replace('_', '-')} end-effector; {where} has {effector!r}; "
+            f"end-effectors that fit: {', '.join(fitting)}")
+
+
+__all__ = ["POLICIES", "effector_mismatch"]

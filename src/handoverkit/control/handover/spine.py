@@ -56,7 +56,7 @@ class HandoverSpine(SpineState):
         kind = self.strategy.effector_kind
         if kind is not None and robot.effector.kind is not kind:
             raise ConfigError(f"policy {self.name!r} needs a {kind.value.replace('_', '-')} end-effector; the robot "
-                              f"has {robot.effector.name!r} (swap it with --effector)")
+                              f"has {robot.effector.name!r}")
         self.robot, self.task = robot, task
         self.report = PolicyReport()
         self.motion = Motion(robot, self.config, self.report)
