@@ -41,24 +41,13 @@ def test_the_fault_suite_takes_no_settings(capsys):
     assert "--faults" in capsys.readouterr().err
 
 
-def test_bench_stamps_its_settings_and_refuses_to_resume_under_others(tmp_path, monkeypatch, capsys):
+def test_bench_stamps_its_settings_and_refuses_to_resume_under_others(tmp_path, monkeypatch, capsys, fake_batch):
     """The batch runner is replaced by one that returns a made-up outcome per job (no episode)."""
     import json
 
-    from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings
-
     monkeypatch.chdir(tmp_path)
     shutil.copy(DEFAULT_ORIENTATIONS_PATH, tmp_path / "mine.json")
-    jobs = []
-
-    def fake_batch(fn, todo, **kw):
-        for j in todo:
-            jobs.append(j)
-            yield EpisodeOutcome(episode_id=f"{j.spec.scene_name}/{j.policy}/{j.spec.seed}", scene=j.spec.scene_name,
-                                 policy=j.policy, seed=j.spec.seed, status=EpisodeStatus.SUCCESS, reason="",
-                                 timings=Timings(), max_human_force_n=0.0)
-
-    monkeypatch.setattr("handoverkit.bench.batch.run_batch", fake_batch)
+    jobs = fake_batch
     args = ["bench", "--pipelines", "r2h-observation", "--seeds", "1", "--out", "out"]
     assert main([*args, "--set", "orientations=mine.json"]) == 0
     assert [j.overrides for j in jobs] == [("orientations=mine.json",)]

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from handoverkit.cli.backend_args import add_backend_args
+from handoverkit.cli.scene_options import add_scene_options, giver_motion, part_swaps
 
 
 def cmd_faults(args: argparse.Namespace) -> int:
@@ -56,33 +57,33 @@ def cmd_faults(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from handoverkit.core.errors import ConfigError
 
+    parts = part_swaps(args)
     if args.faults:
-        if args.set or args.giver:
-            raise ConfigError("--set and --giver change the benchmark's episodes, not the fault suite's (--faults)")
+        if args.set or args.giver or parts:
+            raise ConfigError("--set, --giver and the scene parts (--arm, --effector, ...) change the benchmark's "
+                              "episodes, not the fault suite's (--faults)")
         return cmd_faults(args)
     from handoverkit.bench.batch import note, run_batch
-    from handoverkit.bench.benchmark import finished, job_key, plan_bench, settings_suffix, stamp
+    from handoverkit.bench.benchmark import finished, job_key, parts_given, plan_bench, settings_suffix, stamp
     from handoverkit.bench.episode import run_job
     from handoverkit.bench.leaderboard import write_leaderboard
     from handoverkit.core.outcomes import append_outcome
 
     pipelines = [p for p in (args.pipelines or "").split(",") if p] or None
-    settings = tuple(args.set)
-    giver = None
-    if args.giver:
-        from handoverkit.core.giver_motion import load_giver_motion
-
-        giver = load_giver_motion(args.giver)
+    settings, swapped = tuple(args.set), parts_given(parts)
     plan = plan_bench(args.suite, pipelines, seeds=args.seeds or 2, max_sim_s=args.max_sim_s, settings=settings,
-                      giver_motion=giver)
+                      giver_motion=giver_motion(args), parts=parts)
     giver_suffix = f"_giver-{Path(args.giver).stem}" if args.giver else ""
-    out = Path(args.out or f"runs/bench/{args.suite}{settings_suffix(settings)}{giver_suffix}")
+    out = Path(args.out or f"runs/bench/{args.suite}{settings_suffix(settings)}{settings_suffix(swapped)}{giver_suffix}")
     results = out / "episodes.jsonl"
     if results.exists() and not args.resume:
         raise ConfigError(f"{results} exists: add --resume to finish it, or choose another --out")
     for reason in plan.skipped:
         print(f"skipped: {reason}")
-    _, done = finished(results, args.suite, warn=lambda m: note(f"warning: {m}; skipped"), settings=settings)
+    for line in plan.notes:
+        print(f"note: {line}")
+    _, done = finished(results, args.suite, warn=lambda m: note(f"warning: {m}; skipped"), settings=settings,
+                       parts=swapped)
     todo = [j for j in plan.jobs if job_key(j.spec.scene_name, j.policy, j.spec.seed) not in done]
     print(f"bench {args.suite}: {len(plan.jobs)} episodes, {len(plan.jobs) - len(todo)} already in {results}")
     if args.list:
@@ -91,9 +92,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return 0
     for outcome in run_batch(run_job, todo, workers=args.jobs, desc=f"bench {args.suite}", backend=args.backend,
                              address=args.address):
-        append_outcome(results, stamp(outcome, args.suite, settings))
+        append_outcome(results, stamp(outcome, args.suite, settings, swapped))
         note(f"{outcome.episode_id}: {outcome.status.value}")
-    outcomes, _ = finished(results, args.suite, settings=settings)
+    outcomes, _ = finished(results, args.suite, settings=settings, parts=swapped)
     report = write_leaderboard(outcomes, out, f"handoverkit bench, suite {args.suite}")
     print(report.read_text().split("\n\n", 2)[2].split("\n\nOther")[0])
     print(f"leaderboard: {report} (and leaderboard.csv, leaderboard.png)")
@@ -102,6 +103,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def add_bench_parser(sub: argparse._SubParsersAction) -> None:
     from handoverkit.bench.suite import SUITES
+    from handoverkit.sim.arms import ARMS
 
     p = sub.add_parser("bench", help="every registered pipeline on a fixed suite of scenes: a leaderboard",
                        description=__doc__)
@@ -117,14 +119,21 @@ def add_bench_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fault", help="with --faults: comma-separated fault names (default all)")
     p.add_argument("--max-sim-s", type=float, default=30.0,
                    help="time limit per episode, simulated seconds (default 30; robot-to-human at least 40)")
-    p.add_argument("--set", action="append", default=[], metavar="[PIPELINE:]FIELD=VALUE",
-                   help="a setting of every benchmarked pipeline whose config has FIELD, or of PIPELINE only "
-                        "(repeatable), e.g. --set r2h-observation:orientations=FILE; checked before any episode; "
-                        "the default output folder is named after it")
-    p.add_argument("--giver", metavar="GIVER.json",
-                   help="every human-to-robot scene's giver follows this recorded motion (`handoverkit giver "
-                        "from-video`); the default output folder is named after it")
-    p.add_argument("--out", help="output folder (default runs/bench/SUITE, plus the --set settings and --giver)")
+    add_scene_options(p, scene=None, settings="pipelines", helps={
+        "set": "a setting of every benchmarked pipeline whose config has FIELD, or of PIPELINE only (repeatable), e.g. "
+               "--set r2h-observation:orientations=FILE; checked before any episode; the default output folder is "
+               "named after it",
+        "giver": "every human-to-robot scene's giver follows this recorded motion (`handoverkit giver from-video`); "
+                 "the default output folder is named after it",
+        "arm": "swap the arm of every suite scene (" + ", ".join(ARMS.names()) + "); the default output folder is "
+               "named after each swapped part",
+        "effector": "swap the end-effector of the suite scenes whose end-effector is of its kind (soft-hand-19 for "
+                    "soft-hand; the others keep theirs)",
+        "object": "swap the object of every suite scene",
+        "hold": "swap the giver's hold in every human-to-robot scene (robot-to-human ones have no giver)",
+        "presentation": "where the giver offers, in every human-to-robot scene (frontal, lateral)"})
+    p.add_argument("--out", help="output folder (default runs/bench/SUITE, plus the --set settings, swapped parts and "
+                                 "--giver)")
     p.add_argument("--resume", action="store_true", help="finish the episodes missing from --out's results")
     p.add_argument("--list", action="store_true", help="print the episodes that would run, run nothing")
     p.add_argument("--jobs", type=int, default=1, help="episodes in parallel (default 1)")

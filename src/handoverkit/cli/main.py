@@ -9,41 +9,8 @@ from pathlib import Path
 from typing import cast
 
 from handoverkit.cli.backend_args import add_backend_args
+from handoverkit.cli.scene_options import PLUGIN_HELP, add_scene_options, check_effector, scene_from, scene_stem
 from handoverkit.core.errors import ConfigError, HandoverkitError
-
-
-def _add_scene_args(p: argparse.ArgumentParser, many: bool = False) -> None:
-    if many:
-        p.add_argument("scenes", nargs="+", metavar="scene", help="registered scenes (see `handoverkit scene list`)")
-    else:
-        p.add_argument("scene", help="a registered scene (see `handoverkit scene list`)")
-    p.add_argument("--arm", help="swap the arm (panda, ur5e, iiwa7)")
-    p.add_argument("--effector", help="swap the end-effector (parallel-jaw, dexterous-hand, soft-hand)")
-    p.add_argument("--object", help="swap the object (see `handoverkit scene list`)")
-    p.add_argument("--hold", help="swap the giver's hold (pinch, multi-finger, open-palm)")
-    p.add_argument("--presentation", help="frontal or lateral giver")
-    _add_giver_arg(p)
-
-
-def _add_giver_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--giver", metavar="GIVER.json",
-                   help="the giver follows a person's recorded hand motion (`handoverkit giver from-video`)")
-
-
-def _giver_motion(args: argparse.Namespace):
-    """The recorded giver motion that --giver names, or None."""
-    if not getattr(args, "giver", None):
-        return None
-    from handoverkit.core.giver_motion import load_giver_motion
-
-    return load_giver_motion(args.giver)
-
-
-def _scene_from(args: argparse.Namespace, name: str | None = None):
-    from handoverkit.sim.scenes import compose
-
-    return compose(name or args.scene, arm=args.arm, effector=args.effector, object=args.object, hold=args.hold,
-                   presentation=args.presentation, giver_motion=_giver_motion(args))
 
 
 def cmd_scene_list(args: argparse.Namespace) -> int:
@@ -78,7 +45,7 @@ def cmd_scene_render(args: argparse.Namespace) -> int:
     from handoverkit.sim.scene import build_scene
     from handoverkit.sim.world import SimWorld, instance_mask
 
-    config = _scene_from(args)
+    config = scene_from(args)
     if args.randomize is not None:
         import numpy as np
 
@@ -91,9 +58,7 @@ def cmd_scene_render(args: argparse.Namespace) -> int:
         randomize_appearance(world.model, rng)
     names = [c.mount.name for c in world.scene.cameras] if args.camera == "all" else [args.camera]
     out = Path(args.out)
-    # every swapped part in the file names, so renders of one scene with other parts never overwrite each other
-    swaps = [str(getattr(args, k)) for k in ("arm", "effector", "object", "hold", "presentation") if getattr(args, k)]
-    stem = "-".join([args.scene, *swaps]) + (f"-randomize{args.randomize}" if args.randomize is not None else "")
+    stem = scene_stem(args) + (f"-randomize{args.randomize}" if args.randomize is not None else "")
     for name in names:
         frame, seg = world.render(name, noise=not args.ideal, segmentation=True)
         save_png(out / f"{stem}_{name}_color.png", frame.rgb)
@@ -112,14 +77,9 @@ def cmd_episode(args: argparse.Namespace) -> int:
     from handoverkit.core.outcomes import append_outcome, read_outcomes
 
     entry = POLICIES.get(args.policy)
-    configs = {name: _scene_from(args, name) for name in args.scenes}  # every name checked before a run starts
-    from handoverkit.sim.effectors import EFFECTORS
-
-    for config in configs.values():
-        have = EFFECTORS.get(config.effector)
-        if entry.effector_kind is not None and have.kind is not entry.effector_kind:
-            raise ConfigError(f"policy {args.policy!r} needs a {entry.effector_kind.value.replace('_', '-')} "
-                              f"end-effector; the scene has {have.name!r} (swap it with --effector)")
+    configs = {name: scene_from(args, name) for name in args.scenes}  # every name checked before a run starts
+    for name, config in configs.items():
+        check_effector(args, args.policy, config, name)
     entry.build(overrides=tuple(args.set)).close()  # --set values are checked before a run starts
     results = Path(args.out) / "episodes.jsonl"
     policy_name = entry.name
@@ -184,8 +144,10 @@ def cmd_replay(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from handoverkit.bench.demo import run_demo
 
-    outcome = run_demo(Path(args.out), scene_name=args.scene, policy=args.policy, seed=args.seed, rerun_path=args.rerun,
-                       overrides=tuple(args.set), mcap_path=args.mcap, giver_motion=_giver_motion(args))
+    config = scene_from(args)
+    check_effector(args, args.policy, config, args.scene)
+    outcome = run_demo(Path(args.out), scene_name=args.scene, scene=config, policy=args.policy, seed=args.seed,
+                       rerun_path=args.rerun, overrides=tuple(args.set), mcap_path=args.mcap, camera=args.camera)
     print(f"{outcome.episode_id}: {outcome.status.value} ({outcome.reason})")
     print(f"report: {Path(args.out) / 'report.md'}")
     if args.rerun:
@@ -259,7 +221,7 @@ def cmd_perceive(args: argparse.Namespace) -> int:
         frame = read_recorded_frame(args.recorded, args.index)
         name = f"{Path(args.recorded).name}_{frame.metadata['index']:04d}"
     else:
-        frame, name = _settled_frame(args), f"{args.scene}_{args.camera}"
+        frame, name = _settled_frame(args), f"{scene_stem(args)}_{args.camera}"
     with MediaPipeHands(max_num_hands=2) as hands:
         result = run_chain(frame, hands.detect, segmenter, ChainConfig(complete_hidden_side=args.complete_box))
     out = Path(args.out)
@@ -283,7 +245,7 @@ def _settled_frame(args: argparse.Namespace):
     from handoverkit.sim.scene import build_scene
     from handoverkit.sim.world import SimWorld
 
-    world = SimWorld(build_scene(_scene_from(args)), seed=args.seed)
+    world = SimWorld(build_scene(scene_from(args)), seed=args.seed)
     q = world.data.qpos[world.arm_qpos].copy()
     for _ in range(int(0.5 / world.dt)):
         world.apply_joint_servo(q)
@@ -374,9 +336,7 @@ def _policy_names() -> list[str]:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="handoverkit", description=__doc__.splitlines()[0])
-    parser.add_argument("--plugin", action="append", default=[], metavar="MODULE",
-                        help="import a module (dotted name or .py file, repeatable) for the objects, scenes and "
-                             "pipelines it registers; installed packages can also declare handoverkit.plugins entry points")
+    parser.add_argument("--plugin", action="append", default=[], metavar="MODULE", help=PLUGIN_HELP)
     sub = parser.add_subparsers(dest="command", required=True)
     from handoverkit.cli.robot_cmd import add_robot_parser
 
@@ -416,8 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = scene.add_parser("list", help="registered scenes and parts")
     p.set_defaults(func=cmd_scene_list)
     p = scene.add_parser("render", help="PNG colour, colourised depth and segmentation of a scene")
-    _add_scene_args(p)
-    p.add_argument("--camera", default="all", help="a camera of the scene, or all (default)")
+    add_scene_options(p, camera="all", helps={"camera": "a camera of the scene, or all (default)"})
     p.add_argument("--out", default="renders", help="output folder (default: renders)")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     p.add_argument("--ideal", action="store_true", help="depth without the camera model's noise")
@@ -426,11 +385,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_scene_render)
 
     p = sub.add_parser("episode", help="run seeded episodes of a policy on a set of scenes and summarise them")
-    _add_scene_args(p, many=True)
+    add_scene_options(p, scene="many", settings="policy")
     p.add_argument("--policy", default="oracle-parallel-jaw", metavar="POLICY",
                    help="a registered policy: " + ", ".join(_policy_names()))
-    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override a field of the policy's config (repeatable), e.g. --set force_threshold_n=4")
     p.add_argument("--episodes", type=int, default=10, help="how many seeds (default 10)")
     p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     p.add_argument("--out", default="runs/episodes", help="folder of the JSON-lines results")
@@ -460,26 +417,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("demo", help="the main job: one recorded handover and its report")
-    p.add_argument("--scene", default="open-palm-tennis-ball", help="a registered scene (default open-palm-tennis-ball)")
+    add_scene_options(p, scene="option", scene_default="open-palm-tennis-ball", camera="", settings="policy",
+                      helps={"set": "override a field of the policy's config (repeatable), as for `episode`",
+                             "camera": "the camera of the report's phase images (default front, else the scene's "
+                                       "last camera)"})
     p.add_argument("--policy", default="soft-open-palm",
                    help="a registered policy (default soft-open-palm; oracle-parallel-jaw on pinch-banana is the oracle)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="reports/demo", help="report folder (default reports/demo)")
     p.add_argument("--rerun", metavar="FILE.rrd", help="also write a rerun recording of the episode (needs the viewer extra)")
     p.add_argument("--mcap", metavar="FILE.mcap", help="also write a ROS 2 MCAP recording of the episode (Foxglove, ros2 bag play)")
-    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override a field of the policy's config (repeatable), as for `episode`")
-    _add_giver_arg(p)
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("perceive", help="hand, object mask, points and box from one RGB-D frame, with overlays")
-    p.add_argument("--scene", help="a registered scene to render (see `handoverkit scene list`)")
+    add_scene_options(p, scene="option", camera="front", helps={
+        "camera": "the scene camera to use (default front); with --bag, the bag's camera (see --bag)"})
     p.add_argument("--recorded", help="a recorded folder (see docs/recorded_format.md)")
     p.add_argument("--index", type=int, help="frame index in the recorded folder, or with --bag the camera topic's "
                                              "image index from 0 (default: the first frame present)")
-    p.add_argument("--camera", default="front", help="the scene camera to use (default front)")
-    for flag in ("--arm", "--effector", "--object", "--hold", "--presentation"):
-        p.add_argument(flag, help=f"swap the scene's {flag[2:]}")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     p.add_argument("--segmenter", default="model-free", help="object mask: model-free (default) or learned")
     p.add_argument("--complete-box", action="store_true",
@@ -516,12 +471,12 @@ def build_parser() -> argparse.ArgumentParser:
     add_backend_args(p)
     p.add_argument("--segmenter", default="model-free",
                    help="the pipelines' object mask: model-free (default, as measured in docs/soft_handover.md) or learned")
-    p.add_argument("--effector", help="soft experiments: another soft hand in place of the scene's soft-hand "
-                   "(soft-hand-19: the SoftHand's layout with a pinch synergy, docs/soft_handover.md)")
-    p.add_argument("--set", action="append", default=[], metavar="[PIPELINE:]FIELD=VALUE",
-                   help="soft and r2h experiments: a setting of every pipeline of the experiment whose config has "
-                        "FIELD, or of PIPELINE only (repeatable), e.g. --set preshape=0.5, --set orientations=FILE "
-                        "(r2h-observation); the default output folder is named after it")
+    add_scene_options(p, scene=None, parts=("effector",), giver=False, settings="pipelines", helps={
+        "effector": "soft experiments: another soft hand in place of the scene's soft-hand (soft-hand-19: the "
+                    "SoftHand's layout with a pinch synergy, docs/soft_handover.md)",
+        "set": "soft and r2h experiments: a setting of every pipeline of the experiment whose config has FIELD, or of "
+               "PIPELINE only (repeatable), e.g. --set preshape=0.5, --set orientations=FILE (r2h-observation); the "
+               "default output folder is named after it"})
     p.set_defaults(func=cmd_experiment)
 
     p = sub.add_parser("report", help="tables and a figure from results files (never re-runs episodes)")
