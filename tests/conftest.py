@@ -68,3 +68,10 @@ def _marks_checked(item):
 
 pytest_runtest_setup = pytest.hookimpl(wrapper=True)(_marks_checked)  # fixtures
 pytest_runtest_call = pytest.hookimpl(wrapper=True)(_marks_checked)  # the test itself
+
+
+def pytest_collection_modifyitems(config, items):
+    """The real Flower and Ray runs (`slow`, a minute or so each) first, in collection order
+    otherwise: with two workers (`-n 2`), one of them runs the long ones while the other works
+    through the rest, instead of one running them alone at the end."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
