@@ -74,7 +74,7 @@ def cmd_episode(args: argparse.Namespace) -> int:
     from handoverkit.bench.episode import EpisodeJob, EpisodeSpec, run_job
     from handoverkit.bench.policies import POLICIES
     from handoverkit.bench.report import format_table, summarize
-    from handoverkit.core.outcomes import append_outcome, read_outcomes
+    from handoverkit.core.outcomes import append_outcome, read_outcomes, warn_skipped
 
     entry = POLICIES.get(args.policy)
     configs = {name: scene_from(args, name) for name in args.scenes}  # every name checked before a run starts
@@ -83,7 +83,7 @@ def cmd_episode(args: argparse.Namespace) -> int:
     entry.build(overrides=tuple(args.set)).close()  # --set values are checked before a run starts
     results = Path(args.out) / "episodes.jsonl"
     policy_name = entry.name
-    done = ({(o.scene, o.metrics.get("object"), o.policy, o.seed) for o in read_outcomes(results, skip_bad=True, warn=_warn)}
+    done = ({(o.scene, o.metrics.get("object"), o.policy, o.seed) for o in read_outcomes(results, skip_bad=True, warn=warn_skipped)}
             if results.exists() and args.resume else set())
     jobs = [EpisodeJob(spec=EpisodeSpec(scene_name=name, scene=configs[name], seed=seed, max_sim_s=args.max_sim_s),
                        policy=args.policy, overrides=tuple(args.set),
@@ -109,7 +109,7 @@ def cmd_episode(args: argparse.Namespace) -> int:
         for f, path in recordings.items():
             form = RECORDING_FORMATS.get(f)
             print(f"{f} recordings: {', '.join(map(str, recording_paths(path, jobs, form.suffix)))} ({form.viewer})")
-    outcomes = [o for o in read_outcomes(results, skip_bad=True, warn=_warn) if o.scene in configs and o.policy == args.policy
+    outcomes = [o for o in read_outcomes(results, skip_bad=True, warn=warn_skipped) if o.scene in configs and o.policy == args.policy
                 and o.metrics.get("object") == configs[o.scene].object]
     print(format_table(summarize(outcomes), reasons=True))
     print(f"results: {results}")
@@ -157,10 +157,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _warn(message: str) -> None:
-    print(f"warning: {message}; skipped", file=sys.stderr)
-
-
 def _results_files(paths: list[str]) -> list[Path]:
     files: list[Path] = []
     for p in map(Path, paths):
@@ -178,7 +174,7 @@ def _results_files(paths: list[str]) -> list[Path]:
 
 def cmd_report(args: argparse.Namespace) -> int:
     from handoverkit.bench.report import KEYS, format_table, plot_outcomes, summarize
-    from handoverkit.core.outcomes import read_outcomes
+    from handoverkit.core.outcomes import read_outcomes, warn_skipped
 
     keys = [k.strip() for k in args.by.split(",") if k.strip()]
     bad = [k for k in keys if k not in KEYS]
@@ -187,7 +183,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     outcomes = []
     files = _results_files(args.results)
     for path in files:
-        outcomes += read_outcomes(path, skip_bad=args.skip_bad, warn=_warn)
+        outcomes += read_outcomes(path, skip_bad=args.skip_bad, warn=warn_skipped)
     if not outcomes:
         raise HandoverkitError(f"no episode results in {', '.join(map(str, files))} (empty, or only a torn last line)")
     key = ",".join(keys)

@@ -129,6 +129,13 @@ def append_outcome(path: Path, outcome: EpisodeOutcome) -> None:
         f.flush()
 
 
+def warn_skipped(message: str) -> None:
+    """What a command says of a results file's bad line it skips: one line on stderr."""
+    import sys
+
+    print(f"warning: {message}; skipped", file=sys.stderr)
+
+
 def read_outcomes(path: Path, *, skip_bad: bool = False,
                   warn: Callable[[str], object] | None = None) -> list[EpisodeOutcome]:
     """Read a results file. A torn last line (a crash mid-write: no newline at the end) is

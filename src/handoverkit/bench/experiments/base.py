@@ -17,7 +17,7 @@ from typing import Any, cast
 from handoverkit.bench.episode import EpisodeSpec, Policy, run_episode
 from handoverkit.control.handover import HandoverStrategy
 from handoverkit.core.errors import ConfigError
-from handoverkit.core.outcomes import EpisodeOutcome, append_outcome, read_outcomes
+from handoverkit.core.outcomes import EpisodeOutcome, append_outcome, read_outcomes, warn_skipped
 from handoverkit.sim.config import SceneConfig
 
 
@@ -81,7 +81,7 @@ def trial_outcome(outcome: EpisodeOutcome, trial: Trial, **metrics: Any) -> Epis
 def done_keys(results: Path, trials: list[Trial] | None = None) -> set[str]:
     """The trials on record; with `trials`, a trial on record under other settings than its
     planned ones is refused (an `--out` shared by two settings must not mix them)."""
-    outcomes = read_outcomes(results, skip_bad=True, warn=warn) if results.exists() else []
+    outcomes = read_outcomes(results, skip_bad=True, warn=warn_skipped) if results.exists() else []
     planned = {t.key: t.overrides for t in trials or ()}
     for o in outcomes:
         key = o.metrics.get("trial")
@@ -93,15 +93,8 @@ def done_keys(results: Path, trials: list[Trial] | None = None) -> set[str]:
     return cast(set[str], {o.metrics.get("trial") for o in outcomes})  # every trial's outcome has its key
 
 
-def warn(message: str) -> None:
-    """A results file's bad line, skipped: said on stderr."""
-    import sys
-
-    print(f"warning: {message}; skipped", file=sys.stderr)
-
-
 def record(results: Path, outcome: EpisodeOutcome) -> None:
     append_outcome(results, outcome)
 
 
-__all__ = ["Experiment", "OfflineExperiment", "Trial", "done_keys", "record", "run_trial_episode", "trial_outcome", "warn"]
+__all__ = ["Experiment", "OfflineExperiment", "Trial", "done_keys", "record", "run_trial_episode", "trial_outcome"]

@@ -8,10 +8,10 @@ from dataclasses import replace
 from pathlib import Path
 
 from handoverkit.bench.benchmark import route_settings
-from handoverkit.bench.experiments.base import Trial, warn
+from handoverkit.bench.experiments.base import Trial
 from handoverkit.bench.experiments.registry import EXPERIMENTS, OFFLINE_EXPERIMENTS
 from handoverkit.core.errors import ConfigError, UnknownNameError
-from handoverkit.core.outcomes import EpisodeOutcome, read_outcomes
+from handoverkit.core.outcomes import EpisodeOutcome, read_outcomes, warn_skipped
 
 
 def plan(name: str, trials: int | None = None, segmenter: str = "model-free", effector: str = "",
@@ -47,7 +47,7 @@ def run_trial(trial: Trial, max_sim_s: float = 25.0) -> EpisodeOutcome:
 def write_report(name: str, results: Path, out: Path) -> Path:
     """Markdown tables and a figure from the results file (never re-runs episodes)."""
     experiment = EXPERIMENTS.get(name)
-    outcomes = read_outcomes(results, skip_bad=True, warn=warn) if results.exists() else []
+    outcomes = read_outcomes(results, skip_bad=True, warn=warn_skipped) if results.exists() else []
     lines = [f"# Experiment {name}", "", f"{len(outcomes)} episodes, from `{results}`.", ""]
     lines += experiment.table(outcomes)
     statuses: defaultdict[tuple[str, str], int] = defaultdict(int)
