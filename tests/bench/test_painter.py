@@ -43,7 +43,22 @@ def test_the_painter_process_writes_the_video_and_snapshots(tmp_path):
     painter.snapshot(world, "01_reach")
     assert painter.close() == 4
     assert iio.imread(tmp_path / "v.mp4").shape[0] == 4
-    assert iio.imread(tmp_path / "images" / "01_reach.png").shape[1] == 3 * 640
+    assert iio.imread(tmp_path / "images" / "01_reach.png").shape[1] == 4 * 640  # with the close-up
+
+
+def test_the_close_up_is_the_view_that_sees_most_of_the_object():
+    from handoverkit.bench.painter import CLOSE_UP_DISTANCE_M, CLOSE_UP_VIEWS, close_up
+
+    world = episode_world(SCENES.get("pinch-banana"), 0)
+    at = world.data.xpos[world.object_body].copy()
+    seen = [world.visible_object_px(at, distance_m=CLOSE_UP_DISTANCE_M, azimuth_deg=a, elevation_deg=e)
+            for a, e in CLOSE_UP_VIEWS]
+    assert max(seen) > 200 and min(seen) < max(seen)  # the views differ; the best shows the banana
+    best = CLOSE_UP_VIEWS[int(np.argmax(seen))]
+    image = close_up(world, 320, 240)
+    assert image.shape == (240, 320, 3)
+    np.testing.assert_array_equal(image, world.render_close_up(at, distance_m=CLOSE_UP_DISTANCE_M, azimuth_deg=best[0],
+                                                               elevation_deg=best[1], width_px=320, height_px=240))
 
 
 def test_a_painter_that_fails_says_why(tmp_path):

@@ -39,6 +39,23 @@ class Painter(Protocol):
     def abort(self) -> None: ...
 
 
+CLOSE_UP_DISTANCE_M = 0.5
+# headings (deg about z; 90 looks along +y) and elevations (deg, negative: from above) tried, best first on a tie
+CLOSE_UP_VIEWS = tuple((az, el) for el in (-25.0, -55.0) for az in (70.0, 110.0, 30.0, 150.0, -30.0, -150.0, -90.0))
+
+
+def close_up(world: SimWorld, width_px: int, height_px: int) -> np.ndarray:
+    """The object (where it truly is: a report's picture) close up, from the view of
+    `CLOSE_UP_VIEWS` that sees most of it: the arm, reaching from the robot's base, hides the
+    grasp from a fixed scene camera behind it, and from any one fixed side in some phase."""
+    at = world.data.xpos[world.object_body].copy()
+    seen = [world.visible_object_px(at, distance_m=CLOSE_UP_DISTANCE_M, azimuth_deg=az, elevation_deg=el)
+            for az, el in CLOSE_UP_VIEWS]
+    az, el = CLOSE_UP_VIEWS[int(np.argmax(seen))]
+    return world.render_close_up(at, distance_m=CLOSE_UP_DISTANCE_M, azimuth_deg=az, elevation_deg=el,
+                                 width_px=width_px, height_px=height_px)
+
+
 class ReportPainter:
     """Writes video frames to `video_path` as they come and each snapshot as a PNG under `out/images`."""
 
@@ -63,8 +80,10 @@ class ReportPainter:
         frame, seg = world.render(cam, noise=True, segmentation=True, rng=self._rng)
         near, far = depth_range(frame.depth_m)
         w = frame.rgb.shape[1]
+        close = close_up(world, w, frame.rgb.shape[0])
         save_png(self.out / "images" / f"{tag}.png", side_by_side(
             titled(frame.rgb, f"{cam} camera, colour ({tag[3:]})"),
+            titled(close, "close-up on the object, from the view that sees most of it (report only)"),
             titled(colorize_depth(frame.depth_m, near, far), "simulated depth with sensor noise", depth_colorbar(w, near, far)),
             titled(colorize_entities(instance_mask(world, seg)), "ground-truth segmentation (for the report only)")))
 

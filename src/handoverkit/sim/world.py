@@ -431,6 +431,30 @@ class SimWorld:
         r.update_scene(self.data, camera=cam.mj_name)
         return r.render().copy()
 
+    def render_close_up(self, lookat_m: NDArray[np.float64] | tuple[float, float, float], *, distance_m: float = 0.55,
+                        azimuth_deg: float = 90.0, elevation_deg: float = -25.0, width_px: int = 640,
+                        height_px: int = 480) -> NDArray[np.uint8]:
+        """A colour view from a free camera `distance_m` from `lookat_m`, facing along the heading
+        `azimuth_deg` (about z from +x: 90 looks along +y) and `elevation_deg` up (negative: down),
+        for pictures framed on something (the report's close-ups); no scene camera is moved."""
+        r = self._renderer(width_px, height_px)
+        r.update_scene(self.data, camera=_free_camera(lookat_m, distance_m, azimuth_deg, elevation_deg))
+        return r.render().copy()
+
+    def visible_object_px(self, lookat_m: NDArray[np.float64] | tuple[float, float, float], *, distance_m: float,
+                          azimuth_deg: float, elevation_deg: float, width_px: int = 160, height_px: int = 120) -> int:
+        """How many pixels of the object a free camera placed as `render_close_up` places it sees
+        (at a low resolution): to choose a close-up the arm does not hide."""
+        r = self._renderer(width_px, height_px, multisample=False)
+        r.enable_segmentation_rendering()
+        try:
+            r.update_scene(self.data, camera=_free_camera(lookat_m, distance_m, azimuth_deg, elevation_deg))
+            seg = r.render()
+        finally:
+            r.disable_segmentation_rendering()
+        ids = seg[..., 0][seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM]
+        return int(np.isin(ids, sorted(self.object_geoms)).sum())
+
     @overload
     def render(self, name: str, *, noise: bool = ..., segmentation: Literal[True],
                rng: np.random.Generator | None = ...) -> tuple[RGBDFrame, NDArray[np.int32]]:
@@ -477,6 +501,15 @@ class SimWorld:
         for r in self._renderers.values():
             r.close()
         self._renderers.clear()
+
+
+def _free_camera(lookat_m: NDArray[np.float64] | tuple[float, float, float], distance_m: float, azimuth_deg: float,
+                 elevation_deg: float) -> mujoco.MjvCamera:
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = np.asarray(lookat_m, dtype=float)
+    cam.distance, cam.azimuth, cam.elevation = distance_m, azimuth_deg, elevation_deg
+    return cam
 
 
 def quat_err(q_target: NDArray, q: NDArray) -> NDArray:
