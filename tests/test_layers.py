@@ -41,8 +41,9 @@ PEER_IMPORTS = {("sensors", "sim"): "any", ("learning", "grasping"): "any", ("gr
 # Runtime services every layer uses (user plugins, the batch runner, the command-line error line):
 # outside the layers, they import core and each other only, at module level.
 ROOT_MODULES = {"handoverkit", "handoverkit.plugins", "handoverkit.batch", "handoverkit.messages"}
-# plugins.py adds pipelines registered by a plugin to bench's POLICIES when bench is loaded.
-ROOT_FUNCTION_IMPORTS = {("handoverkit.plugins", "pipelines")}
+# plugins.py adds pipelines registered by a plugin to bench's POLICIES when bench is loaded, and
+# registers the object of an object file (sim/object_files.py) given as a plugin or --object.
+ROOT_FUNCTION_IMPORTS = {("handoverkit.plugins", "pipelines"), ("handoverkit.plugins", "sim")}
 # Circles closed only through an import inside a function (none at module level): each to be
 # removed, and then removed from here (test_known_function_level_circles_still_exist says when).
 KNOWN_FUNCTION_LEVEL_CIRCLES: list[set[str]] = []

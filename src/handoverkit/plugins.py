@@ -1,7 +1,8 @@
 """User plugins: modules imported for what they register (objects, scenes, pipelines, arms, ...).
 
 A plugin is a module by dotted name (`my_lab.objects`), a Python file (`my_objects.py`), or either
-with a function to call after the import (`my_lab.objects:register`, `my_objects.py:register`).
+with a function to call after the import (`my_lab.objects:register`, `my_objects.py:register`), or
+an object file (`my_mug.json`, `handoverkit object add`), whose object is registered.
 Installed packages offer plugins through the `handoverkit.plugins` entry-point group:
 
     [project.entry-points."handoverkit.plugins"]
@@ -89,6 +90,12 @@ def _load(spec: str) -> ModuleType:
     else:
         path, key = None, spec.strip()
     if key in _LOADED:
+        return _LOADED[key]
+    if path is not None and path.suffix.lower() == ".json":  # an object file: sim registers its object
+        from handoverkit.sim.object_files import register_object_file
+
+        register_object_file(path)
+        _LOADED[key] = sys.modules["handoverkit.sim.object_files"]
         return _LOADED[key]
     module = _import_file(spec, path) if path is not None else _import_module(spec, target)
     if func is not None:

@@ -116,11 +116,11 @@ def test_open_cup_decomposes_into_pieces_that_leave_its_inside_free(cup):
     (visual,) = [p for p in cup.parts if p.visible]
     assert len(visual.mesh.faces) == 2 * 72  # open: a back side too, so its inside is drawn
     # One convex hull would fill the cup; the pieces hold its walls and bottom only.
-    hull_volume = ConvexHull(np.vstack([p.mesh.vertices for p in pieces])).volume
+    hull_volume = ConvexHull(np.vstack([p.mesh.vertices + p.pos_m for p in pieces])).volume  # each at its centre
     assert sum(p.volume_m3 for p in pieces) < 0.6 * hull_volume
     inside = np.array([0.0, 0.0, 0.0])  # the middle of the cup, 4.5 cm above its bottom
     for p in pieces:
-        eq = ConvexHull(p.mesh.vertices).equations
+        eq = ConvexHull(p.mesh.vertices + p.pos_m).equations
         assert (eq[:, :3] @ inside + eq[:, 3]).max() > 0, f"{p.name} fills the inside of the cup"
     assert _compiled(cup).body("object").mass[0] == pytest.approx(0.12, rel=1e-4)
 
@@ -211,3 +211,120 @@ def test_mesh_parts_are_validated():
                     parts=(ObjectPart(name="m", geom_type="mesh", mesh=mesh, collides=False),))
     with pytest.raises(ConfigError, match="triangles indexing"):
         MeshGeometry(np.array(v), np.array([[0, 1, 99]]))
+
+
+# ---- up axis, rotation, scale, density, grip point, per-part affordances (issue 32, item 2) ----
+
+def open_tube_y_up(path: Path, radius=0.03, height=0.1) -> Path:
+    """A cylinder without its caps (not watertight), its axis along y as a +y-up data set has it."""
+    import trimesh
+
+    tube = trimesh.creation.cylinder(radius=radius, height=height, sections=24)
+    tube.update_faces(np.abs(tube.face_normals[:, 2]) < 0.5)
+    tube.remove_unreferenced_vertices()
+    tube.apply_transform(trimesh.transformations.rotation_matrix(-np.pi / 2, [1, 0, 0]))
+    tube.export(path)
+    return path
+
+
+def test_up_axis_stands_a_y_up_mesh_upright_and_density_uses_the_hull(tmp_path):
+    from handoverkit.sim.mesh_objects import load_mesh_object
+
+    path = open_tube_y_up(tmp_path / "tube.obj")
+    assert mesh_object(path, decomposition="hull").size_m == pytest.approx((0.06, 0.1, 0.06), abs=1e-3)
+    loaded = load_mesh_object(path, up_axis="+y", density_kg_m3=1000.0, decomposition="hull")
+    assert loaded.model.size_m == pytest.approx((0.06, 0.06, 0.1), abs=1e-3)  # its axis now along z
+    assert not loaded.watertight and any("convex hull" in n and "tube.obj" in n for n in loaded.notes)
+    hull = math.pi * 0.03**2 * 0.1  # the hull of 24 sections is a little less than the cylinder
+    assert loaded.model.mass_kg == pytest.approx(1000.0 * hull, rel=0.03)
+    turned = mesh_object(path, up_axis="+y", rotation_deg=(0, 90, 0), scale=2.0, decomposition="hull")
+    assert turned.size_m == pytest.approx((0.2, 0.12, 0.12), abs=2e-3)  # turned onto x, twice as long
+    gripped = mesh_object(path, up_axis="+y", grip_point_m=(0.0, 0.0, 0.03), decomposition="hull")
+    assert gripped.grip_point_m == (0.0, 0.0, 0.03)
+
+
+def _two_part_hammer(tmp_path: Path) -> list[tuple[Path, str]]:
+    handle = write_obj(tmp_path / "handle.obj", *box_mesh(0.20, 0.025, 0.02, offset=(-0.10, -0.0125, -0.01)))
+    head = write_obj(tmp_path / "head.obj", *box_mesh(0.03, 0.08, 0.028, offset=(0.10, -0.04, -0.014)))
+    return [(handle, "grasp"), (head, "pound")]
+
+
+def test_labelled_obj_groups_and_part_files_give_the_same_parts(tmp_path):
+    parts = _two_part_hammer(tmp_path)
+    from_files = mesh_object(parts=parts, name="two-part", category="hammer", decomposition="hull")
+    labels = {p.name: p.affordance for p in from_files.parts}
+    assert labels == {"handle-visual": Affordance.GRASP, "handle-piece-0": Affordance.GRASP,
+                      "head-visual": Affordance.POUND, "head-piece-0": Affordance.POUND}
+    # one OBJ whose groups are named after affordances
+    text = ""
+    n = 0
+    for (file, aff) in parts:
+        body = file.read_text().splitlines()[1:]
+        vs = [line for line in body if line.startswith("v ")]
+        fs = [line for line in body if line.startswith("f ")]
+        text += "\n".join(vs) + f"\ng {aff}\n" + "\n".join(
+            "f " + " ".join(str(int(i) + n) for i in line.split()[1:]) for line in fs) + "\n"
+        n += len(vs)
+    (tmp_path / "hammer.obj").write_text(text)
+    labelled = mesh_object(tmp_path / "hammer.obj", category="hammer", decomposition="hull")
+    assert {p.name: p.affordance for p in labelled.parts} == {
+        "grasp-visual": Affordance.GRASP, "grasp-piece-0": Affordance.GRASP,
+        "pound-visual": Affordance.POUND, "pound-piece-0": Affordance.POUND}
+    assert labelled.size_m == pytest.approx(from_files.size_m)
+    (tmp_path / "mixed.obj").write_text(text.replace("g pound", "g Head_01"))
+    with pytest.raises(ConfigError, match="'head_01' beside affordance labels"):
+        mesh_object(tmp_path / "mixed.obj")
+
+
+@pytest.mark.sim
+def test_two_part_mesh_hammer_is_judged_by_its_parts_in_a_robot_to_human_scene(tmp_path):
+    from handoverkit.bench.judges.robot_to_human import orientation_check
+    obj = mesh_object(parts=_two_part_hammer(tmp_path), name="test-mesh-hammer", category="hammer", mass_kg=0.4)
+    OBJECTS.add(obj.name, obj)
+    world = SimWorld(build_scene(compose("robot-to-human-hammer", object=obj.name)), seed=0)
+    truth = world.scene.obj  # what the judge and the receiver read
+    assert {p.affordance for p in truth.parts if p.collides} == {Affordance.GRASP, Affordance.POUND}
+    assert all(p.pos_m[0] < 0.0 for p in truth.parts if p.collides and p.affordance is Affordance.GRASP)
+    assert all(p.pos_m[0] > 0.05 for p in truth.parts if p.collides and p.affordance is Affordance.POUND)
+    # handle towards the receiver (at -x of the object): the handle rule holds; turned round it fails
+    towards = orientation_check(truth, np.eye(3), np.zeros(3), np.array([-1.0, 0.0]))
+    away = orientation_check(truth, np.diag([-1.0, -1.0, 1.0]), np.zeros(3), np.array([-1.0, 0.0]))
+    assert towards["rule"] == "handle-to-receiver" and towards["correct"] and towards["handle_deg"] < 5
+    assert not away["correct"]
+    moved = _settle(world, 0.5)
+    assert np.linalg.norm(moved) < 0.01  # it lies still on the table
+    world.close()
+
+
+@pytest.mark.sim
+def test_grip_point_puts_that_point_in_the_givers_fingers(tmp_path):
+    from handoverkit.sim.giver import place_giver
+
+    path = open_tube_y_up(tmp_path / "tube.obj")
+    plain = mesh_object(path, up_axis="+y", decomposition="hull")
+    held = mesh_object(path, up_axis="+y", decomposition="hull", grip_point_m=(0.0, 0.0, 0.02))
+    config = compose("pinch-banana").giver
+    a, b = place_giver(config, plain.bounds_m), place_giver(config, held.bounds_m, held.grip_point_m)
+    assert not np.allclose(a.root_position_m, b.root_position_m)  # the hand moves to hold it there
+    OBJECTS.add("test-gripped-tube", held)
+    world = SimWorld(build_scene(compose("pinch-banana", object="test-gripped-tube")), seed=0)
+    assert np.linalg.norm(_settle(world, 0.5)) < 0.01
+    world.close()
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"up_axis": "y"}, r"up axis 'y'; accepted: \+z, -z, \+y, -y, \+x, -x"),
+    ({"size_m": 0.1, "scale": 2.0}, "not both"),
+    ({"mass_kg": 0.1, "density_kg_m3": 500.0}, "not both"),
+    ({"density_kg_m3": -1.0}, "density_kg_m3 must be positive"),
+    ({"scale": 0.0}, "scale must be a positive factor"),
+    ({"rotation_deg": (0, 90)}, "rotation_deg must be 3"),
+    ({"grip_point_m": (0, math.nan, 0)}, "grip_point_m must be 3 finite"),
+    ({"affordance": "hold"}, "affordance 'hold'; accepted: grasp"),
+    ({"scale": 1000.0}, r"at scale 1000.*pass size_m= .* or scale="),
+])
+def test_new_settings_are_checked_naming_the_file(tmp_path, kwargs, match):
+    path = write_obj(tmp_path / "cube.obj", *box_mesh(0.05, 0.05, 0.05))
+    with pytest.raises(ConfigError, match=match) as info:
+        mesh_object(path, decomposition="hull", **kwargs)
+    assert "cube.obj" in str(info.value) and "\n" not in str(info.value)

@@ -109,7 +109,7 @@ def _random_giver(rng: np.random.Generator) -> GiverConfig:
 def _random_cameras(config: SceneConfig, data: SegmentationDataConfig, rng: np.random.Generator) -> tuple[CameraMount, ...]:
     """Cameras 0.4-1.0 m from the offered object, not behind the giver's forearm, above the table."""
     obj = OBJECTS.get(config.object)
-    placement = place_giver(cast(GiverConfig, config.giver), obj.bounds_m)  # scenes with a giver
+    placement = place_giver(cast(GiverConfig, config.giver), obj.bounds_m, obj.grip_point_m)  # scenes with a giver
     target = np.asarray(placement.object_position_m, float)
     forearm = np.asarray(placement.root_position_m, float) - target
     forearm /= np.linalg.norm(forearm)

@@ -106,8 +106,8 @@ def flat_layout(bounds_lo_m: NDArray[np.float64], bounds_hi_m: NDArray[np.float6
     return P, (float(ext[0]), float(ext[1]), float(ext[2])), float(-laid[:, 2].min()), (laid.max(axis=0) + laid.min(axis=0)) / 2
 
 
-def object_in_palm(hold: HoldType, bounds_m: tuple[NDArray[np.float64], NDArray[np.float64]], lay_flat: bool = False
-                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def object_in_palm(hold: HoldType, bounds_m: tuple[NDArray[np.float64], NDArray[np.float64]], lay_flat: bool = False,
+                   grip_point_m: Vec3 | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Pose of the object frame in the palm frame: (position, rotation matrix), from the object's
     bounding box (`bounds_m`: low and high corners in the object frame).
 
@@ -115,6 +115,8 @@ def object_in_palm(hold: HoldType, bounds_m: tuple[NDArray[np.float64], NDArray[
     that a robot can take the free part; the open palm lays the object's z axis along the palm
     normal and rests it on the palm, or, with `lay_flat`, lays it on its largest face with its
     longest side along the fingers, as a person hands over a book or a box lying on the palm.
+    `grip_point_m` (object frame; an `ObjectModel`'s own): the point the fingers close on, or on
+    the open palm the point over the palm's centre (its height still from the bounding box).
     """
     lo, hi = np.asarray(bounds_m[0], float), np.asarray(bounds_m[1], float)
     object_size_m, bottom_offset_m = hi - lo, float(-lo[2])
@@ -128,9 +130,14 @@ def object_in_palm(hold: HoldType, bounds_m: tuple[NDArray[np.float64], NDArray[
             R, shift = _ON_PALM @ P, _ON_PALM @ np.array([centre[0], centre[1], 0.0])
         # Long objects lie from the heel of the palm out over the fingers. The object is let go
         # of just above the palm (clear of the thumb's ball) and settles onto it.
+        if grip_point_m is not None:  # that point over the palm centre, the object resting on the palm
+            grip = R @ np.asarray(grip_point_m, float)
+            return np.array([g[0] - 0.012 - grip[0], g[1] - (bottom_offset_m + OPEN_PALM_DROP_M), g[2] - grip[2]]), R
         along = max(g[2], 0.5 * object_size_m[0] + 0.005)
         return np.array([g[0] - 0.012, g[1] - (bottom_offset_m + OPEN_PALM_DROP_M), along]) - shift, R
     R = np.column_stack([[0, 0, 1], [0, -1, 0], [1, 0, 0]]).astype(float)
+    if grip_point_m is not None:  # the fingers close on that point
+        return g - R @ np.asarray(grip_point_m, float), R
     half_x = 0.5 * object_size_m[0]
     return g + np.array([0, 0, half_x - min(GRIP_DEPTH_M, GRIP_FRACTION * 2 * half_x)]), R
 
@@ -145,10 +152,13 @@ class GiverPlacement:
     object_quat_wxyz: NDArray[np.float64]
 
 
-def place_giver(config: GiverConfig, bounds_m: tuple[NDArray[np.float64], NDArray[np.float64]]) -> GiverPlacement:
-    """The giver and its object for an object of this bounding box (`ObjectModel.bounds_m`)."""
+def place_giver(config: GiverConfig, bounds_m: tuple[NDArray[np.float64], NDArray[np.float64]],
+                grip_point_m: Vec3 | None = None) -> GiverPlacement:
+    """The giver and its object for an object of this bounding box (`ObjectModel.bounds_m`) and
+    grip point (`ObjectModel.grip_point_m`; None: from the box, as for every built-in object)."""
     R_world_palm = hand_rotation(config)
-    p_palm_obj, R_palm_obj = object_in_palm(config.hold, bounds_m, config.lay_flat and config.hold is HoldType.OPEN_PALM)
+    p_palm_obj, R_palm_obj = object_in_palm(config.hold, bounds_m, config.lay_flat and config.hold is HoldType.OPEN_PALM,
+                                            grip_point_m)
     # The requested offer point is the object's centre; the hand is placed to hold it there.
     obj_world = np.asarray(config.object_position_m, float)
     palm_world = obj_world - R_world_palm @ p_palm_obj

@@ -1,16 +1,25 @@
-"""Objects from a user's own mesh file (.obj or .stl, watertight or not, in any unit).
+"""Objects from a user's own mesh files (.obj or .stl, watertight or not, in any unit, any axes).
 
-`mesh_object(path, ...)` loads the mesh (trimesh), optionally scales it so that its longest side is
-`size_m`, centres its bounding box on the object frame and returns an `ObjectModel` of two kinds of
-"mesh" part: the original triangles, which are seen (and cast the depth readings) but do not
-collide, and a convex decomposition of them (V-HACD, through vhacdx), hidden, which collides and
-carries the mass. MuJoCo collides every mesh as its convex hull, so a concave shape such as a cup
-needs the pieces: its hull alone would be a closed solid. The mesh keeps its own axes: as with the
-built-in objects, an open vessel stands with its opening at +z and a long tool lies along x.
+`mesh_object(path, ...)` loads the mesh (trimesh), turns it so that its `up_axis` points up (+z,
+then an extra `rotation_deg`), scales it (`scale`, or `size_m`: its longest side), centres its
+bounding box on the object frame and returns an `ObjectModel` of two kinds of "mesh" part: the
+original triangles, which are seen (and cast the depth readings) but do not collide, and a convex
+decomposition of them (V-HACD, through vhacdx), hidden, which collides and carries the mass, each
+piece placed at its own centre (the judges and the receiver read where a part is from its `pos_m`).
+MuJoCo collides every mesh as its convex hull, so a concave shape such as a cup needs the pieces:
+its hull alone would be a closed solid. As with the built-in objects, an open vessel stands with
+its opening at +z and a long tool lies along x (handle at -x).
 
-Register the result to use it in any scene (`compose(scene, object=name)`, `--object name`):
+Affordances per part: `parts=[("handle.obj", "grasp"), ("head.obj", "pound")]` (part files in
+one frame), or one OBJ whose groups, objects or materials (`g`, `o`, `usemtl`) are named after UMD
+affordances: its faces under each name form one part. Otherwise every part has `affordance`.
+Mass: `mass_kg`, or `density_kg_m3` times the volume (of the mesh if watertight, else of its
+convex hull, said so in the notes of `load_mesh_object`).
 
-    OBJECTS.add("my-mug", mesh_object("mug.obj", name="my-mug", size_m=0.12, mass_kg=0.3))
+Register the result to use it in any scene (`compose(scene, object=name)`, `--object name`), or
+write an object file (`sim/object_files.py`, `handoverkit object add`):
+
+    OBJECTS.add("my-mug", mesh_object("mug.obj", name="my-mug", size_m=0.12, mass_kg=0.3, up_axis="+y"))
 
 The decomposition takes seconds for a mesh of some thousand triangles; it is cached on disk, keyed
 by the scaled mesh and the settings, under $HANDOVERKIT_CACHE_DIR (default ~/.cache/handoverkit).
@@ -21,6 +30,8 @@ import hashlib
 import math
 import os
 import re
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -31,66 +42,230 @@ from handoverkit.sim.objects import RGBA, Affordance, MeshGeometry, ObjectModel,
 
 ACCEPTED_SUFFIXES = (".obj", ".stl")
 DECOMPOSITIONS = ("vhacd", "hull")  # convex pieces (V-HACD), or the mesh's one convex hull (convex shapes)
-# Without size_m the mesh's units are taken as metres; a longest side outside this range is no
-# hand-held object and almost surely another unit (a mesh in millimetres, say).
-SIDE_RANGE_M = (0.005, 1.5)
+# The axis of the file that points up, and the turn that puts it on +z.
+UP_AXES = {"+z": ((1, 0, 0), 0.0), "-z": ((1, 0, 0), 180.0), "+y": ((1, 0, 0), 90.0), "-y": ((1, 0, 0), -90.0),
+           "+x": ((0, 1, 0), -90.0), "-x": ((0, 1, 0), 90.0)}
+# Without size_m or scale the mesh's units are taken as metres; a longest side outside this range is
+# no hand-held object and almost surely another unit (a mesh in millimetres, say).
+SIDE_RANGE_M = (0.005, 2.0)
+DEFAULT_MASS_KG = 0.1
 VOXELS = 100_000  # V-HACD's voxel resolution: about 2 mm voxels on a 10 cm object
 
 Piece = tuple[NDArray[np.float64], NDArray[np.int32]]
 
 
-def mesh_object(path: str | os.PathLike[str], *, name: str | None = None, size_m: float | None = None,
-                mass_kg: float = 0.1, affordance: Affordance = Affordance.GRASP,
-                rgba: RGBA = (0.7, 0.7, 0.72, 1.0), category: str = "mesh", dark_or_shiny: bool = False,
-                decomposition: str = "vhacd", max_pieces: int = 16, cache: bool = True) -> ObjectModel:
-    """An object from the mesh file at `path`; raises ConfigError naming the file for bad input.
+@dataclass(frozen=True, kw_only=True)
+class LoadedMesh:
+    """An object made from mesh files, with what a user should know about them."""
 
-    name: the object's name (default: the file's stem, lower case, with dashes); size_m: scale the
-    mesh so its longest side is this (default: its units are metres); affordance: the UMD label of
-    every part; decomposition: "vhacd" (up to max_pieces convex pieces) or "hull" (one convex hull,
-    for convex shapes); cache: keep the pieces on disk for the next call with the same mesh.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"mesh file {str(path)!r} not found; give the path of a .obj or .stl file")
-    suffix = path.suffix.lower()
-    if suffix not in ACCEPTED_SUFFIXES:
-        raise ConfigError(f"mesh file {str(path)!r}: unsupported extension {path.suffix!r}; "
-                          f"accepted: {', '.join(ACCEPTED_SUFFIXES)}")
-    if size_m is not None and not (math.isfinite(size_m) and size_m > 0):
-        raise ConfigError(f"mesh file {str(path)!r}: size_m must be a positive length in metres, got {size_m!r}")
-    if not (math.isfinite(mass_kg) and mass_kg > 0):
-        raise ConfigError(f"mesh file {str(path)!r}: mass_kg must be positive, got {mass_kg!r}")
-    if decomposition not in DECOMPOSITIONS:
-        raise ConfigError(f"mesh file {str(path)!r}: decomposition {decomposition!r}; "
-                          f"accepted: {', '.join(DECOMPOSITIONS)}")
-    if max_pieces < 1:
-        raise ConfigError(f"mesh file {str(path)!r}: max_pieces must be at least 1, got {max_pieces}")
-    vertices, faces = _load(path)
-    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    model: ObjectModel
+    watertight: bool  # every part's mesh is closed
+    volume_m3: float  # of the meshes, or of the convex hull of each one that is not closed
+    pieces: int  # convex pieces that collide
+    notes: tuple[str, ...]  # one line each: an open mesh, the volume taken from its hull
+
+
+def mesh_object(path: str | os.PathLike[str] | None = None, **settings) -> ObjectModel:
+    """An object from the mesh file at `path` (or the `parts`); raises ConfigError naming the file
+    for bad input. The settings are `load_mesh_object`'s."""
+    return load_mesh_object(path, **settings).model
+
+
+def load_mesh_object(path: str | os.PathLike[str] | None = None, *,
+                     parts: Sequence[tuple[str | os.PathLike[str], Affordance | str]] = (), name: str | None = None,
+                     size_m: float | None = None, scale: float | None = None, mass_kg: float | None = None,
+                     density_kg_m3: float | None = None, affordance: Affordance | str = Affordance.GRASP,
+                     up_axis: str = "+z", rotation_deg: Sequence[float] = (0.0, 0.0, 0.0),
+                     grip_point_m: Sequence[float] | None = None, rgba: RGBA = (0.7, 0.7, 0.72, 1.0),
+                     category: str = "mesh", dark_or_shiny: bool = False, decomposition: str = "vhacd",
+                     max_pieces: int = 16, cache: bool = True) -> LoadedMesh:
+    """The object and its notes. path: one mesh file (its parts labelled by OBJ group names that
+    are UMD affordances, else all `affordance`); parts: (file, affordance) pairs in one frame, in
+    place of path; name: default the (first) file's stem, lower case, with dashes; up_axis: the
+    file's axis that points up ("+z", "-z", "+y", "-y", "+x", "-x"); rotation_deg: a further
+    x, y, z turn (extrinsic, degrees); size_m: scale so the longest side is this; scale: a factor
+    (0.001 for millimetres); neither: the units are metres; mass_kg or density_kg_m3 (neither:
+    0.1 kg); grip_point_m: where the giver holds it, in the object frame (after the turn, the
+    scale and the centring; default: from its bounding box); category: a UMD category ("hammer",
+    "mug", ...) for the robot-to-human rules; decomposition: "vhacd" (up to max_pieces convex
+    pieces) or "hull" (one convex hull per part, for convex shapes); cache: keep the pieces on disk."""
+    if (path is None) == (not parts):
+        raise ConfigError("a mesh object needs one mesh file or a list of part files with their affordances, "
+                          f"got {'both' if path is not None else 'neither'}")
+    files = [(Path(path), _affordance(affordance, str(path)))] if path is not None else [
+        (Path(f), _affordance(a, str(f))) for f, a in parts]
+    what = f"mesh file {str(files[0][0])!r}" if len(files) == 1 else f"mesh object of {len(files)} part files"
+    _check_settings(what, size_m, scale, mass_kg, density_kg_m3, up_axis, rotation_deg, grip_point_m,
+                    decomposition, max_pieces)
+    loaded: list[tuple[str, Affordance, NDArray[np.float64], NDArray[np.int32], Path]] = []
+    for file, aff in files:
+        loaded += [(label, a, v, f, file) for label, a, v, f in _read_parts(file, aff)]
+    R = _turn(up_axis, rotation_deg)
+    allv = np.vstack([v for _, _, v, _, _ in loaded]) @ R.T
+    lo, hi = allv.min(axis=0), allv.max(axis=0)
     extent = hi - lo
     if extent.min() <= 1e-6 * extent.max():
-        raise ConfigError(f"mesh file {str(path)!r} is degenerate: its vertices lie in one plane or line "
+        raise ConfigError(f"{what} is degenerate: its vertices lie in one plane or line "
                           f"(extents {extent.tolist()}); an object needs a mesh with thickness")
-    if size_m is not None:
-        scale = size_m / float(extent.max())
-    elif SIDE_RANGE_M[0] <= extent.max() <= SIDE_RANGE_M[1]:
-        scale = 1.0
-    else:
-        raise ConfigError(f"mesh file {str(path)!r} is {extent.max():g} units long, which as metres is no "
-                          "hand-held object; pass size_m= (its longest side in metres) to scale it")
-    vertices = (vertices - (lo + hi) / 2) * scale
-    if decomposition == "hull":
-        pieces = [_hull(vertices)]
-    else:
-        pieces = _cached_vhacd(vertices, faces, max_pieces) if cache else _vhacd(vertices, faces, max_pieces)
-    name = name or re.sub(r"[^a-z0-9]+", "-", path.stem.lower()).strip("-") or "mesh"
-    parts = [ObjectPart(name="visual", geom_type="mesh", mesh=MeshGeometry(*_two_sided(vertices, faces)),
-                        collides=False, affordance=affordance)]
-    parts += [ObjectPart(name=f"piece-{i}", geom_type="mesh", mesh=MeshGeometry(v, f), visible=False,
-                         affordance=affordance) for i, (v, f) in enumerate(pieces)]
-    return ObjectModel(name=name, category=category, source="mesh file", parts=tuple(parts), mass_kg=mass_kg,
-                       rgba=rgba, dark_or_shiny=dark_or_shiny)
+    factor = size_m / float(extent.max()) if size_m is not None else (scale if scale is not None else 1.0)
+    longest = float(extent.max()) * factor
+    if size_m is None and not SIDE_RANGE_M[0] <= longest <= SIDE_RANGE_M[1]:
+        given = f" at scale {scale:g}" if scale is not None else " in its units taken as metres"
+        raise ConfigError(f"{what} is {longest:g} m long{given}, which is no hand-held object (accepted "
+                          f"{SIDE_RANGE_M[0]:g}-{SIDE_RANGE_M[1]:g} m); a mesh in millimetres or centimetres: pass "
+                          "size_m= (its longest side in metres) or scale= (0.001 for millimetres)")
+    centre = (lo + hi) / 2
+    model_parts: list[ObjectPart] = []
+    notes: list[str] = []
+    watertight, volume, single = True, 0.0, len(loaded) == 1
+    for label, aff, v, f, file in loaded:
+        v = (v @ R.T - centre) * factor
+        closed, vol = _volume(v, f)
+        watertight &= closed
+        volume += vol
+        where = file.name if len(loaded) == len(files) else f"{file.name} ({label})"
+        if not closed:
+            notes.append(f"{where} is not watertight (open, or with holes): drawn from both sides, collides as convex "
+                         "pieces" + (", its volume (for the mass from the density) that of its convex hull"
+                                     if density_kg_m3 is not None else ""))
+        base = "" if single else f"{label}-"
+        if decomposition == "hull":
+            pieces = [_hull(v)]
+        else:
+            pieces = _cached_vhacd(v, f, max_pieces) if cache else _vhacd(v, f, max_pieces)
+        model_parts.append(ObjectPart(name=f"{base}visual", geom_type="mesh", mesh=MeshGeometry(*_two_sided(v, f)),
+                                      collides=False, affordance=aff))
+        for i, (pv, pf) in enumerate(pieces):  # each piece at its own centre
+            c = (pv.min(axis=0) + pv.max(axis=0)) / 2
+            model_parts.append(ObjectPart(name=f"{base}piece-{i}", geom_type="mesh", mesh=MeshGeometry(pv - c, pf),
+                                          pos_m=(float(c[0]), float(c[1]), float(c[2])), visible=False, affordance=aff))
+    mass = mass_kg if mass_kg is not None else (density_kg_m3 * volume if density_kg_m3 is not None else DEFAULT_MASS_KG)
+    if not (math.isfinite(mass) and mass > 0):
+        raise ConfigError(f"{what}: a mass of {mass!r} kg from the density; give a positive density or mass_kg")
+    name = name or _slug(files[0][0].stem)
+    grip = None if grip_point_m is None else tuple(float(x) for x in grip_point_m)
+    model = ObjectModel(name=name, category=category, source="mesh file", parts=tuple(model_parts), mass_kg=float(mass),
+                        rgba=rgba, dark_or_shiny=dark_or_shiny, grip_point_m=grip)  # type: ignore[arg-type]
+    return LoadedMesh(model=model, watertight=watertight, volume_m3=volume,
+                      pieces=sum(p.collides for p in model_parts), notes=tuple(notes))
+
+
+def _slug(stem: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", stem.lower()).strip("-") or "mesh"
+
+
+def _affordance(value: Affordance | str, where: str) -> Affordance:
+    try:
+        return Affordance(value)
+    except ValueError:
+        raise ConfigError(f"mesh file {where!r}: affordance {value!r}; accepted: "
+                          f"{', '.join(a.value for a in Affordance)}") from None
+
+
+def _check_settings(what: str, size_m, scale, mass_kg, density, up_axis, rotation_deg, grip_point_m,
+                    decomposition, max_pieces) -> None:
+    def positive(x) -> bool:
+        return isinstance(x, int | float) and math.isfinite(x) and x > 0
+
+    if size_m is not None and scale is not None:
+        raise ConfigError(f"{what}: give size_m (the longest side) or scale (a factor), not both")
+    if size_m is not None and not positive(size_m):
+        raise ConfigError(f"{what}: size_m must be a positive length in metres, got {size_m!r}")
+    if scale is not None and not positive(scale):
+        raise ConfigError(f"{what}: scale must be a positive factor, got {scale!r}")
+    if mass_kg is not None and density is not None:
+        raise ConfigError(f"{what}: give mass_kg or density_kg_m3, not both")
+    if mass_kg is not None and not positive(mass_kg):
+        raise ConfigError(f"{what}: mass_kg must be positive, got {mass_kg!r}")
+    if density is not None and not positive(density):
+        raise ConfigError(f"{what}: density_kg_m3 must be positive, got {density!r}")
+    if up_axis not in UP_AXES:
+        raise ConfigError(f"{what}: up axis {up_axis!r}; accepted: {', '.join(UP_AXES)}")
+    if len(rotation_deg) != 3 or not all(math.isfinite(float(a)) for a in rotation_deg):
+        raise ConfigError(f"{what}: rotation_deg must be 3 finite angles (x, y, z in degrees), got {rotation_deg!r}")
+    if grip_point_m is not None and (len(grip_point_m) != 3 or not all(math.isfinite(float(x)) for x in grip_point_m)):
+        raise ConfigError(f"{what}: grip_point_m must be 3 finite numbers (x, y, z in metres), got {grip_point_m!r}")
+    if decomposition not in DECOMPOSITIONS:
+        raise ConfigError(f"{what}: decomposition {decomposition!r}; accepted: {', '.join(DECOMPOSITIONS)}")
+    if max_pieces < 1:
+        raise ConfigError(f"{what}: max_pieces must be at least 1, got {max_pieces}")
+
+
+def _turn(up_axis: str, rotation_deg: Sequence[float]) -> NDArray[np.float64]:
+    """The rotation that puts `up_axis` on +z, then turns by the x, y, z angles (extrinsic)."""
+    from scipy.spatial.transform import Rotation
+
+    axis, deg = UP_AXES[up_axis]
+    up = Rotation.from_rotvec(np.radians(deg) * np.asarray(axis, float))
+    return np.asarray((Rotation.from_euler("xyz", np.asarray(rotation_deg, float), degrees=True) * up).as_matrix())
+
+
+def _volume(v: NDArray[np.float64], f: NDArray[np.int32]) -> tuple[bool, float]:
+    """Whether the mesh is closed, and its volume (that of its convex hull when it is not)."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(v, f, process=False)
+    if mesh.is_watertight:
+        return True, float(abs(mesh.volume))
+    return False, MeshGeometry(*_hull(v)).volume_m3
+
+
+def _read_parts(path: Path, affordance: Affordance) -> list[tuple[str, Affordance, NDArray[np.float64], NDArray[np.int32]]]:
+    """The file's parts: (label, affordance, vertices, triangles); several for an OBJ whose group,
+    object or material names are all affordances, else one with `affordance`."""
+    what = f"mesh file {str(path)!r}"
+    if not path.is_file():
+        raise ConfigError(f"{what} not found; give the path of a .obj or .stl file")
+    if path.suffix.lower() not in ACCEPTED_SUFFIXES:
+        raise ConfigError(f"{what}: unsupported extension {path.suffix!r}; accepted: {', '.join(ACCEPTED_SUFFIXES)}")
+    labels = _obj_face_labels(path) if path.suffix.lower() == ".obj" else None
+    v, f = _load(path)
+    if labels is None:
+        return [(_slug(path.stem), affordance, v, f)]
+    vertices, faces = labels
+    out = []
+    for label, tri in faces.items():
+        used = np.unique(tri)
+        remap = np.full(len(vertices), -1)
+        remap[used] = np.arange(len(used))
+        pv, pf = _clean(what + f" (part {label!r})", vertices[used], remap[tri])
+        out.append((label, Affordance(label), pv, pf))
+    return out
+
+
+_NAMES = {a.value for a in Affordance}
+
+
+def _obj_face_labels(path: Path) -> tuple[NDArray[np.float64], dict[str, NDArray[np.int64]]] | None:
+    """An OBJ's vertices and its triangles by label, when the names of its groups, objects or
+    materials (the last one given before a face) are UMD affordances; None when none is one."""
+    vertices: list[list[float]] = []
+    faces: dict[str, list[list[int]]] = {}
+    label = None
+    try:
+        for line in path.read_text(errors="replace").splitlines():
+            head, _, rest = line.strip().partition(" ")
+            if head == "v":
+                vertices.append([float(x) for x in rest.split()[:3]])
+            elif head in ("g", "o", "usemtl"):
+                label = rest.strip().lower() or None
+            elif head == "f" and label is not None:
+                idx = [int(t.split("/")[0]) for t in rest.split()]
+                idx = [i - 1 if i > 0 else len(vertices) + i for i in idx]
+                faces.setdefault(label, []).extend([idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1))
+    except ValueError:
+        return None  # not a plain OBJ: trimesh reads it, or says what is wrong
+    named = [n for n in faces if n in _NAMES]
+    if not named:
+        return None
+    if len(named) < len(faces):
+        others = [n for n in faces if n not in _NAMES]
+        raise ConfigError(f"mesh file {str(path)!r}: faces labelled {', '.join(map(repr, others))} beside affordance "
+                          f"labels; label every face with one of: {', '.join(a.value for a in Affordance)}")
+    tris = {n: np.asarray(t, np.int64).reshape(-1, 3) for n, t in faces.items()}
+    if any(len(t) and (t.min() < 0 or t.max() >= len(vertices)) for t in tris.values()):
+        raise ConfigError(f"mesh file {str(path)!r}: a face names a vertex the file does not have")
+    return np.asarray(vertices, float).reshape(-1, 3), tris
 
 
 def _load(path: Path) -> Piece:
@@ -105,6 +280,12 @@ def _load(path: Path) -> Piece:
         raise ConfigError(f"{what} cannot be read as {path.suffix.lower()}: {type(exc).__name__}: {exc}") from None
     v = np.asarray(getattr(raw, "vertices", np.zeros((0, 3))), dtype=float)
     f = np.asarray(getattr(raw, "faces", np.zeros((0, 3))), dtype=np.int64)
+    return _clean(what, v, f)
+
+
+def _clean(what: str, v: NDArray[np.float64], f: NDArray[np.int64]) -> Piece:
+    import trimesh
+
     if len(v) == 0 or len(f) == 0:
         raise ConfigError(f"{what} holds no triangles (an empty mesh, or only points and lines)")
     if not np.all(np.isfinite(v)):
@@ -180,4 +361,4 @@ def _cached_vhacd(vertices: NDArray[np.float64], faces: NDArray[np.int32], max_p
     return pieces
 
 
-__all__ = ["ACCEPTED_SUFFIXES", "DECOMPOSITIONS", "mesh_object"]
+__all__ = ["ACCEPTED_SUFFIXES", "DECOMPOSITIONS", "UP_AXES", "LoadedMesh", "load_mesh_object", "mesh_object"]

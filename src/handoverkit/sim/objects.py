@@ -140,6 +140,10 @@ class ObjectModel:
     mass_kg: float
     rgba: RGBA
     dark_or_shiny: bool = False  # depth sensors lose readings on it
+    # Where the giver holds it (object frame): the point its fingers close on, or that lies over the
+    # open palm's centre. None: from the bounding box (the far -x end in the fingers, the -x end at
+    # the base of the palm), as for every built-in object.
+    grip_point_m: Vec3 | None = None
 
     def __post_init__(self) -> None:
         names = [p.name for p in self.parts]
@@ -149,6 +153,9 @@ class ObjectModel:
             raise ConfigError(f"object {self.name!r}: mass must be positive")
         if not any(p.collides for p in self.parts):
             raise ConfigError(f"object {self.name!r} needs at least one part that collides (and carries the mass)")
+        if self.grip_point_m is not None and (len(self.grip_point_m) != 3 or not all(map(math.isfinite, self.grip_point_m))):
+            raise ConfigError(f"object {self.name!r}: grip_point_m must be 3 finite numbers (x, y, z in metres, object "
+                              f"frame), got {self.grip_point_m!r}")
 
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = np.full(3, np.inf), np.full(3, -np.inf)

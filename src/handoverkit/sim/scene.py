@@ -137,7 +137,7 @@ def build_scene(config: SceneConfig) -> BuiltScene:
     _add_robot(spec, arm, effector)
     placement = None
     if config.giver is not None:
-        placement = place_giver(config.giver, obj.bounds_m)
+        placement = place_giver(config.giver, obj.bounds_m, obj.grip_point_m)
         add_object_body(spec.worldbody, obj, name="object", pos_m=tuple(placement.object_position_m),
                         quat_wxyz=tuple(placement.object_quat_wxyz))
         _add_giver(spec, placement, hold_weld=config.giver.hold.value != "open-palm")
