@@ -763,3 +763,45 @@ for _value, _why in [("x", "field=value"), ("no_field=1", "unknown field 'no_fie
                      ("force_threshold_n=nan", "finite"), ("force_threshold_n=1e400", "finite"),
                      ("force_threshold_n=-5", "positive")]:
     _episode_set(_value, "force_threshold_n" if _value.startswith("force") else _why, _why)
+
+
+# ---- a user's mesh (`object add`) and object file (`--object OBJECT.json`): issue 32, item 2 ----
+_CUBE_OBJ = "".join(f"v {x} {y} {z}\n" for x in (0, .05) for y in (0, .05) for z in (0, .05)) + "".join(
+    f"f {a} {b} {c}\n" for a, b, c in [(1, 2, 4), (1, 4, 3), (5, 7, 8), (5, 8, 6), (1, 5, 6), (1, 6, 2), (3, 4, 8),
+                                       (3, 8, 7), (1, 3, 7), (1, 7, 5), (2, 6, 8), (2, 8, 4)])
+
+
+def _add_case(id: str, mesh_name: str, content: str | None, extra: tuple[str, ...], *expect: str) -> None:
+    def build(tmp: Path) -> list[str]:
+        if content is not None:
+            _write(tmp / mesh_name, content)
+        return ["object", "add", str(tmp / mesh_name), *extra, "--out", str(tmp / OUT / "new.json")]
+    case(f"object-add-{id}", mesh_name, *expect)(build)
+
+
+_add_case("missing-mesh", "gone.obj", None, (), "not found", ".obj or .stl")
+_add_case("unknown-up-axis", "cube.obj", _CUBE_OBJ, ("--up-axis", "up"), "--up-axis 'up'", "accepted: +z")
+_add_case("millimetres", "mm.obj", _CUBE_OBJ.replace(".05", "500"), (), "no hand-held object", "--size-m", "--scale")
+_add_case("nan-vertex", "nan.obj", _CUBE_OBJ.replace("v 0 0 0", "v nan 0 0"), (), "not finite")
+_add_case("empty-mesh", "empty.obj", "# nothing\n", (), "holds no triangles")
+_add_case("bad-affordance", "cube.obj", _CUBE_OBJ, ("--affordance", "hold"), "affordance 'hold'", "accepted: grasp")
+_add_case("part-no-label", "head.obj", _CUBE_OBJ, ("--part", "head.obj"), "file=affordance")
+
+
+def _scene_object(id: str, doc: Any, *expect: str) -> None:
+    def build(tmp: Path) -> list[str]:
+        _write(tmp / "cube.obj", _CUBE_OBJ)
+        _write(tmp / "mine.json", doc if isinstance(doc, str) else json.dumps(doc))
+        return ["scene", "render", "pinch-banana", "--object", str(tmp / "mine.json"), "--out", str(tmp / OUT)]
+    case(f"object-file-{id}", "mine.json", *expect)(build)
+
+
+_OBJ_DOC = {"format": "handoverkit-object/1", "mesh": "cube.obj"}
+case("object-file-missing", "nope.json", "not found", "object add")(
+    lambda tmp: ["scene", "render", "pinch-banana", "--object", str(tmp / "nope.json"), "--out", str(tmp / OUT)])
+_scene_object("not-json", "{mesh", "not json")
+_scene_object("format", {**_OBJ_DOC, "format": "obj/9"}, "format", "handoverkit-object/1")
+_scene_object("unknown-key", {**_OBJ_DOC, "colour": "red"}, "unknown keys", "colour")
+_scene_object("size-text", {**_OBJ_DOC, "size_m": "10 cm"}, "size_m", "a length")
+_scene_object("no-mesh", {"format": "handoverkit-object/1"}, "'mesh'", "'parts'")
+_scene_object("named-as-builtin", {**_OBJ_DOC, "name": "hammer"}, "'hammer'", "registered already")

@@ -367,6 +367,9 @@ def build_parser() -> argparse.ArgumentParser:
     from handoverkit.cli.bench_cmd import add_bench_parser
 
     add_bench_parser(sub)
+    from handoverkit.cli.object_cmd import add_object_parser
+
+    add_object_parser(sub)
 
     scene = sub.add_parser("scene", help="list and render simulated scenes").add_subparsers(dest="scene_cmd", required=True)
     p = scene.add_parser("list", help="registered scenes and parts")

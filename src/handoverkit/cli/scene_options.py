@@ -35,7 +35,8 @@ def _part_help() -> dict[str, str]:
 
     return {"arm": f"swap the arm ({', '.join(ARMS.names())})",
             "effector": f"swap the end-effector ({', '.join(EFFECTORS.names())})",
-            "object": "swap the object (see `handoverkit scene list`, or one a --plugin registers)",
+            "object": "swap the object: a registered one (see `handoverkit scene list`, or one a --plugin registers) "
+                      "or an object file OBJECT.json (`handoverkit object add`)",
             "hold": f"swap the giver's hold ({', '.join(h.value for h in HoldType)})",
             "presentation": f"where the giver offers ({', '.join(p.value for p in Presentation)})"}
 
@@ -92,10 +93,26 @@ def has_flag(args: argparse.Namespace, flag: str) -> bool:
 
 
 def part_swaps(args: argparse.Namespace) -> dict[str, str]:
-    """The parts swapped on the command line, {part: name}, in `SCENE_PARTS` order."""
+    """The parts swapped on the command line, {part: name}, in `SCENE_PARTS` order; an object file
+    (`--object OBJECT.json`) is registered (in spawned workers too) and named by its object's name."""
     from handoverkit.sim.scenes import SCENE_PARTS
 
-    return {k: getattr(args, k) for k in SCENE_PARTS if has_flag(args, f"--{k}") and getattr(args, k)}
+    swaps = {k: getattr(args, k) for k in SCENE_PARTS if has_flag(args, f"--{k}") and getattr(args, k)}
+    if "object" in swaps:
+        swaps["object"] = object_name(swaps["object"])
+    return swaps
+
+
+def object_name(value: str) -> str:
+    """The registered object an --object value names: the value, or an object file's object."""
+    from handoverkit.sim.object_files import is_object_file, register_object_file
+
+    if not is_object_file(value):
+        return value
+    from handoverkit.plugins import load_plugins
+
+    load_plugins([value])  # listed with the plugins: spawned workers register it too
+    return register_object_file(value)
 
 
 def giver_motion(args: argparse.Namespace) -> GiverMotion | None:
@@ -139,5 +156,5 @@ def check_effector(args: argparse.Namespace, policy: str, config: SceneConfig, s
         raise ConfigError(why + (" (swap it with --effector NAME)" if has_flag(args, "--effector") else ""))
 
 
-__all__ = ["GIVER_HELP", "PLUGIN_HELP", "add_scene_options", "check_effector", "giver_motion", "has_flag", "part_swaps",
+__all__ = ["GIVER_HELP", "PLUGIN_HELP", "add_scene_options", "check_effector", "giver_motion", "has_flag", "object_name", "part_swaps",
            "scene_from", "scene_stem"]

@@ -1,0 +1,108 @@
+"""`handoverkit object add / show` and `--object OBJECT.json` in scene render and episode, on a
+mesh made here as a public data set's would be: +y up and not watertight (issue 32, item 2)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from handoverkit.cli.main import main
+from handoverkit.sim.objects import OBJECTS
+
+
+@pytest.fixture(autouse=True)
+def _isolated(monkeypatch, tmp_path):
+    """Objects registered here stay here; decompositions are cached in the test's folder."""
+    import handoverkit.plugins as plugins
+    import handoverkit.sim.object_files as object_files
+
+    monkeypatch.setattr(OBJECTS, "_entries", dict(OBJECTS._entries))
+    monkeypatch.setattr(object_files, "_REGISTERED", {})
+    monkeypatch.setattr(plugins, "_LOADED", dict(plugins._LOADED))
+    monkeypatch.setenv("HANDOVERKIT_CACHE_DIR", str(tmp_path / "cache"))
+
+
+def open_tube_y_up(path: Path) -> Path:
+    """A cylinder (6 cm across, 10 cm long) without its caps, its axis along y."""
+    import trimesh
+
+    tube = trimesh.creation.cylinder(radius=0.03, height=0.1, sections=24)
+    tube.update_faces(np.abs(tube.face_normals[:, 2]) < 0.5)
+    tube.remove_unreferenced_vertices()
+    tube.apply_transform(trimesh.transformations.rotation_matrix(-np.pi / 2, [1, 0, 0]))
+    tube.export(path)
+    return path
+
+
+@pytest.fixture
+def tube_file(tmp_path, capsys) -> Path:
+    (tmp_path / "meshes").mkdir()
+    mesh = open_tube_y_up(tmp_path / "meshes" / "Tube.obj")
+    out = tmp_path / "objects" / "tube.json"
+    assert main(["object", "add", str(mesh), "--name", "my-tube", "--up-axis", "+y", "--density", "500",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "6.0 x 6.0 x 10.0 cm" in text and "not watertight" in text and "convex hull" in text
+    return out
+
+
+def test_object_add_writes_a_file_with_relative_paths_and_show_reads_it(tube_file, capsys):
+    doc = json.loads(tube_file.read_text())
+    assert doc == {"format": "handoverkit-object/1", "mesh": "../meshes/Tube.obj", "name": "my-tube", "up_axis": "+y",
+                   "density_kg_m3": 500.0, "affordance": "grasp"}
+    assert main(["object", "show", str(tube_file)]) == 0
+    out = capsys.readouterr().out
+    assert "my-tube (mesh), 6.0 x 6.0 x 10.0 cm" in out and "parts: grasp: my-tube" in out
+    assert "check: not watertight" in out and "convex pieces collide" in out
+
+
+def test_two_part_object_file_keeps_each_parts_label(tmp_path, capsys):
+    import trimesh
+
+    from handoverkit.sim.object_files import load_object_file
+
+    # in centimetres, one frame: a handle along -x, a head across it at +x
+    trimesh.creation.box(extents=(20.0, 2.5, 2.0), transform=trimesh.transformations.translation_matrix(
+        (-10.0, 0.0, 0.0))).export(tmp_path / "handle.obj")
+    trimesh.creation.box(extents=(3.0, 8.0, 2.8), transform=trimesh.transformations.translation_matrix(
+        (1.5, 0.0, 0.0))).export(tmp_path / "head.obj")
+    out = tmp_path / "hammer.json"
+    assert main(["object", "add", "--part", f"{tmp_path / 'handle.obj'}=grasp", "--part", f"{tmp_path / 'head.obj'}=pound",
+                 "--scale", "0.01", "--category", "hammer", "--mass-kg", "0.45", "--name", "my-hammer",
+                 "--out", str(out)]) == 0
+    assert "parts: grasp: handle; pound: head" in capsys.readouterr().out
+    model = load_object_file(out).model
+    assert model.category == "hammer" and model.mass_kg == pytest.approx(0.45)
+    assert {p.affordance.value for p in model.parts if p.collides} == {"grasp", "pound"}
+
+
+def test_millimetres_are_refused_naming_the_flags(tmp_path, capsys):
+    import trimesh
+
+    trimesh.creation.box(extents=(40.0, 60.0, 100.0)).export(tmp_path / "brick.stl")
+    assert main(["object", "add", str(tmp_path / "brick.stl"), "--out", str(tmp_path / "b.json")]) == 2
+    err = capsys.readouterr().err
+    assert "brick.stl" in err and "--size-m" in err and "--scale" in err
+    assert not (tmp_path / "b.json").exists()
+
+
+@pytest.mark.sim
+def test_scene_render_takes_the_object_file_and_names_the_renders_after_it(tube_file, tmp_path, capsys):
+    out = tmp_path / "renders"
+    assert main(["scene", "render", "pinch-banana", "--object", str(tube_file), "--camera", "front",
+                 "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [
+        f"pinch-banana-my-tube_front_{k}.png" for k in ("color", "depth", "segmentation")]
+
+
+@pytest.mark.sim
+@pytest.mark.episode
+def test_one_short_episode_with_the_object_file(tube_file, tmp_path, capsys):
+    out = tmp_path / "ep"
+    assert main(["episode", "pinch-banana", "--object", str(tube_file), "--episodes", "1", "--max-sim-s", "3",
+                 "--out", str(out)]) == 0
+    (line,) = (out / "episodes.jsonl").read_text().splitlines()
+    outcome = json.loads(line)
+    assert outcome["scene"] == "pinch-banana" and outcome["metrics"]["object"] == "my-tube"
