@@ -77,7 +77,7 @@ def _split(spec: str) -> tuple[str, str | None]:
 
 
 def _is_file(target: str) -> bool:
-    return target.endswith(".py") or "/" in target or "\\" in target
+    return target.lower().endswith((".py", ".json")) or "/" in target or "\\" in target
 
 
 def _load(spec: str) -> ModuleType:

@@ -106,3 +106,11 @@ def test_one_short_episode_with_the_object_file(tube_file, tmp_path, capsys):
     (line,) = (out / "episodes.jsonl").read_text().splitlines()
     outcome = json.loads(line)
     assert outcome["scene"] == "pinch-banana" and outcome["metrics"]["object"] == "my-tube"
+
+
+def test_an_object_file_named_without_a_folder_is_a_file_not_a_module(tube_file, monkeypatch, isolated_registries):
+    """`--object tube.json` from the folder that holds it, as a user types it."""
+    from handoverkit.cli.scene_options import object_name
+
+    monkeypatch.chdir(tube_file.parent)
+    assert object_name("tube.json") == "my-tube"
