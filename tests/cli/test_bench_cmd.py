@@ -59,3 +59,12 @@ def test_bench_stamps_its_settings_and_refuses_to_resume_under_others(tmp_path, 
     err = capsys.readouterr().err.strip()
     assert "run with --set orientations=mine.json, not with no --set: use another --out" in err
     assert len(err.splitlines()) == 1
+
+
+def test_bench_list_says_the_parts_each_episode_has_in_place_of_the_suites(tmp_path, capsys):
+    assert main(["bench", "--list", "--object", "marker", "--hold", "multi-finger", "--out", str(tmp_path / "b")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    pinch = [ln for ln in lines if "parallel-jaw/banana/pinch/frontal" in ln]
+    assert pinch and all(ln.endswith("(object marker, hold multi-finger)") for ln in pinch)
+    r2h = [ln for ln in lines if "robot-to-human/" in ln]
+    assert r2h and all(ln.endswith("(object marker)") for ln in r2h)  # no hold in a robot-to-human scene

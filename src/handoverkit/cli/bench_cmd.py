@@ -87,8 +87,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     todo = [j for j in plan.jobs if job_key(j.spec.scene_name, j.policy, j.spec.seed) not in done]
     print(f"bench {args.suite}: {len(plan.jobs)} episodes, {len(plan.jobs) - len(todo)} already in {results}")
     if args.list:
-        for j in todo:
-            print(f"  {j.policy} {j.spec.scene_name} seed {j.spec.seed}")
+        for j in todo:  # the suite's scene key names its own parts: the parts this episode has in their place
+            print(f"  {j.policy} {j.spec.scene_name} seed {j.spec.seed}{_parts_of(j.spec.scene, swapped)}")
         return 0
     for outcome in run_batch(run_job, todo, workers=args.jobs, desc=f"bench {args.suite}", backend=args.backend,
                              address=args.address):
@@ -99,6 +99,17 @@ def cmd_bench(args: argparse.Namespace) -> int:
     print(report.read_text().split("\n\n", 2)[2].split("\n\nOther")[0])
     print(f"leaderboard: {report} (and leaderboard.csv, leaderboard.png)")
     return 0
+
+
+def _parts_of(scene, swapped: tuple[str, ...]) -> str:
+    """' (object tube, hold pinch)': what an episode has of the swapped parts (a robot-to-human
+    scene keeps its own hold and presentation: it has none)."""
+    have = []
+    for part in (p.split("=", 1)[0] for p in swapped):
+        value = getattr(scene, part, None) if part in ("arm", "effector", "object") else getattr(scene.giver, part, None)
+        if value is not None:
+            have.append(f"{part} {getattr(value, 'value', value)}")
+    return f" ({', '.join(have)})" if have else ""
 
 
 def add_bench_parser(sub: argparse._SubParsersAction) -> None:
