@@ -114,3 +114,13 @@ def test_an_object_file_named_without_a_folder_is_a_file_not_a_module(tube_file,
 
     monkeypatch.chdir(tube_file.parent)
     assert object_name("tube.json") == "my-tube"
+
+
+def test_an_object_named_like_a_built_in_one_is_refused_at_add(tmp_path, capsys):
+    import trimesh
+
+    trimesh.creation.box(extents=(0.04, 0.06, 0.1)).export(tmp_path / "box.stl")
+    assert main(["object", "add", str(tmp_path / "box.stl"), "--out", str(tmp_path / "b.json")]) == 2
+    err = capsys.readouterr().err
+    assert "'box', the name of a built-in object" in err and "--name" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "b.json").exists()

@@ -328,3 +328,61 @@ def test_new_settings_are_checked_naming_the_file(tmp_path, kwargs, match):
     with pytest.raises(ConfigError, match=match) as info:
         mesh_object(path, decomposition="hull", **kwargs)
     assert "cube.obj" in str(info.value) and "\n" not in str(info.value)
+
+
+_MJCF_HAMMER = """<mujoco model="hammer">
+  <worldbody>
+    <body name="hammer" pos="0.3 0 0.2" euler="0 0 30">
+      <freejoint/>
+      <geom name="handle_grasp" type="capsule" size="0.012 0.1" pos="-0.1 0 0" euler="0 90 0"/>
+      <geom name="head_pound" type="box" size="0.015 0.04 0.014" pos="0.01 0 0"/>
+      <body name="tag" pos="-0.2 0 0"><geom type="sphere" size="0.01"/></body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+_URDF_BOX = """<robot name="crate"><link name="crate">
+  <inertial><mass value="0.2"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial>
+  <collision><geometry><box size="0.06 0.04 0.1"/></geometry></collision>
+</link></robot>
+"""
+
+
+@pytest.mark.sim
+def test_an_mjcf_object_is_its_first_bodys_geoms_in_its_frame_with_affordances_by_geom_name(tmp_path):
+    from handoverkit.sim.mesh_objects import load_mesh_object
+
+    path = tmp_path / "hammer.xml"
+    path.write_text(_MJCF_HAMMER)
+    loaded = load_mesh_object(path, name="mjcf-hammer", category="hammer", mass_kg=0.45, decomposition="hull")
+    by_affordance = {p.affordance.value for p in loaded.model.parts if p.collides}
+    assert by_affordance == {"grasp", "pound"} and loaded.watertight
+    # in the body's own frame (its pose in the file does not matter): from the handle's far cap (-0.212 m) to the
+    # head's face (+0.025 m); the child body's sphere lies within
+    lo, hi = _bounds(loaded.model)
+    assert hi[0] - lo[0] == pytest.approx(0.237, abs=2e-3)
+    assert len([p for p in loaded.model.parts if p.collides]) == 3
+    assert hi[1] - lo[1] == pytest.approx(0.08, abs=1e-3) and hi[2] - lo[2] == pytest.approx(0.028, abs=1e-3)
+
+
+@pytest.mark.sim
+def test_a_urdf_link_is_an_object_and_a_bad_description_is_one_line(tmp_path):
+    from handoverkit.sim.mesh_objects import load_mesh_object
+
+    path = tmp_path / "crate.urdf"
+    path.write_text(_URDF_BOX)
+    lo, hi = _bounds(load_mesh_object(path, mass_kg=0.2, decomposition="hull").model)
+    np.testing.assert_allclose(hi - lo, [0.06, 0.04, 0.1], atol=1e-6)
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco><worldbody><body><geom type='nonsense'/></body></worldbody></mujoco>")
+    with pytest.raises(ConfigError, match="bad.xml' cannot be read by MuJoCo"):
+        load_mesh_object(bad)
+
+
+def _bounds(model) -> tuple[np.ndarray, np.ndarray]:
+    """The object's bounding box over its collision pieces, in the object frame."""
+    from handoverkit.core.geometry import quat_to_matrix
+
+    pts = np.vstack([p.mesh.vertices @ quat_to_matrix(np.asarray(p.quat_wxyz)).T + np.asarray(p.pos_m)
+                     for p in model.parts if p.collides and p.mesh is not None])
+    return pts.min(axis=0), pts.max(axis=0)

@@ -87,6 +87,11 @@ def cmd_object_add(args: argparse.Namespace) -> int:
                                   **{k: v for k, v in settings.items() if v is not None})
     except ConfigError as exc:
         raise _with_flags(exc) from None
+    from handoverkit.sim.objects import OBJECTS
+
+    if loaded.model.name in OBJECTS:  # scenes could not take it: say so now, not when a scene names it
+        raise ConfigError(f"{args.mesh or parts[0][0]}: its object would be named {loaded.model.name!r}, the name of a "
+                          "built-in object; give another with --name")
     doc.setdefault("name", loaded.model.name)
     out = write_object_file(args.out, doc)
     read_object_file(out)  # what was written reads back

@@ -40,7 +40,9 @@ from numpy.typing import NDArray
 from handoverkit.core.errors import ConfigError
 from handoverkit.sim.objects import RGBA, Affordance, MeshGeometry, ObjectModel, ObjectPart
 
-ACCEPTED_SUFFIXES = (".obj", ".stl")
+MESH_SUFFIXES = (".obj", ".stl")
+DESCRIPTION_SUFFIXES = (".xml", ".urdf")  # an MJCF or URDF file of one object (its first body and those below it)
+ACCEPTED_SUFFIXES = MESH_SUFFIXES + DESCRIPTION_SUFFIXES
 DECOMPOSITIONS = ("vhacd", "hull")  # convex pieces (V-HACD), or the mesh's one convex hull (convex shapes)
 # The axis of the file that points up, and the turn that puts it on +z.
 UP_AXES = {"+z": ((1, 0, 0), 0.0), "-z": ((1, 0, 0), 180.0), "+y": ((1, 0, 0), 90.0), "-y": ((1, 0, 0), -90.0),
@@ -215,9 +217,11 @@ def _read_parts(path: Path, affordance: Affordance) -> list[tuple[str, Affordanc
     object or material names are all affordances, else one with `affordance`."""
     what = f"mesh file {str(path)!r}"
     if not path.is_file():
-        raise ConfigError(f"{what} not found; give the path of a .obj or .stl file")
+        raise ConfigError(f"{what} not found; give the path of a .obj or .stl file (or an object's .xml or .urdf)")
     if path.suffix.lower() not in ACCEPTED_SUFFIXES:
         raise ConfigError(f"{what}: unsupported extension {path.suffix!r}; accepted: {', '.join(ACCEPTED_SUFFIXES)}")
+    if path.suffix.lower() in DESCRIPTION_SUFFIXES:
+        return _description_parts(path, affordance)
     labels = _obj_face_labels(path) if path.suffix.lower() == ".obj" else None
     v, f = _load(path)
     if labels is None:
@@ -234,6 +238,65 @@ def _read_parts(path: Path, affordance: Affordance) -> list[tuple[str, Affordanc
 
 
 _NAMES = {a.value for a in Affordance}
+
+
+def _description_parts(path: Path, affordance: Affordance) -> list[tuple[str, Affordance, NDArray[np.float64], NDArray[np.int32]]]:
+    """The geoms of an MJCF or URDF object as triangles in its first body's frame, one part per
+    geom: a geom whose name is (or ends in `_` and) a UMD affordance has that affordance, the rest
+    `affordance`. MuJoCo reads the file (meshes relative to it, as it resolves them)."""
+    import mujoco
+    import trimesh
+
+    what = f"object description {str(path)!r}"
+    try:
+        model = mujoco.MjModel.from_xml_path(str(path))
+    except Exception as exc:  # mujoco raises ValueError with the parser's message
+        raise ConfigError(f"{what} cannot be read by MuJoCo: {' '.join(str(exc).split())[:300]}") from None
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    # its first body and those below it; a URDF's lone fixed link is MuJoCo's worldbody itself
+    roots = [b for b in range(1, model.nbody) if model.body_parentid[b] == 0]
+    root = roots[0] if roots else 0
+
+    def below(b: int) -> bool:
+        while b not in (0, root):
+            b = int(model.body_parentid[b])
+        return b == root
+    T_root = np.eye(4)
+    T_root[:3, :3], T_root[:3, 3] = data.xmat[root].reshape(3, 3), data.xpos[root]
+    out = []
+    for g in range(model.ngeom):
+        if not below(int(model.geom_bodyid[g])):
+            continue
+        gtype, size = int(model.geom_type[g]), model.geom_size[g]
+        if gtype == mujoco.mjtGeom.mjGEOM_MESH:
+            m = int(model.geom_dataid[g])
+            v0, nv, f0, nf = model.mesh_vertadr[m], model.mesh_vertnum[m], model.mesh_faceadr[m], model.mesh_facenum[m]
+            mesh = trimesh.Trimesh(model.mesh_vert[v0:v0 + nv].astype(float), model.mesh_face[f0:f0 + nf], process=False)
+        elif gtype == mujoco.mjtGeom.mjGEOM_BOX:
+            mesh = trimesh.creation.box(extents=2 * size[:3])
+        elif gtype == mujoco.mjtGeom.mjGEOM_SPHERE:
+            mesh = trimesh.creation.icosphere(subdivisions=2, radius=size[0])
+        elif gtype == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            mesh = trimesh.creation.cylinder(radius=size[0], height=2 * size[1], sections=24)
+        elif gtype == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            mesh = trimesh.creation.capsule(radius=size[0], height=2 * size[1], count=[16, 16])
+        elif gtype == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+            mesh = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+            mesh.apply_scale(size[:3])
+        else:
+            continue  # planes, height fields: not part of a hand-held object
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = data.geom_xmat[g].reshape(3, 3), data.geom_xpos[g]
+        mesh.apply_transform(np.linalg.inv(T_root) @ T)
+        name = model.geom(g).name or f"geom-{g}"
+        label = name.lower().rsplit("_", 1)[-1]
+        aff = Affordance(label) if label in _NAMES else affordance
+        v, f = _clean(what + f" (geom {name!r})", np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64))
+        out.append((_slug(name), aff, v, f))
+    if not out:
+        raise ConfigError(f"{what}: its first body has no box, sphere, cylinder, capsule, ellipsoid or mesh geom")
+    return out
 
 
 def _obj_face_labels(path: Path) -> tuple[NDArray[np.float64], dict[str, NDArray[np.int64]]] | None:
@@ -361,4 +424,4 @@ def _cached_vhacd(vertices: NDArray[np.float64], faces: NDArray[np.int32], max_p
     return pieces
 
 
-__all__ = ["ACCEPTED_SUFFIXES", "DECOMPOSITIONS", "UP_AXES", "LoadedMesh", "load_mesh_object", "mesh_object"]
+__all__ = ["ACCEPTED_SUFFIXES", "DECOMPOSITIONS", "DESCRIPTION_SUFFIXES", "MESH_SUFFIXES", "UP_AXES", "LoadedMesh", "load_mesh_object", "mesh_object"]

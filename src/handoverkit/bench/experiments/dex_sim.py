@@ -53,12 +53,12 @@ def load_objects(a: argparse.Namespace) -> list[tuple[str, Any]]:
 
     out: list[tuple[str, Any]] = []
     if a.objects:
-        from handoverkit.sim.mesh_objects import ACCEPTED_SUFFIXES, mesh_object
+        from handoverkit.sim.mesh_objects import MESH_SUFFIXES, mesh_object
 
         root = Path(a.objects)
         if not root.exists():
             raise ConfigError(f"--objects {a.objects!r} does not exist; give a folder of .obj/.stl meshes or one file")
-        files = [root] if root.is_file() else sorted(p for p in root.iterdir() if p.suffix.lower() in ACCEPTED_SUFFIXES)
+        files = [root] if root.is_file() else sorted(p for p in root.iterdir() if p.suffix.lower() in MESH_SUFFIXES)
         if not files:
             raise ConfigError(f"--objects {a.objects!r} holds no .obj or .stl file")
         out = [("user", mesh_object(f, size_m=a.size_m, mass_kg=a.mass_kg)) for f in files[: a.objects_limit]]
