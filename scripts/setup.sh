@@ -56,4 +56,11 @@ fi
 echo "$out" | grep -v -e "dependency resolver does not currently take into account" \
   -e "mypy 2.4.1 requires pathspec" -e "^WARNING: Location 'file:" -e '^[[:space:]]*$' >&2 || true
 quiet_pip install -q --no-deps 'pathspec>=1.0'
+# Where pip took PyPI's CUDA build of torch (Python 3.12 here), it brought triton, its GPU kernel
+# compiler. handoverkit never compiles kernels, and importing triton after MuJoCo has rendered
+# (EGL) crashes the process with a segmentation fault (seen here: torch.optim.Adam imports it via
+# torch._dynamo); torch runs without it.
+if "$VENV/bin/python" -c 'import importlib.util, sys; sys.exit(0 if importlib.util.find_spec("triton") else 1)'; then
+  quiet_pip uninstall -y -q triton
+fi
 echo "handoverkit installed in $VENV ($("$VENV/bin/python" --version), $(du -sh "$VENV" | cut -f1))"
