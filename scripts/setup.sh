@@ -39,7 +39,7 @@ quiet_pip() {
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
 quiet_pip install -q --upgrade pip
 # torch==2.13.0 is pinned in pyproject.toml; on Python 3.11 pip takes this machine's local CPU wheel (the
-# environment is 3.4 GB), on 3.12 PyPI's build with its CUDA libraries, which runs on the CPU too (7.1 GB). The franka and ur extras
+# environment is 3.4 GB), on 3.12 PyPI's build with its CUDA libraries, which runs on the CPU too (6.5 GB). The franka and ur extras
 # (franky-control, ur-rtde; 8.5 MB) let the tests check the hardware drivers against the real libraries;
 # the ray extra (ray 2.31.0, about 8 s to install) lets them check the Ray batch back end, the viewer
 # extra (rerun-sdk 0.23.1 with pyarrow 20, which still works with numpy 1) the 3D recordings.

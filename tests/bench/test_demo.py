@@ -30,7 +30,7 @@ def test_a_scene_without_the_default_cameras_records_with_its_own(tmp_path):
                        overrides=("model=ahg-small",))  # as the README runs it
     assert (tmp_path / "episode.mp4").stat().st_size > 100 and (tmp_path / "perception.png").stat().st_size > 100
     text = (tmp_path / "report.md").read_text()
-    assert outcome.status.value in text and "The dex-high camera" in text and "precise object points" in text
+    assert outcome.status.value in text and "the dex-high camera" in text and "precise object points" in text
 
 
 def test_the_demo_takes_config_overrides_and_refuses_bad_ones_before_writing(tmp_path):

@@ -138,8 +138,9 @@ def run_demo(out: Path, scene_name: str = "open-palm-tennis-ball", policy: str =
              f"largest contact force on the human {outcome.max_human_force_n:.1f} N "
              f"(limit {spec.scene.contact_force_limit_n:.0f} N).", "",
              "Video: [episode.mp4](episode.mp4)", "", "![timeline](timeline.png)", "",
-             f"The {cameras[1]} camera (colour, simulated depth with sensor noise, ground-truth "
-             "segmentation) at each phase:", ""]
+             f"At each phase: the {cameras[1]} camera's colour, a close-up on the object from the view the arm "
+             "hides least (for the report), the camera's simulated depth with sensor noise and the ground-truth "
+             "segmentation:", ""]
     lines += [f"![{name}](images/{name})" for name in images]
     if picture is not None:
         lines += ["", f"What the pipeline saw when it planned. {picture.caption}", "", "![perception](perception.png)"]
