@@ -52,6 +52,7 @@ def test_a_rendered_offer_is_recovered_and_replayed_in_an_episode(offer_video, t
     (lambda d: (d / "notes.mp4").write_text("not a video") and d / "notes.mp4", [], "not a video ffmpeg can read"),
     (lambda d: d, [], "a folder without frames"),
     (lambda d: (d / "f.png").write_bytes(b"") or d, [], "give its frame rate with --fps"),
+    (lambda d: [(d / "f.png").write_bytes(b"not a png"), d][1], ["--fps", "15"], "is not a readable image"),
 ])
 def test_bad_videos_are_one_line_errors(tmp_path, capsys, make, argv_extra, message):
     video = make(tmp_path)
@@ -66,3 +67,15 @@ def test_a_bad_giver_file_is_one_line(tmp_path, capsys):
     assert main(["episode", "pinch-banana", "--giver", str(bad), "--episodes", "1", "--out", str(tmp_path)]) != 0
     err = capsys.readouterr().err.strip()
     assert "g.json" in err and len(err.splitlines()) == 1
+
+
+def test_intrinsics_stated_for_another_size_are_scaled_to_the_frames(tmp_path):
+    from handoverkit.cli.giver_cmd import _with_intrinsics
+
+    k = tmp_path / "k.json"
+    k.write_text(json.dumps({"fx": 600.0, "fy": 600.0, "cx": 639.5, "cy": 359.5, "width": 1280, "height": 720}))
+    frames = iter([np.zeros((360, 640, 3), np.uint8)] * 2)
+    kept, intrinsics = _with_intrinsics(frames, str(k))
+    assert len(list(kept)) == 2  # the frame read to size them is kept
+    assert (intrinsics.width_px, intrinsics.height_px, intrinsics.fx_px) == (640, 360, 300.0)
+    assert (intrinsics.cx_px, intrinsics.cy_px) == (319.5, 179.5)

@@ -27,7 +27,7 @@ import numpy as np
 from handoverkit.cli.messages import fail
 from handoverkit.core.errors import ConfigError, HandoverkitError
 
-__all__ = ["PLACES", "add_parser", "classify", "find_frames", "read_intrinsics_json", "run"]
+__all__ = ["PLACES", "add_parser", "classify", "find_frames", "intrinsics_for_size", "read_intrinsics_json", "run"]
 
 PLACES = ("object", "border/robot", "table", "other", "none")
 _ROLE = re.compile(r"segmask|mask|colou?r|rgb|depth", re.IGNORECASE)
@@ -137,7 +137,7 @@ def _find_intrinsics(folder: Path) -> tuple[tuple[float, float, float, float], t
     return found[0][1]
 
 
-def _for_size(intrinsics: tuple[float, float, float, float], size: tuple[int, int] | None,
+def intrinsics_for_size(intrinsics: tuple[float, float, float, float], size: tuple[int, int] | None,
               image: tuple[int, int]) -> tuple[float, float, float, float]:
     """The intrinsics for an image of (W, H): as given, or scaled when the JSON names another size of
     the same aspect (pixel centres at integers); ConfigError otherwise."""
@@ -267,7 +267,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             rgb = read_rgb(fr.colour)
             depth = _match_size(read_depth(fr.depth, args.depth_scale), rgb.shape)
-            k_frame = _for_size(intrinsics, size, (rgb.shape[1], rgb.shape[0]))
+            k_frame = intrinsics_for_size(intrinsics, size, (rgb.shape[1], rgb.shape[0]))
             mask = _read_mask(fr.mask, (rgb.shape[0], rgb.shape[1])) if fr.mask is not None else None
         except HandoverkitError as exc:
             print(f"frame {fr.key}: skipped, {' '.join(str(exc).split())}")

@@ -8,6 +8,7 @@ JPEG, in name order; give `--fps`). Writes GIVER.json and a picture of the path 
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -23,8 +24,11 @@ MAX_FRAMES = 3600  # two minutes at 30 fps: an offer takes seconds
 
 
 def read_frames(path: Path, fps: float | None) -> tuple[Iterator[np.ndarray], float, int]:
-    """(frames as H x W x 3 uint8 RGB, frame rate, frame count) of a video file or a folder of images."""
+    """(frames as H x W x 3 uint8 RGB, frame rate, frame count) of a video file or a folder of images;
+    a frame that cannot be decoded is a ConfigError naming it."""
     import imageio.v2 as imageio
+
+    from handoverkit.cli.grasp_cmd import read_rgb
 
     if path.is_dir():
         files = sorted(p for p in path.iterdir() if p.suffix.lower() in FRAME_SUFFIXES)
@@ -32,11 +36,7 @@ def read_frames(path: Path, fps: float | None) -> tuple[Iterator[np.ndarray], fl
             raise ConfigError(f"{path}: a folder without frames ({', '.join(FRAME_SUFFIXES)})")
         if fps is None:
             raise ConfigError(f"{path} is a folder of frames: give its frame rate with --fps")
-
-        def images() -> Iterator[np.ndarray]:
-            for f in files[:MAX_FRAMES]:
-                yield _rgb(np.asarray(imageio.imread(f)), f)
-        return images(), fps, min(len(files), MAX_FRAMES)
+        return (read_rgb(f, "frame") for f in files[:MAX_FRAMES]), fps, min(len(files), MAX_FRAMES)
     if not path.is_file():
         raise ConfigError(f"no video file or folder of frames at {path}")
     try:
@@ -51,36 +51,36 @@ def read_frames(path: Path, fps: float | None) -> tuple[Iterator[np.ndarray], fl
     duration = float(meta.get("duration") or 0.0)
     count = min(MAX_FRAMES, int(round(duration * rate))) if duration > 0 else MAX_FRAMES
 
-    def frames() -> Iterator[np.ndarray]:
+    def frames() -> Iterator[np.ndarray]:  # ffmpeg gives H x W x 3 uint8 RGB
+        i = 0
         try:
             for i, frame in enumerate(cast(Iterable[np.ndarray], reader)):
                 if i >= MAX_FRAMES:
                     break
-                yield _rgb(np.asarray(frame), path)
+                yield np.ascontiguousarray(frame)
+        except Exception as exc:  # a stream that breaks off part-way
+            raise ConfigError(f"{path}: ffmpeg cannot decode the video after frame {i} ({type(exc).__name__})") from None
         finally:
             reader.close()
     return frames(), rate, count
 
 
-def _rgb(image: np.ndarray, where: Path) -> np.ndarray:
-    if image.ndim == 2:
-        image = np.repeat(image[..., None], 3, axis=2)
-    if image.ndim != 3 or image.shape[2] not in (3, 4):
-        raise ConfigError(f"{where}: frames must be colour or grey images, got shape {image.shape}")
-    if image.dtype != np.uint8:
-        image = np.clip(image / (257.0 if image.dtype == np.uint16 else 1.0), 0, 255).astype(np.uint8)
-    return np.ascontiguousarray(image[..., :3])
-
-
-def _intrinsics(args: argparse.Namespace, size: tuple[int, int] | None):
-    if not args.intrinsics:
-        return None
-    from handoverkit.cli.evaluate_grasp_cmd import read_intrinsics_json
+def _with_intrinsics(frames: Iterator[np.ndarray], intrinsics_json: str | None):
+    """The frames (unchanged) and the camera's intrinsics from `--intrinsics` for the frames' size
+    (scaled when the file states another size of the same aspect), or None without the flag."""
+    if not intrinsics_json:
+        return frames, None
+    from handoverkit.cli.evaluate_grasp_cmd import intrinsics_for_size, read_intrinsics_json
     from handoverkit.core.camera import CameraIntrinsics
 
-    (fx, fy, cx, cy), stated = read_intrinsics_json(Path(args.intrinsics))
-    w, h = stated or size or (int(round(2 * cx)), int(round(2 * cy)))
-    return CameraIntrinsics(width_px=w, height_px=h, fx_px=fx, fy_px=fy, cx_px=cx, cy_px=cy)
+    values, stated = read_intrinsics_json(Path(intrinsics_json))
+    first = next(frames, None)
+    if first is None:
+        return frames, None
+    size = (first.shape[1], first.shape[0])
+    fx, fy, cx, cy = intrinsics_for_size(values, stated, size)
+    return (itertools.chain([first], frames),
+            CameraIntrinsics(width_px=size[0], height_px=size[1], fx_px=fx, fy_px=fy, cx_px=cx, cy_px=cy))
 
 
 def save_path_picture(result, out: Path) -> Path:
@@ -121,7 +121,7 @@ def cmd_from_video(args: argparse.Namespace) -> int:
                                   camera_pitch_deg=args.camera_pitch_deg, max_travel_m=args.max_travel_m)
         video = Path(args.video)
         frames, fps, count = read_frames(video, args.fps)
-        intrinsics = _intrinsics(args, None)
+        frames, intrinsics = _with_intrinsics(frames, args.intrinsics)
         from tqdm import tqdm
 
         with tqdm(total=count, desc="hand per frame", unit="frame", file=sys.stderr, disable=args.quiet) as bar:

@@ -51,19 +51,19 @@ def _imread(path: Path, what: str) -> np.ndarray:
                           f"format imageio decodes ({type(exc).__name__})") from None
 
 
-def read_rgb(path: str | Path) -> np.ndarray:
-    """H x W x 3 uint8 from a gray, RGB or RGBA image of 8 or 16 bits."""
-    img = _imread(Path(path), "--rgb")
+def read_rgb(path: str | Path, what: str = "--rgb") -> np.ndarray:
+    """H x W x 3 uint8 from a gray, RGB or RGBA image of 8 or 16 bits; errors name it as `what`."""
+    img = _imread(Path(path), what)
     if img.dtype == np.uint16:
         img = (img >> 8).astype(np.uint8)
     if img.dtype != np.uint8:
-        raise ConfigError(f"--rgb {path}: pixel type {img.dtype}, accepted 8- or 16-bit images")
+        raise ConfigError(f"{what} {path}: pixel type {img.dtype}, accepted 8- or 16-bit images")
     if img.ndim == 2:
         img = np.repeat(img[:, :, None], 3, axis=2)
     elif img.ndim == 3 and img.shape[2] in (1, 2, 4):
         img = np.repeat(img[:, :, :1], 3, axis=2) if img.shape[2] < 3 else img[:, :, :3]
     if img.ndim != 3 or img.shape[2] != 3 or min(img.shape[:2]) < 8:
-        raise ConfigError(f"--rgb {path}: shape {img.shape}, expected H x W (x 1, 3 or 4) with H, W >= 8")
+        raise ConfigError(f"{what} {path}: shape {img.shape}, expected H x W (x 1, 3 or 4) with H, W >= 8")
     return np.ascontiguousarray(img)
 
 

@@ -118,7 +118,7 @@ def _pick(hands: list[HandDetection], previous_px: NDArray | None) -> HandDetect
 def track_hand(frames: Iterable[NDArray[np.uint8]], fps: float, config: GiverVideoConfig,
                intrinsics: CameraIntrinsics | None = None, hands: MediaPipeHands | None = None,
                progress=None) -> HandPath:
-    """MediaPipe on every frame (in tracking mode), the hand's centre per frame in the camera frame."""
+    """MediaPipe on every frame, the hand's centre per frame in the camera frame."""
     if not (math.isfinite(fps) and fps > 0):
         raise ConfigError(f"the video's frame rate must be positive, got {fps}")
     own = hands is None
@@ -198,9 +198,9 @@ def motion_from_path(path: HandPath, config: GiverVideoConfig, source: str = "")
     cc = np.column_stack([np.interp(tt, tt[ok], cc[ok, k]) for k in range(3)])
     # camera (x right, y down, z away) levelled (turned up about its x axis by its pitch), then to the
     # giver's frame (forward to the camera, left, up)
-    a = math.radians(config.camera_pitch_deg)
-    y_level = cc[:, 1] * math.cos(a) + cc[:, 2] * math.sin(a)
-    z_level = -cc[:, 1] * math.sin(a) + cc[:, 2] * math.cos(a)
+    pitch = math.radians(config.camera_pitch_deg)
+    y_level = cc[:, 1] * math.cos(pitch) + cc[:, 2] * math.sin(pitch)
+    z_level = -cc[:, 1] * math.sin(pitch) + cc[:, 2] * math.cos(pitch)
     giver = np.column_stack([-z_level, cc[:, 0] * (-1.0 if config.mirrored else 1.0), -y_level])
     def smooth(path: NDArray[np.float64], seconds: float) -> NDArray[np.float64]:
         window = max(5, int(round(seconds / dt)) | 1)
