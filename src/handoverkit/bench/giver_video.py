@@ -6,15 +6,15 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from handoverkit.core.camera import CameraIntrinsics
 from handoverkit.core.giver_motion import GiverMotion
-from handoverkit.sim.config import CameraMount, MotionConfig, MotionKind
+from handoverkit.sim.config import CameraMount, GiverConfig
 from handoverkit.sim.scene import build_scene
-from handoverkit.sim.scenes import SCENES
+from handoverkit.sim.scenes import SCENES, with_recorded_giver
 from handoverkit.sim.world import SimWorld
 
 WEBCAM = "webcam"
@@ -37,12 +37,9 @@ def render_offer_video(motion: GiverMotion, out: Path, *, scene: str = "pinch-ba
     at home; returns the webcam's intrinsics."""
     import imageio.v2 as imageio
 
-    config = SCENES.get(scene)
-    if config.giver is None:
-        raise ValueError(f"scene {scene!r} has no giver")
-    giver = replace(config.giver, motion=MotionConfig(kind=MotionKind.RECORDED, recorded=motion))
-    cam = webcam_mount(config.giver.object_position_m, pitch_deg=pitch_deg)
-    world = SimWorld(build_scene(replace(config, giver=giver, cameras=(cam,))), seed=seed)
+    config = with_recorded_giver(SCENES.get(scene), motion, f"scene {scene!r}")
+    cam = webcam_mount(cast(GiverConfig, config.giver).object_position_m, pitch_deg=pitch_deg)
+    world = SimWorld(build_scene(replace(config, cameras=(cam,))), seed=seed)
     hide_robot(world)
     try:
         q_home = world.data.qpos[world.arm_qpos].copy()

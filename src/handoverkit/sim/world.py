@@ -446,14 +446,18 @@ class SimWorld:
         """How many pixels of the object a free camera placed as `render_close_up` places it sees
         (at a low resolution): to choose a close-up the arm does not hide."""
         r = self._renderer(width_px, height_px, multisample=False)
+        ids = self._geom_ids(r, _free_camera(lookat_m, distance_m, azimuth_deg, elevation_deg))
+        return int(np.isin(ids, sorted(self.object_geoms)).sum())
+
+    def _geom_ids(self, r: mujoco.Renderer, camera: str | mujoco.MjvCamera) -> NDArray[np.int32]:
+        """The geom id per pixel from `camera` (-1 where no geom is seen)."""
         r.enable_segmentation_rendering()
         try:
-            r.update_scene(self.data, camera=_free_camera(lookat_m, distance_m, azimuth_deg, elevation_deg))
-            seg = r.render()
+            r.update_scene(self.data, camera=camera)
+            raw = r.render()
         finally:
             r.disable_segmentation_rendering()
-        ids = seg[..., 0][seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM]
-        return int(np.isin(ids, sorted(self.object_geoms)).sum())
+        return np.where(raw[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), raw[..., 0], -1).astype(np.int32)
 
     @overload
     def render(self, name: str, *, noise: bool = ..., segmentation: Literal[True],
@@ -483,11 +487,7 @@ class SimWorld:
         # Segmentation costs as much as colour: rendered only when asked for, or when the depth
         # noise needs the mask of a dark or shiny object.
         if segmentation or (noise and self.scene.obj.dark_or_shiny):
-            r.enable_segmentation_rendering()
-            r.update_scene(self.data, camera=cam.mj_name)
-            raw = r.render()
-            r.disable_segmentation_rendering()
-            seg = np.where(raw[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), raw[..., 0], -1).astype(np.int32)
+            seg = self._geom_ids(r, cam.mj_name)
         depth[depth > cam.model.depth_max_m * 2] = 0.0  # the far plane is no reading
         if noise:
             dark = np.isin(cast(NDArray[np.int32], seg), [g for g in self.object_geoms]) if self.scene.obj.dark_or_shiny else None
