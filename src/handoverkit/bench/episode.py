@@ -137,15 +137,14 @@ def run_episode(spec: EpisodeSpec, make_policy: Callable[[], Policy | HandoverSt
 def _scene_label(spec: EpisodeSpec) -> str:
     """The scene's name with `+part` for every part swapped from the registered scene (object,
     arm, effector, hold), so that episodes of different set-ups on one scene have different ids."""
-    from handoverkit.sim.scenes import SCENES
+    from handoverkit.sim.scenes import SCENES, part_names
 
     if spec.scene_name not in SCENES:
         return spec.scene_name
     reg, cfg = SCENES.get(spec.scene_name), spec.scene
-    swapped = [cfg.object] if cfg.object != reg.object else []
-    swapped += [getattr(cfg, k) for k in ("arm", "effector") if getattr(cfg, k) != getattr(reg, k)]
-    if cfg.giver is not None and reg.giver is not None and cfg.giver.hold is not reg.giver.hold:
-        swapped.append(cfg.giver.hold.value)
+    have, registered = part_names(cfg), part_names(reg)
+    swapped = [cast(str, have[k]) for k in ("object", "arm", "effector", "hold")
+               if have[k] != registered[k] and have[k] is not None and registered[k] is not None]
     if cfg.giver is not None and cfg.giver.motion.recorded is not None:  # `--giver FILE`: named after its video
         swapped.append("giver-" + (Path(cfg.giver.motion.recorded.source).stem or "recorded"))
     return "+".join([spec.scene_name, *swapped])

@@ -104,11 +104,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def _parts_of(scene, swapped: tuple[str, ...]) -> str:
     """' (object tube, hold pinch)': what an episode has of the swapped parts (a robot-to-human
     scene keeps its own hold and presentation: it has none)."""
-    have = []
-    for part in (p.split("=", 1)[0] for p in swapped):
-        value = getattr(scene, part, None) if part in ("arm", "effector", "object") else getattr(scene.giver, part, None)
-        if value is not None:
-            have.append(f"{part} {getattr(value, 'value', value)}")
+    from handoverkit.sim.scenes import part_names
+
+    names = part_names(scene)
+    have = [f"{part} {names[part]}" for part in (p.split("=", 1)[0] for p in swapped) if names[part] is not None]
     return f" ({', '.join(have)})" if have else ""
 
 

@@ -69,6 +69,14 @@ def with_recorded_giver(config: SceneConfig, motion: GiverMotion, name: str = "t
 SCENE_PARTS = ("arm", "effector", "object", "hold", "presentation")
 
 
+def part_names(config: SceneConfig) -> dict[str, str | None]:
+    """The scene's part of each of `SCENE_PARTS` by name (a scene without a giver has no hold or
+    presentation: None)."""
+    g = config.giver
+    return {"arm": config.arm, "effector": config.effector, "object": config.object,
+            "hold": g.hold.value if g is not None else None, "presentation": g.presentation.value if g is not None else None}
+
+
 def _enum_value(kind: str, enum: type[HoldType] | type[Presentation], value: str):
     try:
         return enum(value)
