@@ -39,6 +39,21 @@ def test_a_nominal_oracle_handover_passes_every_shared_phase_in_order():
     assert sensing["hold_agree"] >= 0.95 * sensing["hold_periods"]
 
 
+class _HoldsStill(OracleParallelJaw):
+    spine = replace(OracleParallelJaw.spine, pull_m=0.0)
+
+
+@pytest.mark.episode
+def test_a_giver_who_lets_go_when_pulled_is_pulled_and_lets_go():
+    base = SCENES.get("pinch-banana")
+    scene = replace(base, giver=replace(base.giver, release_pull_n=2.0))
+    spec = EpisodeSpec(scene_name="pinch-banana", scene=scene, seed=0, max_sim_s=25.0)
+    pulled = run_episode(spec, OracleParallelJaw)
+    assert OracleParallelJaw.spine.pull_m > 0 and pulled.status is EpisodeStatus.SUCCESS, pulled.reason
+    still = run_episode(spec, _HoldsStill)  # closed and holding still: the giver never feels a pull
+    assert still.status is EpisodeStatus.GRASP_FAILURE and "did not let go" in still.reason
+
+
 class _IntoThePalm(HandoverStrategy):
     """A wrong plan on purpose: the approach drives the tool into the giver's palm."""
 

@@ -34,6 +34,7 @@ FREEZE_WITHIN_M = 0.03  # from here on the target stays put: a grazed object mus
 SETTLE_S = 0.15  # at the grasp pose before closing, so the arm has stopped
 CLOSE_TIMEOUT_S = 1.5
 RELEASE_TIMEOUT_S = 3.0
+PULL_M = 0.03  # pulled back along the approach once held, as the pipelines it bounds (SpineConfig.pull_m)
 LET_GO_WAIT_S = 0.3  # after the giver lets go, its fingers open before the robot pulls away
 IK_SEEDS = 4
 MAX_TRIED = 25
@@ -44,7 +45,7 @@ class OracleParallelJaw(GroundTruthBaseline, HandoverStrategy):
     name = "oracle-parallel-jaw"
     effector_kind = EffectorKind.PARALLEL_JAW
     spine = SpineConfig(transit_speed_mps=TRANSIT_SPEED_MPS, angular_speed_rps=1.2, settle_s=0.0,
-                        confirm_timeout_s=CLOSE_TIMEOUT_S, release_timeout_s=RELEASE_TIMEOUT_S,
+                        confirm_timeout_s=CLOSE_TIMEOUT_S, release_timeout_s=RELEASE_TIMEOUT_S, pull_m=PULL_M,
                         let_go_wait_s=LET_GO_WAIT_S, retreat="back_out", back_out_m=BACKOUT_M,
                         back_out_speed_mps=BACKOUT_SPEED_MPS, carry_speed_mps=TRANSIT_SPEED_MPS)
     world: SimWorld | None = None  # the simulator's truth, from the OracleRobot at the start

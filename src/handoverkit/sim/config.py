@@ -81,8 +81,15 @@ class GiverConfig:
     pitch_deg: float = 0.0  # fingers up (+) or down (-)
     motion: MotionConfig = field(default_factory=MotionConfig)
     release_after_s: float = 0.3  # the robot must hold the object this long before the giver lets go
-    # Open palm only: the object lies on its largest face, longest side along the fingers (a book,
-    # a box), instead of standing on its own z axis (a cup).
+    # ... and, if above 0, pull on it: change the force in the giver's grip this much (N) or draw
+    # the object half a centimetre through the fingers (sim.giver.GripFeel). A giver who lets go
+    # when they feel the robot pull, not when it has merely closed (grasp holds; an object resting
+    # on the open palm is let go of as before).
+    release_pull_n: float = 0.0
+    # The object turned by its extents instead of its own axes: on the open palm it lies on its
+    # largest face, longest side along the fingers (a book, a box), instead of standing on its z
+    # axis (a cup); in a grasp hold it is held by one end, longest side out along the fingers and
+    # shortest between thumb and fingers (a box handed over by its end).
     lay_flat: bool = False
 
     def __post_init__(self) -> None:
@@ -96,6 +103,7 @@ class GiverConfig:
         _check(-60 <= self.roll_deg <= 60, f"roll_deg must be in [-60, 60], got {self.roll_deg}")
         _check(-45 <= self.pitch_deg <= 45, f"pitch_deg must be in [-45, 45], got {self.pitch_deg}")
         _check(0 < self.release_after_s <= 5, f"release_after_s must be in (0, 5] s, got {self.release_after_s}")
+        _check(0 <= self.release_pull_n <= 50, f"release_pull_n must be in [0, 50] N, got {self.release_pull_n}")
         if self.motion.recorded is not None:
             # the recorded hand must stay where the scene can hold it: above the table, in front of the robot
             path = p + (giver_axes_world(self.facing_rad) @ np.asarray(self.motion.recorded.offsets_m).T).T

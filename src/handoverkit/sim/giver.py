@@ -17,6 +17,9 @@ PALM_OFFSET_M = np.array([0.0, 0.0, 0.034])  # palm body origin in the root (wri
 GRIP_DEPTH_M = 0.02  # at most this much of the object's far end lies inside the giver's grip
 OPEN_PALM_DROP_M = 0.014  # the thumb's ball rises 1.1 cm above the palm
 GRIP_FRACTION = 0.25  # and at most this fraction of its length: small objects are held by the fingertips
+# A laid object in a grasp hold (a box held by its end): its face nearest the palm this far from
+# the palm's mid-plane, so that the fingers, which start open, close onto it instead of inside it.
+LAID_GRIP_CLEARANCE_M = 0.05
 
 # Joint targets (radians) per hold; joints not named stay at zero. The thumb joints were solved
 # (least squares over the hand's kinematics) so that the thumb tip meets the index fingertip
@@ -112,11 +115,14 @@ def object_in_palm(hold: HoldType, bounds_m: tuple[NDArray[np.float64], NDArray[
     bounding box (`bounds_m`: low and high corners in the object frame).
 
     Grasp holds put the object's x axis along the fingers and leave all but its far end free, so
-    that a robot can take the free part; the open palm lays the object's z axis along the palm
-    normal and rests it on the palm, or, with `lay_flat`, lays it on its largest face with its
-    longest side along the fingers, as a person hands over a book or a box lying on the palm.
-    `grip_point_m` (object frame; an `ObjectModel`'s own): the point the fingers close on, or on
-    the open palm the point over the palm's centre (its height still from the bounding box).
+    that a robot can take the free part, or, with `lay_flat`, hold it by one end with its longest
+    side along the fingers and its shortest between thumb and fingers (a box handed over by its
+    end); the open palm lays the object's z axis along the palm normal and rests it on the palm,
+    or, with `lay_flat`, lays it on its largest face with its longest side along the fingers, as a
+    person hands over a book or a box lying on the palm. `grip_point_m` (object frame; an
+    `ObjectModel`'s own): the point the fingers close on (it takes precedence over `lay_flat` in a
+    grasp hold), or on the open palm the point over the palm's centre (its height still from the
+    bounding box).
     """
     lo, hi = np.asarray(bounds_m[0], float), np.asarray(bounds_m[1], float)
     object_size_m, bottom_offset_m = hi - lo, float(-lo[2])
@@ -138,8 +144,52 @@ def object_in_palm(hold: HoldType, bounds_m: tuple[NDArray[np.float64], NDArray[
     R = np.column_stack([[0, 0, 1], [0, -1, 0], [1, 0, 0]]).astype(float)
     if grip_point_m is not None:  # the fingers close on that point
         return g - R @ np.asarray(grip_point_m, float), R
+    if lay_flat:
+        # Held by one end: the longest side along the fingers, out past them, and the shortest
+        # across the hand between thumb and fingers, so that a gripper of a few centimetres can
+        # take the free end across its thin side (the parallel-jaw seed's one-side boxes).
+        P, (length, middle, _), _, centre = flat_layout(lo, hi)
+        R = R @ P
+        box_centre = np.array([g[0], -(LAID_GRIP_CLEARANCE_M + 0.5 * middle), g[2] - GRIP_DEPTH_M + 0.5 * length])
+        return box_centre - R @ ((lo + hi) / 2), R
     half_x = 0.5 * object_size_m[0]
     return g + np.array([0, 0, half_x - min(GRIP_DEPTH_M, GRIP_FRACTION * 2 * half_x)]), R
+
+
+GRIP_FEEL_S = 0.3  # a change in the grip is felt against its average over this long (a slow drift is not)
+GRIP_SLIDE_M = 0.005  # the object drawn this far through the fingers is felt as a pull, whatever its weight
+
+
+class GripFeel:
+    """What the giver feels of the robot pulling on the held object: the forces their hand puts on
+    it (the grip's weld and the fingers' contacts, one vector) and the object's place in their
+    fingers, each against its running average over `GRIP_FEEL_S`.
+
+    Both, because the grip is a soft weld whose stiffness MuJoCo scales with the object's mass: a
+    few grams drawn out of the fingers pull with a fraction of a newton, half a kilogram barely
+    moves while the force climbs."""
+
+    def __init__(self) -> None:
+        self._now: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._mean: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+
+    def update(self, force_n: NDArray[np.float64], place_m: NDArray[np.float64], dt_s: float) -> None:
+        now = (np.asarray(force_n, float), np.asarray(place_m, float))
+        k = min(1.0, dt_s / GRIP_FEEL_S)
+        self._mean = now if self._mean is None else (self._mean[0] + k * (now[0] - self._mean[0]),
+                                                     self._mean[1] + k * (now[1] - self._mean[1]))
+        self._now = now
+
+    def tug_n(self) -> float:
+        """The grip force's change against its recent average (N)."""
+        return 0.0 if self._now is None or self._mean is None else float(np.linalg.norm(self._now[0] - self._mean[0]))
+
+    def slide_m(self) -> float:
+        """How far the object has moved in the fingers against its recent place (m)."""
+        return 0.0 if self._now is None or self._mean is None else float(np.linalg.norm(self._now[1] - self._mean[1]))
+
+    def pulled(self, tug_n: float) -> bool:
+        return self.tug_n() >= tug_n or self.slide_m() >= GRIP_SLIDE_M
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -157,8 +207,7 @@ def place_giver(config: GiverConfig, bounds_m: tuple[NDArray[np.float64], NDArra
     """The giver and its object for an object of this bounding box (`ObjectModel.bounds_m`) and
     grip point (`ObjectModel.grip_point_m`; None: from the box, as for every built-in object)."""
     R_world_palm = hand_rotation(config)
-    p_palm_obj, R_palm_obj = object_in_palm(config.hold, bounds_m, config.lay_flat and config.hold is HoldType.OPEN_PALM,
-                                            grip_point_m)
+    p_palm_obj, R_palm_obj = object_in_palm(config.hold, bounds_m, config.lay_flat, grip_point_m)
     # The requested offer point is the object's centre; the hand is placed to hold it there.
     obj_world = np.asarray(config.object_position_m, float)
     palm_world = obj_world - R_world_palm @ p_palm_obj

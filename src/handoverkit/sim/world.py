@@ -14,7 +14,7 @@ from handoverkit.core.errors import SceneError, SimulationError, UnknownNameErro
 from handoverkit.core.geometry import Pose, quat_multiply
 from handoverkit.sim.config import GiverConfig, HoldType
 from handoverkit.sim.depth_noise import apply_depth_noise
-from handoverkit.sim.giver import GiverPlacement, posture_vector
+from handoverkit.sim.giver import GiverPlacement, GripFeel, posture_vector
 from handoverkit.sim.laser import LaserScan, LaserScannerConfig, SimLaserScanner
 from handoverkit.sim.receiver import Receiver
 from handoverkit.sim.receiver_take import TakePoint, take_point
@@ -26,6 +26,7 @@ RELEASE_RETREAT_M = 0.12
 HOLD_FORCE_N = 5.0  # grip force the giver must feel before counting the object as taken
 RELEASE_RETREAT_S = 0.6
 RELEASE_OPEN_S = 0.25  # the fingers open this long before the hand withdraws
+CAUGHT_FORCE_N = 20.0  # the robot presses the withdrawing hand this hard: it holds still (a finger is caught)
 TAKE_DISTANCE_M = 0.05  # the receiver's palm centre this close to the object closes the hand on it
 PRESENTED_ABOVE_TABLE_M = 0.1  # an object lifted this far off the table counts as presented
 PRESENTED_SPEED_MPS = 0.03  # ... once it moves slower than this (a person waits for the robot to stop)
@@ -115,6 +116,7 @@ class SimWorld:
         self.giver_keeps_hold = False
         self._held_since_s: float | None = None
         self._release_time_s: float | None = None
+        self.grip_feel = GripFeel()  # what the giver feels of a pull on the object
         self._renderers: dict[tuple[int, int, bool], mujoco.Renderer] = {}
         self.max_human_force_n = 0.0
         self.grip_eq = None
@@ -220,23 +222,53 @@ class SimWorld:
         if self.giver_state is GiverState.HOLDING:
             if self.robot_holds_object():
                 self._held_since_s = self._held_since_s if self._held_since_s is not None else self.time_s
-                if self.time_s - self._held_since_s >= cfg.release_after_s and not self.giver_keeps_hold:
+                if (self.time_s - self._held_since_s >= cfg.release_after_s and not self.giver_keeps_hold
+                        and (cfg.release_pull_n == 0 or self.grip_eq is None or self.grip_feel.pulled(cfg.release_pull_n))):
                     self._release()
             else:
                 self._held_since_s = None
+            grip = self._grip_force_n()
+            if grip is not None:
+                palm = self.model.body("giver/palm").id
+                place = d.xmat[palm].reshape(3, 3).T @ (d.xpos[self.object_body] - d.xpos[palm])
+                self.grip_feel.update(np.concatenate([grip, self._giver_contact_force_n()]), place, self.dt)
         else:
             # After letting go the hand opens, then withdraws along the forearm: a hand that pulled
             # away with its fingers still closed would drag the object out of the robot's grasp.
-            frac = float(np.clip((self.time_s - cast(float, self._release_time_s) - RELEASE_OPEN_S) / RELEASE_RETREAT_S, 0.0, 1.0))
+            # A person whose finger is caught stops withdrawing instead of pulling harder.
+            since = self.time_s - cast(float, self._release_time_s) - RELEASE_OPEN_S
+            if since > 0 and self.human_contact_force_n() >= CAUGHT_FORCE_N:
+                self._caught_s += self.dt
+            frac = float(np.clip((since - self._caught_s) / RELEASE_RETREAT_S, 0.0, 1.0))
             R = Pose(position_m=(0, 0, 0), quat_wxyz=tuple(placement.root_quat_wxyz)).rotation
             away = -R[:, 2] if cfg.hold is not HoldType.OPEN_PALM else np.array([0.0, 0.0, -1.0])
             pos = self._release_pos + frac * RELEASE_RETREAT_M * away
         d.mocap_pos[self.giver_mocap] = pos
         d.mocap_quat[self.giver_mocap] = placement.root_quat_wxyz
 
+    def _grip_force_n(self) -> NDArray[np.float64] | None:
+        """The force in the giver's grip (its weld's translational rows, world axes); None without one."""
+        if self.grip_eq is None or not self.data.eq_active[self.grip_eq]:
+            return None
+        d = self.data
+        rows = np.flatnonzero((d.efc_type[:d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id[:d.nefc] == self.grip_eq))
+        return d.efc_force[rows[:3]].copy() if rows.size >= 3 else None
+
+    def _giver_contact_force_n(self) -> NDArray[np.float64]:
+        """The giver's fingers' contact forces on the object, summed as a vector (world, N)."""
+        m, d = self.model, self.data
+        total, buf = np.zeros(3), np.zeros(6)
+        for i in np.flatnonzero(self._pair_force_n("object", "giver")[0]):
+            c = d.contact[i]
+            mujoco.mj_contactForce(m, d, int(i), buf)
+            f = c.frame.reshape(3, 3).T @ buf[:3]
+            total += f if self._is_object[c.geom2] else -f
+        return total
+
     def _release(self) -> None:
         self.giver_state = GiverState.RELEASED
         self._release_time_s = self.time_s
+        self._caught_s = 0.0  # time the withdrawal was held up by a caught finger
         self._release_pos = self.data.mocap_pos[self.giver_mocap].copy()
         if self.grip_eq is not None:
             self.data.eq_active[self.grip_eq] = 0

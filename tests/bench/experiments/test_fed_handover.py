@@ -11,7 +11,6 @@ from handoverkit.bench.experiments.fed_handover import (
     METHODS,
     OBJECTS,
     ONE_SIDE,
-    holds_for,
     offer,
     run_fed_trial,
 )
@@ -23,14 +22,14 @@ from handoverkit.sim.objects import OBJECTS as REGISTERED
 def test_the_plan_is_the_seeds_study():
     trials = plan("fed-handover")
     assert len(OBJECTS) == 16 and len(ONE_SIDE) == 6 and all(o in REGISTERED for o in OBJECTS)
-    assert len(trials) == (9 * 3 + 7) * 3 * 2 and len({t.key for t in trials}) == len(trials)
+    assert len(trials) == 16 * 2 * 3 * 2 and len({t.key for t in trials}) == len(trials)
     # Both modes see the same offer, so FPP and MV are compared on the same scenes.
     by_cell: dict[tuple, set] = {}
     for t in trials:
         by_cell.setdefault((t.object, t.condition, t.key.rsplit("/", 1)[1]), set()).add((t.seed, t.setup))
     assert all(len(v) == 1 for v in by_cell.values())
     assert {t.condition for t in trials} == set(HOLDS) and {t.policy for t in trials} == set(METHODS)
-    assert all(holds_for(o) == ("open-palm",) for o in ONE_SIDE) and holds_for("banana") == HOLDS
+    assert HOLDS == ("pinch", "multi-finger")  # every object held in the fingers, the boxes by one end
     reach = [np.hypot(*offer(s).object_position_m[:2]) for s in range(200)]
     assert min(reach) < 0.55 < max(reach)  # some offers are near, some past the comfortable reach
 
@@ -38,7 +37,7 @@ def test_the_plan_is_the_seeds_study():
 @pytest.mark.episode
 @pytest.mark.sim
 def test_one_trial_runs_the_real_pipeline():
-    trial = next(t for t in plan("fed-handover", 1) if t.key == "fed-hanet-mv/side-box-long/open-palm/0")
+    trial = next(t for t in plan("fed-handover", 1) if t.key == "fed-hanet-mv/side-box-long/pinch/0")
     outcome = run_fed_trial(trial, 10.0)
     assert outcome.policy == "fed-hanet-mv" and outcome.metrics["object"] == "side-box-long"
     assert isinstance(outcome.metrics["no_finger_pinched"], bool) and isinstance(outcome.metrics["hand_in"], bool)

@@ -5,9 +5,10 @@ x FPP and MV modes x 2 handovers each, holds chosen by the participant (pinch, s
 open palm), held anywhere, at any direction and orientation; FPP 96.5 % in 48.2 s, MV 86.9 % in
 24.8 s, hand-in mode in 29.9 % / 25.7 % of the trials, no finger pinched in all 768.
 
-Here a simulated giver stands in for the participants: 16 objects x the three holds x both modes
-x N trials (the seed's 2 per participant; the boxes and the clamps on the open palm only), each trial with a seeded offer (place, roll and pitch of
-the hand) so that some targets fall outside the arm's reach and need the hand-in mode. Per mode
+Here a simulated giver stands in for the participants: 16 objects x two holds in the fingers
+(pinch, several fingers; the boxes and the clamps held by one end) x both modes x N trials (the
+seed's 2 per participant), each trial with a seeded offer (place, roll and pitch of the hand) so
+that some targets fall outside the arm's reach and need the hand-in mode. Per mode
 the report gives success, the time to completion (simulated seconds from the start to the end of
 the episode, as the seed's stopwatch), the hand-in share and its success, and "no finger
 pinched" (the judge's largest contact force on the giver under `PINCH_FORCE_N`).
@@ -42,14 +43,18 @@ METHODS = (*MODES, "oracle-parallel-jaw")
 EVERYDAY = ("banana", "tennis-ball", "marker", "box", "orange", "bottle", "mug", "lime", "foam-brick", "clamps")
 ONE_SIDE = ("side-box-long", "side-box-flat", "side-box-tall", "side-box-thin", "side-box-wide", "side-box-slim")
 OBJECTS = EVERYDAY + ONE_SIDE
-HOLDS = ("pinch", "multi-finger", "open-palm")
+# The seed's participants also balanced objects on an open palm. The simulated palm cannot resist
+# a closing jaw as a person's does (the oracle took 4 of 32 open-palm offers, the boxes none), so
+# here every object is held in the fingers, which keep holding until the robot has it.
+HOLDS = ("pinch", "multi-finger")
+# Objects too wide for the fingertips (bench/suite.py's open-palm-only ones: the one-side boxes and
+# the clamps) are held by one end, their thin side between thumb and fingers (GiverConfig.lay_flat).
+HELD_BY_ONE_END = OPEN_PALM_ONLY
 
 
-def holds_for(obj: str) -> tuple[str, ...]:
-    """The holds the simulated giver can make around the object (bench/suite.py: OPEN_PALM_ONLY)."""
-    return ("open-palm",) if obj in OPEN_PALM_ONLY else HOLDS
-
-
+# The participants let go when they felt the robot pull (the seed's robot heads home once its jaws
+# close); the seed gives no force, a light tug is taken here.
+RELEASE_PULL_N = 2.0
 REDRAWS = 5  # offers drawn again when the hold cannot make one; both modes redraw the same way
 # Sec. IV-D: success (mean over participants) and time to completion, hand-in share and its success.
 SEED = {"fed-hanet-fpp": {"success": 0.965, "time_s": 48.2, "hand_in": 0.299, "hand_in_success": 0.963},
@@ -80,7 +85,7 @@ def offer(seed: int, attempt: int = 0) -> Offer:
 
 def _trials(n: int):
     for obj in OBJECTS:
-        for hold in holds_for(obj):
+        for hold in HOLDS:
             for policy in METHODS:
                 for k in range(n):
                     seed = 1000 * OBJECTS.index(obj) + 10 * HOLDS.index(hold) + k  # every method sees the same offer
@@ -98,7 +103,8 @@ def run_fed_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     entry = POLICIES.get(trial.policy)
     the_offer: Offer = trial.setup
     for attempt in range(1, REDRAWS + 2):
-        config = replace(base, giver=replace(cast(GiverConfig, base.giver), **asdict(the_offer)))
+        config = replace(base, giver=replace(cast(GiverConfig, base.giver), **asdict(the_offer),
+                                             lay_flat=trial.object in HELD_BY_ONE_END, release_pull_n=RELEASE_PULL_N))
         try:
             outcome = run_trial_episode(trial, SCENE, config, lambda: entry.build(), max(max_sim_s, 40.0))
             break
@@ -166,4 +172,4 @@ figure = report_figure(_draw, 1, 2, figsize=(8, 3.2))
 register_experiment(Experiment("fed-handover", "parallel-jaw seed, Sec. IV: 16 objects x holds x FPP / MV (and the oracle) handovers",
                                _trials, 2, table, figure, run=run_fed_trial))
 
-__all__ = ["HOLDS", "METHODS", "OBJECTS", "Offer", "holds_for", "offer", "run_fed_trial", "used_hand_in"]
+__all__ = ["HOLDS", "METHODS", "OBJECTS", "Offer", "offer", "run_fed_trial", "used_hand_in"]

@@ -3,7 +3,9 @@ giver lets go, the robot holds the object and brings it to the goal region.
 
 Statuses it decides: object_drop (the object fell below where it was offered and the robot does
 not hold it, or the robot lost it after the release for `LOST_GRASP_S` while no person touches it)
-and success (held in the goal region for `DELIVER_HOLD_S` once the policy says it is finished).
+grasp_failure (the policy has delivered, its "deliver" phase, while the giver still holds the object
+and the robot does not, for `LOST_GRASP_S`: it came back without it) and success (held in the goal region for
+`DELIVER_HOLD_S` once the policy says it is finished).
 Human contact and the time limit are the episode runner's (bench/episode.py), and the Gymnasium
 environments' (envs/), since each ends the motion its own way.
 """
@@ -34,6 +36,7 @@ class HumanToRobotJudge:
         self.offered_z_m = float(world.data.xpos[world.object_body][2])
         self.lost_since_s: float | None = None
         self.delivered_since_s: float | None = None
+        self.kept_since_s: float | None = None
 
     def step(self, report: PolicyReport) -> tuple[EpisodeStatus, str] | None:
         w, t = self.world, self.world.time_s
@@ -41,6 +44,11 @@ class HumanToRobotJudge:
         if obj_z < self.offered_z_m - DROP_BELOW_M and not w.robot_holds_object():
             return EpisodeStatus.OBJECT_DROP, "the object fell"
         if w.giver_state is not GiverState.RELEASED:
+            # the spine's delivery (a Gymnasium agent's report is always "finished": not for it)
+            kept = report.finished and report.phase == "deliver" and not w.robot_holds_object()
+            self.kept_since_s = None if not kept else (self.kept_since_s if self.kept_since_s is not None else t)
+            if self.kept_since_s is not None and t - self.kept_since_s > LOST_GRASP_S:
+                return EpisodeStatus.GRASP_FAILURE, "the robot came back without the object: the giver still holds it"
             return None
         held = w.robot_holds_object()
         self.lost_since_s = None if held else (self.lost_since_s if self.lost_since_s is not None else t)

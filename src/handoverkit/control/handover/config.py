@@ -23,6 +23,11 @@ class SpineConfig:
     lift_speed_mps: float = 0.10
     confirm_timeout_s: float = 0.1  # the hold must be sensed within this after the closure (and lift)
     release_timeout_s: float = 3.0
+    # Once the hold is confirmed, pull the object this far back along the approach while waiting
+    # for the giver to let go (0: hold still). The parallel-jaw seed's robot heads home once the
+    # jaws close, and its participants let go when they feel the pull.
+    pull_m: float = 0.0
+    pull_speed_mps: float = 0.03
     let_go_wait_s: float = 0.0  # after the release, wait this long (the giver's fingers open)
     retreat: str = "home"  # "home": back to the start position, palm kept; "back_out": along the approach
     back_out_m: float = 0.08
@@ -70,7 +75,8 @@ class SpineConfig:
 
     def __post_init__(self) -> None:
         for name in ("perception_timeout_s", "transit_speed_mps", "angular_speed_rps",
-                     "lift_speed_mps", "confirm_timeout_s", "release_timeout_s", "back_out_m", "back_out_speed_mps",
+                     "lift_speed_mps", "pull_speed_mps", "confirm_timeout_s", "release_timeout_s",
+                     "back_out_m", "back_out_speed_mps",
                      "carry_speed_mps", "back_off_m", "back_off_speed_mps", "hand_in_trigger_n", "hand_in_timeout_s",
                      "hand_in_speed_mps",
                      "present_speed_mps", "present_angular_speed_rps", "present_joint_speed_rps", "planning_budget_s",

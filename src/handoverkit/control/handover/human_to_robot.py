@@ -17,14 +17,20 @@ from handoverkit.core.outcomes import EpisodeStatus
 
 
 def start(spine: SpineState, robot: Robot) -> None:
-    """The hold is confirmed: wait for the giver to let go."""
+    """The hold is confirmed: wait for the giver to let go, pulling gently if so configured."""
     spine.release_sensor.reset()
     spine.enter(Phase.WAIT_RELEASE)
+    if spine.config.pull_m > 0:
+        tcp = robot.tool_pose()
+        back = np.asarray(tcp.position_m) - spine.config.pull_m * tcp.rotation[:, 2]  # out along the approach
+        spine.motion.start(Pose(position_m=tuple(back), quat_wxyz=tcp.quat_wxyz), spine.config.pull_speed_mps)
 
 
 def on_wait_release(spine: SpineState, robot: Robot) -> None:
     cfg = spine.config
-    if spine.motion.move is not None:
+    if cfg.pull_m > 0:
+        spine.motion.follow()  # the pull, then held at its end
+    elif spine.motion.move is not None:
         spine.motion.hold()
     if spine.believed_held is False:
         retry.retry_or_fail(spine, robot, EpisodeStatus.GRASP_FAILURE, "the grasp was lost before the giver let go")
@@ -74,7 +80,8 @@ def on_carry(spine: SpineState, robot: Robot) -> None:
 
 def on_deliver(spine: SpineState, robot: Robot) -> None:
     spine.motion.hold()
-    if spine.believed_held is False and not spine.report.failure:
+    lost = spine.believed_held is False and not spine.report.failure
+    if lost and not spine.report.events[-1][1].startswith("the hold is no longer sensed"):  # once, not every period
         spine.event("the hold is no longer sensed at the goal")
 
 

@@ -61,7 +61,7 @@ class HandoverSpine(SpineState):
         self.report = PolicyReport()
         self.motion = Motion(robot, self.config, self.report)
         self.hold_sensor = HoldEstimator(robot.effector.kind, self.config.hold)
-        self.release_sensor = ReleaseDetector(self.config.release, lifted=self.config.lift_m > 0)
+        self.release_sensor = ReleaseDetector(self.config.release, lifted=self.config.lift_m > 0 or self.config.pull_m > 0)
         # what comes after the hold is confirmed: the delivery of the strategy's direction
         self.deliver = robot_to_human.start if self.strategy.robot_to_human else human_to_robot.start
         self.home_pose = robot.tool_pose()

@@ -15,7 +15,7 @@ FED_SPINE = SpineConfig(
     perception_period_s=0.05,
     perception_timeout_s=12.0,  # FPP tours five views (a few seconds of arm motion)
     transit_speed_mps=0.35, angular_speed_rps=1.2, settle_s=0.15, confirm_timeout_s=1.5,
-    release_timeout_s=3.0, let_go_wait_s=0.3, retreat="home", carry_speed_mps=0.25, safety_fraction=0.5,
+    release_timeout_s=3.0, pull_m=0.03, let_go_wait_s=0.3, retreat="home", carry_speed_mps=0.25, safety_fraction=0.5,
     hand_in=True,  # the seed's hand-in mode for out-of-reach targets
     hand_in_trigger_n=3.0,  # the seed's F/T threshold (no number given)
     hand_in_timeout_s=10.0)
