@@ -59,3 +59,18 @@ def test_grasp_candidates_keep_clear_of_the_giver_and_fit_the_jaws():
     assert best.preshape_m <= world.scene.effector.max_aperture_m
     assert best.clearance_m >= FINGER_TOUCH_M  # at most a fingertip brushed, never pressed into
     assert [c.score for c in cands] == sorted((c.score for c in cands), reverse=True)
+
+
+def test_a_reach_through_the_held_object_is_not_clear_and_one_around_it_is():
+    from handoverkit.bench.oracle_grasp import reach_is_clear
+    from handoverkit.core.geometry import Pose
+    from handoverkit.sim.scenes import SCENES
+
+    world = SimWorld(build_scene(SCENES.get("pinch-banana")))
+    home = world.tcp_pose()
+    obj = world.ground_truth().object_pose.position_m
+    before = Pose(position_m=(obj[0] - 0.2, obj[1], obj[2]), quat_wxyz=home.quat_wxyz)
+    beyond = Pose(position_m=(obj[0] + 0.15, obj[1], obj[2]), quat_wxyz=home.quat_wxyz)  # the line crosses the banana
+    above = Pose(position_m=(home.position_m[0], home.position_m[1], home.position_m[2] + 0.1), quat_wxyz=home.quat_wxyz)
+    assert not reach_is_clear(world, before, beyond, 0.08)
+    assert reach_is_clear(world, home, above, 0.08)

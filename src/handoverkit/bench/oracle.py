@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.bench.oracle_grasp import GraspCandidate, grasp_candidates
+from handoverkit.bench.oracle_grasp import GraspCandidate, grasp_candidates, reach_is_clear
 from handoverkit.bench.oracle_robot import GroundTruthBaseline, truth_of
 from handoverkit.control.handover import GraspPlan, HandoverStrategy, Motion, SpineConfig
 from handoverkit.control.motion import CartesianMove
@@ -62,7 +62,9 @@ class OracleParallelJaw(GroundTruthBaseline, HandoverStrategy):
     def plan(self, robot: Robot) -> GraspPlan:
         world = cast(SimWorld, self.world)  # checked in start()
         candidates = grasp_candidates(world)
-        chosen = next((c for c in candidates[:MAX_TRIED] if self._reachable(robot, c)), None)
+        # A reach clear of the object first; else one that may graze it on the way (the giver holds it).
+        chosen = next((c for c in candidates[:MAX_TRIED] if self._reachable(robot, c, clear_reach=True)), None)
+        chosen = chosen or next((c for c in candidates[:MAX_TRIED] if self._reachable(robot, c)), None)
         if chosen is None:
             raise PlanningError("no grasp fits between the jaws clear of the giver's hand" if not candidates else
                                 f"none of the {min(len(candidates), MAX_TRIED)} best grasps is reachable by the arm "
@@ -75,13 +77,15 @@ class OracleParallelJaw(GroundTruthBaseline, HandoverStrategy):
         return GraspPlan(pregrasp=_backed_off(chosen.grasp, PREGRASP_BACKOFF_M),
                          preshape=SetClosure(closure=float(np.clip(closure, 0.0, 1.0))), object_center_m=obj.position_m)
 
-    def _reachable(self, robot: Robot, cand: GraspCandidate) -> bool:
+    def _reachable(self, robot: Robot, cand: GraspCandidate, clear_reach: bool = False) -> bool:
         world = cast(SimWorld, self.world)
 
         def no_jump_and_clear(chain: tuple[IKSolution, ...]) -> bool:
             pre, at = chain
             return bool(np.abs(at.q_rad - pre.q_rad).max() < 0.8) and _arm_clear(world, at.q_rad)
         pre = _backed_off(cand.grasp, PREGRASP_BACKOFF_M)
+        if clear_reach and not reach_is_clear(world, robot.tool_pose(), pre, cand.preshape_m):
+            return False
         return reach(robot, (pre, cand.grasp), ik_seeds(robot, IK_SEEDS), accept=no_jump_and_clear).reached
 
     def _tracked_grasp(self) -> Pose:

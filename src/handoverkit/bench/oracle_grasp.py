@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from handoverkit.control.motion import PoseLine
 from handoverkit.core.geometry import Pose, matrix_to_quat
 from handoverkit.sim.config import GiverConfig, HoldType
 from handoverkit.sim.world import SimWorld
@@ -243,6 +244,23 @@ def _closing_axes(world: SimWorld, z: NDArray, u: NDArray, v: NDArray) -> list[N
     axes = axes[:6]
     fan = [np.cos(th) * u + np.sin(th) * v for th in np.arange(6) * np.pi / 6]
     return axes + [f for f in fan if all(abs(f @ b) < 0.97 for b in axes)]
+
+
+REACH_CHECKS = 16  # tool poses along the reach from home to the pre-grasp, each checked for the object
+REACH_CLEARANCE_M = 0.005
+
+
+def reach_is_clear(world: SimWorld, start: Pose, pregrasp: Pose, aperture_m: float) -> bool:
+    """Whether the open gripper on the straight tool line from `start` to `pregrasp` (the spine's
+    reach) keeps clear of the object: a long object held out toward the robot lies across the way
+    to a grasp from the side. (The giver's hand is checked at the grasp and along the approach.)"""
+    grip, line = _Gripper(world), PoseLine(start, pregrasp)
+    obj = sorted(world.object_geoms)
+    for k in range(1, REACH_CHECKS + 1):
+        grip.place(line.at(k / REACH_CHECKS).matrix, aperture_m)
+        if grip.distance(grip.geoms, obj) < REACH_CLEARANCE_M:
+            return False
+    return True
 
 
 def grasp_candidates(world: SimWorld) -> list[GraspCandidate]:
