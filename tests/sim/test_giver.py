@@ -79,3 +79,12 @@ def test_a_released_hand_withdraws_but_holds_still_while_a_finger_is_caught(monk
     for _ in range(100):
         world.step()
     assert float(abs(world.data.mocap_pos[world.giver_mocap] - start).max()) > 0.005
+
+
+def test_a_grip_point_with_lay_flat_is_where_the_fingers_close_on_the_turned_object():
+    lo, hi = OBJECTS.get("side-box-long").bounds_m
+    grip = (0.0, 0.0, float(hi[2]) - 0.01)  # 1 cm from the box's top end
+    p, R = object_in_palm(HoldType.PINCH, (lo, hi), lay_flat=True, grip_point_m=grip)
+    _, R_laid = object_in_palm(HoldType.PINCH, (lo, hi), lay_flat=True)
+    assert np.allclose(R, R_laid)  # turned as without a grip point: long side along the fingers
+    assert np.allclose(p + R @ np.array(grip), grip_point_palm_m(HoldType.PINCH))

@@ -120,9 +120,9 @@ def object_in_palm(hold: HoldType, bounds_m: tuple[NDArray[np.float64], NDArray[
     end); the open palm lays the object's z axis along the palm normal and rests it on the palm,
     or, with `lay_flat`, lays it on its largest face with its longest side along the fingers, as a
     person hands over a book or a box lying on the palm. `grip_point_m` (object frame; an
-    `ObjectModel`'s own): the point the fingers close on (it takes precedence over `lay_flat` in a
-    grasp hold), or on the open palm the point over the palm's centre (its height still from the
-    bounding box).
+    `ObjectModel`'s own): the point the fingers close on (with `lay_flat`, the object turned by its
+    extents first), or on the open palm the point over the palm's centre (its height still from
+    the bounding box).
     """
     lo, hi = np.asarray(bounds_m[0], float), np.asarray(bounds_m[1], float)
     object_size_m, bottom_offset_m = hi - lo, float(-lo[2])
@@ -142,16 +142,18 @@ def object_in_palm(hold: HoldType, bounds_m: tuple[NDArray[np.float64], NDArray[
         along = max(g[2], 0.5 * object_size_m[0] + 0.005)
         return np.array([g[0] - 0.012, g[1] - (bottom_offset_m + OPEN_PALM_DROP_M), along]) - shift, R
     R = np.column_stack([[0, 0, 1], [0, -1, 0], [1, 0, 0]]).astype(float)
-    if grip_point_m is not None:  # the fingers close on that point
-        return g - R @ np.asarray(grip_point_m, float), R
     if lay_flat:
         # Held by one end: the longest side along the fingers, out past them, and the shortest
         # across the hand between thumb and fingers, so that a gripper of a few centimetres can
         # take the free end across its thin side (the parallel-jaw seed's one-side boxes).
         P, (length, middle, _), _, centre = flat_layout(lo, hi)
         R = R @ P
+        if grip_point_m is not None:  # turned so, the fingers close on that point
+            return g - R @ np.asarray(grip_point_m, float), R
         box_centre = np.array([g[0], -(LAID_GRIP_CLEARANCE_M + 0.5 * middle), g[2] - GRIP_DEPTH_M + 0.5 * length])
         return box_centre - R @ ((lo + hi) / 2), R
+    if grip_point_m is not None:  # the fingers close on that point
+        return g - R @ np.asarray(grip_point_m, float), R
     half_x = 0.5 * object_size_m[0]
     return g + np.array([0, 0, half_x - min(GRIP_DEPTH_M, GRIP_FRACTION * 2 * half_x)]), R
 
