@@ -172,7 +172,8 @@ def test_registered_mesh_box_rests_on_the_table(tmp_path):
 
 @pytest.mark.parametrize("name, content, kwargs, match", [
     ("missing.obj", None, {}, "not found"),
-    ("mesh.ply", "ply\n", {}, r"unsupported extension '\.ply'; accepted: \.obj, \.stl"),
+    ("mesh.off", "OFF\n", {}, r"unsupported extension '\.off'; accepted: \.obj, \.stl, \.ply"),
+    ("broken.ply", "ply\n", {}, "cannot be read as .ply"),
     ("empty.obj", "# nothing here\n", {}, "holds no triangles"),
     ("lines.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\n", {}, "holds no triangles"),
     ("nan.obj", "v 0 0 0\nv .1 0 0\nv 0 .1 0\nv nan 0 .1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n", {}, "not finite"),
@@ -274,6 +275,39 @@ def test_labelled_obj_groups_and_part_files_give_the_same_parts(tmp_path):
     (tmp_path / "mixed.obj").write_text(text.replace("g pound", "g Head_01"))
     with pytest.raises(ConfigError, match="'head_01' beside affordance labels"):
         mesh_object(tmp_path / "mixed.obj")
+
+
+def _labelled_ply(path, parts, label_property="label"):
+    """An ASCII PLY of the part files' triangles, each face labelled with its part's UMD id."""
+    from handoverkit.core.affordance import affordance_id
+
+    vertices, faces = [], []
+    for file, aff in parts:
+        body = file.read_text().splitlines()
+        vs = [[float(x) for x in line.split()[1:4]] for line in body if line.startswith("v ")]
+        fs = [[int(i) - 1 + len(vertices) for i in line.split()[1:]] for line in body if line.startswith("f ")]
+        vertices += vs
+        faces += [(f, affordance_id(aff)) for f in fs]
+    head = ["ply", "format ascii 1.0", f"element vertex {len(vertices)}", "property float x", "property float y",
+            "property float z", f"element face {len(faces)}", "property list uchar int vertex_indices",
+            f"property uchar {label_property}", "end_header"]
+    rows = [" ".join(map(str, v)) for v in vertices] + [f"{len(f)} {' '.join(map(str, f))} {k}" for f, k in faces]
+    path.write_text("\n".join(head + rows) + "\n")
+    return path
+
+
+def test_a_ply_with_face_labels_gives_the_same_parts_as_the_part_files(tmp_path):
+    parts = _two_part_hammer(tmp_path)
+    from_files = mesh_object(parts=parts, name="two-part", category="hammer", decomposition="hull")
+    labelled = mesh_object(_labelled_ply(tmp_path / "hammer.ply", parts), category="hammer", decomposition="hull")
+    assert {p.affordance for p in labelled.parts} == {Affordance.GRASP, Affordance.POUND}
+    assert labelled.size_m == pytest.approx(from_files.size_m)
+    plain = mesh_object(_labelled_ply(tmp_path / "plain.ply", parts, label_property="quality"), decomposition="hull")
+    assert {p.affordance for p in plain.parts} == {Affordance.GRASP}  # no label property: one part, --affordance
+    bad = tmp_path / "bad.ply"
+    bad.write_text((tmp_path / "hammer.ply").read_text().replace(" 5\n", " 9\n"))
+    with pytest.raises(ConfigError, match=r"values \[9\] are not affordances; accepted: 1 grasp"):
+        mesh_object(bad)
 
 
 @pytest.mark.sim

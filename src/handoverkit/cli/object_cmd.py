@@ -20,9 +20,10 @@ def add_object_parser(sub) -> None:
     grp = sub.add_parser("object", help="a mesh of your own as an object file scenes can name (--object OBJECT.json)")
     cmds = grp.add_subparsers(dest="object_cmd", required=True)
     affs = ", ".join(a.value for a in Affordance)
-    p = cmds.add_parser("add", help="write an object file for a mesh (.obj, .stl), or for part files with their affordances")
-    p.add_argument("mesh", nargs="?", metavar="FILE", help="the mesh file (.obj or .stl; an OBJ whose groups are named "
-                                                           "after affordances gives one part per group)")
+    p = cmds.add_parser("add", help="write an object file for a mesh (.obj, .stl, .ply), or for part files with their affordances")
+    p.add_argument("mesh", nargs="?", metavar="FILE", help="the mesh file (.obj, .stl or .ply; an OBJ whose groups are named "
+                                                           "after affordances, or a PLY whose faces carry a 'label' "
+                                                           "of UMD ids 1-7, gives one part per affordance)")
     p.add_argument("--out", required=True, metavar="OBJECT.json", help="the object file to write")
     p.add_argument("--name", help="the object's name (default: the mesh file's stem)")
     p.add_argument("--up-axis", default="+z", help=f"the mesh's axis that points up ({', '.join(UP_AXES)}; default +z)")

@@ -1,4 +1,4 @@
-"""Objects from a user's own mesh files (.obj or .stl, watertight or not, in any unit, any axes).
+"""Objects from a user's own mesh files (.obj, .stl or .ply, watertight or not, in any unit, any axes).
 
 `mesh_object(path, ...)` loads the mesh (trimesh), turns it so that its `up_axis` points up (+z,
 then an extra `rotation_deg`), scales it (`scale`, or `size_m`: its longest side), centres its
@@ -12,7 +12,9 @@ its opening at +z and a long tool lies along x (handle at -x).
 
 Affordances per part: `parts=[("handle.obj", "grasp"), ("head.obj", "pound")]` (part files in
 one frame), or one OBJ whose groups, objects or materials (`g`, `o`, `usemtl`) are named after UMD
-affordances: its faces under each name form one part. Otherwise every part has `affordance`.
+affordances: its faces under each name form one part, or one PLY whose faces carry a `label` (or
+`affordance`) property of UMD ids (1 grasp, 2 cut, 3 scoop, 4 contain, 5 pound, 6 support, 7
+wrap-grasp). Otherwise every part has `affordance`.
 Mass: `mass_kg`, or `density_kg_m3` times the volume (of the mesh if watertight, else of its
 convex hull, said so in the notes of `load_mesh_object`).
 
@@ -37,10 +39,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from handoverkit.core.affordance import NUM_AFFORDANCE_CLASSES, UMD_AFFORDANCES
 from handoverkit.core.errors import ConfigError
 from handoverkit.sim.objects import RGBA, Affordance, MeshGeometry, ObjectModel, ObjectPart
 
-MESH_SUFFIXES = (".obj", ".stl")
+MESH_SUFFIXES = (".obj", ".stl", ".ply")
 DESCRIPTION_SUFFIXES = (".xml", ".urdf")  # an MJCF or URDF file of one object (its first body and those below it)
 ACCEPTED_SUFFIXES = MESH_SUFFIXES + DESCRIPTION_SUFFIXES
 DECOMPOSITIONS = ("vhacd", "hull")  # convex pieces (V-HACD), or the mesh's one convex hull (convex shapes)
@@ -217,12 +220,13 @@ def _read_parts(path: Path, affordance: Affordance) -> list[tuple[str, Affordanc
     object or material names are all affordances, else one with `affordance`."""
     what = f"mesh file {str(path)!r}"
     if not path.is_file():
-        raise ConfigError(f"{what} not found; give the path of a .obj or .stl file (or an object's .xml or .urdf)")
+        raise ConfigError(f"{what} not found; give the path of a .obj, .stl or .ply file (or an object's .xml or .urdf)")
     if path.suffix.lower() not in ACCEPTED_SUFFIXES:
         raise ConfigError(f"{what}: unsupported extension {path.suffix!r}; accepted: {', '.join(ACCEPTED_SUFFIXES)}")
     if path.suffix.lower() in DESCRIPTION_SUFFIXES:
         return _description_parts(path, affordance)
-    labels = _obj_face_labels(path) if path.suffix.lower() == ".obj" else None
+    suffix = path.suffix.lower()
+    labels = _obj_face_labels(path) if suffix == ".obj" else _ply_face_labels(path) if suffix == ".ply" else None
     v, f = _load(path)
     if labels is None:
         return [(_slug(path.stem), affordance, v, f)]
@@ -329,6 +333,40 @@ def _obj_face_labels(path: Path) -> tuple[NDArray[np.float64], dict[str, NDArray
     if any(len(t) and (t.min() < 0 or t.max() >= len(vertices)) for t in tris.values()):
         raise ConfigError(f"mesh file {str(path)!r}: a face names a vertex the file does not have")
     return np.asarray(vertices, float).reshape(-1, 3), tris
+
+
+PLY_LABEL_PROPERTIES = ("label", "affordance")  # a face property of UMD ids: 1 grasp ... 7 wrap-grasp
+
+
+def _ply_face_labels(path: Path) -> tuple[NDArray[np.float64], dict[str, NDArray[np.int64]]] | None:
+    """A PLY's vertices and its triangles by affordance, when its faces carry a `label` (or
+    `affordance`) property of UMD ids (core/affordance.py: 1 grasp, 2 cut, ... 7 wrap-grasp);
+    None without one."""
+    import trimesh
+
+    what = f"mesh file {str(path)!r}"
+    try:
+        mesh = trimesh.load(path, force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many kinds on a broken file
+        raise ConfigError(f"{what} cannot be read as .ply: {type(exc).__name__}: {exc}") from None
+    data = ((getattr(mesh, "metadata", None) or {}).get("_ply_raw") or {}).get("face", {}).get("data") or {}
+    prop = next((k for k in PLY_LABEL_PROPERTIES if k in data), None)
+    if prop is None:
+        return None
+    ids = np.asarray(data[prop]).reshape(-1).astype(np.int64)
+    corners = data.get("vertex_indices")
+    # trimesh fans an n-gon into n - 2 triangles, in the file's order
+    per_face = np.array([len(c) - 2 for c in corners]) if corners is not None and len(corners) == len(ids) else np.ones(len(ids), int)
+    labels = np.repeat(ids, np.maximum(per_face, 0))
+    faces = np.asarray(mesh.faces, np.int64)
+    if len(labels) != len(faces):
+        raise ConfigError(f"{what}: {len(ids)} face labels for {len(faces)} triangles; give a label per face")
+    bad = sorted(set(labels.tolist()) - set(range(1, NUM_AFFORDANCE_CLASSES)))
+    if bad:
+        raise ConfigError(f"{what}: face {prop} values {bad[:5]} are not affordances; accepted: "
+                          + ", ".join(f"{i} {UMD_AFFORDANCES[i]}" for i in range(1, NUM_AFFORDANCE_CLASSES)))
+    tris = {UMD_AFFORDANCES[i]: faces[labels == i] for i in sorted(set(labels.tolist()))}
+    return np.asarray(mesh.vertices, float), tris
 
 
 def _load(path: Path) -> Piece:
