@@ -45,6 +45,11 @@ class FedHANetConfig:
     # fingers at 0.1-0.13 m/s (docs/safety.md).
     track_speed_mps: float = 0.05
     jaw_clearance_m: float = 0.005  # each jaw clears the object by this much when it closes over it
+    # Not in the seed (its network learnt to keep off hands): a candidate whose jaws, on the way in
+    # or closing, come within `hand_clearance_m` of the giver's fingers as MediaPipe finds them in
+    # the frames and their depth is skipped. False: the network alone, as the seed.
+    avoid_hand: bool = True
+    hand_clearance_m: float = 0.01
     max_reach_from_home_m: float = 0.60  # the seed: reachable within 50-60 cm of the home position
     top_k: int = 10
     min_separation_px: int = 8
@@ -63,7 +68,7 @@ class FedHANetConfig:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"{name} must be a positive number, got {value!r}")
-        for name in ("grasp_depth_m", "view_settle_s", "freeze_within_m", "jaw_clearance_m"):
+        for name in ("grasp_depth_m", "view_settle_s", "freeze_within_m", "jaw_clearance_m", "hand_clearance_m"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"{name} must be at least 0, got {getattr(self, name)!r}")
         if not 0.0 <= self.view_elevation_deg <= 60.0:

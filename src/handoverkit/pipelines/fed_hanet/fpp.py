@@ -99,6 +99,7 @@ class FedHANetFPP(FedHANetBase):
             self.object_m = found if found is not None else self.object_m
             self.queue[1:] = [(p, self._camera_at(p)) for p, _ in self.queue[1:]]
             self.visited.append({"located_m": [float(v) for v in self.object_m], "found": found is not None})
+        self.see_fingers(frame)
         cands, best = self.predict(frame.rgb, frame.depth_m, frame.intrinsics, psi)
         if depth_at(frame.depth_m, *best.pixel, window_px=DEPTH_SEARCH_PX) is None and self.retries < cfg.missing_depth_retries:
             # The seed: no depth at the target (reflective, dark), move 2 cm toward it and look again.

@@ -31,15 +31,60 @@ class GraspChoice:
     thetas_deg: tuple[float, ...] = ()
 
 
+PAD_HALF_WIDTH_M = 0.01  # the pads across the closing axis
+PAD_REACH_M = 0.015  # the pads' front edge past the grasp point, along the approach
+
+
+def jaws_clear_of(points_m: NDArray[np.float64], grasp: Pose, *, aperture_m: float, approach_m: float,
+                  clearance_m: float) -> bool:
+    """Whether no point lies where the open jaws pass on their way in (from `approach_m` back along
+    the approach) or close: a box around the grasp, `clearance_m` wider on every side."""
+    if len(points_m) == 0:
+        return True
+    local = (np.asarray(points_m) - np.asarray(grasp.position_m)) @ grasp.rotation
+    inside = ((np.abs(local[:, 0]) < PAD_HALF_WIDTH_M + clearance_m) & (np.abs(local[:, 1]) < aperture_m / 2 + clearance_m)
+              & (local[:, 2] > -approach_m - clearance_m) & (local[:, 2] < PAD_REACH_M + clearance_m))
+    return not bool(inside.any())
+
+
+GRIPPER_HALF_M = 0.05  # the gripper's body around the tool axis, for the reach past the hand
+GRIPPER_LENGTH_M = 0.12  # ... and back along it from the pads
+
+
+def reach_clear_of(points_m: NDArray[np.float64], start_m: NDArray[np.float64], pregrasp: Pose, *,
+                   clearance_m: float, samples: int = 20) -> bool:
+    """Whether the gripper, carried on the straight line from `start_m` to the pre-grasp (the
+    spine's reach) in the pre-grasp's orientation, keeps `clearance_m` from every point."""
+    if len(points_m) == 0:
+        return True
+    R, goal = pregrasp.rotation, np.asarray(pregrasp.position_m)
+    for s in np.linspace(0.0, 1.0, samples):
+        local = (np.asarray(points_m) - ((1 - s) * np.asarray(start_m) + s * goal)) @ R
+        inside = ((np.abs(local[:, 0]) < GRIPPER_HALF_M + clearance_m) & (np.abs(local[:, 1]) < GRIPPER_HALF_M + clearance_m)
+                  & (local[:, 2] > -GRIPPER_LENGTH_M - clearance_m) & (local[:, 2] < PAD_REACH_M + clearance_m))
+        if inside.any():
+            return False
+    return True
+
+
 def choose_in_view(view: int, cands: list[ViewCandidate], T_world_camera: Pose, k: CameraIntrinsics,
                    depth: NDArray[Any], points_m: NDArray[np.float64], *, aperture_m: float, grasp_depth_m: float,
-                   jaw_clearance_m: float) -> GraspChoice | None:
-    """The best candidate of a view that has depth and fits between jaws opening `aperture_m`."""
+                   jaw_clearance_m: float, hand_m: NDArray[np.float64] | None = None, approach_m: float = 0.04,
+                   hand_clearance_m: float = 0.01, reach_from_m: NDArray[np.float64] | None = None) -> GraspChoice | None:
+    """The best candidate of a view that has depth, fits between jaws opening `aperture_m` and,
+    given the giver's finger points `hand_m`, keeps the jaws clear of them (`jaws_clear_of`) and,
+    with `reach_from_m` (where the reach starts), the gripper on its reach too (`reach_clear_of`)."""
     for c in cands:
         d = depth_at(depth, *c.pixel)
         if d is None:
             continue
         grasp, surface = grasp_from_pixel(T_world_camera, k, c.pixel, d, c.theta_deg, grasp_depth_m=grasp_depth_m)
+        if hand_m is not None and not jaws_clear_of(hand_m, grasp, aperture_m=aperture_m, approach_m=approach_m,
+                                                    clearance_m=hand_clearance_m):
+            continue  # the giver's fingers are where the jaws go
+        if hand_m is not None and reach_from_m is not None and not reach_clear_of(
+                hand_m, reach_from_m, backed_off(grasp, approach_m), clearance_m=hand_clearance_m):
+            continue  # the reach to it would pass through the giver's hand
         width = jaw_width_m(points_m, grasp, reach_m=aperture_m / 2 + 0.03)
         if width is not None and width + 2 * jaw_clearance_m > aperture_m:
             continue  # the wide side: the seed grips large objects by their narrowest side
@@ -83,4 +128,5 @@ def closer_camera(frame: RGBDFrame, pixel: tuple[int, int], step_m: float) -> Po
     return Pose(position_m=tuple(np.asarray(T.position_m) + step_m * ray), quat_wxyz=T.quat_wxyz)
 
 
-__all__ = ["GraspChoice", "backed_off", "choose_in_view", "closer_camera", "flipped", "followed_target"]
+__all__ = ["GraspChoice", "backed_off", "choose_in_view", "closer_camera", "flipped", "followed_target", "jaws_clear_of",
+           "reach_clear_of"]

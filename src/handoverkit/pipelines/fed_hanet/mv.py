@@ -34,6 +34,9 @@ class FedHANetMV(FedHANetBase):
     def observe(self, robot: Robot, motion: Motion) -> bool:
         cfg = self.config
         frames = [robot.camera(c).read() for c in cfg.scene_cameras]
+        self.hand_m = np.zeros((0, 3))  # the fingers of this look only: the hand may have moved
+        for frame in frames:
+            self.see_fingers(frame)
         try:
             offer = offered_cloud(frames, self.base, np.asarray(cfg.search_point_m), cfg.depth_clip_m)
         except PerceptionError as exc:

@@ -1,5 +1,6 @@
 """What the Fed-HANet pipelines perceive besides HANet's maps (views.py): where the offer is in the
-scene cameras' fused cloud (MV), the cloud of one wrist frame (FPP), and the virtual views' camera.
+scene cameras' fused cloud (MV), the cloud of one wrist frame (FPP), the giver's fingers from
+MediaPipe's keypoints and the depth, and the virtual views' camera.
 """
 from __future__ import annotations
 
@@ -43,6 +44,40 @@ def frame_points(frame: RGBDFrame, clip_m: float) -> NDArray[np.float64]:
     return fuse_frames([frame], max_range_m=clip_m)[0]
 
 
+# MediaPipe's keypoints along each finger, from the wrist to the tip
+FINGER_CHAINS = ((0, 1, 2, 3, 4), (0, 5, 6, 7, 8), (0, 9, 10, 11, 12), (0, 13, 14, 15, 16), (0, 17, 18, 19, 20))
+
+
+def hand_points_m(frame: RGBDFrame, keypoints_px: Sequence[NDArray[np.float64]], *, window_px: int = 3,
+                  step_m: float = 0.005) -> NDArray[np.float64]:
+    """The giver's fingers in the world: each detected hand's 21 keypoints (pixels) lifted by the
+    median valid depth around them, and points every `step_m` along each finger between lifted
+    keypoints. A keypoint without depth near it is left out (so is its finger segment)."""
+    k, d = frame.intrinsics, np.asarray(frame.depth_m, float)
+    h, w = d.shape
+    out: list[NDArray[np.float64]] = []
+    for kps in keypoints_px:
+        lifted: list[NDArray[np.float64] | None] = []
+        for u, v in np.asarray(kps, float):
+            iu, iv = int(round(u)), int(round(v))
+            win = d[max(iv - window_px, 0):min(iv + window_px + 1, h), max(iu - window_px, 0):min(iu + window_px + 1, w)]
+            z = win[np.isfinite(win) & (win > 0)]
+            if not (0 <= iu < w and 0 <= iv < h) or z.size == 0:
+                lifted.append(None)
+                continue
+            zc = float(np.median(z))
+            cam = np.array([(u - k.cx_px) * zc / k.fx_px, (v - k.cy_px) * zc / k.fy_px, zc])
+            lifted.append(frame.T_world_camera.transform_points(cam[None])[0])
+        for chain in FINGER_CHAINS:
+            for a, b in zip(chain, chain[1:]):
+                pa, pb = lifted[a], lifted[b]
+                if pa is None or pb is None:
+                    continue
+                n = max(2, int(np.ceil(np.linalg.norm(pb - pa) / step_m)) + 1)
+                out.append(pa + np.linspace(0.0, 1.0, n)[:, None] * (pb - pa))
+    return np.concatenate(out) if out else np.zeros((0, 3))
+
+
 def virtual_intrinsics(width_px: int) -> CameraIntrinsics:
     """The virtual views' camera: the D435's colour focal length scaled to `width_px`, 4:3."""
     w = width_px
@@ -51,4 +86,4 @@ def virtual_intrinsics(width_px: int) -> CameraIntrinsics:
     return CameraIntrinsics(width_px=w, height_px=h, fx_px=f, fy_px=f, cx_px=(w - 1) / 2, cy_px=(h - 1) / 2)
 
 
-__all__ = ["OfferedCloud", "frame_points", "offered_cloud", "virtual_intrinsics"]
+__all__ = ["FINGER_CHAINS", "OfferedCloud", "frame_points", "hand_points_m", "offered_cloud", "virtual_intrinsics"]

@@ -37,6 +37,7 @@ from handoverkit.core.camera import CameraIntrinsics, RGBDFrame
 from handoverkit.core.effector import EffectorKind, SetClosure
 from handoverkit.core.geometry import Pose
 from handoverkit.core.unreachable import UnreachableError
+from handoverkit.perception.hand_detectors import HandDetectors
 from handoverkit.pipelines.fed_hanet.config import FedHANetConfig
 from handoverkit.pipelines.fed_hanet.grasp import (
     GraspChoice,
@@ -44,6 +45,7 @@ from handoverkit.pipelines.fed_hanet.grasp import (
     choose_in_view,
     flipped,
 )
+from handoverkit.pipelines.fed_hanet.perception import hand_points_m
 from handoverkit.pipelines.fed_hanet.views import (
     ViewCandidate,
     predict_view,
@@ -78,6 +80,7 @@ class FedHANetBase(HandoverStrategy):
         self.last_failure = "no view yet"
         self.last_perception = None
         self.views: list[dict[str, Any]] = []  # per view: psi, camera pose, candidates, timing
+        self.hand_m = np.zeros((0, 3))
         self.choice: GraspChoice | None = None
         self.frozen: Pose | None = None
         self.base = np.asarray(robot.base_pose().position_m)
@@ -102,13 +105,36 @@ class FedHANetBase(HandoverStrategy):
 
     infer_s: list[float]
     maps: NDArray[np.float32] | None = None  # the last prediction's graspable maps
+    # the giver's finger points seen so far (config.avoid_hand; replaced, never changed in place)
+    hand_m: NDArray[np.float64] = np.zeros((0, 3))
+    detectors: HandDetectors | None = None  # MediaPipe's, built when first asked
 
     def choose(self, robot: Robot, view: int, cands: list[ViewCandidate], T_world_camera: Pose, k: CameraIntrinsics,
                depth: NDArray[Any], points_m: NDArray[np.float64]) -> GraspChoice | None:
-        """The best candidate of a view that has depth and fits between the jaws (grasp.py choose_in_view)."""
+        """The best candidate of a view that has depth, fits between the jaws and keeps them off the
+        giver's fingers seen so far (grasp.py choose_in_view)."""
         cfg = self.config
         return choose_in_view(view, cands, T_world_camera, k, depth, points_m, aperture_m=robot.effector.max_aperture_m,
-                              grasp_depth_m=cfg.grasp_depth_m, jaw_clearance_m=cfg.jaw_clearance_m)
+                              grasp_depth_m=cfg.grasp_depth_m, jaw_clearance_m=cfg.jaw_clearance_m,
+                              hand_m=self.hand_m if cfg.avoid_hand else None, approach_m=cfg.pregrasp_m,
+                              hand_clearance_m=cfg.hand_clearance_m,
+                              # where the reach starts: home (MV), or about where the tour ends (FPP: this view)
+                              reach_from_m=np.asarray(robot.tool_pose().position_m) if len(self.hand_m) else None)
+
+    def see_fingers(self, frame: RGBDFrame) -> None:
+        """Add the giver's fingers MediaPipe finds in `frame` (lifted by its depth) to `hand_m`."""
+        if not self.config.avoid_hand:
+            return
+        if self.detectors is None:
+            self.detectors = HandDetectors(tracking=False)
+        hands = self.detectors.detect_single(frame.rgb)
+        if hands:
+            self.hand_m = np.concatenate([self.hand_m, hand_points_m(frame, [h.keypoints_px for h in hands])])
+
+    def shutdown(self) -> None:
+        detectors, self.detectors = self.detectors, None
+        if detectors is not None:
+            detectors.close()
 
     def toward_user(self, object_m: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(object_m) - self.base
