@@ -358,7 +358,7 @@ def _ply_face_labels(path: Path) -> tuple[NDArray[np.float64], dict[str, NDArray
     # trimesh fans an n-gon into n - 2 triangles, in the file's order
     per_face = np.array([len(c) - 2 for c in corners]) if corners is not None and len(corners) == len(ids) else np.ones(len(ids), int)
     labels = np.repeat(ids, np.maximum(per_face, 0))
-    faces = np.asarray(mesh.faces, np.int64)
+    faces = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64)
     if len(labels) != len(faces):
         raise ConfigError(f"{what}: {len(ids)} face labels for {len(faces)} triangles; give a label per face")
     bad = sorted(set(labels.tolist()) - set(range(1, NUM_AFFORDANCE_CLASSES)))
@@ -366,7 +366,7 @@ def _ply_face_labels(path: Path) -> tuple[NDArray[np.float64], dict[str, NDArray
         raise ConfigError(f"{what}: face {prop} values {bad[:5]} are not affordances; accepted: "
                           + ", ".join(f"{i} {UMD_AFFORDANCES[i]}" for i in range(1, NUM_AFFORDANCE_CLASSES)))
     tris = {UMD_AFFORDANCES[i]: faces[labels == i] for i in sorted(set(labels.tolist()))}
-    return np.asarray(mesh.vertices, float), tris
+    return np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=np.float64), tris
 
 
 def _load(path: Path) -> Piece:
