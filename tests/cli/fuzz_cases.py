@@ -779,7 +779,7 @@ def _add_case(id: str, mesh_name: str, content: str | None, extra: tuple[str, ..
     case(f"object-add-{id}", mesh_name, *expect)(build)
 
 
-_add_case("missing-mesh", "gone.obj", None, (), "not found", ".obj or .stl")
+_add_case("missing-mesh", "gone.obj", None, (), "not found", ".obj, .stl or .ply")
 _add_case("unknown-up-axis", "cube.obj", _CUBE_OBJ, ("--up-axis", "up"), "--up-axis 'up'", "accepted: +z")
 _add_case("millimetres", "mm.obj", _CUBE_OBJ.replace(".05", "500"), (), "no hand-held object", "--size-m", "--scale")
 _add_case("nan-vertex", "nan.obj", _CUBE_OBJ.replace("v 0 0 0", "v nan 0 0"), (), "not finite")
