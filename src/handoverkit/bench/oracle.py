@@ -63,8 +63,15 @@ class OracleParallelJaw(GroundTruthBaseline, HandoverStrategy):
         world = cast(SimWorld, self.world)  # checked in start()
         candidates = grasp_candidates(world)
         # A reach clear of the object first; else one that may graze it on the way (the giver holds it).
-        chosen = next((c for c in candidates[:MAX_TRIED] if self._reachable(robot, c, clear_reach=True)), None)
-        chosen = chosen or next((c for c in candidates[:MAX_TRIED] if self._reachable(robot, c)), None)
+        chosen = fallback = None
+        for c in candidates[:MAX_TRIED]:
+            if not self._reachable(robot, c):
+                continue
+            if reach_is_clear(world, robot.tool_pose(), _backed_off(c.grasp, PREGRASP_BACKOFF_M), c.preshape_m):
+                chosen = c
+                break
+            fallback = fallback or c
+        chosen = chosen or fallback
         if chosen is None:
             raise PlanningError("no grasp fits between the jaws clear of the giver's hand" if not candidates else
                                 f"none of the {min(len(candidates), MAX_TRIED)} best grasps is reachable by the arm "
@@ -77,15 +84,13 @@ class OracleParallelJaw(GroundTruthBaseline, HandoverStrategy):
         return GraspPlan(pregrasp=_backed_off(chosen.grasp, PREGRASP_BACKOFF_M),
                          preshape=SetClosure(closure=float(np.clip(closure, 0.0, 1.0))), object_center_m=obj.position_m)
 
-    def _reachable(self, robot: Robot, cand: GraspCandidate, clear_reach: bool = False) -> bool:
+    def _reachable(self, robot: Robot, cand: GraspCandidate) -> bool:
         world = cast(SimWorld, self.world)
 
         def no_jump_and_clear(chain: tuple[IKSolution, ...]) -> bool:
             pre, at = chain
             return bool(np.abs(at.q_rad - pre.q_rad).max() < 0.8) and _arm_clear(world, at.q_rad)
         pre = _backed_off(cand.grasp, PREGRASP_BACKOFF_M)
-        if clear_reach and not reach_is_clear(world, robot.tool_pose(), pre, cand.preshape_m):
-            return False
         return reach(robot, (pre, cand.grasp), ik_seeds(robot, IK_SEEDS), accept=no_jump_and_clear).reached
 
     def _tracked_grasp(self) -> Pose:

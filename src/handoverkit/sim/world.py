@@ -122,6 +122,7 @@ class SimWorld:
         self.grip_eq = None
         if scene.placement is not None:
             self.giver_mocap = m.body_mocapid[m.body("giver/root").id]
+            self._giver_palm = m.body("giver/palm").id
             self.giver_actuators = {m.actuator_trnid[a, 0]: a for a in range(m.nu)
                                     if m.actuator(a).name.startswith("giver/")}
             eq = [e for e in range(m.neq) if m.equality(e).name == "giver_grip"]
@@ -227,9 +228,9 @@ class SimWorld:
                     self._release()
             else:
                 self._held_since_s = None
-            grip = self._grip_force_n()
+            grip = self._grip_force_n() if cfg.release_pull_n > 0 else None  # felt only by a giver who waits for a pull
             if grip is not None:
-                palm = self.model.body("giver/palm").id
+                palm = self._giver_palm
                 place = d.xmat[palm].reshape(3, 3).T @ (d.xpos[self.object_body] - d.xpos[palm])
                 self.grip_feel.update(np.concatenate([grip, self._giver_contact_force_n()]), place, self.dt)
         else:

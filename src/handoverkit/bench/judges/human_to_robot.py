@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from handoverkit.control.handover import PolicyReport
+from handoverkit.control.handover import Phase, PolicyReport
 from handoverkit.core.outcomes import EpisodeStatus
 from handoverkit.sim.world import GiverState, SimWorld
 
@@ -45,7 +45,7 @@ class HumanToRobotJudge:
             return EpisodeStatus.OBJECT_DROP, "the object fell"
         if w.giver_state is not GiverState.RELEASED:
             # the spine's delivery (a Gymnasium agent's report is always "finished": not for it)
-            kept = report.finished and report.phase == "deliver" and not w.robot_holds_object()
+            kept = report.finished and report.phase == Phase.DELIVER.value and not w.robot_holds_object()
             self.kept_since_s = None if not kept else (self.kept_since_s if self.kept_since_s is not None else t)
             if self.kept_since_s is not None and t - self.kept_since_s > LOST_GRASP_S:
                 return EpisodeStatus.GRASP_FAILURE, "the robot came back without the object: the giver still holds it"
