@@ -2,6 +2,7 @@
 per object, pasted back): F1 and F^w per affordance, the same protocol for every weights file.
 
     .venv/bin/python scripts/affordance_synthetic_compare.py runs/affordance_lite/test [--weights A.pt B.pt] [--no-mirror]
+        [--depth [--focal-px F]]   # with the renders' noisy depth: parts named by their shape, as the pipeline does
 """
 import argparse
 import json
@@ -19,14 +20,20 @@ def main() -> int:
     p.add_argument("--weights", nargs="+", default=[str(UNET_WEIGHTS), str(LITE_WEIGHTS)])
     p.add_argument("--limit", type=int, default=0, help="score only the first N views (0: all)")
     p.add_argument("--no-mirror", action="store_true", help="segment without the mirror image")
+    p.add_argument("--depth", action="store_true", help="segment with the renders' depth (parts named by shape)")
+    p.add_argument("--focal-px", type=float, default=None,
+                   help="the renders' focal length in pixels (default: the segmenter's, 525 px)")
     args = p.parse_args()
-    data = load_dataset(args.renders)
+    data = load_dataset(args.renders, depth=args.depth)
     rgb, labels = data["rgb"], data["labels"]
+    depth = data["depth_m"].astype("float32") if args.depth else None
     if args.limit:
         rgb, labels = rgb[:args.limit], labels[:args.limit]
+        depth = None if depth is None else depth[:args.limit]
     for w in args.weights:
-        print(json.dumps({"weights": w, **evaluate_renders(rgb, labels, AffordanceSegmenter(w, threads=2, mirror=not args.no_mirror)),
-                          "mirror": not args.no_mirror}), flush=True)
+        seg = AffordanceSegmenter(w, threads=2, mirror=not args.no_mirror)
+        print(json.dumps({"weights": w, **evaluate_renders(rgb, labels, seg, depth, args.focal_px), "mirror": not args.no_mirror,
+                          "depth": args.depth}), flush=True)
     return 0
 
 

@@ -557,6 +557,8 @@ case("affordance-weights-missing", "nope.pt")(lambda tmp: _segment(tmp, weights=
 case("affordance-out-not-npy", "--out")(lambda tmp: _segment(tmp)[:-4] + ["--out", str(tmp / OUT / "keep.txt")])
 case("affordance-overlay-not-png", "--overlay")(lambda tmp: _segment(tmp)[:-2] + ["--overlay", str(tmp / OUT / "keep.txt")])
 case("affordance-depth-scale-nan", "--depth-scale")(lambda tmp: _segment(tmp, extra=("--depth-scale", "nan")))
+for _name, _value in [("zero", "0"), ("negative", "-525"), ("nan", "nan"), ("inf", "inf")]:
+    case(f"affordance-focal-{_name}", "focal_px")(lambda tmp, v=_value: _segment(tmp, extra=("--focal-px", v)))
 
 
 # ---- results files (`report`) ----------------------------------------------------------------

@@ -48,3 +48,17 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, weights, capsys):
     assert "holds no labelled image" in capsys.readouterr().err
     assert main(["evaluate", "affordance", str(tmp_path / "empty"), "--weights", str(tmp_path / "w.pt")]) == 2
     assert "are missing" in capsys.readouterr().err
+
+
+def test_depth_beside_the_images_names_parts_by_shape(tmp_path, weights, capsys):
+    _folder(tmp_path / "data")
+    depth = np.full((50, 50), 700, np.uint16)
+    depth[:10] = 0  # missing depth, as a real sensor leaves it
+    cv2.imwrite(str(tmp_path / "data" / "mug_00" / "mug_00_0001_depth.png"), depth)
+    cv2.imwrite(str(tmp_path / "data" / "mug_01" / "mug_01_0001_depth.png"), np.zeros((5, 5), np.uint16))  # wrong size
+    assert main(["evaluate", "affordance", str(tmp_path / "data"), "--weights", weights, "--focal-px", "600"]) == 0
+    assert "parts named by shape in depth: on, focal 600 px; 2 images" in capsys.readouterr().out
+    assert main(["evaluate", "affordance", str(tmp_path / "data"), "--weights", weights, "--no-geometry"]) == 0
+    assert "parts named by shape in depth: off" in capsys.readouterr().out
+    assert main(["evaluate", "affordance", str(tmp_path / "data"), "--weights", weights, "--focal-px", "-3"]) == 2
+    assert "focal_px must be a positive number" in capsys.readouterr().err

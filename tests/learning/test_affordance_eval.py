@@ -21,7 +21,7 @@ class _Fixed:
     def __init__(self, answer):
         self.answer = answer
 
-    def segment(self, rgb, depth_m=None):
+    def segment(self, rgb, depth_m=None, *, focal_px=None):
         return self.answer(rgb)
 
 
@@ -81,7 +81,7 @@ def test_renders_are_segmented_a_crop_per_object_as_the_pipeline_does():
     class _Crop:
         config = _Config()
 
-        def segment(self, rgb, depth_m=None):
+        def segment(self, rgb, depth_m=None, *, focal_px=None):
             crops.append(rgb.shape[:2])
             return np.full(rgb.shape[:2], 2, np.uint8)
 

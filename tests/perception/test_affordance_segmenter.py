@@ -81,3 +81,19 @@ def test_missing_and_broken_weights_say_how_to_make_them(tmp_path):
     meta = json.loads(DEFAULT_WEIGHTS.with_suffix(".json").read_text())
     assert meta["command"].startswith(TRAIN_COMMAND) and "fwb_mean" in meta["test"]
     assert DEFAULT_WEIGHTS.stat().st_size < 2_000_000
+
+
+def test_given_depth_a_part_is_named_by_its_shape(segmenter, monkeypatch):
+    """The network's "scoop" on a flat plate becomes support with depth, stays scoop without it
+    or with `geometry=None`."""
+    logits = np.full((8, 64, 64), -5.0, np.float32)
+    logits[0] = 0.0
+    logits[3, 20:44, 12:52] = 5.0  # a 24 x 40 px part the net calls scoop
+    monkeypatch.setattr(segmenter, "logits", lambda rgb, depth_m=None: logits)
+    rgb = np.zeros((64, 64, 3), np.uint8)
+    depth = np.full((64, 64), 0.70, np.float32) + np.random.default_rng(0).normal(0, 5e-4, (64, 64)).astype(np.float32)
+    assert set(np.unique(segmenter.segment(rgb))) == {0, 3}
+    assert set(np.unique(segmenter.segment(rgb, depth))) == {0, 6}
+    assert segmenter.reads_depth
+    monkeypatch.setattr(segmenter, "geometry", None)
+    assert set(np.unique(segmenter.segment(rgb, depth))) == {0, 3}

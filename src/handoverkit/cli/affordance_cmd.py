@@ -62,6 +62,23 @@ def _atomic_write(path: Path, write) -> str:
     return f"{path} (replaced)" if existed else str(path)
 
 
+def add_geometry_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-geometry", action="store_true",
+                   help="keep the network's part names (default: a scoop, pound or support part is renamed by its "
+                        "shape in the depth image when that is decisive)")
+    p.add_argument("--focal-px", type=float, default=None,
+                   help="the depth camera's focal length in pixels, for the parts' shapes (default 525, Kinect-class)")
+
+
+def geometry_option(args: argparse.Namespace):
+    """The `PartGeometryConfig` the options ask for (None with --no-geometry)."""
+    from handoverkit.perception.affordance_geometry import PartGeometryConfig
+
+    if args.no_geometry:
+        return None
+    return PartGeometryConfig() if args.focal_px is None else PartGeometryConfig(focal_px=args.focal_px)
+
+
 def cmd_affordance_segment(args: argparse.Namespace) -> int:
     try:
         return _segment(args)
@@ -90,7 +107,7 @@ def _segment(args: argparse.Namespace) -> int:
         if depth.shape != rgb.shape[:2]:
             raise ConfigError(f"depth {args.depth} is {depth.shape[1]} x {depth.shape[0]} but the image is "
                               f"{rgb.shape[1]} x {rgb.shape[0]}; they must match")
-    seg = AffordanceSegmenter(args.weights, mirror=not args.no_mirror)
+    seg = AffordanceSegmenter(args.weights, mirror=not args.no_mirror, geometry=geometry_option(args))
     labels = seg.segment(rgb, depth)
     notes = [_atomic_write(out, lambda p: np.save(p, labels))]
     if overlay is not None:
@@ -121,8 +138,9 @@ def add_affordance_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--weights", metavar="W", help="affordance weights .pt (default: the shipped ones)")
     p.add_argument("--no-mirror", action="store_true",
                    help="segment the image only (default: also its mirror image, the probabilities averaged)")
+    add_geometry_options(p)
     p.set_defaults(func=cmd_affordance_segment)
 
 
-__all__ = ["PALETTE", "add_affordance_parser", "cmd_affordance_segment", "draw_affordance_overlay", "read_depth",
-           "read_rgb"]
+__all__ = ["PALETTE", "add_affordance_parser", "add_geometry_options", "cmd_affordance_segment", "draw_affordance_overlay",
+           "geometry_option", "read_depth", "read_rgb"]

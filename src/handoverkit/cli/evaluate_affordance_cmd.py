@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from handoverkit.cli.affordance_cmd import add_geometry_options, geometry_option
 from handoverkit.cli.messages import fail
 from handoverkit.core.affordance import UMD_AFFORDANCES
 from handoverkit.core.errors import HandoverkitError
@@ -59,7 +60,8 @@ def cmd_evaluate_affordance(args: argparse.Namespace) -> int:
             save_png(out / "images" / f"{sample.name.replace('/', '__')}.png", comparison_picture(rgb, truth, pred))
 
     try:
-        segmenter = AffordanceSegmenter(args.weights, threads=args.threads, mirror=not args.no_mirror)
+        segmenter = AffordanceSegmenter(args.weights, threads=args.threads, mirror=not args.no_mirror,
+                                        geometry=geometry_option(args))
         result = evaluate_folder(args.folder, segmenter, on_image=picture,
                                  progress=lambda m: print(f"\r{m[:70]:70s}", end="", file=sys.stderr, flush=True))
     except HandoverkitError as exc:
@@ -67,7 +69,9 @@ def cmd_evaluate_affordance(args: argparse.Namespace) -> int:
         return fail(str(exc))
     print(file=sys.stderr)
     s = result["summary"]
-    print(f"weights {segmenter.weights.name} ({segmenter.config.encoder}); {s['images']} images, {s['skipped']} skipped")
+    shapes = "off" if segmenter.geometry is None else f"on, focal {segmenter.geometry.focal_px:g} px"
+    print(f"weights {segmenter.weights.name} ({segmenter.config.encoder}); parts named by shape in depth: {shapes}; "
+          f"{s['images']} images, {s['skipped']} skipped")
     print(f"{'affordance':12s} {'F1':>6s} {'Fw':>6s}")
     for name in UMD_AFFORDANCES[1:]:
         if f"f1_{name}" in s:
@@ -92,6 +96,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--threads", type=int, default=2, help="CPU threads for the network (default 2)")
     p.add_argument("--no-mirror", action="store_true",
                    help="segment the image only (default: also its mirror image, the probabilities averaged)")
+    add_geometry_options(p)
     p.set_defaults(func=cmd_evaluate_affordance)
 
 

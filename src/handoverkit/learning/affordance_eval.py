@@ -3,7 +3,7 @@
 A sample is an `<id>_rgb.jpg|png` with, beside it, its labels: `<id>_label_rank.npy` (UMD-i's
 H x W x 7 ranks, channel k for affordance k + 1, the pixel's label the channel holding 1) or
 `<id>_label.png|npy` (H x W affordance ids 0-7); `<id>_depth.png` (16-bit millimetres) is read
-when the weights use depth. Folders are searched recursively; a sample whose labels are missing,
+when the segmenter uses depth (depth-input weights, or the parts' shapes). Folders are searched recursively; a sample whose labels are missing,
 unreadable or of another size is reported and skipped, never scored as empty.
 
 Figures, per affordance present in the ground truth: F1 pooled over all pixels of all images
@@ -80,7 +80,8 @@ def read_labels(path: Path) -> NDArray[np.uint8]:
                       f"H x W map of ids 0-{_N - 1}")
 
 
-def _read_depth(path: Path | None, shape: tuple[int, int]) -> NDArray[np.float32] | None:
+def read_depth_png(path: Path | None, shape: tuple[int, int]) -> NDArray[np.float32] | None:
+    """A 16-bit millimetre PNG in metres (NaN where 0); None when absent, unreadable or not `shape`."""
     import cv2
 
     if path is None:
@@ -138,7 +139,8 @@ def evaluate_folder(folder: str | Path, segmenter, *, on_image: Callable[[Labell
         if truth.shape != rgb.shape[:2]:
             problems.append(f"{s.name}: labels {truth.shape} do not match the image {rgb.shape[:2]}; skipped")
             continue
-        depth = _read_depth(s.depth_path, (truth.shape[0], truth.shape[1])) if getattr(segmenter.config, "depth_input", False) else None
+        reads = getattr(segmenter, "reads_depth", getattr(segmenter.config, "depth_input", False))
+        depth = read_depth_png(s.depth_path, (truth.shape[0], truth.shape[1])) if reads else None
         pred = segmenter.segment(rgb, depth)
         scores.add(pred, truth)
         rows.append({"image": s.name, "pixel_accuracy_object": round(float((pred == truth)[truth > 0].mean()), 4)
@@ -153,10 +155,11 @@ def evaluate_folder(folder: str | Path, segmenter, *, on_image: Callable[[Labell
 
 
 def segment_objects_as_pipeline(segmenter, rgb: NDArray[np.uint8], labels: NDArray[np.uint8],
-                                margin: float = 0.25) -> NDArray[np.uint8]:
+                                margin: float = 0.25, depth_m: NDArray | None = None,
+                                focal_px: float | None = None) -> NDArray[np.uint8]:
     """A whole-image prediction made as the robot-to-human pipeline makes it: each object's square
-    crop (its box grown by `margin` a side, plus 8 px) segmented alone and pasted back. The boxes
-    come from the true labels here (the pipeline finds them from depth)."""
+    crop (its box grown by `margin` a side, plus 8 px) segmented alone, with its depth when given,
+    and pasted back. The boxes come from the true labels here (the pipeline finds them from depth)."""
     from handoverkit.learning.affordance_crops import object_boxes
 
     h, w = labels.shape
@@ -166,19 +169,24 @@ def segment_objects_as_pipeline(segmenter, rgb: NDArray[np.uint8], labels: NDArr
         cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
         a, b = int(max(0, cx - half)), int(min(w, cx + half + 1))
         c, d = int(max(0, cy - half)), int(min(h, cy + half + 1))
-        crop = segmenter.segment(np.ascontiguousarray(rgb[c:d, a:b]))
+        crop = segmenter.segment(np.ascontiguousarray(rgb[c:d, a:b]),
+                                 None if depth_m is None else np.ascontiguousarray(depth_m[c:d, a:b], np.float32),
+                                 focal_px=focal_px)
         region = out[c:d, a:b]
         region[crop > 0] = crop[crop > 0]
     return out
 
 
-def evaluate_renders(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], segmenter) -> dict[str, float]:
-    """F1 and F^w per affordance of `segment_objects_as_pipeline` over rendered views (N x H x W)."""
+def evaluate_renders(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], segmenter,
+                     depth_m: NDArray | None = None, focal_px: float | None = None) -> dict[str, float]:
+    """F1 and F^w per affordance of `segment_objects_as_pipeline` over rendered views (N x H x W),
+    with their depth (N x H x W metres, taken by a camera of `focal_px`) when given."""
     scores = AffordanceScores()
-    for image, truth in zip(rgb, labels):
-        scores.add(segment_objects_as_pipeline(segmenter, image, truth), truth)
+    for k, (image, truth) in enumerate(zip(rgb, labels)):
+        scores.add(segment_objects_as_pipeline(segmenter, image, truth, depth_m=None if depth_m is None else depth_m[k],
+                                               focal_px=focal_px), truth)
     return {"images": len(rgb), **scores.summary()}
 
 
-__all__ = ["AffordanceScores", "LabelledImage", "evaluate_folder", "evaluate_renders", "find_samples", "read_labels",
+__all__ = ["AffordanceScores", "LabelledImage", "evaluate_folder", "evaluate_renders", "find_samples", "read_depth_png", "read_labels",
            "segment_objects_as_pipeline"]

@@ -15,6 +15,7 @@ network config, command, data, training time, metrics), remade by TRAIN_COMMAND
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass
 from functools import cache
@@ -26,6 +27,7 @@ from numpy.typing import NDArray
 
 from handoverkit.core.affordance import UMD_AFFORDANCES
 from handoverkit.core.errors import ConfigError
+from handoverkit.perception.affordance_geometry import DEFAULT_PART_GEOMETRY, PartGeometryConfig, refine_by_geometry
 from handoverkit.perception.encoders import BLOCKS
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
@@ -213,11 +215,17 @@ class AffordanceSegmenter:
 
     With `mirror` (the default) the image and its left-right mirror are both segmented and their
     class probabilities averaged: twice the inference time, and on real UMD images a measured
-    gain in every affordance (docs/real_data.md); a part's name then rests on two views of it."""
+    gain in every affordance (docs/real_data.md); a part's name then rests on two views of it.
 
-    def __init__(self, weights: str | Path | None = None, *, threads: int | None = 1, mirror: bool = True) -> None:
+    With `geometry` (the default) and a depth image, each part labelled scoop, pound or support is
+    renamed by its shape in depth when that is decisive (`perception.affordance_geometry`);
+    `geometry=None` keeps the network's names."""
+
+    def __init__(self, weights: str | Path | None = None, *, threads: int | None = 1, mirror: bool = True,
+                 geometry: PartGeometryConfig | None = DEFAULT_PART_GEOMETRY) -> None:
         self.weights = Path(weights) if weights is not None else default_weights()
         self.mirror = mirror
+        self.geometry = geometry
         self.net, self.config, self.meta = load_affordance_net(self.weights)
         if threads is not None:  # process-wide; one thread is the measured default (see docs)
             import torch
@@ -229,6 +237,7 @@ class AffordanceSegmenter:
         """A segmenter over a network in memory (in training, to score it as the command would)."""
         seg = cls.__new__(cls)
         seg.weights, seg.net, seg.config, seg.meta, seg.mirror = Path("<in memory>"), net, config, {}, mirror
+        seg.geometry = None
         return seg
 
     def input_size(self, width_px: int, height_px: int) -> tuple[int, int]:
@@ -266,14 +275,25 @@ class AffordanceSegmenter:
             p = self.net(both).softmax(1)
             return np.ascontiguousarray(((p[0] + torch.flip(p[1], [2])) / 2).log().numpy())
 
-    def segment(self, rgb: NDArray[np.uint8], depth_m: NDArray | None = None) -> NDArray[np.uint8]:
+    def segment(self, rgb: NDArray[np.uint8], depth_m: NDArray | None = None, *,
+                focal_px: float | None = None) -> NDArray[np.uint8]:
         """H x W uint8 affordance ids (UMD order) of an H x W x 3 uint8 RGB image of any size.
-        `depth_m` (H x W metres; 0 or NaN = missing) is read only by weights trained with depth."""
+        `depth_m` (H x W metres; 0 or NaN = missing) is the input of weights trained with depth and
+        what `geometry` measures the parts' shapes in, with the camera's `focal_px` when given."""
         import cv2
 
-        a, _ = _check_image(rgb, depth_m)
+        a, d = _check_image(rgb, depth_m)
         labels = self.logits(a, depth_m).argmax(axis=0).astype(np.uint8)
-        return cv2.resize(labels, (a.shape[1], a.shape[0]), interpolation=cv2.INTER_NEAREST)
+        labels = cv2.resize(labels, (a.shape[1], a.shape[0]), interpolation=cv2.INTER_NEAREST)
+        if self.geometry is not None and d is not None:
+            shapes = self.geometry if focal_px is None else dataclasses.replace(self.geometry, focal_px=float(focal_px))
+            labels = refine_by_geometry(labels, d, shapes)
+        return labels
+
+    @property
+    def reads_depth(self) -> bool:
+        """Whether `segment` uses a depth image when given one (depth-input weights or `geometry`)."""
+        return bool(self.config.depth_input) or self.geometry is not None
 
 
 __all__ = ["DEFAULT_WEIGHTS", "LITE_WEIGHTS", "UNET_WEIGHTS", "AffordanceNetConfig", "AffordanceSegmenter", "AffordanceWeightsError", "TRAIN_COMMAND",

@@ -31,6 +31,9 @@ class RobotToHumanConfig:
     # The affordance segmenter's weights: "" is the shipped default (the pretrained-encoder net),
     # "unet" the small net trained from scratch, else a path to a .pt with its .json.
     segmenter: str = ""
+    # Scoop, pound and support parts renamed by their shape in the depth crop when it is decisive
+    # (perception.affordance_geometry); false keeps the network's names.
+    part_shapes: bool = True
     # The shared phases with this seed's values (`--set spine.FIELD=VALUE`): the pick lifts the
     # object 15 cm off the table before presenting it.
     spine: SpineConfig = field(default_factory=lambda: R2H_SPINE)

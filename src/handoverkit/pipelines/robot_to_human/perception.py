@@ -88,7 +88,8 @@ def locate_object(frame: RGBDFrame, *, base_m: NDArray[np.float64], table_z: flo
     standing = touching_table(pts, table_z)
     if int(standing.sum()) >= cfg.min_object_pixels:
         u, v, pts = u[standing], v[standing], pts[standing]
-    label_map, crop = segment_region(segmenter, frame.rgb, depth, u, v, cfg.crop_margin)
+    label_map, crop = segment_region(segmenter, frame.rgb, depth, u, v, cfg.crop_margin,
+                                     focal_px=0.5 * (frame.intrinsics.fx_px + frame.intrinsics.fy_px))
     labels = label_map[v, u]
     keep = labels > 0
     if int(keep.sum()) < cfg.min_object_pixels:
@@ -130,7 +131,8 @@ def container_estimate(pts: NDArray, lab: NDArray, seen: frozenset[int], table_z
 
 
 def segment_region(segmenter: Any, rgb: NDArray[np.uint8], depth: NDArray[np.float32], u: NDArray, v: NDArray,
-                   crop_margin: float) -> tuple[NDArray[np.uint8], tuple[int, int, int, int]]:
+                   crop_margin: float, *, focal_px: float | None = None
+                   ) -> tuple[NDArray[np.uint8], tuple[int, int, int, int]]:
     """Affordance ids for the whole frame, segmented on a crop around the pixels (u, v) grown by
     `crop_margin` a side: the object then fills the net's input instead of a few of its pixels.
     With the crop (u0, v0, u1, v1), end exclusive."""
@@ -142,7 +144,8 @@ def segment_region(segmenter: Any, rgb: NDArray[np.uint8], depth: NDArray[np.flo
     a, b = int(max(0, cu - half)), int(min(w, cu + half + 1))
     c, d = int(max(0, cv - half)), int(min(h, cv + half + 1))
     out = np.zeros((h, w), np.uint8)
-    out[c:d, a:b] = segmenter.segment(np.ascontiguousarray(rgb[c:d, a:b]), np.ascontiguousarray(depth[c:d, a:b]))
+    out[c:d, a:b] = segmenter.segment(np.ascontiguousarray(rgb[c:d, a:b]), np.ascontiguousarray(depth[c:d, a:b]),
+                                      focal_px=focal_px)
     return out, (a, c, b, d)
 
 

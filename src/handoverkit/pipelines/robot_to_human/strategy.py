@@ -73,10 +73,12 @@ class RobotToHuman(HandoverStrategy):
             raise PerceptionError(f"the robot has no camera {self.config.camera!r} (it has {', '.join(robot.camera_names())})")
         if not robot.has_laser():
             raise PerceptionError("robot-to-human pipelines find the receiver with a 2D laser scanner; the robot has none")
+        from handoverkit.perception.affordance_geometry import PartGeometryConfig
         from handoverkit.perception.affordance_segmenter import UNET_WEIGHTS
 
         choice = self.config.segmenter
-        self.segmenter = AffordanceSegmenter(None if not choice else UNET_WEIGHTS if choice == "unet" else choice)
+        self.segmenter = AffordanceSegmenter(None if not choice else UNET_WEIGHTS if choice == "unet" else choice,
+                                             geometry=PartGeometryConfig() if self.config.part_shapes else None)
         self.sources = load_affordance_models()
         self.rng = np.random.default_rng(int(round(robot.time_s * 1000)) + 17)
         self.estimate: ObjectEstimate | None = None
