@@ -100,3 +100,33 @@ def test_a_depth_reading_segmenter_trains_and_asks_for_depth(tmp_path):
         seg.probabilities(rgb[0])
     with pytest.raises(ConfigError, match="crop's shape"):
         seg.probabilities(rgb[0], depth_m[0, :10], 0.8)
+
+
+def test_the_pretrained_encoder_segmenter_trains_its_decoder_only_and_ships_it_alone(tmp_path):
+    from handoverkit.core.errors import ConfigError
+
+    labels = np.zeros((4, 64, 64), np.uint8)
+    labels[:, 10:40, 10:40], labels[:, 40:60, 40:60] = 1, 2
+    rgb = np.where(labels[..., None] == 1, [200, 150, 120], np.where(labels[..., None] == 2, [30, 200, 40], [60, 60, 60]))
+    rgb = rgb.astype(np.uint8)
+    depth = np.where(labels == 2, -0.2, 0.0).astype(np.float32)
+    config = TrainSegmenterConfig(epochs=1, batch_size=2, threads=1, val_fraction=0.5,
+                                  net=SegmenterNetConfig(encoder="efficientnet-lite0", decoder_channels=16,
+                                                         input_size_px=64, depth_input=True))
+    net, history, _ = train_segmenter(rgb, labels, np.arange(4), config, log=lambda _: None, depth=depth)
+    from handoverkit.perception.encoders import build_efficientnet_lite0
+
+    imagenet = build_efficientnet_lite0(pretrained=True).state_dict()
+    assert all(torch.equal(v, imagenet[k[len("encoder."):]]) for k, v in net.state_dict().items()
+               if k.startswith("encoder."))  # frozen: batch-norm statistics included
+    assert count_parameters(net, trainable=True) < 0.05 * count_parameters(net)
+    pt, _ = save_segmenter(net, config.net, tmp_path / "seg.pt", {})
+    assert not any(k.startswith("encoder.") for k in torch.load(pt, weights_only=True))
+    assert pt.stat().st_size < 200_000
+    seg = LearnedSegmenter(pt)
+    assert seg.config.encoder == "efficientnet-lite0"
+    assert seg.probabilities(rgb[0], np.full((64, 64), 0.8, np.float32), 0.8).shape == (64, 64, 3)
+    with pytest.raises(ConfigError, match="encoder must be one of unet, efficientnet-lite0"):
+        SegmenterNetConfig(encoder="resnet")
+    with pytest.raises(ConfigError, match="multiple of 32"):
+        SegmenterNetConfig(encoder="efficientnet-lite0", input_size_px=48)

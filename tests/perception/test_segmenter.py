@@ -17,8 +17,16 @@ def _iou(a, b):
     return (a & b).sum() / max((a | b).sum(), 1)
 
 
-def test_both_segmenters_are_registered():
-    assert set(SEGMENTERS.names()) == {"learned", "model-free"}
+def test_the_segmenters_are_registered():
+    assert set(SEGMENTERS.names()) == {"learned", "learned-lite", "model-free"}
+
+
+def test_the_pretrained_encoder_weights_ship_and_label_a_crop():
+    seg = make_segmenter("learned-lite")
+    assert seg.config.encoder == "efficientnet-lite0" and seg.weights.name == "segmenter_lite.pt"
+    rgb = np.full((96, 96, 3), 90, np.uint8)
+    probs = seg.probabilities(rgb, np.full((96, 96), 0.8, np.float32), 0.8)
+    assert probs.shape == (96, 96, 3) and np.allclose(probs.sum(-1), 1.0, atol=1e-3)
 
 
 def test_missing_or_corrupt_weights_raise_a_typed_error_naming_the_command(tmp_path):

@@ -6,12 +6,15 @@ ground-truth keypoints projected to pixels, and the hand pose is then estimated 
 the noisy depth as the pipeline does (`estimate_hand_pose`). The score of a view is the IoU of
 the segmenter's object mask with the ground-truth object pixels inside the hand's cube region.
 
-    .venv/bin/python -m handoverkit.learning.evaluate_segmenter
+    .venv/bin/python -m handoverkit.learning.evaluate_segmenter [--weights A.pt B.pt]
+
+`--weights` adds a column per learned segmenter weights file (named by its file name).
 """
 from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -32,15 +35,18 @@ def _iou(a, b) -> float:
 
 
 def compare_segmenters(scenes: Sequence[str] | None = None, segmenters: Sequence[str] = ("learned", "model-free"),
-                       cameras: Sequence[str] = ("front", "side", "overview")) -> list[dict]:
-    """One row per (scene, camera): the object IoU of each segmenter (NaN when the view is unusable)."""
+                       cameras: Sequence[str] = ("front", "side", "overview"), weights: Sequence[str] = ()) -> list[dict]:
+    """One row per (scene, camera): the object IoU of each segmenter (NaN when the view is unusable),
+    and of a learned segmenter per `weights` file (keyed by its file name)."""
     segs = {name: make_segmenter(name) for name in segmenters}
+    segs.update({Path(w).name: make_segmenter("learned", weights=w) for w in weights})
     names = scenes or [n for n in SCENES.names() if SCENES.get(n).giver is not None]
     rows = []
     for scene_name in names:
         world = SimWorld(build_scene(SCENES.get(scene_name)), seed=0)
         try:
-            for cam in cameras:
+            have = {c.mount.name for c in world.scene.cameras}
+            for cam in [c for c in cameras if c in have]:  # the dexterous scenes have their own two cameras
                 frame, seg = world.render(cam, noise=True, segmentation=True)
                 T = frame.T_world_camera.matrix
                 kp = (world.ground_truth().hand_keypoints_m - T[:3, 3]) @ T[:3, :3]
@@ -67,14 +73,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scenes", nargs="*", help="registered scene names (default: every human-to-robot scene)")
     p.add_argument("--segmenters", nargs="*", default=["learned", "model-free"], choices=SEGMENTERS.names())
+    p.add_argument("--weights", nargs="*", default=[], help="learned segmenter weights files, a column each")
     args = p.parse_args(argv)
-    rows = compare_segmenters(args.scenes, args.segmenters)
-    print(f"{'scene':28s} {'camera':9s} {'obj px':>7s} " + " ".join(f"{s:>10s}" for s in args.segmenters))
+    try:
+        rows = compare_segmenters(args.scenes, args.segmenters, weights=args.weights)
+    except HandoverkitError as exc:
+        print(f"error: {' '.join(str(exc).split())}")
+        return 2
+    columns = [*args.segmenters, *(Path(w).name for w in args.weights)]
+    print(f"{'scene':28s} {'camera':9s} {'obj px':>7s} " + " ".join(f"{s[:18]:>18s}" for s in columns))
     for r in rows:
-        cells = " ".join(f"{r.get(s, float('nan')):10.3f}" for s in args.segmenters)
+        cells = " ".join(f"{r.get(s, float('nan')):18.3f}" for s in columns)
         print(f"{r['scene']:28s} {r['camera']:9s} {r.get('object_px', 0):7d} {cells} {r.get('error', '')}")
     scored = [r for r in rows if "error" not in r and r["object_px"] > 0]
-    for s in args.segmenters:
+    for s in columns:
         v = np.array([r[s] for r in scored], float)
         print(f"{s}: mean object IoU {np.nanmean(v):.3f}, median {np.nanmedian(v):.3f}, IoU > 0.5 in "
               f"{int((v > 0.5).sum())}/{len(v)} views with a visible object")

@@ -15,11 +15,17 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.perception.segmenter import SEGMENTER_CLASSES, SegmenterNetConfig, build_segmenter_net, rgb_to_input
+from handoverkit.perception.segmenter import (
+    SEGMENTER_CLASSES,
+    SegmenterNetConfig,
+    build_segmenter_net,
+    rgb_to_input,
+    saved_segmenter_keys,
+)
 
 
-def count_parameters(net) -> int:
-    return int(sum(p.numel() for p in net.parameters()))
+def count_parameters(net, *, trainable: bool = False) -> int:
+    return int(sum(p.numel() for p in net.parameters() if p.requires_grad or not trainable))
 
 
 def confusion_matrix(pred: NDArray, target: NDArray, num_classes: int = len(SEGMENTER_CLASSES)) -> NDArray[np.int64]:
@@ -50,7 +56,8 @@ def save_segmenter(net, config: SegmenterNetConfig, path: str | Path, meta: dict
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    state = {k: v.detach().half() if v.is_floating_point() else v.detach() for k, v in net.state_dict().items()}
+    keep = set(saved_segmenter_keys(net, config))
+    state = {k: v.detach().half() if v.is_floating_point() else v.detach() for k, v in net.state_dict().items() if k in keep}
     torch.save(state, path)
     json_path = path.with_suffix(".json")
     json_path.write_text(json.dumps({"classes": list(SEGMENTER_CLASSES), "net": asdict(config), **meta}, indent=2))

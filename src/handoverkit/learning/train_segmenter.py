@@ -126,10 +126,12 @@ def train_segmenter(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], scene: ND
     train_idx, val_idx = split_by_scene(scene, config.val_fraction, config.seed)
     net = build_segmenter_net(config.net)
     weight = torch.from_numpy(class_weights(labels[train_idx], power=config.class_weight_power))
-    opt = torch.optim.AdamW(net.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay)
+    opt = torch.optim.AdamW([p for p in net.parameters() if p.requires_grad], lr=config.learning_rate,
+                            weight_decay=config.weight_decay)
     steps = config.epochs * int(np.ceil(len(train_idx) / config.batch_size))
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=config.learning_rate, total_steps=steps, pct_start=0.2)
-    log(f"segmenter: {count_parameters(net)} parameters, {len(train_idx)} training and {len(val_idx)} validation "
+    log(f"segmenter ({config.net.encoder}): {count_parameters(net)} parameters "
+        f"({count_parameters(net, trainable=True)} trained), {len(train_idx)} training and {len(val_idx)} validation "
         f"crops ({len(np.unique(scene[val_idx]))} held-out scenes), class weights {np.round(weight.numpy(), 2).tolist()}")
     history = []
     for epoch in range(config.epochs):
@@ -170,6 +172,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--batch-size", type=int, default=16)
     p.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
     p.add_argument("--jobs", type=int, default=1, help="processes generating the data set (default 1)")
+    p.add_argument("--encoder", choices=("unet", "efficientnet-lite0"), default="unet",
+                   help="unet: the compact U-Net trained from scratch (default); efficientnet-lite0: the frozen "
+                        "ImageNet encoder with a decoder trained here")
+    p.add_argument("--decoder-channels", type=int, default=48, help="efficientnet-lite0: the decoder's width (48)")
     p.add_argument("--no-depth", dest="depth", action="store_false",
                    help="train on colour only (default: colour and the crop's depth relative to the hand)")
     return p
@@ -180,7 +186,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = args.out if args.out.suffix == ".pt" else args.out / "segmenter.pt"
     data_cfg = SegmentationDataConfig(samples=args.samples, seed=args.seed, size_px=args.size)
     train_cfg = TrainSegmenterConfig(epochs=args.epochs, batch_size=args.batch_size, seed=args.seed, threads=args.threads,
-                                     net=SegmenterNetConfig(input_size_px=args.size, depth_input=args.depth))
+                                     net=SegmenterNetConfig(input_size_px=args.size, depth_input=args.depth,
+                                                            encoder=args.encoder, decoder_channels=args.decoder_channels))
     if not args.reuse_data:
         manifest = generate_dataset(args.data, data_cfg, jobs=args.jobs)
         print(f"data: {manifest['count']} crops from {manifest['scenes']} scenes in {manifest['seconds']:.0f} s -> {args.data}")
@@ -192,9 +199,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     net.load_state_dict({k: v.half().float() if v.is_floating_point() else v for k, v in net.state_dict().items()})
     final = evaluate(net, rgb[val_idx], labels[val_idx], depth=None if depth is None else depth[val_idx])
     meta = {"command": f"{TRAIN_COMMAND} --samples {args.samples} --epochs {args.epochs} --batch-size {args.batch_size} "
-                       f"--threads {args.threads} --seed {args.seed} --jobs {args.jobs}" + ("" if args.depth else " --no-depth"),
+                       f"--threads {args.threads} --seed {args.seed} --jobs {args.jobs}" + ("" if args.depth else " --no-depth")
+                       + ("" if args.encoder == "unet" else f" --encoder {args.encoder} --decoder-channels "
+                                                             f"{args.decoder_channels}"),
             "data": {k: manifest[k] for k in ("seed", "count", "scenes", "seconds", "class_fractions")},
-            "training": {**asdict(train_cfg), "seconds": round(train_s, 1), "parameters": count_parameters(net)},
+            "training": {**asdict(train_cfg), "seconds": round(train_s, 1), "parameters": count_parameters(net),
+                         "trained_parameters": count_parameters(net, trainable=True)},
             "validation": {"crops": int(len(val_idx)), **final, "note": "last epoch, float16 weights, pixel IoU "
                            "over held-out scenes, at the network's input size"},
             "history": history}
