@@ -73,3 +73,66 @@ def test_a_reach_through_the_givers_hand_is_not_clear_and_one_beside_it_is():
     hand_aside = np.array([[0.4, 0.2, 1.0]])
     assert not reach_clear_of(hand_on_the_way, home, pre, clearance_m=0.01)
     assert reach_clear_of(hand_aside, home, pre, clearance_m=0.01)
+
+
+def _bar_points(y_half_m: float) -> np.ndarray:
+    """A bar across the closing axis at the wall 0.5 m in front of the camera, `2 y_half_m` long."""
+    y = np.linspace(-y_half_m, y_half_m, max(int(2 * y_half_m / 0.001), 1) + 1)
+    return np.column_stack([np.zeros_like(y), y, np.full_like(y, 0.5)])
+
+
+def test_a_candidate_needs_a_surface_between_the_jaws_and_must_lie_near_the_givers_hand():
+    from handoverkit.pipelines.fed_hanet.grasp import choose_in_view
+
+    depth = np.full((30, 40), 0.5, np.float32)
+    cand = [ViewCandidate(pixel=(20, 15), theta_deg=90.0, score=0.9)]  # closing along the image's v: world y
+    kw = dict(aperture_m=0.08, grasp_depth_m=0.01, jaw_clearance_m=0.005)
+    pose = Pose(position_m=(0.0, 0.0, 0.0))
+    assert choose_in_view(0, cand, pose, K, depth, _bar_points(0.01), **kw) is not None  # a 2 cm bar
+    assert choose_in_view(0, cand, pose, K, depth, _bar_points(0.001), **kw) is None  # a 2 mm sliver
+    assert choose_in_view(0, cand, pose, K, depth, np.zeros((0, 3)), **kw) is None  # nothing there
+    hand_far = np.array([[0.0, 0.5, 0.5]])  # half a metre off: the candidate is not what the giver holds
+    assert choose_in_view(0, cand, pose, K, depth, _bar_points(0.01), hand_m=hand_far, **kw) is None
+    hand_near = np.array([[0.0, 0.12, 0.5]])
+    near = choose_in_view(0, cand, pose, K, depth, _bar_points(0.01), hand_m=hand_near, **kw)
+    assert near is not None and near.opening_m == pytest.approx(0.02 + 2 * 0.005 + 0.01, abs=0.002)  # as wide as needed
+
+
+def test_a_keypoint_lifted_onto_what_lies_behind_the_finger_is_left_out():
+    from handoverkit.pipelines.fed_hanet.perception import hand_points_m
+
+    k = CameraIntrinsics(width_px=64, height_px=48, fx_px=50.0, fy_px=50.0, cx_px=31.5, cy_px=23.5)
+    depth = np.full((48, 64), 0.5, np.float32)
+    depth[:, 48:] = 1.2  # the fingertip's window shows only the wall behind it
+    frame = RGBDFrame(rgb=np.zeros((48, 64, 3), np.uint8), depth_m=depth, intrinsics=k,
+                      T_world_camera=Pose(position_m=(0.0, 0.0, 0.0), quat_wxyz=(1.0, 0.0, 0.0, 0.0)))
+    kps = np.tile([10.0, 10.0], (21, 1))
+    kps[5:9, 0] = [20, 30, 40, 55]  # the index's tip over the wall
+    pts = hand_points_m(frame, [kps])
+    assert len(pts) > 0 and pts[:, 2].max() < 0.55
+
+
+def test_the_gripper_body_is_its_palm_behind_narrow_fingers():
+    from handoverkit.pipelines.fed_hanet.grasp import gripper_clear_of
+
+    tcp = Pose(position_m=(0.0, 0.0, 0.0), quat_wxyz=(1.0, 0.0, 0.0, 0.0))  # z the approach, y the closing axis
+    kw = dict(opening_m=0.04, clearance_m=0.0)
+    assert not gripper_clear_of(np.array([[0.0, 0.08, -0.07]]), tcp, **kw)  # beside the fingers, level with the palm
+    assert gripper_clear_of(np.array([[0.0, 0.08, -0.02]]), tcp, **kw)  # beside the fingers, ahead of the palm
+    assert not gripper_clear_of(np.array([[0.0, 0.03, -0.02]]), tcp, **kw)  # on a finger
+    assert gripper_clear_of(np.array([[0.05, 0.0, -0.07]]), tcp, **kw)  # past the palm's 2.2 cm half depth
+
+
+def test_the_forearm_is_taken_on_from_the_wrist_away_from_the_fingers():
+    from handoverkit.pipelines.fed_hanet.perception import hand_points_m
+
+    k = CameraIntrinsics(width_px=64, height_px=48, fx_px=50.0, fy_px=50.0, cx_px=31.5, cy_px=23.5)
+    frame = RGBDFrame(rgb=np.zeros((48, 64, 3), np.uint8), depth_m=np.full((48, 64), 0.5, np.float32), intrinsics=k,
+                      T_world_camera=Pose(position_m=(0.0, 0.0, 0.0), quat_wxyz=(1.0, 0.0, 0.0, 0.0)))
+    kps = np.tile([30.0, 20.0], (21, 1))
+    kps[9] = [40.0, 20.0]  # the middle knuckle right of the wrist: the forearm runs left
+    wrist_x = (30 - k.cx_px) * 0.5 / k.fx_px
+    with_arm = hand_points_m(frame, [kps], forearm_m=0.25)
+    without = hand_points_m(frame, [kps], forearm_m=0.0)
+    assert without[:, 0].min() >= wrist_x - 1e-9
+    assert with_arm[:, 0].min() == pytest.approx(wrist_x - 0.25, abs=0.006)

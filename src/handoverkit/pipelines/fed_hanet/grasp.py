@@ -24,6 +24,7 @@ class GraspChoice:
     grasp: Pose
     surface_m: NDArray[np.float64]  # the seen surface point at the pixel
     jaw_width_m: float | None
+    opening_m: float | None = None  # how wide the jaws open for it (None: fully)
     # For reports: the view the pixel is in (FPP the wrist frame, MV the re-projected view) and its
     # graspable probability per jaw angle (T x H x W, angles `thetas_deg`).
     image: RGBDFrame | None = None
@@ -47,48 +48,85 @@ def jaws_clear_of(points_m: NDArray[np.float64], grasp: Pose, *, aperture_m: flo
     return not bool(inside.any())
 
 
-GRIPPER_HALF_M = 0.05  # the gripper's body around the tool axis, for the reach past the hand
-GRIPPER_LENGTH_M = 0.12  # ... and back along it from the pads
+# The gripper's body behind its fingers, about the tool centre point (tool frame: x across the
+# fingers' width, y the closing axis, z the approach): the Franka Hand's, as the simulated jaw has
+# it (sim/effectors/parallel_jaw.py): fingers 5.4 cm long from the palm to 1 cm past the grasp
+# point, the palm 4.4 x 18 x 6 cm behind them.
+FINGER_BACK_M = 0.044  # the palm's face, behind the grasp point
+FINGER_SIDE_M = 0.02  # a finger and its pad, outside the jaws' opening
+PALM_HALF_M = (0.022, 0.09)
+PALM_DEPTH_M = 0.06
+
+
+def gripper_clear_of(points_m: NDArray[np.float64], tcp: Pose, *, opening_m: float, clearance_m: float) -> bool:
+    """Whether no point lies in the gripper at `tcp` (its palm, and its fingers at `opening_m`),
+    grown by `clearance_m` on every side."""
+    if len(points_m) == 0:
+        return True
+    local = (np.asarray(points_m) - np.asarray(tcp.position_m)) @ tcp.rotation
+    ax, ay, az = np.abs(local[:, 0]), np.abs(local[:, 1]), local[:, 2]
+    fingers = ((ax < PAD_HALF_WIDTH_M + clearance_m) & (ay < opening_m / 2 + FINGER_SIDE_M + clearance_m)
+               & (az > -FINGER_BACK_M - clearance_m) & (az < PAD_REACH_M + clearance_m))
+    palm = ((ax < PALM_HALF_M[0] + clearance_m) & (ay < PALM_HALF_M[1] + clearance_m)
+            & (az > -FINGER_BACK_M - PALM_DEPTH_M - clearance_m) & (az < -FINGER_BACK_M + clearance_m))
+    return not bool((fingers | palm).any())
 
 
 def reach_clear_of(points_m: NDArray[np.float64], start_m: NDArray[np.float64], pregrasp: Pose, *,
-                   clearance_m: float, samples: int = 20) -> bool:
-    """Whether the gripper, carried on the straight line from `start_m` to the pre-grasp (the
-    spine's reach) in the pre-grasp's orientation, keeps `clearance_m` from every point."""
+                   clearance_m: float, opening_m: float = 0.08, grasp: Pose | None = None, samples: int = 20) -> bool:
+    """Whether the gripper (`gripper_clear_of`), carried on the straight line from `start_m` to the
+    pre-grasp (the spine's reach) in the pre-grasp's orientation and then, given `grasp`, on to it
+    (the approach), keeps `clearance_m` from every point."""
     if len(points_m) == 0:
         return True
-    R, goal = pregrasp.rotation, np.asarray(pregrasp.position_m)
-    for s in np.linspace(0.0, 1.0, samples):
-        local = (np.asarray(points_m) - ((1 - s) * np.asarray(start_m) + s * goal)) @ R
-        inside = ((np.abs(local[:, 0]) < GRIPPER_HALF_M + clearance_m) & (np.abs(local[:, 1]) < GRIPPER_HALF_M + clearance_m)
-                  & (local[:, 2] > -GRIPPER_LENGTH_M - clearance_m) & (local[:, 2] < PAD_REACH_M + clearance_m))
-        if inside.any():
-            return False
+    legs = [(np.asarray(start_m, float), np.asarray(pregrasp.position_m, float))]
+    if grasp is not None:
+        legs.append((np.asarray(pregrasp.position_m, float), np.asarray(grasp.position_m, float)))
+    for a, b in legs:
+        for s in np.linspace(0.0, 1.0, samples):
+            at = Pose(position_m=tuple((1 - s) * a + s * b), quat_wxyz=pregrasp.quat_wxyz)
+            if not gripper_clear_of(points_m, at, opening_m=opening_m, clearance_m=clearance_m):
+                return False
     return True
 
 
 def choose_in_view(view: int, cands: list[ViewCandidate], T_world_camera: Pose, k: CameraIntrinsics,
                    depth: NDArray[Any], points_m: NDArray[np.float64], *, aperture_m: float, grasp_depth_m: float,
                    jaw_clearance_m: float, hand_m: NDArray[np.float64] | None = None, approach_m: float = 0.04,
-                   hand_clearance_m: float = 0.01, reach_from_m: NDArray[np.float64] | None = None) -> GraspChoice | None:
-    """The best candidate of a view that has depth, fits between jaws opening `aperture_m` and,
-    given the giver's finger points `hand_m`, keeps the jaws clear of them (`jaws_clear_of`) and,
-    with `reach_from_m` (where the reach starts), the gripper on its reach too (`reach_clear_of`)."""
+                   hand_clearance_m: float = 0.01, reach_from_m: NDArray[np.float64] | None = None,
+                   min_width_m: float = 0.005, near_hand_m: float = 0.25,
+                   open_margin_m: float = 0.01) -> GraspChoice | None:
+    """The best candidate of a view that has depth, a surface at least `min_width_m` across between
+    the jaws (a thinner run is a sliver of stray points: an edge, a cloud's border) that fits jaws
+    opening `aperture_m` and, given the giver's finger points `hand_m`, lies within `near_hand_m` of
+    the hand (what the giver offers is in it), keeps the jaws clear of the fingers (`jaws_clear_of`)
+    and, with `reach_from_m` (where the reach starts), the gripper on its reach too (`reach_clear_of`).
+
+    With the giver's fingers known, the jaws open only as wide as the object needs (its width, the
+    clearance each side and `open_margin_m`; `GraspChoice.opening_m`) and are checked at that
+    opening: fully open jaws would rule out every grasp of a small object held in the fingers."""
+    hand_centre = np.median(hand_m, axis=0) if hand_m is not None and len(hand_m) else None
     for c in cands:
         d = depth_at(depth, *c.pixel)
         if d is None:
             continue
         grasp, surface = grasp_from_pixel(T_world_camera, k, c.pixel, d, c.theta_deg, grasp_depth_m=grasp_depth_m)
-        if hand_m is not None and not jaws_clear_of(hand_m, grasp, aperture_m=aperture_m, approach_m=approach_m,
-                                                    clearance_m=hand_clearance_m):
+        if hand_centre is not None and float(np.linalg.norm(surface - hand_centre)) > near_hand_m:
+            continue  # not what the giver holds out
+        width = jaw_width_m(points_m, grasp, reach_m=aperture_m / 2 + 0.03)
+        if width is None or width < min_width_m:
+            continue  # nothing solid between the jaws
+        if width + 2 * jaw_clearance_m > aperture_m:
+            continue  # the wide side: the seed grips large objects by their narrowest side
+        opening = min(aperture_m, width + 2 * jaw_clearance_m + open_margin_m) if hand_centre is not None else None
+        if hand_m is not None and not jaws_clear_of(hand_m, grasp, aperture_m=opening or aperture_m,
+                                                    approach_m=approach_m, clearance_m=hand_clearance_m):
             continue  # the giver's fingers are where the jaws go
         if hand_m is not None and reach_from_m is not None and not reach_clear_of(
-                hand_m, reach_from_m, backed_off(grasp, approach_m), clearance_m=hand_clearance_m):
+                hand_m, reach_from_m, backed_off(grasp, approach_m), clearance_m=hand_clearance_m,
+                opening_m=opening or aperture_m, grasp=grasp):
             continue  # the reach to it would pass through the giver's hand
-        width = jaw_width_m(points_m, grasp, reach_m=aperture_m / 2 + 0.03)
-        if width is not None and width + 2 * jaw_clearance_m > aperture_m:
-            continue  # the wide side: the seed grips large objects by their narrowest side
-        return GraspChoice(view=view, candidate=c, grasp=grasp, surface_m=surface, jaw_width_m=width)
+        return GraspChoice(view=view, candidate=c, grasp=grasp, surface_m=surface, jaw_width_m=width, opening_m=opening)
     return None
 
 
@@ -128,5 +166,5 @@ def closer_camera(frame: RGBDFrame, pixel: tuple[int, int], step_m: float) -> Po
     return Pose(position_m=tuple(np.asarray(T.position_m) + step_m * ray), quat_wxyz=T.quat_wxyz)
 
 
-__all__ = ["GraspChoice", "backed_off", "choose_in_view", "closer_camera", "flipped", "followed_target", "jaws_clear_of",
-           "reach_clear_of"]
+__all__ = ["GraspChoice", "backed_off", "choose_in_view", "closer_camera", "flipped", "followed_target", "gripper_clear_of",
+           "jaws_clear_of", "reach_clear_of"]

@@ -49,23 +49,34 @@ FINGER_CHAINS = ((0, 1, 2, 3, 4), (0, 5, 6, 7, 8), (0, 9, 10, 11, 12), (0, 13, 1
 
 
 def hand_points_m(frame: RGBDFrame, keypoints_px: Sequence[NDArray[np.float64]], *, window_px: int = 3,
-                  step_m: float = 0.005) -> NDArray[np.float64]:
+                  step_m: float = 0.005, hand_depth_m: float = 0.08, forearm_m: float = 0.25) -> NDArray[np.float64]:
     """The giver's fingers in the world: each detected hand's 21 keypoints (pixels) lifted by the
-    median valid depth around them, and points every `step_m` along each finger between lifted
-    keypoints. A keypoint without depth near it is left out (so is its finger segment)."""
+    nearer half of the valid depth around them (a finger is thin: the window also holds what lies
+    behind it), and points every `step_m` along each finger between lifted keypoints. A keypoint
+    without depth near it, or lifted more than `hand_depth_m` from the hand's median depth (the
+    window held only what lies behind the finger), is left out, and so is its finger segment. The
+    forearm, which MediaPipe does not see, is taken as `forearm_m` on from the wrist away from the
+    middle finger's knuckle (a straight wrist): a grasp or a reach there would meet the giver's arm."""
     k, d = frame.intrinsics, np.asarray(frame.depth_m, float)
     h, w = d.shape
     out: list[NDArray[np.float64]] = []
     for kps in keypoints_px:
-        lifted: list[NDArray[np.float64] | None] = []
+        depths: list[float | None] = []
         for u, v in np.asarray(kps, float):
             iu, iv = int(round(u)), int(round(v))
             win = d[max(iv - window_px, 0):min(iv + window_px + 1, h), max(iu - window_px, 0):min(iu + window_px + 1, w)]
             z = win[np.isfinite(win) & (win > 0)]
-            if not (0 <= iu < w and 0 <= iv < h) or z.size == 0:
+            ok = 0 <= iu < w and 0 <= iv < h and z.size > 0
+            depths.append(float(np.percentile(z, 25)) if ok else None)
+        known = [z for z in depths if z is not None]
+        if not known:
+            continue
+        hand_z = float(np.median(known))
+        lifted: list[NDArray[np.float64] | None] = []
+        for (u, v), zc in zip(np.asarray(kps, float), depths):
+            if zc is None or abs(zc - hand_z) > hand_depth_m:
                 lifted.append(None)
                 continue
-            zc = float(np.median(z))
             cam = np.array([(u - k.cx_px) * zc / k.fx_px, (v - k.cy_px) * zc / k.fy_px, zc])
             lifted.append(frame.T_world_camera.transform_points(cam[None])[0])
         for chain in FINGER_CHAINS:
@@ -75,6 +86,10 @@ def hand_points_m(frame: RGBDFrame, keypoints_px: Sequence[NDArray[np.float64]],
                     continue
                 n = max(2, int(np.ceil(np.linalg.norm(pb - pa) / step_m)) + 1)
                 out.append(pa + np.linspace(0.0, 1.0, n)[:, None] * (pb - pa))
+        wrist, knuckle = lifted[0], lifted[9]
+        if forearm_m > 0 and wrist is not None and knuckle is not None and np.linalg.norm(wrist - knuckle) > 1e-3:
+            back = (wrist - knuckle) / np.linalg.norm(wrist - knuckle)
+            out.append(wrist + np.arange(step_m, forearm_m + 1e-9, step_m)[:, None] * back)
     return np.concatenate(out) if out else np.zeros((0, 3))
 
 

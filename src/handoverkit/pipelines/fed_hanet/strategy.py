@@ -144,7 +144,9 @@ class FedHANetBase(HandoverStrategy):
         choice = cast(GraspChoice, self.choice)  # observe() returned True only with a choice
         cfg = self.config
         q_home = robot.home_joints_rad
-        open_jaws = SetClosure(closure=0.0)
+        aperture = robot.effector.max_aperture_m
+        # the jaws' width is linear in the closure (the simulated jaw and the Franka driver alike)
+        open_jaws = SetClosure(closure=0.0 if choice.opening_m is None else float(np.clip(1 - choice.opening_m / aperture, 0, 1)))
         for grasp in (choice.grasp, flipped(choice.grasp)):  # the jaws are symmetric: half a turn about z is the same grasp
             pre = backed_off(grasp, cfg.pregrasp_m)
             far = float(np.linalg.norm(np.asarray(grasp.position_m) - self.home_tcp)) > cfg.max_reach_from_home_m
