@@ -96,6 +96,11 @@ def test_a_candidate_needs_a_surface_between_the_jaws_and_must_lie_near_the_give
     hand_near = np.array([[0.0, 0.12, 0.5]])
     near = choose_in_view(0, cand, pose, K, depth, _bar_points(0.01), hand_m=hand_near, **kw)
     assert near is not None and near.opening_m == pytest.approx(0.02 + 2 * 0.005 + 0.01, abs=0.002)  # as wide as needed
+    base_behind = np.array([-1.0, 0.0, 0.5])  # the robot's base 1 m from the bar, the hand's fingers 0.1 m nearer
+    hand_nearer = np.array([[-0.1, 0.12, 0.5]])
+    assert choose_in_view(0, cand, pose, K, depth, _bar_points(0.01), hand_m=hand_nearer, base_m=base_behind, **kw) is None
+    base_ahead = np.array([1.0, 0.0, 0.5])  # from the other side the bar is the nearer
+    assert choose_in_view(0, cand, pose, K, depth, _bar_points(0.01), hand_m=hand_nearer, base_m=base_ahead, **kw) is not None
 
 
 def test_a_keypoint_lifted_onto_what_lies_behind_the_finger_is_left_out():
@@ -121,18 +126,3 @@ def test_the_gripper_body_is_its_palm_behind_narrow_fingers():
     assert gripper_clear_of(np.array([[0.0, 0.08, -0.02]]), tcp, **kw)  # beside the fingers, ahead of the palm
     assert not gripper_clear_of(np.array([[0.0, 0.03, -0.02]]), tcp, **kw)  # on a finger
     assert gripper_clear_of(np.array([[0.05, 0.0, -0.07]]), tcp, **kw)  # past the palm's 2.2 cm half depth
-
-
-def test_the_forearm_is_taken_on_from_the_wrist_away_from_the_fingers():
-    from handoverkit.pipelines.fed_hanet.perception import hand_points_m
-
-    k = CameraIntrinsics(width_px=64, height_px=48, fx_px=50.0, fy_px=50.0, cx_px=31.5, cy_px=23.5)
-    frame = RGBDFrame(rgb=np.zeros((48, 64, 3), np.uint8), depth_m=np.full((48, 64), 0.5, np.float32), intrinsics=k,
-                      T_world_camera=Pose(position_m=(0.0, 0.0, 0.0), quat_wxyz=(1.0, 0.0, 0.0, 0.0)))
-    kps = np.tile([30.0, 20.0], (21, 1))
-    kps[9] = [40.0, 20.0]  # the middle knuckle right of the wrist: the forearm runs left
-    wrist_x = (30 - k.cx_px) * 0.5 / k.fx_px
-    with_arm = hand_points_m(frame, [kps], forearm_m=0.25)
-    without = hand_points_m(frame, [kps], forearm_m=0.0)
-    assert without[:, 0].min() >= wrist_x - 1e-9
-    assert with_arm[:, 0].min() == pytest.approx(wrist_x - 0.25, abs=0.006)

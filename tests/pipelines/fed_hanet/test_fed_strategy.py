@@ -57,7 +57,7 @@ def test_fpp_tours_five_views_then_approaches_closed_loop(micro):
     assert out.reason  # an untrained net: the status is not the point, the mechanics below are
     views = [v for v in s.visited if "candidates" in v]
     assert [v["psi_deg"] for v in views] == [90.0, 67.5, 45.0, 22.5, 0.0]
-    assert all(v["candidates"] == 10 for v in views)
+    assert all(0 < v["candidates"] <= s.config.top_k for v in views)
     cams = np.array([v["camera_m"] for v in views])
     assert np.linalg.norm(np.diff(cams, axis=0), axis=1).min() > 0.05  # the arm really carried the camera around
     assert len(_check_plan(s)) == 1
@@ -77,7 +77,7 @@ def test_mv_views_are_virtual_and_the_arm_stays_home_while_looking(micro):
     out = _episode(s, "side-box")
     assert out.reason  # an untrained net: the status is not the point, the mechanics below are
     assert [v["psi_deg"] for v in s.views] == [0.0, 22.5, 45.0, 67.5, 90.0]
-    assert all(v["valid_px"] > 500 and v["candidates"] == 10 for v in s.views)
+    assert all(v["valid_px"] > 500 and 0 < v["candidates"] <= s.config.top_k for v in s.views)
     assert len({tuple(np.round(v["camera_m"], 3)) for v in s.views}) == 5
     plans = _check_plan(s)
     assert len(plans) == 1  # the jaws fit across the chosen side (the box is 5 x 12 x 16 cm, the jaws open 8 cm)

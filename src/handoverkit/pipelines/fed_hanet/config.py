@@ -51,7 +51,7 @@ class FedHANetConfig:
     avoid_hand: bool = True
     hand_clearance_m: float = 0.01
     max_reach_from_home_m: float = 0.60  # the seed: reachable within 50-60 cm of the home position
-    top_k: int = 10
+    top_k: int = 30  # candidates a view offers: the finger checks rule out many near a pinched object
     min_separation_px: int = 8
     scene_cameras: tuple[str, ...] = ("front", "side")  # MV: the two calibrated scene cameras
     view_width_px: int = 320  # MV virtual views (the wrist camera's width here)

@@ -90,22 +90,33 @@ def reach_clear_of(points_m: NDArray[np.float64], start_m: NDArray[np.float64], 
     return True
 
 
+def _out_from(points_m: NDArray[np.float64], base_m: NDArray[np.float64] | None) -> NDArray[np.float64]:
+    """Horizontal distance from the robot's base."""
+    d = np.asarray(points_m, float) - np.asarray(base_m, float)
+    return np.linalg.norm(d[..., :2], axis=-1)
+
+
 def choose_in_view(view: int, cands: list[ViewCandidate], T_world_camera: Pose, k: CameraIntrinsics,
                    depth: NDArray[Any], points_m: NDArray[np.float64], *, aperture_m: float, grasp_depth_m: float,
-                   jaw_clearance_m: float, hand_m: NDArray[np.float64] | None = None, approach_m: float = 0.04,
+                   jaw_clearance_m: float, hand_m: NDArray[np.float64] | None = None,
+                   base_m: NDArray[np.float64] | None = None, approach_m: float = 0.04,
                    hand_clearance_m: float = 0.01, reach_from_m: NDArray[np.float64] | None = None,
-                   min_width_m: float = 0.005, near_hand_m: float = 0.25,
+                   min_width_m: float = 0.005, near_hand_m: float = 0.25, beyond_hand_m: float = 0.05,
                    open_margin_m: float = 0.01) -> GraspChoice | None:
     """The best candidate of a view that has depth, a surface at least `min_width_m` across between
     the jaws (a thinner run is a sliver of stray points: an edge, a cloud's border) that fits jaws
     opening `aperture_m` and, given the giver's finger points `hand_m`, lies within `near_hand_m` of
-    the hand (what the giver offers is in it), keeps the jaws clear of the fingers (`jaws_clear_of`)
-    and, with `reach_from_m` (where the reach starts), the gripper on its reach too (`reach_clear_of`).
+    the hand (what the giver offers is in it) and, given the robot's base `base_m`, no farther out
+    from it than the farthest finger and `beyond_hand_m` (past the hand is the giver's arm: the
+    giver holds the object out toward the robot), keeps the jaws clear of the fingers
+    (`jaws_clear_of`) and, with `reach_from_m` (where the reach starts), the gripper on its reach
+    too (`reach_clear_of`).
 
     With the giver's fingers known, the jaws open only as wide as the object needs (its width, the
     clearance each side and `open_margin_m`; `GraspChoice.opening_m`) and are checked at that
     opening: fully open jaws would rule out every grasp of a small object held in the fingers."""
     hand_centre = np.median(hand_m, axis=0) if hand_m is not None and len(hand_m) else None
+    hand_out = float(np.max(_out_from(hand_m, base_m))) if hand_m is not None and len(hand_m) and base_m is not None else None
     for c in cands:
         d = depth_at(depth, *c.pixel)
         if d is None:
@@ -113,6 +124,8 @@ def choose_in_view(view: int, cands: list[ViewCandidate], T_world_camera: Pose, 
         grasp, surface = grasp_from_pixel(T_world_camera, k, c.pixel, d, c.theta_deg, grasp_depth_m=grasp_depth_m)
         if hand_centre is not None and float(np.linalg.norm(surface - hand_centre)) > near_hand_m:
             continue  # not what the giver holds out
+        if hand_out is not None and _out_from(surface, base_m) > hand_out + beyond_hand_m:
+            continue  # past the hand: the giver's wrist or arm
         width = jaw_width_m(points_m, grasp, reach_m=aperture_m / 2 + 0.03)
         if width is None or width < min_width_m:
             continue  # nothing solid between the jaws

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,37 +49,41 @@ def frame_points(frame: RGBDFrame, clip_m: float) -> NDArray[np.float64]:
 FINGER_CHAINS = ((0, 1, 2, 3, 4), (0, 5, 6, 7, 8), (0, 9, 10, 11, 12), (0, 13, 14, 15, 16), (0, 17, 18, 19, 20))
 
 
-def hand_points_m(frame: RGBDFrame, keypoints_px: Sequence[NDArray[np.float64]], *, window_px: int = 3,
-                  step_m: float = 0.005, hand_depth_m: float = 0.08, forearm_m: float = 0.25) -> NDArray[np.float64]:
-    """The giver's fingers in the world: each detected hand's 21 keypoints (pixels) lifted by the
-    nearer half of the valid depth around them (a finger is thin: the window also holds what lies
-    behind it), and points every `step_m` along each finger between lifted keypoints. A keypoint
-    without depth near it, or lifted more than `hand_depth_m` from the hand's median depth (the
-    window held only what lies behind the finger), is left out, and so is its finger segment. The
-    forearm, which MediaPipe does not see, is taken as `forearm_m` on from the wrist away from the
-    middle finger's knuckle (a straight wrist): a grasp or a reach there would meet the giver's arm."""
+def lifted_keypoints(frame: RGBDFrame, kps: NDArray[np.float64], *, window_px: int = 3,
+                     hand_depth_m: float = 0.08) -> list[NDArray[np.float64] | None]:
+    """One hand's 21 keypoints (pixels) in the world, each lifted by the nearer quarter of the
+    valid depth around it (a finger is thin: the window also holds what lies behind it). None for
+    a keypoint without depth near it, or lifted more than `hand_depth_m` from the hand's median
+    depth (the window held only what lies behind the finger)."""
     k, d = frame.intrinsics, np.asarray(frame.depth_m, float)
     h, w = d.shape
+    depths: list[float | None] = []
+    for u, v in np.asarray(kps, float):
+        iu, iv = int(round(u)), int(round(v))
+        win = d[max(iv - window_px, 0):min(iv + window_px + 1, h), max(iu - window_px, 0):min(iu + window_px + 1, w)]
+        z = win[np.isfinite(win) & (win > 0)]
+        ok = 0 <= iu < w and 0 <= iv < h and z.size > 0
+        depths.append(float(np.percentile(z, 25)) if ok else None)
+    known = [z for z in depths if z is not None]
+    hand_z = float(np.median(known)) if known else 0.0
+    lifted: list[NDArray[np.float64] | None] = []
+    for (u, v), zc in zip(np.asarray(kps, float), depths):
+        if zc is None or abs(zc - hand_z) > hand_depth_m:
+            lifted.append(None)
+            continue
+        cam = np.array([(u - k.cx_px) * zc / k.fx_px, (v - k.cy_px) * zc / k.fy_px, zc])
+        lifted.append(frame.T_world_camera.transform_points(cam[None])[0])
+    return lifted
+
+
+def hand_points_m(frame: RGBDFrame, keypoints_px: Sequence[NDArray[np.float64]], *, step_m: float = 0.005,
+                  **lift: Any) -> NDArray[np.float64]:
+    """The giver's fingers in the world: each detected hand's keypoints lifted (`lifted_keypoints`)
+    and points every `step_m` along each finger between them; a finger segment with an end not
+    lifted is left out."""
     out: list[NDArray[np.float64]] = []
     for kps in keypoints_px:
-        depths: list[float | None] = []
-        for u, v in np.asarray(kps, float):
-            iu, iv = int(round(u)), int(round(v))
-            win = d[max(iv - window_px, 0):min(iv + window_px + 1, h), max(iu - window_px, 0):min(iu + window_px + 1, w)]
-            z = win[np.isfinite(win) & (win > 0)]
-            ok = 0 <= iu < w and 0 <= iv < h and z.size > 0
-            depths.append(float(np.percentile(z, 25)) if ok else None)
-        known = [z for z in depths if z is not None]
-        if not known:
-            continue
-        hand_z = float(np.median(known))
-        lifted: list[NDArray[np.float64] | None] = []
-        for (u, v), zc in zip(np.asarray(kps, float), depths):
-            if zc is None or abs(zc - hand_z) > hand_depth_m:
-                lifted.append(None)
-                continue
-            cam = np.array([(u - k.cx_px) * zc / k.fx_px, (v - k.cy_px) * zc / k.fy_px, zc])
-            lifted.append(frame.T_world_camera.transform_points(cam[None])[0])
+        lifted = lifted_keypoints(frame, kps, **lift)
         for chain in FINGER_CHAINS:
             for a, b in zip(chain, chain[1:]):
                 pa, pb = lifted[a], lifted[b]
@@ -86,10 +91,6 @@ def hand_points_m(frame: RGBDFrame, keypoints_px: Sequence[NDArray[np.float64]],
                     continue
                 n = max(2, int(np.ceil(np.linalg.norm(pb - pa) / step_m)) + 1)
                 out.append(pa + np.linspace(0.0, 1.0, n)[:, None] * (pb - pa))
-        wrist, knuckle = lifted[0], lifted[9]
-        if forearm_m > 0 and wrist is not None and knuckle is not None and np.linalg.norm(wrist - knuckle) > 1e-3:
-            back = (wrist - knuckle) / np.linalg.norm(wrist - knuckle)
-            out.append(wrist + np.arange(step_m, forearm_m + 1e-9, step_m)[:, None] * back)
     return np.concatenate(out) if out else np.zeros((0, 3))
 
 
@@ -101,4 +102,5 @@ def virtual_intrinsics(width_px: int) -> CameraIntrinsics:
     return CameraIntrinsics(width_px=w, height_px=h, fx_px=f, fy_px=f, cx_px=(w - 1) / 2, cy_px=(h - 1) / 2)
 
 
-__all__ = ["FINGER_CHAINS", "OfferedCloud", "frame_points", "hand_points_m", "offered_cloud", "virtual_intrinsics"]
+__all__ = ["FINGER_CHAINS", "OfferedCloud", "frame_points", "hand_points_m", "lifted_keypoints",
+           "offered_cloud", "virtual_intrinsics"]

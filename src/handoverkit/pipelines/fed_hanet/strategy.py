@@ -114,12 +114,14 @@ class FedHANetBase(HandoverStrategy):
         """The best candidate of a view that has depth, fits between the jaws and keeps them off the
         giver's fingers seen so far (grasp.py choose_in_view)."""
         cfg = self.config
+        seen = len(self.hand_m) > 0
         return choose_in_view(view, cands, T_world_camera, k, depth, points_m, aperture_m=robot.effector.max_aperture_m,
                               grasp_depth_m=cfg.grasp_depth_m, jaw_clearance_m=cfg.jaw_clearance_m,
                               hand_m=self.hand_m if cfg.avoid_hand else None, approach_m=cfg.pregrasp_m,
                               hand_clearance_m=cfg.hand_clearance_m,
+                              base_m=np.asarray(robot.base_pose().position_m) if seen else None,
                               # where the reach starts: home (MV), or about where the tour ends (FPP: this view)
-                              reach_from_m=np.asarray(robot.tool_pose().position_m) if len(self.hand_m) else None)
+                              reach_from_m=np.asarray(robot.tool_pose().position_m) if seen else None)
 
     def see_fingers(self, frame: RGBDFrame) -> None:
         """Add the giver's fingers MediaPipe finds in `frame` (lifted by its depth) to `hand_m`."""
