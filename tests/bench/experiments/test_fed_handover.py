@@ -19,6 +19,20 @@ from handoverkit.core.outcomes import EpisodeOutcome, EpisodeStatus, Timings, ap
 from handoverkit.sim.objects import OBJECTS as REGISTERED
 
 
+def test_settings_reach_the_pipeline_they_name_and_not_the_oracle():
+    from handoverkit.bench.policies import POLICIES
+    from handoverkit.core.errors import ConfigError
+
+    trials = plan("fed-handover", 1, overrides=("fed-hanet-mv:hand_clearance_m=0.015", "top_k=12"))
+    by_policy = {t.policy: t.overrides for t in trials}
+    assert by_policy == {"fed-hanet-mv": ("hand_clearance_m=0.015", "top_k=12"), "fed-hanet-fpp": ("top_k=12",),
+                         "oracle-parallel-jaw": ()}
+    mv = POLICIES.get("fed-hanet-mv").build(overrides=by_policy["fed-hanet-mv"])
+    assert mv.strategy.config.hand_clearance_m == 0.015 and mv.strategy.config.top_k == 12
+    with pytest.raises(ConfigError, match="oracle-parallel-jaw is not among"):
+        plan("fed-handover", 1, overrides=("oracle-parallel-jaw:top_k=3",))
+
+
 def test_the_plan_is_the_seeds_study():
     trials = plan("fed-handover")
     assert len(OBJECTS) == 16 and len(ONE_SIDE) == 6 and all(o in REGISTERED for o in OBJECTS)

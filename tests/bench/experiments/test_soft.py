@@ -49,7 +49,7 @@ def test_the_soft_experiments_take_pipeline_settings_checked_before_any_episode(
         plan("soft-1", 1, overrides=("bogus=1",))
     with pytest.raises(ConfigError, match="preshape"):
         plan("soft-1", 1, overrides=("preshape=2",))
-    with pytest.raises(ConfigError, match="not in dex-1"):
+    with pytest.raises(ConfigError, match="no pipeline of experiment dex-1 has a field 'preshape'"):
         plan("dex-1", 1, overrides=("preshape=0.5",))
 
 

@@ -92,11 +92,11 @@ def run_dex_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
     position = trial.condition
     config, hold = trial_scene(trial.object, position)
     entry = POLICIES.get(trial.policy)
-    outcome = run_trial_episode(trial, SCENES_BY_POSITION[position], config, lambda: entry.build(),
-                                max(max_sim_s, 30.0))
+    outcome = run_trial_episode(trial, SCENES_BY_POSITION[position], config,
+                                lambda: entry.build(overrides=trial.overrides), max(max_sim_s, 30.0))
     attempts = sum(e == "approach" for _, e in outcome.events)  # the seed's count: approaches per delivery
     return trial_outcome(outcome, trial, position=position, hold=hold, time_to_handover_s=release_sensed_s(outcome),
-                         attempts=attempts)
+                         attempts=attempts, settings=list(trial.overrides))
 
 
 def release_sensed_s(outcome: EpisodeOutcome) -> float | None:
@@ -153,7 +153,7 @@ figure = report_figure(_draw, figsize=(4, 3))
 
 
 register_experiment(Experiment("dex-1", "dexterous seed, Table II: 15 novel objects x frontal / lateral by dexterous-ahg",
-                               _trials, 20, table, figure, run=run_dex_trial))
+                               _trials, 20, table, figure, run=run_dex_trial, settable=(POLICY,)))
 
 __all__ = ["HOLDS", "NOVEL", "SCENES_BY_POSITION", "handover_times", "hold_for", "register_novel_objects",
            "release_sensed_s", "run_dex_trial", "trial_scene"]

@@ -106,14 +106,16 @@ def run_fed_trial(trial: Trial, max_sim_s: float) -> EpisodeOutcome:
         config = replace(base, giver=replace(cast(GiverConfig, base.giver), **asdict(the_offer),
                                              lay_flat=trial.object in HELD_BY_ONE_END, release_pull_n=RELEASE_PULL_N))
         try:
-            outcome = run_trial_episode(trial, SCENE, config, lambda: entry.build(), max(max_sim_s, 40.0))
+            outcome = run_trial_episode(trial, SCENE, config, lambda: entry.build(overrides=trial.overrides),
+                                        max(max_sim_s, 40.0))
             break
         except SceneError:
             if attempt > REDRAWS:
                 raise
             the_offer = offer(trial.seed, attempt)
     return trial_outcome(outcome, trial, object=trial.object, hold=trial.condition, offer=asdict(the_offer),
-                         offer_redraws=attempt - 1, hand_in=used_hand_in(outcome), **finger_pinch_report(outcome))
+                         offer_redraws=attempt - 1, hand_in=used_hand_in(outcome), settings=list(trial.overrides),
+                         **finger_pinch_report(outcome))
 
 
 def _ok(o: EpisodeOutcome) -> bool:
@@ -170,6 +172,6 @@ figure = report_figure(_draw, 1, 2, figsize=(8, 3.2))
 
 
 register_experiment(Experiment("fed-handover", "parallel-jaw seed, Sec. IV: 16 objects x holds x FPP / MV (and the oracle) handovers",
-                               _trials, 2, table, figure, run=run_fed_trial))
+                               _trials, 2, table, figure, run=run_fed_trial, settable=MODES))
 
 __all__ = ["HOLDS", "METHODS", "OBJECTS", "Offer", "offer", "run_fed_trial", "used_hand_in"]
