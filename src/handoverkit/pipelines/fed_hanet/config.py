@@ -49,7 +49,7 @@ class FedHANetConfig:
     # or closing, come within `hand_clearance_m` of the giver's fingers as MediaPipe finds them in
     # the frames and their depth is skipped. False: the network alone, as the seed.
     avoid_hand: bool = True
-    hand_clearance_m: float = 0.01
+    hand_clearance_m: float = 0.02  # fed-handover: 1 cm pinched the giver in 12 of 64 MV trials, 2 cm in 5
     max_reach_from_home_m: float = 0.60  # the seed: reachable within 50-60 cm of the home position
     top_k: int = 30  # candidates a view offers: the finger checks rule out many near a pinched object
     min_separation_px: int = 8
