@@ -97,7 +97,7 @@ def test_a_candidate_needs_a_surface_between_the_jaws_and_must_lie_near_the_give
     near = choose_in_view(0, cand, pose, K, depth, _bar_points(0.01), hand_m=hand_near, **kw)
     assert near is not None and near.opening_m == pytest.approx(0.02 + 2 * 0.005 + 0.01, abs=0.002)  # as wide as needed
     base_behind = np.array([-1.0, 0.0, 0.5])  # the robot's base 1 m from the bar, the hand's fingers 0.1 m nearer
-    hand_nearer = np.array([[-0.1, 0.12, 0.5]])
+    hand_nearer = np.array([[-0.08, 0.1, 0.5]])
     assert choose_in_view(0, cand, pose, K, depth, _bar_points(0.01), hand_m=hand_nearer, base_m=base_behind, **kw) is None
     base_ahead = np.array([1.0, 0.0, 0.5])  # from the other side the bar is the nearer
     assert choose_in_view(0, cand, pose, K, depth, _bar_points(0.01), hand_m=hand_nearer, base_m=base_ahead, **kw) is not None

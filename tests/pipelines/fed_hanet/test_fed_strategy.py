@@ -73,7 +73,8 @@ def test_fpp_tours_five_views_then_approaches_closed_loop(micro):
 @pytest.mark.episode
 @pytest.mark.sim
 def test_mv_views_are_virtual_and_the_arm_stays_home_while_looking(micro):
-    s = FedHANetMV(model=micro)
+    # an untrained net's pixels fall anywhere: the finger gates (test_fed_grasp.py) would leave none
+    s = FedHANetMV(FedHANetConfig(avoid_hand=False), model=micro)
     out = _episode(s, "side-box")
     assert out.reason  # an untrained net: the status is not the point, the mechanics below are
     assert [v["psi_deg"] for v in s.views] == [0.0, 22.5, 45.0, 67.5, 90.0]

@@ -101,7 +101,7 @@ def choose_in_view(view: int, cands: list[ViewCandidate], T_world_camera: Pose, 
                    jaw_clearance_m: float, hand_m: NDArray[np.float64] | None = None,
                    base_m: NDArray[np.float64] | None = None, approach_m: float = 0.04,
                    hand_clearance_m: float = 0.01, reach_from_m: NDArray[np.float64] | None = None,
-                   min_width_m: float = 0.005, near_hand_m: float = 0.25, beyond_hand_m: float = 0.05,
+                   min_width_m: float = 0.005, near_hand_m: float = 0.15, beyond_hand_m: float = 0.05,
                    open_margin_m: float = 0.01) -> GraspChoice | None:
     """The best candidate of a view that has depth, a surface at least `min_width_m` across between
     the jaws (a thinner run is a sliver of stray points: an edge, a cloud's border) that fits jaws
