@@ -8,7 +8,6 @@ calls), for the default weights unless --weights says otherwise.
 """
 import argparse
 import sys
-import time
 
 import handoverkit  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 
@@ -17,6 +16,7 @@ def main(argv=None) -> int:
     import numpy as np
     import torch
 
+    from handoverkit.bench.measure.call_times import call_times_ms, spread_text
     from handoverkit.perception.affordance_segmenter import AffordanceSegmenter, default_weights
     from handoverkit.sim.scene import build_scene
     from handoverkit.sim.scenes import SCENES
@@ -37,18 +37,11 @@ def main(argv=None) -> int:
     h, w = frame.rgb.shape[:2]
     for what, image, depth in (("frame", frame.rgb, frame.depth_m),
                                ("object crop", frame.rgb[h // 2 - 64:h // 2 + 64, w // 2 - 64:w // 2 + 64], None)):
-        times = []
-        for k in range(args.frames + 2):
-            # a little pixel noise per call, so no call sees the very same input twice
-            rgb = np.clip(image.astype(np.int16) + rng.integers(-3, 4, image.shape), 0, 255).astype(np.uint8)
-            t0 = time.perf_counter()
-            seg.segment(rgb, depth)
-            if k >= 2:
-                times.append(time.perf_counter() - t0)
-        ms = 1000 * np.array(times)
+        # a little pixel noise per call, so no call sees the very same input twice
+        ms = call_times_ms(lambda rgb, depth=depth: seg.segment(rgb, depth), lambda image=image: np.clip(
+            image.astype(np.int16) + rng.integers(-3, 4, image.shape), 0, 255).astype(np.uint8), args.frames)
         print(f"affordance segment ({seg.weights.name}, {seg.config.encoder}, mirror {seg.mirror}), "
-              f"{image.shape[1]} x {image.shape[0]} {what}, {args.threads} torch thread(s): median "
-              f"{np.median(ms):.1f} ms, p90 {np.percentile(ms, 90):.1f} ms over {len(ms)} calls")
+              f"{image.shape[1]} x {image.shape[0]} {what}, {args.threads} torch thread(s): {spread_text(ms)}")
     return 0
 
 

@@ -6,7 +6,6 @@ network run at its input size, Algorithm 1), after two warm-up calls.
 """
 import argparse
 import sys
-import time
 
 import handoverkit  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 
@@ -14,6 +13,7 @@ import handoverkit  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 def main(argv=None) -> int:
     import numpy as np
 
+    from handoverkit.bench.measure.call_times import call_times_ms, spread_text
     from handoverkit.perception.hand_pose import estimate_hand_pose
     from handoverkit.perception.hands_mediapipe import HandDetection
     from handoverkit.perception.segmenter import DEFAULT_WEIGHTS, LearnedSegmenter
@@ -38,16 +38,9 @@ def main(argv=None) -> int:
     hand = estimate_hand_pose(det, frame)
     for w in args.weights:
         seg = LearnedSegmenter(w, threads=args.threads)
-        times = []
-        for k in range(args.calls + 2):
-            t0 = time.perf_counter()
-            seg.object_mask(frame, hand)
-            if k >= 2:
-                times.append(time.perf_counter() - t0)
-        ms = 1000 * np.array(times)
+        ms = call_times_ms(lambda _, seg=seg: seg.object_mask(frame, hand), lambda: None, args.calls)
         print(f"segmenter {seg.weights.name} ({seg.config.encoder}, input {seg.config.input_size_px} px), object_mask on "
-              f"640 x 480, {args.threads} torch thread(s): median {np.median(ms):.1f} ms, p90 "
-              f"{np.percentile(ms, 90):.1f} ms over {len(ms)} calls")
+              f"640 x 480, {args.threads} torch thread(s): {spread_text(ms)}")
     return 0
 
 

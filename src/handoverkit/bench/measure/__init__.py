@@ -8,7 +8,8 @@ matching script in `scripts/` prints (the scripts only parse the command line):
 - `perception_speed`: time per frame of the perception chain (`scripts/bench_perception.py`);
 - `perception_accuracy`: the perception chain against ground truth (`scripts/perception_accuracy.py`);
 - `mediapipe_rate`: how often MediaPipe finds the simulated giver hand (`scripts/mediapipe_detection_rate.py`);
-- `batch_speed`: episodes per hour serially, in local processes and on Ray (`scripts/bench_batch.py`).
+- `batch_speed`: episodes per hour serially, in local processes and on Ray (`scripts/bench_batch.py`);
+- `call_times`: wall time of repeated calls (`scripts/measure_affordance_speed.py`, `scripts/measure_segmenter_speed.py`).
 
 The stiffness measurement (`scripts/measure_stiffness.py`) is `handoverkit.bench.stiffness`.
 The modules are not imported here: some load MediaPipe or OMPL.
