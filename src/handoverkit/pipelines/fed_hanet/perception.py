@@ -6,7 +6,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -77,13 +76,13 @@ def lifted_keypoints(frame: RGBDFrame, kps: NDArray[np.float64], *, window_px: i
 
 
 def hand_points_m(frame: RGBDFrame, keypoints_px: Sequence[NDArray[np.float64]], *, step_m: float = 0.005,
-                  **lift: Any) -> NDArray[np.float64]:
+                  window_px: int = 3, hand_depth_m: float = 0.08) -> NDArray[np.float64]:
     """The giver's fingers in the world: each detected hand's keypoints lifted (`lifted_keypoints`)
     and points every `step_m` along each finger between them; a finger segment with an end not
     lifted is left out."""
     out: list[NDArray[np.float64]] = []
     for kps in keypoints_px:
-        lifted = lifted_keypoints(frame, kps, **lift)
+        lifted = lifted_keypoints(frame, kps, window_px=window_px, hand_depth_m=hand_depth_m)
         for chain in FINGER_CHAINS:
             for a, b in zip(chain, chain[1:]):
                 pa, pb = lifted[a], lifted[b]
