@@ -1,10 +1,17 @@
 """Loaded before any test module: handoverkit sets MUJOCO_GL (headless EGL) before MuJoCo is
 first imported, whichever test module pytest collects first."""
 import functools
+import sys
 
 import pytest
 
 import handoverkit  # noqa: F401
+
+# Where the environment sets PYTHONDONTWRITEBYTECODE (this VM does), every run would compile the
+# package and rewrite the assertions of 200 test modules afresh, and so would every command a test
+# starts: 13 s of collection per worker instead of 6. The caches go in the git-ignored __pycache__
+# folders; commands the tests start read them.
+sys.dont_write_bytecode = False
 
 
 @pytest.fixture

@@ -57,10 +57,10 @@ def test_bad_input_is_one_line_and_keeps_what_is_on_disk(case: Case, tmp_path: P
 
 
 # A few through the console, as a user runs them: nothing but the one line reaches stderr, not
-# even what OpenCV or libpng print on their own for a corrupt image.
-SUBPROCESS = ["recorded-color-truncated", "grasp-rgb-text", "affordance-depth-png-binary", "replay-periods-truncated",
-              "results-status-unknown", "observation-nan", "robot-file-not-toml", "grasp-weights-pt-truncated",
-              "plugin-syntax-error", "federated-simulate-sites-manifest-list", "fed-compare-weights-text"]
+# even what OpenCV or libpng print on their own for a corrupt image. The console adds nothing but
+# that to what the in-process test above checks for every case, so it runs the readers that hand
+# bytes to a C decoder (a recorded frame, a depth PNG), one plain-Python reader and a plugin import.
+SUBPROCESS = ["recorded-color-truncated", "affordance-depth-png-binary", "robot-file-not-toml", "plugin-syntax-error"]
 
 
 @pytest.mark.parametrize("name", SUBPROCESS)

@@ -42,6 +42,8 @@ def _extra(args: argparse.Namespace) -> dict[str, object]:
         extra["round-timeout-s"] = args.round_timeout_s
     if args.min_clients is not None:
         extra["min-clients"] = args.min_clients
+    if args.straggler_grace_s is not None:
+        extra["straggler-grace-s"] = args.straggler_grace_s
     return extra
 
 
@@ -122,6 +124,9 @@ def _fed_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--epochs", type=int, default=5, help="local epochs per round (default 5)")
     p.add_argument("--round-timeout-s", type=float, help="how long a round waits for replies (default 3600)")
     p.add_argument("--min-clients", type=int, help="replies a round needs (default: one per site)")
+    p.add_argument("--straggler-grace-s", type=float,
+                   help="end a round this long after --min-clients replies instead of waiting for every site until "
+                        "the round's timeout (default: wait)")
     p.add_argument("--dp", choices=("off", "server", "client"), default="off",
                    help="differential privacy: fixed clipping on the server or in the clients, plus Gaussian noise")
     p.add_argument("--dp-clip", type=float, help="clipping norm of a client's update (with --dp)")

@@ -8,7 +8,8 @@ import pytest
 from handoverkit.learning.hanet.federated.deploy import DeployConfig, run_deployment
 from handoverkit.learning.hanet.toy import make_toy_sites
 
-TIMEOUT_S = 30.0  # a normal round takes about 15 s here: three ClientApp processes start (torch, Flower)
+TIMEOUT_S = 60.0  # a normal round takes 10-15 s here: three ClientApp processes start (torch, Flower)
+GRACE_S = 3.0  # how long the round with the dead client waits once the other two have replied
 
 
 def _processes_mentioning(text: str) -> list[int]:
@@ -24,8 +25,8 @@ def _processes_mentioning(text: str) -> list[int]:
 
 @pytest.fixture(scope="module")
 def deployment(tmp_path_factory):
-    """About 55-65 s on the shared 2-core VM (start-up, one 15 s round, one round that waits out the
-    30 s timeout for the dead client), shared by both tests below."""
+    """About 35-40 s on the shared 2-core VM (start-up, one normal round, then the round with the
+    dead client, which ends GRACE_S after the other two replies), shared by both tests below."""
     root = tmp_path_factory.mktemp("fed deploy".replace(" ", "_"))
     data = make_toy_sites(root / "data", count=6, test_count=4)
     out = root / "run"
@@ -33,11 +34,11 @@ def deployment(tmp_path_factory):
     rows = run_deployment(DeployConfig(
         sites=tuple(map(str, data["train"])), tests=tuple(map(str, data["test"])), out=str(out), rounds=2,
         extra={"backbone": "micro", "fault-partition": 2, "fault-round": 2, "round-timeout-s": TIMEOUT_S,
-               "min-clients": 2}), progress=lines.append)
+               "min-clients": 2, "straggler-grace-s": GRACE_S}), progress=lines.append)
     return rows, out, lines
 
 
-@pytest.mark.slow(reason="a real SuperLink, 3 SuperNodes and 6 ClientApp processes: about 60 s, shared by the next test")
+@pytest.mark.slow(reason="a real SuperLink, 3 SuperNodes and 6 ClientApp processes: about 35-40 s, shared by the next test")
 def test_fedavg_over_tls_with_authenticated_supernodes(deployment):
     rows, out, lines = deployment
     assert [r["round"] for r in rows] == [0, 1, 2]
@@ -56,4 +57,4 @@ def test_a_client_dying_mid_round_does_not_stall_the_server(deployment):
     received = [ln for ln in lines if "aggregate_train: Received" in ln]
     assert len(received) == 2 and "Received 2 results" in received[1]  # round 2 went on without the dead one
     assert rows[-1]["round"] == 2
-    assert rows[-1]["elapsed_s"] - rows[-2]["elapsed_s"] < TIMEOUT_S + 20
+    assert rows[-1]["elapsed_s"] - rows[-2]["elapsed_s"] < TIMEOUT_S - 15  # ended by the grace, not the timeout

@@ -3,7 +3,8 @@ evaluated on every test folder after each round (JSON lines: round, test set, lo
 the final model saved with its JSON sidecar.
 
 A round waits at most round-timeout-s for replies and needs min-clients of them: a client that dies
-mid-round costs one timeout, not the run (the seed waits for all three, which would stall).
+mid-round costs one timeout, not the run (the seed waits for all three, which would stall). With
+straggler-grace-s it costs that grace after the min-clients replies instead (grid.QuorumGrid).
 """
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ from flwr.serverapp.strategy import (
 )
 
 from handoverkit.learning.hanet.dataset import load_site
+from handoverkit.learning.hanet.federated.grid import QuorumGrid
 from handoverkit.learning.hanet.federated.task import RunSettings, exchanged_state, load_exchanged, model_from
 from handoverkit.learning.hanet.model import save_hanet
 from handoverkit.learning.hanet.train import evaluate
@@ -71,6 +73,8 @@ def main(grid: Grid, context: Context) -> None:
                     f.write(json.dumps(row) + "\n")
         return MetricRecord(out)
 
+    if s.straggler_grace_s > 0:
+        grid = QuorumGrid(grid, quorum=s.min_clients, grace_s=s.straggler_grace_s)
     result = make_strategy(s).start(
         grid=grid, initial_arrays=ArrayRecord(exchanged_state(model)), num_rounds=s.rounds, timeout=s.round_timeout_s,
         train_config=ConfigRecord({"local-epochs": s.local_epochs}), evaluate_fn=evaluate_global if tests else None)

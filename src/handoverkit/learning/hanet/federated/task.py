@@ -36,6 +36,7 @@ class RunSettings:
     model_out: str  # where the server saves the final global model; "" for none
     round_timeout_s: float  # the server waits this long for replies, then aggregates what came
     min_clients: int  # replies (and connected nodes) a round needs
+    straggler_grace_s: float  # > 0: a round waits at most this long after min-clients replies (0: round-timeout-s)
     dp_mode: str  # off, server (server-side clipping) or client (clipping in the client mod)
     dp_noise_multiplier: float
     dp_clipping_norm: float
@@ -52,13 +53,15 @@ class RunSettings:
                     rgb_encoder=str(c.get("rgb-encoder", "resnet")), site_dirs=_split(c["site-dirs"]), test_dirs=_split(c["test-dirs"]),
                     history_file=str(c["history-file"]), model_out=str(c["model-out"]),
                     round_timeout_s=float(c["round-timeout-s"]), min_clients=int(c["min-clients"]),
+                    straggler_grace_s=float(c.get("straggler-grace-s", 0.0)),
                     dp_mode=str(c["dp-mode"]), dp_noise_multiplier=float(c["dp-noise-multiplier"]),
                     dp_clipping_norm=float(c["dp-clipping-norm"]), record_dir=str(c["record-dir"]),
                     fault_partition=int(c["fault-partition"]), fault_round=int(c["fault-round"]), seed=int(c["seed"]))
         except KeyError as exc:
             raise ConfigError(f"run config lacks {exc.args[0]!r} (see app/pyproject.toml [tool.flwr.app.config])") from None
-        if s.rounds < 1 or s.local_epochs < 1 or s.min_clients < 1 or s.round_timeout_s <= 0:
-            raise ConfigError("num-server-rounds, local-epochs and min-clients must be >= 1 and round-timeout-s > 0")
+        if s.rounds < 1 or s.local_epochs < 1 or s.min_clients < 1 or s.round_timeout_s <= 0 or s.straggler_grace_s < 0:
+            raise ConfigError("num-server-rounds, local-epochs and min-clients must be >= 1, round-timeout-s > 0 and"
+                              " straggler-grace-s >= 0")
         if s.dp_mode not in ("off", "server", "client"):
             raise ConfigError(f"dp-mode {s.dp_mode!r}; accepted: off, server, client")
         if s.dp_mode != "off" and (s.dp_clipping_norm <= 0 or s.dp_noise_multiplier < 0):
