@@ -1,61 +1,79 @@
 """QuorumGrid: a round returns when every reply is in, at its timeout, or a grace period after its
-quorum; everything else is forwarded to the Grid it wraps."""
-import time
+quorum; everything else is forwarded to the Grid it wraps. Time is a fake clock that sleeping
+advances, so nothing here depends on the machine's speed."""
 from types import SimpleNamespace
 
 import pytest
 
+from handoverkit.learning.hanet.federated import grid as grid_module
 from handoverkit.learning.hanet.federated.grid import QuorumGrid
+
+
+class _Clock:
+    def __init__(self):
+        self.now = 0.0
+
+    def monotonic(self):
+        return self.now
+
+    def sleep(self, s):
+        self.now += s
+
+
+@pytest.fixture
+def clock(monkeypatch):
+    c = _Clock()
+    monkeypatch.setattr(grid_module, "time", SimpleNamespace(monotonic=c.monotonic, sleep=c.sleep))
+    return c
 
 
 class _ScriptedGrid:
     """Replies to message i arrive reply_after_s[i] seconds after the push (None: never)."""
 
-    def __init__(self, reply_after_s):
-        self.reply_after_s = reply_after_s
+    def __init__(self, reply_after_s, clock):
+        self.reply_after_s, self.clock = reply_after_s, clock
         self.run = "the run"
 
     def push_messages(self, messages):
-        self.pushed_at = time.monotonic()
+        self.pushed_at = self.clock.now
         return [f"m{i}" for i, _ in enumerate(messages)]
 
     def pull_messages(self, ids):
-        now = time.monotonic() - self.pushed_at
+        waited = self.clock.now - self.pushed_at
         return [SimpleNamespace(metadata=SimpleNamespace(reply_to_message_id=i)) for i in sorted(ids)
-                if self.reply_after_s[int(i[1:])] is not None and self.reply_after_s[int(i[1:])] <= now]
+                if self.reply_after_s[int(i[1:])] is not None and self.reply_after_s[int(i[1:])] <= waited]
 
     def get_node_ids(self):
         return [1, 2, 3]
 
 
-def _round(reply_after_s, *, quorum=2, grace_s=0.3, timeout=5.0):
-    grid = QuorumGrid(_ScriptedGrid(reply_after_s), quorum=quorum, grace_s=grace_s, poll_s=0.02)  # type: ignore[arg-type]
-    t0 = time.monotonic()
+def _round(clock, reply_after_s, *, quorum=2, grace_s=3.0, timeout=60.0):
+    grid = QuorumGrid(_ScriptedGrid(reply_after_s, clock), quorum=quorum, grace_s=grace_s, poll_s=0.5)  # type: ignore[arg-type]
     replies = list(grid.send_and_receive([object()] * len(reply_after_s), timeout=timeout))
-    return sorted(r.metadata.reply_to_message_id for r in replies), time.monotonic() - t0
+    return sorted(r.metadata.reply_to_message_id for r in replies), clock.now
 
 
-def test_a_dead_site_costs_the_grace_not_the_timeout():
-    got, took = _round([0.05, 0.1, None])
-    assert got == ["m0", "m1"] and 0.35 <= took < 1.0
+def test_a_dead_site_costs_the_grace_not_the_timeout(clock):
+    got, took = _round(clock, [5.0, 8.0, None])
+    assert got == ["m0", "m1"] and took == pytest.approx(11.0)
 
 
-def test_a_late_reply_within_the_grace_is_kept():
-    got, took = _round([0.05, 0.1, 0.25])
-    assert got == ["m0", "m1", "m2"] and took < 0.4
+def test_a_late_reply_within_the_grace_is_kept_and_ends_the_round(clock):
+    got, took = _round(clock, [5.0, 8.0, 10.0])
+    assert got == ["m0", "m1", "m2"] and took == pytest.approx(10.0)
 
 
-def test_without_a_quorum_the_round_ends_at_its_timeout():
-    got, took = _round([0.05, None, None], timeout=0.5)
-    assert got == ["m0"] and 0.5 <= took < 1.0
+def test_without_a_quorum_the_round_ends_at_its_timeout(clock):
+    got, took = _round(clock, [5.0, None, None], timeout=20.0)
+    assert got == ["m0"] and took == pytest.approx(20.0)
 
 
-def test_everything_else_is_the_wrapped_grids():
-    grid = QuorumGrid(_ScriptedGrid([None]), quorum=1, grace_s=1.0)  # type: ignore[arg-type]
+def test_everything_else_is_the_wrapped_grids(clock):
+    grid = QuorumGrid(_ScriptedGrid([None], clock), quorum=1, grace_s=1.0)  # type: ignore[arg-type]
     assert grid.run == "the run" and list(grid.get_node_ids()) == [1, 2, 3]
 
 
 @pytest.mark.parametrize("kwargs", [dict(quorum=0, grace_s=1.0), dict(quorum=1, grace_s=-1.0)])
-def test_bad_settings_are_refused(kwargs):
+def test_bad_settings_are_refused(kwargs, clock):
     with pytest.raises(ValueError, match="quorum"):
-        QuorumGrid(_ScriptedGrid([]), **kwargs)  # type: ignore[arg-type]
+        QuorumGrid(_ScriptedGrid([], clock), **kwargs)  # type: ignore[arg-type]
