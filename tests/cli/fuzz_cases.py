@@ -788,6 +788,7 @@ _add_case("nan-vertex", "nan.obj", _CUBE_OBJ.replace("v 0 0 0", "v nan 0 0"), ()
 _add_case("empty-mesh", "empty.obj", "# nothing\n", (), "holds no triangles")
 _add_case("bad-affordance", "cube.obj", _CUBE_OBJ, ("--affordance", "hold"), "affordance 'hold'", "accepted: grasp")
 _add_case("part-no-label", "head.obj", _CUBE_OBJ, ("--part", "head.obj"), "file=affordance")
+_add_case("colour-out-of-range", "cube.obj", _CUBE_OBJ, ("--rgba", "1", "2", "0", "1"), "--rgba must be 4 numbers in [0, 1]")
 
 
 def _scene_object(id: str, doc: Any, *expect: str) -> None:
@@ -807,3 +808,4 @@ _scene_object("unknown-key", {**_OBJ_DOC, "colour": "red"}, "unknown keys", "col
 _scene_object("size-text", {**_OBJ_DOC, "size_m": "10 cm"}, "size_m", "a length")
 _scene_object("no-mesh", {"format": "handoverkit-object/1"}, "'mesh'", "'parts'")
 _scene_object("named-as-builtin", {**_OBJ_DOC, "name": "hammer"}, "'hammer'", "registered already")
+_scene_object("colour-out-of-range", {**_OBJ_DOC, "rgba": [1, 2, 0, 1]}, "cube.obj", "rgba must be 4 numbers in [0, 1]")

@@ -124,3 +124,63 @@ def test_an_object_named_like_a_built_in_one_is_refused_at_add(tmp_path, capsys)
     err = capsys.readouterr().err
     assert "'box', the name of a built-in object" in err and "--name" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "b.json").exists()
+
+
+def test_object_add_takes_a_colour_and_refuses_one_out_of_range(tmp_path, capsys):
+    from handoverkit.sim.object_files import load_object_file
+
+    mesh = open_tube_y_up(tmp_path / "tube.obj")
+    out = tmp_path / "yellow.json"
+    assert main(["object", "add", str(mesh), "--up-axis", "+y", "--rgba", "0.95", "0.8", "0.2", "1", "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["rgba"] == [0.95, 0.8, 0.2, 1.0]
+    assert load_object_file(out).model.rgba == (0.95, 0.8, 0.2, 1.0)
+    capsys.readouterr()
+    assert main(["object", "add", str(mesh), "--rgba", "1", "2", "0", "1", "--out", str(tmp_path / "bad.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "tube.obj" in err and "--rgba must be 4 numbers in [0, 1]" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "bad.json").exists()
+
+
+def test_bench_lists_and_names_the_object_file_it_runs_with(tube_file, tmp_path, monkeypatch, capsys, fake_batch):
+    """The suite's scene names name their own objects: each line and the leaderboard say the user's."""
+    monkeypatch.chdir(tmp_path)
+    args = ["bench", "--object", str(tube_file), "--pipelines", "fed-hanet-mv,r2h-rule", "--seeds", "1"]
+    assert main([*args, "--list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "runs/bench/smoke-object-my-tube/episodes.jsonl" in lines[0]
+    episodes = [ln for ln in lines if " seed 0" in ln]
+    assert len(episodes) == 3 and all(ln.endswith("(object my-tube)") for ln in episodes)
+    assert main(args) == 0  # the batch runner is fake_batch's: no episode runs
+    out = capsys.readouterr().out
+    assert "parallel-jaw/banana/pinch/frontal/fed-hanet-mv/0: success (object my-tube)" in out
+    board = (tmp_path / "runs" / "bench" / "smoke-object-my-tube" / "leaderboard.md").read_text()
+    assert board.startswith("# handoverkit bench, suite smoke, with object my-tube\n")
+    assert {j.spec.scene.object for j in fake_batch} == {"my-tube"}
+
+
+@pytest.mark.sim
+@pytest.mark.episode
+def test_a_short_demo_with_the_object_file_shows_it_in_the_report(tmp_path, monkeypatch, capsys):
+    """`demo --object FILE.json` as a user runs it (the default scene), cut to 1.5 simulated s."""
+    from functools import partial
+
+    import imageio.v3 as iio
+
+    import handoverkit.bench.demo as demo
+
+    monkeypatch.setattr(demo, "EpisodeSpec", partial(demo.EpisodeSpec, max_sim_s=1.5))
+    mesh = open_tube_y_up(tmp_path / "tube.obj")
+    magenta = tmp_path / "magenta.json"
+    assert main(["object", "add", str(mesh), "--name", "magenta-tube", "--up-axis", "+y", "--rgba", "1", "0", "1", "1",
+                 "--out", str(magenta)]) == 0
+    out = tmp_path / "demo"
+    assert main(["demo", "--object", str(magenta), "--out", str(out)]) == 0
+    text = (out / "report.md").read_text()
+    assert "object magenta-tube, the giver's open-palm hold" in text
+    (first, *_) = sorted((out / "images").glob("*.png"))
+    image = iio.imread(first)
+    front = image[:, : image.shape[1] // 4].astype(int)  # the scene camera's colour
+    shown = (front[..., 0] > 150) & (front[..., 2] > 150) & (front[..., 1] < 100)
+    assert shown.sum() > 100, "the report's picture does not show the object"
+    outcome = json.loads((out / "outcome.json").read_text())
+    assert outcome["metrics"]["object"] == "magenta-tube" and outcome["status"] != "object_drop"

@@ -420,3 +420,78 @@ def _bounds(model) -> tuple[np.ndarray, np.ndarray]:
     pts = np.vstack([p.mesh.vertices @ quat_to_matrix(np.asarray(p.quat_wxyz)).T + np.asarray(p.pos_m)
                      for p in model.parts if p.collides and p.mesh is not None])
     return pts.min(axis=0), pts.max(axis=0)
+
+
+# ---- a scan's small holes and flipped triangles (a public data set's banana: +y up, a hole) ----
+
+def bent_tube_y_up(path: Path, hole: bool = True, n_u: int = 24, n_v: int = 16) -> Path:
+    """A closed tube bent like a banana (19 cm long, 3.2 cm thick), its ends curving up toward +y
+    as a +y-up data set has it; with `hole`, the two triangles on top of its middle missing."""
+    arc_r, tube_r, angle = 0.1, 0.016, np.radians(110)
+    vs = np.linspace(0, 2 * np.pi, n_v, endpoint=False)
+    rings = [np.array([arc_r * np.sin(u), arc_r * (1 - np.cos(u)), 0.0])
+             + tube_r * (np.cos(vs)[:, None] * [-np.sin(u), np.cos(u), 0.0] + np.sin(vs)[:, None] * [0.0, 0.0, 1.0])
+             for u in np.linspace(-angle / 2, angle / 2, n_u)]
+    v = np.vstack([*rings, rings[0].mean(axis=0), rings[-1].mean(axis=0)])
+    f = []
+    for i in range(n_u - 1):
+        for j in range(n_v):
+            a, b, c, d = i * n_v + j, i * n_v + (j + 1) % n_v, (i + 1) * n_v + j, (i + 1) * n_v + (j + 1) % n_v
+            f += [[a, b, c], [b, d, c]]
+    first, last = n_u * n_v, n_u * n_v + 1  # the end caps
+    f += [[first, (j + 1) % n_v, j] for j in range(n_v)]
+    f += [[last, (n_u - 1) * n_v + j, (n_u - 1) * n_v + (j + 1) % n_v] for j in range(n_v)]
+    if hole:
+        top = 2 * (n_u // 2) * n_v  # v = 0 faces the arc's centre: the top of the middle
+        del f[top:top + 2]
+    return write_obj(path, v, f)
+
+
+def test_a_small_hole_is_closed_for_the_pieces_and_the_volume(tmp_path):
+    from handoverkit.sim.mesh_objects import load_mesh_object
+
+    whole = load_mesh_object(bent_tube_y_up(tmp_path / "whole.obj", hole=False), up_axis="+y", density_kg_m3=1000.0,
+                             cache=False)
+    bitten = load_mesh_object(bent_tube_y_up(tmp_path / "bitten.obj"), up_axis="+y", density_kg_m3=1000.0, cache=False)
+    assert whole.watertight and not bitten.watertight
+    assert bitten.model.size_m == pytest.approx((0.19, 0.032, 0.068), abs=1e-3)  # upright: its ends up
+    # the mass from the density and the tube's own volume, not its convex hull's (1.8 times as much)
+    assert bitten.volume_m3 == pytest.approx(whole.volume_m3, rel=0.01)
+    assert bitten.model.mass_kg == pytest.approx(1000.0 * whole.volume_m3, rel=0.01)
+    hull = ConvexHull(np.vstack([p.mesh.vertices for p in bitten.model.parts if p.visible])).volume
+    assert hull > 1.5 * whole.volume_m3
+    assert [n for n in bitten.notes if n.startswith("bitten.obj is not watertight: 1 small hole")]
+    # V-HACD fills the inside of a closed mesh; of an open one it makes a shell, thinner pieces
+    pieces = sum(p.volume_m3 for p in _pieces(bitten.model))
+    assert 0.9 * whole.volume_m3 < pieces < 1.3 * whole.volume_m3
+    (visual,) = [p for p in bitten.model.parts if p.visible]
+    assert len(visual.mesh.faces) == 2 * (2 * 23 * 16 + 2 * 16 - 2)  # the file's triangles, drawn from both sides
+
+
+def test_an_opening_stays_open(tmp_path):
+    """A tube's open ends are no holes to close: it stays a tube, its volume its convex hull's."""
+    from handoverkit.sim.mesh_objects import load_mesh_object
+
+    loaded = load_mesh_object(open_tube_y_up(tmp_path / "tube.obj"), up_axis="+y", density_kg_m3=1000.0, max_pieces=8)
+    assert not loaded.watertight and not [n for n in loaded.notes if "small hole" in n]
+    inside = np.zeros(3)  # the middle of the tube
+    for p in _pieces(loaded.model):
+        eq = ConvexHull(p.mesh.vertices + p.pos_m).equations
+        assert (eq[:, :3] @ inside + eq[:, 3]).max() > 0, f"{p.name} fills the tube"
+
+
+def test_triangles_wound_against_their_neighbours_are_turned(tmp_path):
+    """A scan with some triangles flipped: the volume (the mass from the density) and the drawn
+    surface are those of the solid."""
+    import trimesh
+
+    from handoverkit.sim.mesh_objects import load_mesh_object
+
+    v, f = box_mesh(0.05, 0.05, 0.1)
+    flipped = [t[::-1] if i in (0, 5, 7) else t for i, t in enumerate(f)]
+    loaded = load_mesh_object(write_obj(tmp_path / "flipped.obj", v, flipped), density_kg_m3=1000.0,
+                              decomposition="hull")
+    assert loaded.watertight and loaded.model.mass_kg == pytest.approx(0.25, rel=1e-6)
+    (visual,) = [p for p in loaded.model.parts if p.visible]
+    drawn = trimesh.Trimesh(visual.mesh.vertices, visual.mesh.faces, process=False)
+    assert drawn.is_winding_consistent and drawn.volume == pytest.approx(2.5e-4, rel=1e-6)  # outward

@@ -90,12 +90,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
         for j in todo:  # the suite's scene key names its own parts: the parts this episode has in their place
             print(f"  {j.policy} {j.spec.scene_name} seed {j.spec.seed}{_parts_of(j.spec.scene, swapped)}")
         return 0
+    scene_of = {job_key(j.spec.scene_name, j.policy, j.spec.seed): j.spec.scene for j in todo}
     for outcome in run_batch(run_job, todo, workers=args.jobs, desc=f"bench {args.suite}", backend=args.backend,
                              address=args.address):
         append_outcome(results, stamp(outcome, args.suite, settings, swapped))
-        note(f"{outcome.episode_id}: {outcome.status.value}")
+        scene = scene_of.get(job_key(outcome.scene, outcome.policy, outcome.seed))
+        note(f"{outcome.episode_id}: {outcome.status.value}{_parts_of(scene, swapped) if scene is not None else ''}")
     outcomes, _ = finished(results, args.suite, settings=settings, parts=swapped)
-    report = write_leaderboard(outcomes, out, f"handoverkit bench, suite {args.suite}")
+    # the suite's scene names name their own parts: the title says what every episode had instead
+    given = [f"{k} {v}" for k, v in parts.items()] + ([f"giver {Path(args.giver).stem}"] if args.giver else [])
+    title = (f"handoverkit bench, suite {args.suite}" + (f", with {', '.join(given)}" if given else "")
+             + "".join(f", --set {kv}" for kv in settings))
+    report = write_leaderboard(outcomes, out, title)
     print(report.read_text().split("\n\n", 2)[2].split("\n\nOther")[0])
     print(f"leaderboard: {report} (and leaderboard.csv, leaderboard.png)")
     return 0

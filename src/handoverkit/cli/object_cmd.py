@@ -10,7 +10,7 @@ from handoverkit.core.errors import ConfigError
 
 # The keywords of sim.mesh_objects' messages and the flags that set them here.
 _FLAGS = {"size_m=": "--size-m", "scale=": "--scale", "size_m (": "--size-m (", "scale (": "--scale (",
-          "mass_kg or density_kg_m3": "--mass-kg or --density", "up axis": "--up-axis"}
+          "mass_kg or density_kg_m3": "--mass-kg or --density", "up axis": "--up-axis", "rgba must": "--rgba must"}
 
 
 def add_object_parser(sub) -> None:
@@ -44,6 +44,8 @@ def add_object_parser(sub) -> None:
                    help="a part file and its affordance (repeatable; part files share one frame), e.g. "
                         "--part handle.obj=grasp --part head.obj=pound")
     p.add_argument("--category", help="a UMD category (hammer, mug, ...) for the robot-to-human rules (default mesh)")
+    p.add_argument("--rgba", type=float, nargs=4, metavar=("R", "G", "B", "A"),
+                   help="its colour, each in [0, 1] (default grey: 0.7 0.7 0.72 1), e.g. --rgba 0.95 0.8 0.2 1")
     p.set_defaults(func=cmd_object_add)
     p = cmds.add_parser("show", help="an object file's size, mass, parts and a check of its mesh")
     p.add_argument("file", metavar="OBJECT.json")
@@ -80,7 +82,7 @@ def cmd_object_add(args: argparse.Namespace) -> int:
     parts = _parts(args)
     settings = {"name": args.name, "up_axis": args.up_axis, "rotation_deg": args.rotation_deg, "size_m": args.size_m,
                 "scale": args.scale, "mass_kg": args.mass_kg, "density_kg_m3": args.density,
-                "grip_point_m": args.grip_point_m, "category": args.category,
+                "grip_point_m": args.grip_point_m, "category": args.category, "rgba": args.rgba,
                 "affordance": None if parts else args.affordance}
     doc = object_file_doc(args.out, mesh=None if parts else args.mesh, parts=parts, **settings)
     try:

@@ -18,6 +18,13 @@ wrap-grasp). Otherwise every part has `affordance`.
 Mass: `mass_kg`, or `density_kg_m3` times the volume (of the mesh if watertight, else of its
 convex hull, said so in the notes of `load_mesh_object`).
 
+A mesh with small holes only (a scan's gaps, a few missing triangles: each hole's edge shorter than
+half the mesh's longest side) is closed, a fan from each hole's centre, for its convex pieces and
+its volume: V-HACD fills the inside of a closed mesh, and of an open one only a shell, so that a
+scanned banana with a hole would rest on slivers and roll. A larger opening (a cup's rim, a
+tube's ends) stays open. The visual mesh is always the file's triangles, those wound against their
+neighbours (a scan's flipped faces) turned to match them.
+
 Register the result to use it in any scene (`compose(scene, object=name)`, `--object name`), or
 write an object file (`sim/object_files.py`, `handoverkit object add`):
 
@@ -54,6 +61,9 @@ UP_AXES = {"+z": ((1, 0, 0), 0.0), "-z": ((1, 0, 0), 180.0), "+y": ((1, 0, 0), 9
 # no hand-held object and almost surely another unit (a mesh in millimetres, say).
 SIDE_RANGE_M = (0.005, 2.0)
 DEFAULT_MASS_KG = 0.1
+# A hole whose edge is shorter than this times the mesh's longest side is closed for the convex
+# pieces and the volume; a longer one is an opening (a cup's rim) and stays open.
+SMALL_HOLE_FRACTION = 0.5
 VOXELS = 100_000  # V-HACD's voxel resolution: about 2 mm voxels on a 10 cm object
 
 Piece = tuple[NDArray[np.float64], NDArray[np.int32]]
@@ -91,7 +101,8 @@ def load_mesh_object(path: str | os.PathLike[str] | None = None, *,
     x, y, z turn (extrinsic, degrees); size_m: scale so the longest side is this; scale: a factor
     (0.001 for millimetres); neither: the units are metres; mass_kg or density_kg_m3 (neither:
     0.1 kg); grip_point_m: where the giver holds it, in the object frame (after the turn, the
-    scale and the centring; default: from its bounding box); category: a UMD category ("hammer",
+    scale and the centring; default: from its bounding box); rgba: its colour (red, green, blue,
+    opacity in [0, 1]); category: a UMD category ("hammer",
     "mug", ...) for the robot-to-human rules; decomposition: "vhacd" (up to max_pieces convex
     pieces) or "hull" (one convex hull per part, for convex shapes); cache: keep the pieces on disk."""
     if (path is None) == (not parts):
@@ -101,7 +112,7 @@ def load_mesh_object(path: str | os.PathLike[str] | None = None, *,
         (Path(f), _affordance(a, str(f))) for f, a in parts]
     what = f"mesh file {str(files[0][0])!r}" if len(files) == 1 else f"mesh object of {len(files)} part files"
     _check_settings(what, size_m, scale, mass_kg, density_kg_m3, up_axis, rotation_deg, grip_point_m,
-                    decomposition, max_pieces)
+                    decomposition, max_pieces, rgba)
     loaded: list[tuple[str, Affordance, NDArray[np.float64], NDArray[np.int32], Path]] = []
     for file, aff in files:
         loaded += [(label, a, v, f, file) for label, a, v, f in _read_parts(file, aff)]
@@ -125,11 +136,16 @@ def load_mesh_object(path: str | os.PathLike[str] | None = None, *,
     watertight, volume, single = True, 0.0, len(loaded) == 1
     for label, aff, v, f, file in loaded:
         v = (v @ R.T - centre) * factor
-        closed, vol = _volume(v, f)
-        watertight &= closed
+        sv, sf, holes = _close_small_holes(v, f)  # the solid the pieces and the volume are of
+        closed, vol = _volume(sv, sf)
+        watertight &= closed and not holes
         volume += vol
         where = file.name if len(loaded) == len(files) else f"{file.name} ({label})"
-        if not closed:
+        if holes:
+            notes.append(f"{where} is not watertight: {holes} small hole{'s' if holes > 1 else ''} (a rim under "
+                         f"{SMALL_HOLE_FRACTION:g} x its longest side) closed for its convex pieces and its volume, "
+                         "drawn from both sides")
+        elif not closed:
             notes.append(f"{where} is not watertight (open, or with holes): drawn from both sides, collides as convex "
                          "pieces" + (", its volume (for the mass from the density) that of its convex hull"
                                      if density_kg_m3 is not None else ""))
@@ -137,7 +153,7 @@ def load_mesh_object(path: str | os.PathLike[str] | None = None, *,
         if decomposition == "hull":
             pieces = [_hull(v)]
         else:
-            pieces = _cached_vhacd(v, f, max_pieces) if cache else _vhacd(v, f, max_pieces)
+            pieces = _cached_vhacd(sv, sf, max_pieces) if cache else _vhacd(sv, sf, max_pieces)
         model_parts.append(ObjectPart(name=f"{base}visual", geom_type="mesh", mesh=MeshGeometry(*_two_sided(v, f)),
                                       collides=False, affordance=aff))
         for i, (pv, pf) in enumerate(pieces):  # each piece at its own centre
@@ -150,7 +166,8 @@ def load_mesh_object(path: str | os.PathLike[str] | None = None, *,
     name = name or _slug(files[0][0].stem)
     grip = None if grip_point_m is None else tuple(float(x) for x in grip_point_m)
     model = ObjectModel(name=name, category=category, source="mesh file", parts=tuple(model_parts), mass_kg=float(mass),
-                        rgba=rgba, dark_or_shiny=dark_or_shiny, grip_point_m=grip)  # type: ignore[arg-type]
+                        rgba=tuple(float(c) for c in rgba), dark_or_shiny=dark_or_shiny,  # type: ignore[arg-type]
+                        grip_point_m=grip)  # type: ignore[arg-type]
     return LoadedMesh(model=model, watertight=watertight, volume_m3=volume,
                       pieces=sum(p.collides for p in model_parts), notes=tuple(notes))
 
@@ -168,7 +185,7 @@ def _affordance(value: Affordance | str, where: str) -> Affordance:
 
 
 def _check_settings(what: str, size_m, scale, mass_kg, density, up_axis, rotation_deg, grip_point_m,
-                    decomposition, max_pieces) -> None:
+                    decomposition, max_pieces, rgba) -> None:
     def positive(x) -> bool:
         return isinstance(x, int | float) and math.isfinite(x) and x > 0
 
@@ -190,6 +207,8 @@ def _check_settings(what: str, size_m, scale, mass_kg, density, up_axis, rotatio
         raise ConfigError(f"{what}: rotation_deg must be 3 finite angles (x, y, z in degrees), got {rotation_deg!r}")
     if grip_point_m is not None and (len(grip_point_m) != 3 or not all(math.isfinite(float(x)) for x in grip_point_m)):
         raise ConfigError(f"{what}: grip_point_m must be 3 finite numbers (x, y, z in metres), got {grip_point_m!r}")
+    if len(rgba) != 4 or not all(isinstance(c, int | float) and 0.0 <= c <= 1.0 for c in rgba):
+        raise ConfigError(f"{what}: rgba must be 4 numbers in [0, 1] (red, green, blue, opacity), got {rgba!r}")
     if decomposition not in DECOMPOSITIONS:
         raise ConfigError(f"{what}: decomposition {decomposition!r}; accepted: {', '.join(DECOMPOSITIONS)}")
     if max_pieces < 1:
@@ -213,6 +232,46 @@ def _volume(v: NDArray[np.float64], f: NDArray[np.int32]) -> tuple[bool, float]:
     if mesh.is_watertight:
         return True, float(abs(mesh.volume))
     return False, MeshGeometry(*_hull(v)).volume_m3
+
+
+def _close_small_holes(v: NDArray[np.float64], f: NDArray[np.int32]) -> tuple[NDArray[np.float64], NDArray[np.int32], int]:
+    """The mesh with its holes closed, each by a fan from its centre, and how many were closed:
+    only when every hole is small (its edge under SMALL_HOLE_FRACTION of the longest side) and the
+    result is watertight; else the mesh as it is and 0 (a closed mesh, a cup's rim, a boundary
+    that is not simple loops)."""
+    import trimesh
+
+    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    _, inverse, counts = np.unique(np.sort(directed, axis=1), axis=0, return_inverse=True, return_counts=True)
+    per_edge = counts[inverse.reshape(-1)]
+    if not np.any(per_edge == 1) or np.any(per_edge > 2):
+        return v, f, 0  # closed, or an edge shared by three triangles
+    boundary = directed[per_edge == 1]
+    following = dict(zip(boundary[:, 0].tolist(), boundary[:, 1].tolist(), strict=True))
+    if len(following) < len(boundary):
+        return v, f, 0  # two holes meet at a vertex
+    limit = SMALL_HOLE_FRACTION * float(np.ptp(v, axis=0).max())
+    caps: list[list[int]] = []
+    centres: list[NDArray[np.float64]] = []
+    while following:
+        start = next(iter(following))
+        loop = [start]
+        while (nxt := following.pop(loop[-1])) != start:
+            if nxt not in following:
+                return v, f, 0  # not a simple loop
+            loop.append(nxt)
+        ring = v[loop]
+        if float(np.linalg.norm(ring - np.roll(ring, -1, axis=0), axis=1).sum()) >= limit:
+            return v, f, 0  # an opening, not a hole
+        c = len(v) + len(centres)
+        centres.append(ring.mean(axis=0))
+        # each boundary edge a->b runs the other way in its cap triangle, as in a closed mesh
+        caps += [[b, a, c] for a, b in zip(loop, loop[1:] + loop[:1], strict=True)]
+    sv = np.vstack([v, centres])
+    sf = np.vstack([f, np.asarray(caps, dtype=np.int32)]).astype(np.int32)
+    if not trimesh.Trimesh(sv, sf, process=False).is_watertight:
+        return v, f, 0
+    return sv, sf, len(centres)
 
 
 def _read_parts(path: Path, affordance: Affordance) -> list[tuple[str, Affordance, NDArray[np.float64], NDArray[np.int32]]]:
@@ -397,6 +456,10 @@ def _clean(what: str, v: NDArray[np.float64], f: NDArray[np.int64]) -> Piece:
     mesh.remove_unreferenced_vertices()
     if len(mesh.faces) == 0 or len(mesh.vertices) < 4:
         raise ConfigError(f"{what} is degenerate: no triangle of it has an area")
+    # Triangles wound against their neighbours (a scan's flipped faces) turned to match them, and a
+    # closed mesh wound inside out turned outward: else its volume (the mass from a density) is
+    # wrong and the renderer culls the turned faces.
+    trimesh.repair.fix_normals(mesh, multibody=True)
     return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int32)
 
 

@@ -113,8 +113,13 @@ def read_object_file(path: str | os.PathLike[str]) -> dict[str, Any]:
 
 
 def load_object_file(path: str | os.PathLike[str]) -> LoadedMesh:
-    """The object an object file describes (its name: the file's "name", else its mesh's stem)."""
-    return load_mesh_object(**read_object_file(path))
+    """The object an object file describes (its name: the file's "name", else its mesh's stem); a
+    bad mesh or setting is one ConfigError naming the object file too."""
+    settings = read_object_file(path)
+    try:
+        return load_mesh_object(**settings)
+    except ConfigError as exc:
+        raise ConfigError(f"object file {str(path)!r}: {exc}") from None
 
 
 def register_object_file(path: str | os.PathLike[str]) -> str:
