@@ -10,6 +10,7 @@ from pathlib import Path
 from handoverkit.bench.benchmark import route_settings
 from handoverkit.bench.experiments.base import Trial
 from handoverkit.bench.experiments.registry import EXPERIMENTS, OFFLINE_EXPERIMENTS
+from handoverkit.bench.provenance import measured_line
 from handoverkit.core.errors import ConfigError, UnknownNameError
 from handoverkit.core.outcomes import EpisodeOutcome, read_outcomes, warn_skipped
 
@@ -48,7 +49,7 @@ def write_report(name: str, results: Path, out: Path) -> Path:
     """Markdown tables and a figure from the results file (never re-runs episodes)."""
     experiment = EXPERIMENTS.get(name)
     outcomes = read_outcomes(results, skip_bad=True, warn=warn_skipped) if results.exists() else []
-    lines = [f"# Experiment {name}", "", f"{len(outcomes)} episodes, from `{results}`.", ""]
+    lines = [f"# Experiment {name}", "", f"{len(outcomes)} episodes, from `{results}`.", "", measured_line(), ""]
     lines += experiment.table(outcomes)
     statuses: defaultdict[tuple[str, str], int] = defaultdict(int)
     for o in outcomes:
