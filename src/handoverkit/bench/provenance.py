@@ -11,7 +11,8 @@ __all__ = ["measured_line"]
 
 
 def _commit() -> str:
-    """The checkout's short commit (with "+ changes" when the tree differs), or "no git checkout"."""
+    """The checkout's short commit ("+ uncommitted changes" when tracked files differ from it), or
+    "unknown (no git checkout)"."""
     here = Path(__file__).resolve().parent
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True, text=True,

@@ -5,6 +5,7 @@ from types import SimpleNamespace
 
 import pytest
 
+from handoverkit.core.errors import ConfigError
 from handoverkit.learning.hanet.federated import grid as grid_module
 from handoverkit.learning.hanet.federated.grid import QuorumGrid
 
@@ -75,5 +76,5 @@ def test_everything_else_is_the_wrapped_grids(clock):
 
 @pytest.mark.parametrize("kwargs", [dict(quorum=0, grace_s=1.0), dict(quorum=1, grace_s=-1.0)])
 def test_bad_settings_are_refused(kwargs, clock):
-    with pytest.raises(ValueError, match="quorum"):
+    with pytest.raises(ConfigError, match="quorum"):
         QuorumGrid(_ScriptedGrid([], clock), **kwargs)  # type: ignore[arg-type]

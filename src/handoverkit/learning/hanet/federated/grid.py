@@ -10,6 +10,8 @@ from flwr.common import Message, RecordDict
 from flwr.common.typing import Run
 from flwr.serverapp import Grid
 
+from handoverkit.core.errors import ConfigError
+
 __all__ = ["QuorumGrid"]
 
 
@@ -19,7 +21,7 @@ class QuorumGrid(Grid):
 
     def __init__(self, inner: Grid, *, quorum: int, grace_s: float, poll_s: float = 0.5) -> None:
         if quorum < 1 or grace_s < 0 or poll_s <= 0:
-            raise ValueError(f"quorum {quorum} must be >= 1, grace_s {grace_s} >= 0 and poll_s {poll_s} > 0")
+            raise ConfigError(f"quorum {quorum} must be >= 1, grace_s {grace_s} >= 0 and poll_s {poll_s} > 0")
         self._inner, self._quorum, self._grace_s, self._poll_s = inner, quorum, grace_s, poll_s
 
     def set_run(self, run_id: int) -> None:
