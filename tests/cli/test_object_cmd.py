@@ -12,16 +12,22 @@ from handoverkit.cli.main import main
 from handoverkit.sim.objects import OBJECTS
 
 
+@pytest.fixture(scope="module")
+def _module_cache(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("cache")
+
+
 @pytest.fixture(autouse=True)
-def _isolated(monkeypatch, tmp_path):
-    """Objects registered here stay here; decompositions are cached in the test's folder."""
+def _isolated(monkeypatch, _module_cache):
+    """Objects registered here stay here; decompositions are cached in this module's folder, so the
+    tests that add the same tube decompose it once (the cache is keyed by the mesh's contents)."""
     import handoverkit.plugins as plugins
     import handoverkit.sim.object_files as object_files
 
     monkeypatch.setattr(OBJECTS, "_entries", dict(OBJECTS._entries))
     monkeypatch.setattr(object_files, "_REGISTERED", {})
     monkeypatch.setattr(plugins, "_LOADED", dict(plugins._LOADED))
-    monkeypatch.setenv("HANDOVERKIT_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("HANDOVERKIT_CACHE_DIR", str(_module_cache))
 
 
 def open_tube_y_up(path: Path) -> Path:

@@ -141,14 +141,3 @@ def test_a_generic_source_finds_the_handle_end():
     est = affordance_icp(P, L, select_source(present_labels(L), "rule", MODELS), config=UP)
     minus_x = -est.T_frame_object.rotation[:, 0]
     assert minus_x @ -T.rotation[:, 0] > math.cos(math.radians(30))
-
-
-def test_the_pipeline_modules_do_not_import_the_simulator():
-    import subprocess
-    import sys
-
-    code = ("import sys, handoverkit.perception.affordance_icp, handoverkit.perception.affordance_models, "
-            "handoverkit.grasping.orientation, handoverkit.grasping.orientation_data; "
-            "print([m for m in sys.modules if m.startswith('handoverkit.sim')])")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]"

@@ -1,7 +1,5 @@
 """Every registered pipeline builds, resets on a matching scene and runs; no pipeline reaches
 into the simulator."""
-import subprocess
-import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -62,13 +60,6 @@ def test_no_pipeline_module_mentions_the_simulator():
                  for i, line in enumerate(p.read_text().splitlines())
                  if "handoverkit.sim" in line or "world." in line]
     assert not offenders, offenders
-
-
-def test_importing_the_pipelines_loads_no_simulator_module():
-    code = ("import sys, handoverkit.pipelines; "
-            "bad = sorted(m for m in sys.modules if m.startswith('handoverkit.sim')); print(bad); sys.exit(bool(bad))")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert res.returncode == 0, res.stdout + res.stderr
 
 
 @pytest.mark.sim

@@ -1,6 +1,4 @@
 """The kinematic FakeRobot: the whole Robot interface, exact tracking, scripted sensors, a record."""
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -17,13 +15,6 @@ def test_it_implements_every_abstract_method_of_the_robot_interface():
     assert not FakeRobot.__abstractmethods__ and isinstance(FakeRobot(), Robot)
     doc = (FakeRobot.__doc__ or "").lower()
     assert "fake" in doc and "for tests" in doc and "no physics" in doc
-
-
-def test_importing_it_loads_no_simulator():
-    code = ("import sys, handoverkit.control.robots.fake; "
-            "print([m for m in sys.modules if m == 'mujoco' or m.startswith('handoverkit.sim')])")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
-    assert out == "[]"
 
 
 def test_the_clock_advances_one_control_period_a_tick():

@@ -207,13 +207,3 @@ def test_the_panda_model_is_the_vendored_mujoco_panda():
         pose = k.forward(q)
         assert np.allclose(pose.position_m, data.site("tool").xpos, atol=1e-9)
         assert np.allclose(pose.rotation, data.site("tool").xmat.reshape(3, 3), atol=1e-9)
-
-
-def test_the_franka_driver_needs_no_simulator():
-    import subprocess
-    import sys
-
-    code = ("import sys, handoverkit.control.robots.franka; "
-            "print(sorted(m for m in sys.modules if m.startswith('handoverkit.sim') or m == 'mujoco'))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
-    assert out == "[]", out

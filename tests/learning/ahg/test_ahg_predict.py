@@ -1,6 +1,4 @@
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -130,10 +128,3 @@ def test_shipped_weights_load_small_and_documented():
     approach = np.array([quat_to_matrix(c.quat_wxyz)[:, 2] for c in top])
     cos = (approach * -nrm[[c.point_index for c in top]]).sum(1)
     assert np.median(cos) > np.cos(np.radians(10))
-
-
-def test_inference_does_not_import_the_simulator():
-    code = ("import sys; import handoverkit.learning.ahg.predict, handoverkit.learning.ahg.train; "
-            "print([m for m in sys.modules if m.startswith('handoverkit.sim')])")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]"

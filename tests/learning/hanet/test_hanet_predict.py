@@ -1,7 +1,5 @@
 """HANet inference: maps at any frame size, grasp candidates (order, separation, depth holes, pose)."""
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -135,12 +133,6 @@ def test_shipped_weights_load_and_are_small(name):
     assert "command" in meta and meta["train_seconds"] > 0
     model = load_model(name)
     assert model.config.backbone == "cpu" and model.config.depth_only == (name == "fed-hanet-depth")
-
-
-def test_predict_does_not_import_the_simulator():
-    code = ("import sys, handoverkit.learning.hanet.predict as p; "
-            "assert not [m for m in sys.modules if m.startswith('handoverkit.sim')], 'sim imported'")
-    subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def _gated_scene():

@@ -14,7 +14,7 @@ import signal
 import socket
 import subprocess
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
@@ -113,6 +113,26 @@ def _app_with_federation(out: Path, control_port: int, certs: CertPaths | None) 
     return app
 
 
+def _register_keys(keys: Sequence[Path], app: Path, env: dict[str, str], logs: Path, timeout_s: float) -> None:
+    """Register every SuperNode's public key with the SuperLink, the `flwr` calls side by side (each
+    is a CLI start, about 1.5 s of imports)."""
+    calls = [subprocess.Popen(["flwr", "supernode", "register", str(pub), str(app), "loopback"], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) for pub in keys]
+    failed = []
+    for i, call in enumerate(calls):
+        try:
+            text, _ = call.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            call.kill()
+            text, _ = call.communicate()
+            text += f"\n(no answer in {timeout_s:.0f} s)"
+        (logs / f"register_{i}.log").write_text(text)
+        if call.returncode != 0 or "rror" in text:
+            failed.append(i)
+    if failed:
+        raise FederatedRunError(f"registering SuperNode {failed[0]}'s key failed; see {logs / f'register_{failed[0]}.log'}")
+
+
 def run_deployment(config: DeployConfig, progress: Callable[[str], None] = print) -> list[dict]:
     """Run the federated training over a loopback deployment; returns the history rows."""
     check_counts(config.rounds, config.local_epochs)
@@ -148,12 +168,7 @@ def run_deployment(config: DeployConfig, progress: Callable[[str], None] = print
         progress(f"superlink up: fleet 127.0.0.1:{fleet}, control 127.0.0.1:{control} "
                  f"({'insecure' if certs is None else 'TLS, SuperNode authentication'})")
         if certs is not None:
-            for i, pub in enumerate(certs.node_public_keys):
-                r = subprocess.run(["flwr", "supernode", "register", str(pub), str(app), "loopback"], env=env,
-                                   capture_output=True, text=True, timeout=config.start_timeout_s)
-                (logs / f"register_{i}.log").write_text(r.stdout + r.stderr)
-                if r.returncode != 0 or "rror" in r.stdout + r.stderr:
-                    raise FederatedRunError(f"registering SuperNode {i}'s key failed; see {logs / f'register_{i}.log'}")
+            _register_keys(certs.node_public_keys, app, env, logs, config.start_timeout_s)
         for i, site in enumerate(sites):
             cmd = ["flower-supernode", "--superlink", f"127.0.0.1:{fleet}", "--clientappio-api-address", f"127.0.0.1:{clientappio[i]}",
                    "--node-config", f'partition-id={i} num-partitions={len(sites)} data-dir="{site}"']
