@@ -26,6 +26,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--object", default="marker", help="an object of the catalogue (default marker)")
     ap.add_argument("--seed", type=int, default=0, help="the episode's seed (default 0)")
+    ap.add_argument("--effector", default=None, help="a registered soft hand (default: the scene's)")
     ap.add_argument("--policy", default="soft-open-palm", help="soft-open-palm or soft-baseline-pinch")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="a pipeline setting (repeatable)")
     ap.add_argument("--frames", type=int, default=8, help="views (default 8)")
@@ -58,6 +59,10 @@ def _run(args: argparse.Namespace) -> int:
     overrides = tuple(args.set)
     entry.build(overrides=overrides).close()  # a bad setting fails before the episode runs
     config = replace(SCENES.get("open-palm-golf-ball"), object=args.object)
+    if args.effector is not None:
+        from handoverkit.sim.effectors import EFFECTORS
+
+        config = replace(config, effector=EFFECTORS.get(args.effector).name)
     views: list[tuple[float, np.ndarray]] = []
     state: dict = {"next": 0.0, "renderer": None}
 
