@@ -179,26 +179,34 @@ def build() -> mujoco.MjSpec:
         _add_chain(base, tendon, f.prefix, FINGER_LINKS, (0, f.y, PALM_TOP_Z - f.z_drop),
                    (1, 0, 0, 0), FLEX, f.lengths, f.radius)
 
-    act = spec.add_actuator(name="synergy", target="synergy", trntype=mujoco.mjtTrn.mjTRN_TENDON)
-    act.set_to_motor()
-    act.ctrlrange, act.ctrllimited = [0.0, CLOSE_FORCE_N], mujoco.mjtLimited.mjLIMITED_TRUE
+    add_tendon_motors(spec, {"synergy": CLOSE_FORCE_N})
     return spec
+
+
+def add_tendon_motors(spec: mujoco.MjSpec, max_force_n: dict[str, float]) -> None:
+    """One motor per named tendon, its control the pull in newtons from 0 (open) to the maximum."""
+    for name, f_max in max_force_n.items():
+        act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_TENDON)
+        act.set_to_motor()
+        act.ctrlrange, act.ctrllimited = [0.0, f_max], mujoco.mjtLimited.mjLIMITED_TRUE
+
+
+def soft_hand_model(name: str, build, max_force_n: tuple[float, ...], contact_geoms: tuple[str, ...],
+                    mass_kg: float) -> EffectorModel:
+    """A registered soft hand: its actuators are tendon pulls (synergy first), open at no pull and
+    closed at the synergy's full pull with any other tendon slack."""
+    return EFFECTORS.add(name, EffectorModel(
+        name=name, kind=EffectorKind.SOFT, build=build, ctrl_open=(0.0,) * len(max_force_n),
+        ctrl_close=(max_force_n[0],) + (0.0,) * (len(max_force_n) - 1), contact_geoms=contact_geoms,
+        max_aperture_m=0.11, mass_kg=mass_kg))
 
 
 TIP_GEOMS = tuple(f"{p}_tip" for p in ("th",) + tuple(f.prefix for f in FINGERS))
 CONTACT_GEOMS = ("palm",) + tuple(f"th_{link}" for link in THUMB_LINKS) + tuple(
     f"{f.prefix}_{link}" for f in FINGERS for link in FINGER_LINKS)
 
-SOFT_HAND = EFFECTORS.add("soft-hand", EffectorModel(
-    name="soft-hand",
-    kind=EffectorKind.SOFT,
-    build=build,
-    ctrl_open=(0.0,),
-    ctrl_close=(CLOSE_FORCE_N,),
-    contact_geoms=CONTACT_GEOMS,
-    max_aperture_m=0.11,
-    mass_kg=PALM_MASS + WRIST_MASS + 5 * sum(LINK_MASS),
-))
+SOFT_HAND = soft_hand_model("soft-hand", build, (CLOSE_FORCE_N,), CONTACT_GEOMS,
+                            PALM_MASS + WRIST_MASS + 5 * sum(LINK_MASS))
 
 
 def tendon_actuator(m: mujoco.MjModel, tendon_id: int) -> int:

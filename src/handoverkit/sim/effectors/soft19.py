@@ -40,7 +40,6 @@ import mujoco
 import numpy as np
 
 from handoverkit.core.geometry import axis_angle_to_quat, matrix_to_quat, quat_to_matrix
-from handoverkit.sim.effectors.base import EFFECTORS, EffectorKind, EffectorModel
 from handoverkit.sim.effectors.soft import (
     CLOSE_FORCE_N,
     FINGER_LINKS,
@@ -52,9 +51,11 @@ from handoverkit.sim.effectors.soft import (
     THUMB_LINKS,
     WRIST_MASS,
     SynergyJoint,
+    add_tendon_motors,
     capsule_link,
     hinge,
     palm_spec,
+    soft_hand_model,
     synergy_hinge,
 )
 
@@ -158,10 +159,7 @@ def build() -> mujoco.MjSpec:
         # the pinch tendon alone brings the joint to `angle` at PINCH_MEET_N
         pinch.wrap_joint(name, j.stiffness * angle / PINCH_MEET_N)
 
-    for name, f_max in (("synergy", CLOSE_FORCE_N), ("pinch", PINCH_FORCE_N)):
-        act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_TENDON)
-        act.set_to_motor()
-        act.ctrlrange, act.ctrllimited = [0.0, f_max], mujoco.mjtLimited.mjLIMITED_TRUE
+    add_tendon_motors(spec, {"synergy": CLOSE_FORCE_N, "pinch": PINCH_FORCE_N})
     return spec
 
 
@@ -169,13 +167,4 @@ TIP_GEOMS = tuple(f"{p}_tip" for p in ("th",) + tuple(f.prefix for f in FINGERS)
 CONTACT_GEOMS = ("palm",) + tuple(f"th_{link}" for link in THUMB_LINKS) + tuple(
     f"{f.prefix}_{link}" for f in FINGERS for link in FINGER_LINKS)
 
-SOFT_HAND_19 = EFFECTORS.add("soft-hand-19", EffectorModel(
-    name="soft-hand-19",
-    kind=EffectorKind.SOFT,
-    build=build,
-    ctrl_open=(0.0, 0.0),
-    ctrl_close=(CLOSE_FORCE_N, 0.0),
-    contact_geoms=CONTACT_GEOMS,
-    max_aperture_m=0.11,
-    mass_kg=PALM_MASS + WRIST_MASS + 5 * sum(LINK_MASS),
-))
+SOFT_HAND_19 = soft_hand_model("soft-hand-19", build, (CLOSE_FORCE_N, PINCH_FORCE_N), CONTACT_GEOMS, PALM_MASS + WRIST_MASS + 5 * sum(LINK_MASS))

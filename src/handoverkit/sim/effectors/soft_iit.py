@@ -79,7 +79,6 @@ import mujoco
 import numpy as np
 
 from handoverkit.core.geometry import axis_angle_to_quat, euler_xyz_to_quat
-from handoverkit.sim.effectors.base import EFFECTORS, EffectorKind, EffectorModel
 from handoverkit.sim.effectors.soft import (
     ARMATURE,
     DAMPING_RATIO,
@@ -88,6 +87,8 @@ from handoverkit.sim.effectors.soft import (
     HAND_CONTYPE,
     LIGHT,
     TCP_QUAT,
+    add_tendon_motors,
+    soft_hand_model,
 )
 
 PALM_ORIGIN = (0.002, 0.00695, 0.0535)
@@ -222,10 +223,7 @@ def build() -> mujoco.MjSpec:
         if first in PINCH:
             pinch.wrap_joint(j.name, j.stiffness[0] * PINCH[first] / PINCH_MEET_N)
 
-    for name, f_max in (("synergy", CLOSE_FORCE_N), ("pinch", PINCH_FORCE_N)):
-        act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_TENDON)
-        act.set_to_motor()
-        act.ctrlrange, act.ctrllimited = [0.0, f_max], mujoco.mjtLimited.mjLIMITED_TRUE
+    add_tendon_motors(spec, {"synergy": CLOSE_FORCE_N, "pinch": PINCH_FORCE_N})
     return spec
 
 
@@ -237,13 +235,4 @@ CONTACT_GEOMS = ("palm",) + _links("th", THUMB_LINKS) + tuple(g for f in FINGERS
 TIP_GEOMS = tuple(f"{p}_tip" for p in ("th",) + tuple(f.prefix for f in FINGERS))
 HAND_MASS_KG = MASS["palm"] + 5 * MASS["knuckle"] + 4 * (2 * MASS["phalanx"] + MASS["tip"]) + MASS["phalanx"] + MASS["tip"]
 
-SOFT_HAND_IIT = EFFECTORS.add("soft-hand-iit", EffectorModel(
-    name="soft-hand-iit",
-    kind=EffectorKind.SOFT,
-    build=build,
-    ctrl_open=(0.0, 0.0),
-    ctrl_close=(CLOSE_FORCE_N, 0.0),
-    contact_geoms=CONTACT_GEOMS,
-    max_aperture_m=0.11,
-    mass_kg=HAND_MASS_KG + BASE_MASS,
-))
+SOFT_HAND_IIT = soft_hand_model("soft-hand-iit", build, (CLOSE_FORCE_N, PINCH_FORCE_N), CONTACT_GEOMS, HAND_MASS_KG + BASE_MASS)
