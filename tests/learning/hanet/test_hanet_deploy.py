@@ -11,7 +11,7 @@ from handoverkit.learning.hanet.federated.deploy import DeployConfig, run_deploy
 from handoverkit.learning.hanet.toy import make_toy_sites
 
 TIMEOUT_S = 60.0  # a round takes 10-15 s here: three ClientApp processes start (torch, Flower)
-GRACE_S = 3.0  # how long the round with the dead client waits once the other two have replied
+GRACE_S = 1.0  # how long the round with the dead client waits once the other two have replied
 
 
 def _processes_mentioning(text: str) -> list[int]:
