@@ -35,6 +35,9 @@ class EffectorInfo:
     pinch_reach_m: float = 0.0
     # ... and the gap between the thumb and index pads at pinch closures 0, 0.1, ..., 1 (m)
     pinch_gaps_m: tuple[float, ...] = ()
+    # Soft hands: the synergy closure of the hand's own grasp pre-shape (fingers partially closed,
+    # the tips reaching the giver's palm first); None: the hand gives none.
+    preshape_closure: float | None = None
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -165,3 +165,40 @@ def test_pressing_while_closing_moves_the_target_on_along_the_descent_with_the_c
     assert [p[2] for p in seen[3:]] == pytest.approx([1.0, 0.975, 0.95])  # on along the descent, with the closure
     with pytest.raises(ConfigError, match="press_while_closing_m"):
         SoftHandoverConfig(press_while_closing_m=0.5)
+
+
+def test_the_approach_pre_shape_is_the_hands_own_unless_set():
+    from dataclasses import replace
+
+    from handoverkit.control.robots.fake import EFFECTORS as FAKE_HANDS
+    from handoverkit.core.effector import EffectorKind, SetClosure
+    from handoverkit.pipelines.soft_open_palm import SoftBaselinePinch, SoftOpenPalm
+    from handoverkit.pipelines.soft_open_palm.config import DEFAULT_PRESHAPE
+
+    plain = FAKE_HANDS[EffectorKind.SOFT]
+    own = replace(plain, preshape_closure=0.22)
+
+    def command(strategy, hand):
+        return strategy.preshape_command(SimpleNamespace(effector=hand))
+
+    assert command(SoftOpenPalm(), own) == SetClosure(closure=0.22)
+    assert command(SoftOpenPalm(), plain) == SetClosure(closure=DEFAULT_PRESHAPE)  # a hand that gives none
+    assert command(SoftOpenPalm(SoftHandoverConfig(preshape=0.5)), own) == SetClosure(closure=0.5)
+    assert command(SoftBaselinePinch(), own) == SetClosure(closure=0.0)  # the baseline approaches open
+    with pytest.raises(ConfigError, match="preshape"):
+        SoftHandoverConfig(preshape=1.2)
+
+
+@pytest.mark.sim
+def test_each_soft_hand_gives_the_same_pre_shape_of_its_fingers():
+    from handoverkit.sim.effectors import EFFECTORS, soft, soft_iit
+
+    assert EFFECTORS.get("soft-hand").preshape_closure == soft.PRESHAPE == 0.35
+    iit = EFFECTORS.get("soft-hand-iit")
+    assert iit.preshape_closure == pytest.approx(0.35 / soft_iit.BALANCE)
+    from handoverkit.control.robots.sim import SimRobot
+    from handoverkit.sim.scene import SceneConfig, build_scene
+    from handoverkit.sim.world import SimWorld
+
+    world = SimWorld(build_scene(SceneConfig(effector="soft-hand-iit", object="tennis-ball", cameras=())), seed=0)
+    assert SimRobot(world).effector.preshape_closure == iit.preshape_closure  # through the robot boundary

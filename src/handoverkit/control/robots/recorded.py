@@ -133,7 +133,7 @@ class RobotRecorder(PassThroughRobot):
         e = self.effector
         meta = {"format": FORMAT, "name": self.name, "control_period_s": self.control_period_s,
                 "effector": {"name": e.name, "kind": e.kind.value, "max_aperture_m": e.max_aperture_m,
-                             "closing_reach_m": e.closing_reach_m},
+                             "closing_reach_m": e.closing_reach_m, "preshape_closure": e.preshape_closure},
                 "cameras": list(self.inner.camera_names()), "home_joints_rad": self.inner.home_joints_rad.tolist(),
                 "joint_limits_rad": [lo.tolist(), hi.tolist()], "frames": self._frames, "ik": self._ik,
                 "paths": self._paths, "has_laser": self.inner.has_laser(),
@@ -175,8 +175,10 @@ def _read_meta(path: Path) -> dict[str, Any]:
     e = meta.get("effector")
     kinds = ", ".join(k.value for k in EffectorKind)
     if not (isinstance(e, dict) and isinstance(e.get("name"), str) and e.get("kind") in {k.value for k in EffectorKind}
-            and _finite(e.get("max_aperture_m")) and _finite(e.get("closing_reach_m", 0.0))):
-        raise bad("effector", f"an object with name, kind ({kinds}), max_aperture_m and closing_reach_m")
+            and _finite(e.get("max_aperture_m")) and _finite(e.get("closing_reach_m", 0.0))
+            and (e.get("preshape_closure") is None or _finite(e["preshape_closure"]))):
+        raise bad("effector", f"an object with name, kind ({kinds}), max_aperture_m, closing_reach_m and optionally "
+                  "preshape_closure (a number)")
     if not (isinstance(meta.get("cameras"), list) and all(isinstance(c, str) for c in meta["cameras"])):
         raise bad("cameras", "a list of camera names")
     if not (_finite(meta.get("home_joints_rad"), -1) and meta["home_joints_rad"]):
@@ -323,7 +325,7 @@ class RecordedRobot(PlaybackCommands, Robot):
         e = self.meta["effector"]
         self.name = f"replay-{self.meta['name']}"
         self.effector = EffectorInfo(name=e["name"], kind=EffectorKind(e["kind"]), max_aperture_m=e["max_aperture_m"],
-                                     closing_reach_m=e["closing_reach_m"])
+                                     closing_reach_m=e["closing_reach_m"], preshape_closure=e.get("preshape_closure"))
         self._k = 0
         self._frame_k = 0
         self._ik_k = 0

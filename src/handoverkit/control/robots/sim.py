@@ -59,7 +59,8 @@ class SimRobot(Robot):
                                      closing_reach_m=_closing_reach(w) if e.kind is EffectorKind.SOFT else 0.0,
                                      pinch_point_tool_m=None if self._pinch is None else self._pinch.point_tool_m,
                                      pinch_reach_m=0.0 if self._pinch is None else self._pinch.reach_m,
-                                     pinch_gaps_m=() if self._pinch is None else self._pinch.gaps_m)
+                                     pinch_gaps_m=() if self._pinch is None else self._pinch.gaps_m,
+                                     preshape_closure=e.preshape_closure)
         self._cameras = {c.mount.name: SimCameraSource(w, c.mount.name, noise=camera_noise) for c in w.scene.cameras}
         self._tare = np.zeros(3)
         self._planner: RRTConnectPlanner | None = None  # built on the first plan_joint_path

@@ -14,7 +14,8 @@ from handoverkit.perception.box import StabilityConfig
 from handoverkit.perception.hand_search import HandSearchConfig
 from handoverkit.perception.segmenter import SEGMENTERS
 
-PREFERRED_CAMERAS = ("palm-kinect", "side")  # the seed's Kinect v1 above the palm; else the side Kinect
+PREFERRED_CAMERAS = ("palm-kinect", "side")
+DEFAULT_PRESHAPE = 0.35  # the seed's Kinect v1 above the palm; else the side Kinect
 
 
 SOFT_SPINE = SpineConfig(
@@ -71,7 +72,10 @@ class SoftHandoverConfig:
     # (ramped with the closure), so the hand keeps pressing on the palm by up to z stiffness x this
     # (0: the seed, the target stays where the descent stopped).
     press_while_closing_m: float = 0.0
-    preshape: float = 0.35  # synergy closure during the approach (0 open, 1 closed)
+    # Synergy closure during the approach (0 open, 1 closed); None: the hand's own pre-shape
+    # (`EffectorInfo.preshape_closure`: soft-hand 0.35, soft-hand-iit 0.22, the same finger shape), or
+    # DEFAULT_PRESHAPE for a hand that gives none.
+    preshape: float | None = None
     descent_speed_mps: float = 0.06
     # The seed gives no number. 5 N: 5x the largest tared force measured while descending in free
     # space (below 1 N), well under what people find uncomfortable (the ISO/TS 15066 hand limit is
@@ -92,7 +96,7 @@ class SoftHandoverConfig:
                      "close_duration_s", "approach_clearance_m"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")
-        if not 0.0 <= self.preshape < 1.0:
+        if self.preshape is not None and not 0.0 <= self.preshape < 1.0:
             raise ConfigError(f"preshape must be in [0, 1), got {self.preshape}")
         if self.accumulate_below_points < 0 or self.accumulate_frames < 1 or not self.accumulate_hand_still_m > 0:
             raise ConfigError("accumulate_below_points must be >= 0, accumulate_frames >= 1 and accumulate_hand_still_m "
@@ -110,4 +114,4 @@ def default_config() -> SoftHandoverConfig:
     return SoftHandoverConfig()
 
 
-__all__ = ["PREFERRED_CAMERAS", "SOFT_SPINE", "SoftHandoverConfig", "default_config"]
+__all__ = ["DEFAULT_PRESHAPE", "PREFERRED_CAMERAS", "SOFT_SPINE", "SoftHandoverConfig", "default_config"]

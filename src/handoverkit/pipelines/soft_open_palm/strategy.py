@@ -56,7 +56,7 @@ from handoverkit.core.errors import HandoverkitError, PlanningError
 from handoverkit.core.geometry import Pose, Vec3
 from handoverkit.core.observations import OrientedBox
 from handoverkit.perception.chain import ChainConfig
-from handoverkit.pipelines.soft_open_palm.config import PREFERRED_CAMERAS, SoftHandoverConfig
+from handoverkit.pipelines.soft_open_palm.config import DEFAULT_PRESHAPE, PREFERRED_CAMERAS, SoftHandoverConfig
 from handoverkit.pipelines.soft_open_palm.grasp import (
     SoftGraspPlan,
     approach_offset_m,
@@ -137,11 +137,10 @@ class SoftHandover(HandoverStrategy):
                             f"{np.round(box.center_m, 3).tolist()} (IK failed: {', '.join(tried)})")
 
     # ---- to override -------------------------------------------------------------------------
-    preshape_closure = 0.0
     approach_tilt_rad = 0.0
 
     def preshape_command(self, robot: Robot) -> EffectorCommand:
-        return SetClosure(closure=self.preshape_closure)
+        return SetClosure(closure=0.0)
 
     def closing_command(self, robot: Robot, closure: float) -> EffectorCommand:
         return SetClosure(closure=closure)
@@ -172,9 +171,11 @@ class SoftOpenPalm(SoftHandover):
     name = "soft-open-palm"
     approach_label = "descend"
 
-    @property
-    def preshape_closure(self) -> float:  # type: ignore[override]  # overrides the base's default value
-        return self.config.preshape
+    def preshape_command(self, robot: Robot) -> EffectorCommand:
+        """The configured pre-shape, else the hand's own (soft-open-palm approaches partially closed)."""
+        own = robot.effector.preshape_closure
+        closure = self.config.preshape if self.config.preshape is not None else DEFAULT_PRESHAPE if own is None else own
+        return SetClosure(closure=closure)
 
     @property
     def approach_tilt_rad(self) -> float:  # type: ignore[override]  # overrides the base's default value

@@ -28,6 +28,9 @@ class EffectorModel:
     contact_geoms: tuple[str, ...]  # unprefixed geom names that form the grasping surfaces
     max_aperture_m: float  # widest object the hand can take
     mass_kg: float
+    # Soft hands: the synergy closure of the soft-handover seed's "partially closed" grasp
+    # pre-shape, fingertips reaching the giver's palm first (its own for each hand's springs).
+    preshape_closure: float | None = None
 
 
 EFFECTORS: Registry[EffectorModel] = Registry("end-effector")

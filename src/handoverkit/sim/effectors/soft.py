@@ -45,6 +45,9 @@ PAD_SOLREF, PAD_SOLIMP = (0.035, 1.0), (0.8, 0.95, 0.004, 0.5, 2.0)
 PAD_FRICTION = (1.0, 0.01, 0.0001)
 
 CLOSE_FORCE_N = 60.0  # full tendon pull: holds 0.5 kg wrapped against the palm
+# The grasp pre-shape's closure (the soft pipelines' `preshape` default for this hand): each joint
+# at 35 % of its closed angle, the fingertips the lowest part of the hand.
+PRESHAPE = 0.35
 
 
 @dataclass(frozen=True)
@@ -192,13 +195,13 @@ def add_tendon_motors(spec: mujoco.MjSpec, max_force_n: dict[str, float]) -> Non
 
 
 def soft_hand_model(name: str, build, max_force_n: tuple[float, ...], contact_geoms: tuple[str, ...],
-                    mass_kg: float) -> EffectorModel:
+                    mass_kg: float, preshape_closure: float = PRESHAPE) -> EffectorModel:
     """A registered soft hand: its actuators are tendon pulls (synergy first), open at no pull and
     closed at the synergy's full pull with any other tendon slack."""
     return EFFECTORS.add(name, EffectorModel(
         name=name, kind=EffectorKind.SOFT, build=build, ctrl_open=(0.0,) * len(max_force_n),
         ctrl_close=(max_force_n[0],) + (0.0,) * (len(max_force_n) - 1), contact_geoms=contact_geoms,
-        max_aperture_m=0.11, mass_kg=mass_kg))
+        max_aperture_m=0.11, mass_kg=mass_kg, preshape_closure=preshape_closure))
 
 
 TIP_GEOMS = tuple(f"{p}_tip" for p in ("th",) + tuple(f.prefix for f in FINGERS))

@@ -235,4 +235,9 @@ CONTACT_GEOMS = ("palm",) + _links("th", THUMB_LINKS) + tuple(g for f in FINGERS
 TIP_GEOMS = tuple(f"{p}_tip" for p in ("th",) + tuple(f.prefix for f in FINGERS))
 HAND_MASS_KG = MASS["palm"] + 5 * MASS["knuckle"] + 4 * (2 * MASS["phalanx"] + MASS["tip"]) + MASS["phalanx"] + MASS["tip"]
 
-SOFT_HAND_IIT = soft_hand_model("soft-hand-iit", build, (CLOSE_FORCE_N, PINCH_FORCE_N), CONTACT_GEOMS, HAND_MASS_KG + BASE_MASS)
+# The same pre-shape as soft-hand's, each joint at 35 % of its closed angle: the full pull takes the
+# joints to BALANCE x their closed angles, so the pull's fraction is 0.35 / BALANCE.
+PRESHAPE = 0.35 / BALANCE
+
+SOFT_HAND_IIT = soft_hand_model("soft-hand-iit", build, (CLOSE_FORCE_N, PINCH_FORCE_N), CONTACT_GEOMS,
+                                HAND_MASS_KG + BASE_MASS, preshape_closure=PRESHAPE)
