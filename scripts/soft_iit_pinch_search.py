@@ -4,10 +4,12 @@
 
 The pinch synergy moves thumb abduction, the thumb's two rolling joints and the index's three on a
 straight line in joint space (each half at the same angle) from open to PINCH. Wanted: the tip
-pads touching at PINCH (gap 0), as head-on as possible, and the pinch point as low as possible,
-that is the least depth that any thumb or index link sweeps past where the tips meet on the way
-(the baseline keeps that depth plus a margin above the giver's palm). The cost weighs the three;
-differential evolution with a fixed seed minimises it.
+pads touching at PINCH (gap 0) and, first, the pinch point as low as possible, that is the least
+depth that any thumb or index link sweeps past where the tips meet on the way (the baseline keeps
+that depth plus a margin above the giver's palm, so it decides how low on an object the pinch
+can close); then as head-on as possible. The cost weighs the three; differential evolution with a
+fixed seed minimises it. (Weighing head-on first, 133 deg at 1.6 cm of depth, took 1 of 12
+baseline episodes on six small objects; this weighting, 89 deg at 0.9 cm, took 3 of 12.)
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ from handoverkit.sim.effectors import soft_iit
 
 JOINTS = ("th_j0", "th_j1", "th_j2", "ff_j1", "ff_j2", "ff_j3")  # th_j2 searched too (it came out 0)
 BOUNDS = [(0.0, np.pi / 2)] + [(0.0, soft_iit.HALF_MAX)] * 5
-DEPTH_WEIGHT = 160.0
+DEPTH_WEIGHT, ANGLE_WEIGHT = 1000.0, 0.1
 
 model = soft_iit.build().compile()
 data = mujoco.MjData(model)
@@ -65,13 +67,13 @@ def figures(x) -> tuple[float, float, float]:
 
 def cost(x) -> float:
     gap, angle, depth = figures(x)
-    return 1e5 * gap ** 2 + ((180.0 - angle) / 180.0) ** 2 + DEPTH_WEIGHT * depth ** 2
+    return 1e5 * gap ** 2 + ANGLE_WEIGHT * ((180.0 - angle) / 180.0) ** 2 + DEPTH_WEIGHT * depth ** 2
 
 
 def main() -> int:
     now = figures([soft_iit.PINCH.get(j, 0.0) for j in JOINTS])
     print(f"PINCH now: gap {100 * now[0]:.2f} cm, {now[1]:.0f} deg, depth {100 * now[2]:.2f} cm")
-    best = differential_evolution(cost, BOUNDS, seed=0, maxiter=200, tol=1e-8)
+    best = differential_evolution(cost, BOUNDS, seed=0, maxiter=150, tol=1e-8)
     gap, angle, depth = figures(best.x)
     print("searched:", {j: round(float(v), 2) for j, v in zip(JOINTS, best.x)})
     print(f"gap {100 * gap:.2f} cm, {angle:.0f} deg, depth {100 * depth:.2f} cm")

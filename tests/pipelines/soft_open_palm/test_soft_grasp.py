@@ -103,3 +103,5 @@ def test_the_pinch_preshape_is_the_most_closed_pinch_that_clears_the_object():
     gaps = (0.10, 0.08, 0.05, 0.02)  # at closures 0, 1/3, 2/3, 1
     assert pinch_preshape(box, gaps, margin_m=0.015) == pytest.approx(1 / 3)  # needs 6 cm
     assert pinch_preshape(box, gaps, margin_m=0.05) == 0.0  # none is wide enough
+    # tips that meet at 2/3 and swing apart again in free air: the parted posture is no pre-shape
+    assert pinch_preshape(box, (0.10, 0.04, 0.0, 0.08), margin_m=0.005) == pytest.approx(1 / 3)

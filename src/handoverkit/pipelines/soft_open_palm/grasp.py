@@ -167,9 +167,12 @@ def pinch_pose(plan: SoftGraspPlan, box: OrientedBox, hand_points_world: list[ND
 def pinch_preshape(box: OrientedBox, pinch_gaps_m: tuple[float, ...], margin_m: float) -> float:
     """The baseline's pinch pre-shape: the most closed pinch (of `pinch_gaps_m`, the pads' gap at
     evenly spaced closures from 0 to 1) whose pads stay `margin_m` clear of each side of the box's
-    shorter in-plane side (like a gripper opened a little wider than the object); 0 if none does."""
+    shorter in-plane side (like a gripper opened a little wider than the object); 0 if none does.
+    Only the closures up to where the pads come closest count: past it, in free air, a hand's tips
+    may swing past each other and part again, which says nothing about an object between them."""
     need = float(box.extent_m[1]) + 2 * margin_m
-    closures = np.linspace(0.0, 1.0, len(pinch_gaps_m))
+    closest = int(np.argmin(pinch_gaps_m)) if pinch_gaps_m else 0
+    closures = np.linspace(0.0, 1.0, len(pinch_gaps_m))[:closest + 1]
     wide = [c for c, g in zip(closures, pinch_gaps_m) if g >= need]
     return float(max(wide)) if wide else 0.0
 

@@ -55,9 +55,11 @@ Deviations, and why:
   second, thumb-index synergy, which the soft-handover seed's baseline needs ("the thumb and index
   fingers of the soft hand are closed avoiding contact with the human palm"). Its pulleys bring
   thumb and index tips together at PINCH_MEET_N with the other fingers open (PINCH:
-  `scripts/soft_iit_pinch_search.py`, a search over this hand's kinematics for tips that touch,
-  as head-on as they can, 133 deg, with the pinch point as low as the index allows: on the way
-  the links sweep 1.6 cm deeper than where the tips meet); the rest of its pull squeezes.
+  `scripts/soft_iit_pinch_search.py`, a search over this hand's kinematics for tips that touch
+  with the pinch point as low as it can be: on the way no link sweeps more than 0.9 cm, about a
+  pad's radius, deeper than where the tips meet, which they do 89 deg apart, like tweezers;
+  tips meeting head-on, 133 deg, sweep 1.6 cm deeper and took fewer of the baseline's small
+  objects); the rest of its pull squeezes.
 - The base (round base and flange) is a 48 mm cylinder of 50 g: the Panda adapter the seed used is
   a separate accessory in the files; the KUKA coupler and clamp of the default description are
   left out.
@@ -118,7 +120,7 @@ ABD_SPRING = 0.3  # Nm/rad, the middle finger's abduction (no synergy there): a 
 TCP_POS = (0.042, 0.005, 0.135)
 PINCH_MEET_N, PINCH_FORCE_N = 30.0, 60.0
 # per half joint, at PINCH_MEET_N with the synergy slack (see the module docstring)
-PINCH = {"th_j0": 0.70, "th_j1": 0.65, "ff_j1": 0.39, "ff_j2": 0.32, "ff_j3": 0.79}
+PINCH = {"th_j0": 0.84, "th_j1": 0.47, "th_j2": 0.10, "ff_j1": 0.52, "ff_j2": 0.01, "ff_j3": 0.58}
 
 
 @dataclass(frozen=True)
