@@ -42,3 +42,18 @@ def test_an_experiment_report_carries_it(tmp_path):
 
     report = write_report("soft-1", tmp_path / "none.jsonl", tmp_path)
     assert any(line.startswith("Measured: ") for line in report.read_text().splitlines())
+
+
+def test_the_report_names_the_commits_its_runs_started_from_not_the_one_it_is_written_at(tmp_path, monkeypatch):
+    import handoverkit.bench.provenance as provenance
+    from handoverkit.bench.experiments.runner import write_report
+
+    for commit in ("aaa1111", "aaa1111", "bbb2222"):  # a run, a resumed run of the same code, one of newer code
+        monkeypatch.setattr(provenance, "_commit", lambda c=commit: c)
+        provenance.note_run_start(tmp_path)
+    monkeypatch.setattr(provenance, "_commit", lambda: "ccc3333")  # the checkout when the report is written
+    line = next(ln for ln in write_report("soft-1", tmp_path / "none.jsonl", tmp_path).read_text().splitlines()
+                if ln.startswith("Measured: "))
+    assert "commits aaa1111, bbb2222 (a resumed run)" in line and "ccc3333" not in line
+    (tmp_path / provenance.RUNS_FILE).write_text("aaa1111\n")
+    assert ", commit aaa1111, on this machine" in provenance.measured_line(out=tmp_path)

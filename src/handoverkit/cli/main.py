@@ -300,6 +300,9 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
     progress = Progress(todo, speeds, args.jobs)
     if todo:
+        from handoverkit.bench.provenance import note_run_start
+
+        note_run_start(out)
         note(f"estimated wall time {duration(progress.expected_s())} for {len(todo)} episode(s) on {args.jobs} "
              "worker(s) (`--list` says from which episode speeds)")
     for outcome in run_batch(run_trial, todo, workers=args.jobs, desc=args.name, kwargs={"max_sim_s": args.max_sim_s},

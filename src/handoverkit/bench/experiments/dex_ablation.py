@@ -38,6 +38,7 @@ from handoverkit.bench.experiments import dex
 from handoverkit.bench.experiments.base import Experiment, Trial, run_trial_episode, trial_outcome
 from handoverkit.bench.experiments.registry import register_experiment
 from handoverkit.bench.policies import POLICIES
+from handoverkit.bench.provenance import note_run_start
 from handoverkit.bench.rates import count_cell, spread_cell, statuses_cell, successes
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.outcomes import EpisodeOutcome
@@ -167,6 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     # Seed by seed over every variant: a run stopped early still compares the rows on equal counts.
     todo = sorted((t for t in trials if t.key not in done), key=lambda t: t.seed)
     print(f"{args.name}: {len(trials)} episodes, {len(trials) - len(todo)} already in {results}", flush=True)
+    if todo:
+        note_run_start(out)
     for outcome in run_batch(run_variant_trial, todo, workers=args.jobs, desc=args.name, kwargs={"max_sim_s": 30.0}):
         record(results, outcome)
         print(f"{outcome.metrics.get('trial')}: {outcome.status.value} ({outcome.reason})", flush=True)

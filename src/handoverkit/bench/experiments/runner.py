@@ -49,7 +49,7 @@ def write_report(name: str, results: Path, out: Path) -> Path:
     """Markdown tables and a figure from the results file (never re-runs episodes)."""
     experiment = EXPERIMENTS.get(name)
     outcomes = read_outcomes(results, skip_bad=True, warn=warn_skipped) if results.exists() else []
-    lines = [f"# Experiment {name}", "", f"{len(outcomes)} episodes, from `{results}`.", "", measured_line(), ""]
+    lines = [f"# Experiment {name}", "", f"{len(outcomes)} episodes, from `{results}`.", "", measured_line(out=out), ""]
     lines += experiment.table(outcomes)
     statuses: defaultdict[tuple[str, str], int] = defaultdict(int)
     for o in outcomes:
