@@ -40,7 +40,7 @@ from handoverkit.learning.affordance_model import (
     to_input,
 )
 from handoverkit.learning.fwb import FwbAccumulator
-from handoverkit.learning.train_segmenter import split_by_scene
+from handoverkit.learning.train_segmenter import check_schedule, flip_batch, split_by_scene
 from handoverkit.perception.affordance_segmenter import DEFAULT_WEIGHTS, TRAIN_COMMAND
 
 DEFAULT_DATA_DIR = Path("runs/affordance_data")
@@ -62,14 +62,7 @@ class TrainAffordanceConfig:
     net: AffordanceNetConfig = field(default_factory=AffordanceNetConfig)
 
     def __post_init__(self) -> None:
-        if not 1 <= self.epochs <= 1000 or not 1 <= self.batch_size <= 1024:
-            raise ConfigError(f"epochs must be in [1, 1000] and batch_size in [1, 1024], got {self.epochs}, {self.batch_size}")
-        if not 0.0 < self.val_fraction < 1.0:
-            raise ConfigError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
-        if not 0.0 < self.learning_rate < 1.0 or self.weight_decay < 0 or not 0 <= self.class_weight_power <= 1:
-            raise ConfigError("learning_rate must be in (0, 1), weight_decay >= 0, class_weight_power in [0, 1]")
-        if self.threads < 1:
-            raise ConfigError(f"threads must be >= 1, got {self.threads}")
+        check_schedule(self)
         if self.crop_px and self.crop_px % 16:
             raise ConfigError(f"crop_px must be 0 or a multiple of 16, got {self.crop_px}")
 
@@ -105,12 +98,7 @@ def augment(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], rng: np.random.Ge
         labels = np.stack([im[w] for im, w in zip(labels, windows)])
         if depth is not None:
             depth = np.stack([im[w] for im, w in zip(depth, windows)])
-    rgb, labels = rgb.copy(), labels.copy()
-    flip = rng.uniform(size=len(rgb)) < 0.5
-    rgb[flip], labels[flip] = rgb[flip, :, ::-1], labels[flip, :, ::-1]
-    if depth is not None:
-        depth = np.array(depth, np.float32)
-        depth[flip] = depth[flip, :, ::-1]
+    rgb, labels, depth = flip_batch(rgb, labels, depth, rng)
     x = to_input(rgb, depth)
     n = len(rgb)
     gain = torch.from_numpy(rng.uniform(0.7, 1.3, (n, 1, 1, 1)) * rng.uniform(0.85, 1.15, (n, 3, 1, 1))).float()

@@ -52,14 +52,30 @@ class TrainSegmenterConfig:
     net: SegmenterNetConfig = field(default_factory=SegmenterNetConfig)
 
     def __post_init__(self) -> None:
-        if not 1 <= self.epochs <= 1000 or not 1 <= self.batch_size <= 1024:
-            raise ConfigError(f"epochs must be in [1, 1000] and batch_size in [1, 1024], got {self.epochs}, {self.batch_size}")
-        if not 0.0 < self.val_fraction < 1.0:
-            raise ConfigError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
-        if not 0.0 < self.learning_rate < 1.0 or self.weight_decay < 0 or not 0 <= self.class_weight_power <= 1:
-            raise ConfigError("learning_rate must be in (0, 1), weight_decay >= 0, class_weight_power in [0, 1]")
-        if self.threads < 1:
-            raise ConfigError(f"threads must be >= 1, got {self.threads}")
+        check_schedule(self)
+
+
+def check_schedule(c) -> None:
+    """The checks every per-pixel training schedule here shares (epochs, batch, split, rates, threads)."""
+    if not 1 <= c.epochs <= 1000 or not 1 <= c.batch_size <= 1024:
+        raise ConfigError(f"epochs must be in [1, 1000] and batch_size in [1, 1024], got {c.epochs}, {c.batch_size}")
+    if not 0.0 < c.val_fraction < 1.0:
+        raise ConfigError(f"val_fraction must be in (0, 1), got {c.val_fraction}")
+    if not 0.0 < c.learning_rate < 1.0 or c.weight_decay < 0 or not 0 <= c.class_weight_power <= 1:
+        raise ConfigError("learning_rate must be in (0, 1), weight_decay >= 0, class_weight_power in [0, 1]")
+    if c.threads < 1:
+        raise ConfigError(f"threads must be >= 1, got {c.threads}")
+
+
+def flip_batch(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], depth: NDArray | None, rng: np.random.Generator):
+    """Copies of a batch with half its images (drawn from `rng`) mirrored left to right."""
+    rgb, labels = rgb.copy(), labels.copy()
+    flip = rng.uniform(size=len(rgb)) < 0.5
+    rgb[flip], labels[flip] = rgb[flip, :, ::-1], labels[flip, :, ::-1]
+    if depth is not None:
+        depth = np.array(depth, np.float32)
+        depth[flip] = depth[flip, :, ::-1]
+    return rgb, labels, depth
 
 
 def split_by_scene(scene: NDArray, val_fraction: float, seed: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -76,12 +92,7 @@ def split_by_scene(scene: NDArray, val_fraction: float, seed: int) -> tuple[NDAr
 def _augment(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], rng: np.random.Generator,
              depth: NDArray | None = None):
     """Horizontal flips and per-image brightness, contrast and colour gains (colour only)."""
-    rgb, labels = rgb.copy(), labels.copy()
-    flip = rng.uniform(size=len(rgb)) < 0.5
-    rgb[flip], labels[flip] = rgb[flip, :, ::-1], labels[flip, :, ::-1]
-    if depth is not None:
-        depth = np.array(depth, np.float32)
-        depth[flip] = depth[flip, :, ::-1]
+    rgb, labels, depth = flip_batch(rgb, labels, depth, rng)
     x = rgb_to_input(rgb, depth)
     import torch
 

@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from handoverkit.core.errors import ConfigError, PerceptionError
 from handoverkit.core.geometry import Pose, axis_angle_to_quat
 from handoverkit.core.scan import LaserScan
+from handoverkit.perception.leg_features import sorted_beams
 
 METHODS = ("learned", "robust", "nearest")
 
@@ -115,20 +116,6 @@ def _clusters(points: NDArray, gap_m: float) -> list[NDArray[np.intp]]:
     return np.split(np.arange(len(points)), breaks)
 
 
-def _checked(scan: LaserScan) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Ranges and angles in beam order; PerceptionError for a scan that cannot be read."""
-    r = np.asarray(scan.ranges_m, dtype=float).ravel()
-    a = np.asarray(scan.angles_rad, dtype=float).ravel()
-    if r.size == 0 or r.shape != a.shape:
-        raise PerceptionError(f"the laser scan needs as many ranges as angles, at least one; got {r.size} ranges "
-                              f"and {a.size} angles")
-    if not np.all(np.isfinite(a)):
-        raise PerceptionError("the laser scan's beam angles must be finite")
-    order = np.argsort(a, kind="stable")
-    r = np.where(np.isnan(r[order]), np.inf, r[order])  # NaN: no return, as +inf
-    return r, a[order]
-
-
 def _window(r: NDArray, a: NDArray, c: ReceiverFilterConfig) -> NDArray[np.bool_]:
     return np.isfinite(r) & (r >= c.range_min_m) & (r <= c.range_max_m) & (a >= c.angle_min_rad) & (a <= c.angle_max_rad)
 
@@ -146,7 +133,7 @@ def _none_found(c: ReceiverFilterConfig, n: int, what: str) -> PerceptionError:
 
 def estimate_receiver_nearest(scan: LaserScan, config: ReceiverFilterConfig = ReceiverFilterConfig()) -> ReceiverEstimate:
     """The seed's rule: the nearest leg-sized cluster (and its nearest partner), whatever it is."""
-    r, a = _checked(scan)
+    r, a = sorted_beams(scan)
     c = config
     keep = _window(r, a, c)
     r, a = r[keep], a[keep]
@@ -291,7 +278,7 @@ def _in_grid(i: int, posts: NDArray, widths: NDArray, r: NDArray, a: NDArray) ->
 
 def estimate_receiver_robust(scan: LaserScan, c: ReceiverFilterConfig,
                      region: ReceiverRegion | None) -> ReceiverEstimate:
-    r, a = _checked(scan)
+    r, a = sorted_beams(scan)
     keep = _window(r, a, c)
     n_pts = int(keep.sum())
     segs, walls = _segments(r, a, keep, c)

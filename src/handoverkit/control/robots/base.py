@@ -229,4 +229,19 @@ class Robot(ABC):
         """Release the connection and the cameras; safe to call twice."""
 
 
-__all__ = ["HandoverTask", "IKSolution", "ImpedanceGains", "Indicator", "PeriodClock", "Robot", "Wrench", "named_camera"]
+class WallClockRobot(Robot):
+    """A real arm's driver: its time is the wall clock's since it started (a `PeriodClock` the
+    driver keeps in `_clock`), its period that clock's."""
+
+    _clock: PeriodClock
+
+    @property
+    def time_s(self) -> float:
+        return self._clock.elapsed_s
+
+    @property
+    def control_period_s(self) -> float:
+        return self._clock.period_s
+
+
+__all__ = ["WallClockRobot", "HandoverTask", "IKSolution", "ImpedanceGains", "Indicator", "PeriodClock", "Robot", "Wrench", "named_camera"]

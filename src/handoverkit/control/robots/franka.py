@@ -23,7 +23,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, Robot, Wrench
+from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, WallClockRobot, Wrench
 from handoverkit.control.robots.panda_kinematics import PandaKinematics
 from handoverkit.control.robots.robot_file import RobotFileCameras, RobotFileConfig
 from handoverkit.core.effector import EffectorCommand, EffectorKind, EffectorState, Grip, SetClosure
@@ -70,7 +70,7 @@ def tool_to_base_gains(R_base_tool: NDArray[np.float64], gains: ImpedanceGains) 
     return B @ np.diag(k) @ B.T, B @ np.diag(2.0 * gains.damping_ratio * np.sqrt(k)) @ B.T
 
 
-class FrankaRobot(Robot):
+class FrankaRobot(WallClockRobot):
     """A Franka arm and Franka Hand at the robot file's address; see the module docstring."""
 
     def __init__(self, config: RobotFileConfig) -> None:
@@ -108,14 +108,6 @@ class FrankaRobot(Robot):
         self._closed = False
 
     # ---- clock ----------------------------------------------------------------------------------
-    @property
-    def time_s(self) -> float:
-        return self._clock.elapsed_s
-
-    @property
-    def control_period_s(self) -> float:
-        return self._config.control_period_s
-
     def tick(self) -> None:
         """Wait for the next period, then surface any error of the running motion (a reflex)."""
         self._clock.wait()

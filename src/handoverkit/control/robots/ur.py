@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, Robot, Wrench
+from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, WallClockRobot, Wrench
 from handoverkit.control.robots.robot_file import RobotFileCameras, RobotFileConfig
 from handoverkit.core.effector import EffectorCommand, EffectorState
 from handoverkit.core.errors import ConfigError, HandoverkitError, RobotConnectionError
@@ -122,7 +122,7 @@ def spring_wrench(current: Pose, target: Pose, gains: ImpedanceGains, max_force_
     return [*force.tolist(), *torque.tolist()]
 
 
-class URRobot(Robot):
+class URRobot(WallClockRobot):
     """A UR arm at the robot file's address; see the module docstring for what each call does."""
 
     def __init__(self, config: RobotFileConfig) -> None:
@@ -149,14 +149,6 @@ class URRobot(Robot):
         self._closed = False
 
     # ---- clock ----------------------------------------------------------------------------------
-    @property
-    def time_s(self) -> float:
-        return self._clock.elapsed_s
-
-    @property
-    def control_period_s(self) -> float:
-        return self._config.control_period_s
-
     def tick(self) -> None:
         """Wait for the next period, then report a stopped arm or control script."""
         self._clock.wait()
