@@ -229,11 +229,14 @@ class Robot(ABC):
         """Release the connection and the cameras; safe to call twice."""
 
 
-class WallClockRobot(Robot):
-    """A real arm's driver: its time is the wall clock's since it started (a `PeriodClock` the
-    driver keeps in `_clock`), its period that clock's."""
+class RealArmDriver(Robot):
+    """What the real arms' drivers share: their time is the wall clock's since they started (a
+    `PeriodClock` the driver keeps in `_clock`), and the wrist wrench is the arm's own estimate of
+    the external wrench on the tool (`_measured_wrench`: force N, torque Nm, base frame) less a
+    software tare on the force."""
 
     _clock: PeriodClock
+    _tare: NDArray[np.float64]
 
     @property
     def time_s(self) -> float:
@@ -243,5 +246,19 @@ class WallClockRobot(Robot):
     def control_period_s(self) -> float:
         return self._clock.period_s
 
+    @abstractmethod
+    def _measured_wrench(self) -> NDArray[np.float64]:
+        """The six numbers the arm reports, before the tare."""
 
-__all__ = ["WallClockRobot", "HandoverTask", "IKSolution", "ImpedanceGains", "Indicator", "PeriodClock", "Robot", "Wrench", "named_camera"]
+    def wrist_wrench(self) -> Wrench:
+        w = self._measured_wrench()
+        return Wrench(force_n=w[:3] - self._tare, torque_nm=w[3:])
+
+    def raw_wrist_force_n(self) -> NDArray[np.float64]:
+        return self._measured_wrench()[:3]
+
+    def set_wrist_tare(self, force_n: NDArray[np.float64]) -> None:
+        self._tare = np.asarray(force_n, dtype=float).reshape(3).copy()
+
+
+__all__ = ["HandoverTask", "IKSolution", "ImpedanceGains", "Indicator", "PeriodClock", "RealArmDriver", "Robot", "Wrench", "named_camera"]

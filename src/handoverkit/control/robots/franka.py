@@ -23,7 +23,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, WallClockRobot, Wrench
+from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, RealArmDriver
 from handoverkit.control.robots.panda_kinematics import PandaKinematics
 from handoverkit.control.robots.robot_file import RobotFileCameras, RobotFileConfig
 from handoverkit.core.effector import EffectorCommand, EffectorKind, EffectorState, Grip, SetClosure
@@ -70,7 +70,7 @@ def tool_to_base_gains(R_base_tool: NDArray[np.float64], gains: ImpedanceGains) 
     return B @ np.diag(k) @ B.T, B @ np.diag(2.0 * gains.damping_ratio * np.sqrt(k)) @ B.T
 
 
-class FrankaRobot(WallClockRobot):
+class FrankaRobot(RealArmDriver):
     """A Franka arm and Franka Hand at the robot file's address; see the module docstring."""
 
     def __init__(self, config: RobotFileConfig) -> None:
@@ -135,21 +135,11 @@ class FrankaRobot(WallClockRobot):
     def tool_pose(self) -> Pose:
         return Pose.from_matrix(np.array(self._robot.current_cartesian_state.pose.end_effector_pose.matrix))
 
-    def _external_wrench(self) -> NDArray[np.float64]:
+    def _measured_wrench(self) -> NDArray[np.float64]:
         return np.array(self._robot.state.O_F_ext_hat_K, dtype=float)
 
-    def wrist_wrench(self) -> Wrench:
-        w = self._external_wrench()
-        return Wrench(force_n=w[:3] - self._tare, torque_nm=w[3:])
-
-    def raw_wrist_force_n(self) -> NDArray[np.float64]:
-        return self._external_wrench()[:3]
-
-    def set_wrist_tare(self, force_n: NDArray[np.float64]) -> None:
-        self._tare = np.asarray(force_n, dtype=float).reshape(3).copy()
-
     def contact_force_n(self) -> float:
-        return float(np.linalg.norm(self._external_wrench()[:3]))
+        return float(np.linalg.norm(self._measured_wrench()[:3]))
 
     def effector_state(self) -> EffectorState:
         width = float(self._gripper.width)

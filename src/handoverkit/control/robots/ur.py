@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, WallClockRobot, Wrench
+from handoverkit.control.robots.base import IKSolution, ImpedanceGains, PeriodClock, RealArmDriver
 from handoverkit.control.robots.robot_file import RobotFileCameras, RobotFileConfig
 from handoverkit.core.effector import EffectorCommand, EffectorState
 from handoverkit.core.errors import ConfigError, HandoverkitError, RobotConnectionError
@@ -122,7 +122,7 @@ def spring_wrench(current: Pose, target: Pose, gains: ImpedanceGains, max_force_
     return [*force.tolist(), *torque.tolist()]
 
 
-class URRobot(WallClockRobot):
+class URRobot(RealArmDriver):
     """A UR arm at the robot file's address; see the module docstring for what each call does."""
 
     def __init__(self, config: RobotFileConfig) -> None:
@@ -171,18 +171,8 @@ class URRobot(WallClockRobot):
     def tool_pose(self) -> Pose:
         return pose_from_ur(self._receive.getActualTCPPose())
 
-    def _applied_wrench(self) -> NDArray[np.float64]:
+    def _measured_wrench(self) -> NDArray[np.float64]:
         return -np.array(self._receive.getActualTCPForce(), dtype=float)
-
-    def wrist_wrench(self) -> Wrench:
-        w = self._applied_wrench()
-        return Wrench(force_n=w[:3] - self._tare, torque_nm=w[3:])
-
-    def raw_wrist_force_n(self) -> NDArray[np.float64]:
-        return self._applied_wrench()[:3]
-
-    def set_wrist_tare(self, force_n: NDArray[np.float64]) -> None:
-        self._tare = np.asarray(force_n, dtype=float).reshape(3).copy()
 
     def zero_ft_sensor(self) -> None:
         """Zero the arm's own F/T reading (arm at rest, nothing held); the software tare stays."""
