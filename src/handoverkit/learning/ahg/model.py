@@ -20,6 +20,7 @@ from torch.nn import functional as F
 from handoverkit.core.errors import ConfigError
 from handoverkit.learning.ahg.dataset import NUM_JOINTS, TAXONOMIES
 from handoverkit.learning.ahg.pointnet2 import FeaturePropagation, SetAbstraction, mlp1d
+from handoverkit.learning.weights_file import save_weights
 
 __all__ = ["DEPTH_UNIT_M", "QUAT_FRAMES", "SIZES", "WEIGHTS_FORMAT", "AhgConfig", "AhgNet", "AhgOutput",
            "approach_frame_quat", "build_ahg", "centre_cloud", "load_ahg", "quat_mul", "save_ahg"]
@@ -160,14 +161,9 @@ def build_ahg(config: AhgConfig | None = None) -> AhgNet:
 
 def save_ahg(path: str | Path, model: AhgNet, **extra: object) -> Path:
     """Weights in PATH (.pt) and a JSON sidecar PATH.json with the config and `extra` (metrics, provenance)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    torch.save(model.state_dict(), path)
     cfg = asdict(model.config)
     cfg["taxonomies"] = list(cfg["taxonomies"])
-    sidecar = {"format": WEIGHTS_FORMAT, "config": cfg, **extra}
-    path.with_suffix(path.suffix + ".json").write_text(json.dumps(sidecar, indent=2))
-    return path
+    return save_weights(path, model.state_dict(), WEIGHTS_FORMAT, cfg, **extra)
 
 
 def load_ahg(path: str | Path) -> AhgNet:

@@ -12,7 +12,6 @@ make them negative. torch is imported here at module level: import this module o
 """
 from __future__ import annotations
 
-import json
 import pickle
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -23,6 +22,7 @@ from torch.nn import functional as F
 
 from handoverkit.core.errors import ConfigError, UnknownNameError
 from handoverkit.core.jsonfile import read_format_json
+from handoverkit.learning.weights_file import save_weights
 
 __all__ = ["BACKBONES", "DEPTH_CLIP_M", "RGB_ENCODERS", "THETAS_DEG", "BackboneSpec", "HANet", "HANetConfig",
            "build_hanet", "graspable_logits", "load_hanet", "preprocess", "save_hanet"]
@@ -237,12 +237,7 @@ def build_hanet(config: HANetConfig | None = None) -> HANet:
 
 def save_hanet(path: str | Path, model: HANet, **extra: object) -> Path:
     """Weights in PATH (.pt) and a JSON sidecar PATH.json with the config and `extra` (metrics, provenance)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    torch.save(model.state_dict(), path)
-    sidecar = {"format": "handoverkit-hanet-weights/1", "config": asdict(model.config), **extra}
-    path.with_suffix(path.suffix + ".json").write_text(json.dumps(sidecar, indent=2))
-    return path
+    return save_weights(path, model.state_dict(), "handoverkit-hanet-weights/1", asdict(model.config), **extra)
 
 
 def load_hanet(path: str | Path) -> HANet:
