@@ -16,7 +16,6 @@ network config, command, data, training time, metrics), remade by TRAIN_COMMAND
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -29,6 +28,7 @@ from handoverkit.core.affordance import UMD_AFFORDANCES
 from handoverkit.core.errors import ConfigError
 from handoverkit.perception.affordance_geometry import DEFAULT_PART_GEOMETRY, PartGeometryConfig, refine_by_geometry
 from handoverkit.perception.encoders import BLOCKS
+from handoverkit.perception.net_weights import load_net_weights
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
 UNET_WEIGHTS = WEIGHTS_DIR / "affordance.pt"  # the small U-Net trained from scratch
@@ -169,30 +169,9 @@ def to_input(rgb: NDArray[np.uint8], depth_feat: NDArray | None = None):
 
 def load_affordance_net(weights: str | Path) -> tuple[Any, AffordanceNetConfig, dict]:
     """(net in eval mode, config, the JSON sidecar) of saved weights; AffordanceWeightsError if unusable."""
-    import torch
-
-    weights = Path(weights)
-    meta_path = weights.with_suffix(".json")
-    if not weights.is_file() or not meta_path.is_file():
-        raise AffordanceWeightsError(f"affordance weights {weights} (and {meta_path.name}) are missing; make them "
-                                     f"with `{TRAIN_COMMAND}` (see docs/affordance_segmentation.md)")
-    try:
-        meta = json.loads(meta_path.read_text())
-        config = AffordanceNetConfig(**meta["net"])
-        state = torch.load(weights, map_location="cpu", weights_only=True)
-        net = build_affordance_net(config)
-        state = {k: v.float() if v.is_floating_point() else v for k, v in state.items()}
-        expected = set(saved_keys(net, config))
-        if set(state) != expected:
-            raise ValueError(f"the file holds {len(state)} tensors, {len(expected)} expected")
-        net.load_state_dict(state, strict=False)  # a pretrained encoder came from its wheel
-    except Exception as exc:  # corrupt file, wrong keys or shapes: all mean the same to the user
-        raise AffordanceWeightsError(f"affordance weights {weights} cannot be loaded ({type(exc).__name__}: {exc}); "
-                                     f"remake them with `{TRAIN_COMMAND}`") from None
-    if tuple(meta.get("classes", ())) != UMD_AFFORDANCES:
-        raise AffordanceWeightsError(f"affordance weights {weights} predict classes {meta.get('classes')}; "
-                                     f"accepted: {list(UMD_AFFORDANCES)}")
-    return net.eval().to(memory_format=torch.channels_last), config, meta
+    return load_net_weights(Path(weights), config_cls=AffordanceNetConfig, build=build_affordance_net,
+                            saved_keys=saved_keys, classes=UMD_AFFORDANCES, error=AffordanceWeightsError,
+                            what="affordance", train_command=TRAIN_COMMAND, doc="docs/affordance_segmentation.md")
 
 
 def _check_image(rgb: Any, depth_m: Any) -> tuple[NDArray[np.uint8], NDArray[np.float32] | None]:

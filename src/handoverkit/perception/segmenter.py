@@ -23,7 +23,6 @@ torch is imported only when a learned segmenter is built.
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -36,6 +35,7 @@ from handoverkit.core.camera import RGBDFrame
 from handoverkit.core.errors import ConfigError
 from handoverkit.core.observations import HandObservation
 from handoverkit.core.registry import Registry
+from handoverkit.perception.net_weights import load_net_weights
 from handoverkit.perception.object_mask import (
     CUBE_SIDE_M,
     InstanceMask,
@@ -181,29 +181,9 @@ def rgb_to_input(rgb: NDArray[np.uint8], depth: NDArray | None = None):
 
 # ---- the learned segmenter ----------------------------------------------------------------------
 def _load(weights: Path) -> tuple[Any, SegmenterNetConfig, dict]:
-    import torch
-
-    meta_path = weights.with_suffix(".json")
-    if not weights.is_file() or not meta_path.is_file():
-        raise SegmenterWeightsError(f"segmenter weights {weights} (and {meta_path.name}) are missing; "
-                                    f"make them with `{TRAIN_COMMAND}` (see docs/segmenter.md)")
-    try:
-        meta = json.loads(meta_path.read_text())
-        config = SegmenterNetConfig(**meta["net"])
-        state = torch.load(weights, map_location="cpu", weights_only=True)
-        net = build_segmenter_net(config)
-        expected = set(saved_segmenter_keys(net, config))
-        if set(state) != expected:
-            raise KeyError(f"{len(expected - set(state))} keys missing, {len(set(state) - expected)} unexpected")
-        net.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in state.items()}, strict=False)
-    except Exception as exc:  # corrupt file, wrong keys or shapes: all mean the same to the user
-        raise SegmenterWeightsError(f"segmenter weights {weights} cannot be loaded ({type(exc).__name__}: {exc}); "
-                                    f"remake them with `{TRAIN_COMMAND}`") from None
-    if tuple(meta.get("classes", ())) != SEGMENTER_CLASSES:
-        raise SegmenterWeightsError(f"segmenter weights {weights} predict classes {meta.get('classes')}; "
-                                    f"accepted: {list(SEGMENTER_CLASSES)}")
-    # channels-last: the convolutions run about 1.6x faster on this CPU (6.4 ms vs 10 ms per crop)
-    return net.eval().to(memory_format=torch.channels_last), config, meta
+    return load_net_weights(weights, config_cls=SegmenterNetConfig, build=build_segmenter_net,
+                            saved_keys=saved_segmenter_keys, classes=SEGMENTER_CLASSES, error=SegmenterWeightsError,
+                            what="segmenter", train_command=TRAIN_COMMAND, doc="docs/segmenter.md")
 
 
 class LearnedSegmenter:
