@@ -40,7 +40,7 @@ from handoverkit.learning.affordance_model import (
     to_input,
 )
 from handoverkit.learning.fwb import FwbAccumulator
-from handoverkit.learning.train_segmenter import check_schedule, flip_batch, split_by_scene
+from handoverkit.learning.train_segmenter import adamw_one_cycle, check_schedule, fit_epoch, flip_batch, split_by_scene
 from handoverkit.perception.affordance_segmenter import DEFAULT_WEIGHTS, TRAIN_COMMAND
 
 DEFAULT_DATA_DIR = Path("runs/affordance_data")
@@ -145,7 +145,6 @@ def train_affordance(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], scene: N
     if config.net.depth_input != (depth is not None):
         raise ConfigError("pass depth features exactly when the network reads depth (net.depth_input)")
     import torch
-    from torch.nn import functional as F
 
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
@@ -153,27 +152,15 @@ def train_affordance(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], scene: N
     train_idx, val_idx = split if split is not None else split_by_scene(scene, config.val_fraction, config.seed)
     net = build_affordance_net(config.net)
     weight = torch.from_numpy(class_weights(labels[train_idx], _N, power=config.class_weight_power))
-    opt = torch.optim.AdamW(net.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay)
-    steps = config.epochs * int(np.ceil(len(train_idx) / config.batch_size))
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=config.learning_rate, total_steps=steps, pct_start=0.2)
+    opt, sched = adamw_one_cycle(net.parameters(), config, len(train_idx))
     log(f"affordance net: {count_parameters(net)} parameters, {len(train_idx)} training and {len(val_idx)} validation "
         f"images, class weights {np.round(weight.numpy(), 2).tolist()}")
     history = []
     for epoch in range(config.epochs):
-        t0, total, seen = time.perf_counter(), 0.0, 0
-        net.train()
-        order = rng.permutation(train_idx)
-        for i in range(0, len(order), config.batch_size):
-            b = np.sort(order[i:i + config.batch_size])
-            x, y = augment(rgb[b], labels[b], rng, None if depth is None else depth[b], config.crop_px)
-            loss = F.cross_entropy(net(x), y, weight=weight)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            sched.step()
-            total += float(loss.detach()) * len(b)
-            seen += len(b)
-        row: dict[str, float] = {"epoch": epoch + 1, "train_loss": round(total / seen, 4)}
+        t0 = time.perf_counter()
+        train_loss = fit_epoch(net, rng.permutation(train_idx), config.batch_size, weight, opt, sched,
+                               lambda b: augment(rgb[b], labels[b], rng, None if depth is None else depth[b], config.crop_px))
+        row: dict[str, float] = {"epoch": epoch + 1, "train_loss": round(train_loss, 4)}
         if len(val_idx):
             val = evaluate(net, rgb[val_idx], labels[val_idx], weight=weight,
                            depth=None if depth is None else depth[val_idx])

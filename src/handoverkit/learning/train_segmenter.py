@@ -78,6 +78,36 @@ def flip_batch(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], depth: NDArray
     return rgb, labels, depth
 
 
+def adamw_one_cycle(params, config, n_train: int):
+    """AdamW under a one-cycle schedule peaking at `config.learning_rate` over `config.epochs` of
+    `n_train` samples in batches of `config.batch_size`."""
+    import torch
+
+    opt = torch.optim.AdamW(params, lr=config.learning_rate, weight_decay=config.weight_decay)
+    steps = config.epochs * int(np.ceil(n_train / config.batch_size))
+    return opt, torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=config.learning_rate, total_steps=steps, pct_start=0.2)
+
+
+def fit_epoch(net, order: NDArray, batch_size: int, weight, opt, sched, batch: Callable) -> float:
+    """One epoch of weighted per-pixel cross-entropy over `order` in batches (each sorted, made by
+    `batch(indices)` as (input, labels)); the mean training loss."""
+    from torch.nn import functional as F
+
+    net.train()
+    total, seen = 0.0, 0
+    for i in range(0, len(order), batch_size):
+        b = np.sort(order[i:i + batch_size])
+        x, y = batch(b)
+        loss = F.cross_entropy(net(x), y, weight=weight)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        sched.step()
+        total += float(loss.detach()) * len(b)
+        seen += len(b)
+    return total / seen
+
+
 def split_by_scene(scene: NDArray, val_fraction: float, seed: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Sample indices (train, validation); every view of a scene falls on one side."""
     scenes = np.unique(scene)
@@ -129,7 +159,6 @@ def train_segmenter(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], scene: ND
     if config.net.depth_input != (depth is not None):
         raise ConfigError("pass depth features exactly when the network reads depth (net.depth_input)")
     import torch
-    from torch.nn import functional as F
 
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
@@ -137,31 +166,18 @@ def train_segmenter(rgb: NDArray[np.uint8], labels: NDArray[np.uint8], scene: ND
     train_idx, val_idx = split_by_scene(scene, config.val_fraction, config.seed)
     net = build_segmenter_net(config.net)
     weight = torch.from_numpy(class_weights(labels[train_idx], power=config.class_weight_power))
-    opt = torch.optim.AdamW([p for p in net.parameters() if p.requires_grad], lr=config.learning_rate,
-                            weight_decay=config.weight_decay)
-    steps = config.epochs * int(np.ceil(len(train_idx) / config.batch_size))
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=config.learning_rate, total_steps=steps, pct_start=0.2)
+    opt, sched = adamw_one_cycle([p for p in net.parameters() if p.requires_grad], config, len(train_idx))
     log(f"segmenter ({config.net.encoder}): {count_parameters(net)} parameters "
         f"({count_parameters(net, trainable=True)} trained), {len(train_idx)} training and {len(val_idx)} validation "
         f"crops ({len(np.unique(scene[val_idx]))} held-out scenes), class weights {np.round(weight.numpy(), 2).tolist()}")
     history = []
     for epoch in range(config.epochs):
-        t0, net_loss, seen = time.perf_counter(), 0.0, 0
-        net.train()
-        order = rng.permutation(train_idx)
-        for i in range(0, len(order), config.batch_size):
-            b = np.sort(order[i:i + config.batch_size])
-            x, y = _augment(rgb[b], labels[b], rng, None if depth is None else depth[b])
-            loss = F.cross_entropy(net(x), y, weight=weight)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            sched.step()
-            net_loss += float(loss.detach()) * len(b)
-            seen += len(b)
+        t0 = time.perf_counter()
+        train_loss = fit_epoch(net, rng.permutation(train_idx), config.batch_size, weight, opt, sched,
+                               lambda b: _augment(rgb[b], labels[b], rng, None if depth is None else depth[b]))
         val = evaluate(net, rgb[val_idx], labels[val_idx], weight=weight,
                        depth=None if depth is None else depth[val_idx])
-        row = {"epoch": epoch + 1, "train_loss": round(net_loss / seen, 4), **{f"val_{k}": v for k, v in val.items()},
+        row = {"epoch": epoch + 1, "train_loss": round(train_loss, 4), **{f"val_{k}": v for k, v in val.items()},
                "seconds": round(time.perf_counter() - t0, 1)}
         history.append(row)
         log(f"epoch {row['epoch']:3d}/{config.epochs}  train loss {row['train_loss']:.4f}  val loss {row['val_loss']:.4f}  "
