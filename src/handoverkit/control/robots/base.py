@@ -237,6 +237,7 @@ class RealArmDriver(Robot):
 
     _clock: PeriodClock
     _tare: NDArray[np.float64]
+    _mode: str | None  # the kind of command stream running on the arm, None when none runs
 
     @property
     def time_s(self) -> float:
@@ -259,6 +260,19 @@ class RealArmDriver(Robot):
 
     def set_wrist_tare(self, force_n: NDArray[np.float64]) -> None:
         self._tare = np.asarray(force_n, dtype=float).reshape(3).copy()
+
+    def _enter(self, mode: str) -> None:
+        """Switch the arm's command stream to `mode`, stopping another one first."""
+        if self._mode not in (None, mode):
+            self.stop()
+        self._mode = mode
+
+    @staticmethod
+    def _joint_target(q_rad: NDArray[np.float64], n: int, arm: str) -> NDArray[np.float64]:
+        q = np.asarray(q_rad, dtype=float)
+        if q.shape != (n,) or not np.all(np.isfinite(q)):
+            raise ConfigError(f"a {arm} joint target is {n} finite angles, got {q.tolist()}")
+        return q
 
 
 __all__ = ["HandoverTask", "IKSolution", "ImpedanceGains", "Indicator", "PeriodClock", "RealArmDriver", "Robot", "Wrench", "named_camera"]

@@ -173,15 +173,8 @@ class FrankaRobot(RealArmDriver):
             raise ConfigError(f"the Franka Hand is a parallel jaw: it takes SetClosure or Grip, not {type(command).__name__}")
         self._last_command = command
 
-    def _enter(self, mode: str) -> None:
-        if self._mode not in (None, mode):
-            self.stop()
-        self._mode = mode
-
     def servo_joints(self, q_rad: NDArray[np.float64]) -> None:
-        q = np.asarray(q_rad, dtype=float)
-        if q.shape != (7,) or not np.all(np.isfinite(q)):
-            raise ConfigError(f"a Franka joint target is 7 finite angles, got {q.tolist()}")
+        q = self._joint_target(q_rad, 7, "Franka")
         self._enter("joint")
         q = np.clip(q, self._kin.lower_rad, self._kin.upper_rad)
         self._robot.move(self._fr.JointMotion(q, return_when_finished=False), asynchronous=True)

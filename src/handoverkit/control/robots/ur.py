@@ -210,15 +210,8 @@ class URRobot(RealArmDriver):
     def command_effector(self, command: EffectorCommand) -> None:
         self.effector_state()  # raises: no hand driver
 
-    def _enter(self, mode: str) -> None:
-        if self._mode not in (None, mode):
-            self.stop()
-        self._mode = mode
-
     def servo_joints(self, q_rad: NDArray[np.float64]) -> None:
-        q = np.asarray(q_rad, dtype=float)
-        if q.shape != (6,) or not np.all(np.isfinite(q)):
-            raise ConfigError(f"a UR joint target is 6 finite angles, got {q.tolist()}")
+        q = self._joint_target(q_rad, 6, "UR")
         self._enter("servo")
         dt = self.control_period_s
         q0 = self.joint_positions_rad()
