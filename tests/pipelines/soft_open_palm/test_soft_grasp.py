@@ -94,6 +94,12 @@ def test_a_round_box_lays_the_fingers_along_the_giver_hand_first(tilted_box):
     round_first = grasp_rotations(box, hand_x, round_ratio=0.4)
     assert round_first[0][:, 0] @ -hand_x == pytest.approx(1.0)  # fingers toward the giver's wrist
     assert len(grasp_rotations(box, None, round_ratio=0.4)) == 4
+    # fingers within 45 deg of the giver's hand axis only: of the six, the two along the hand and the
+    # seed's pair about the other side (this box's long side lies across the hand)
+    along = grasp_rotations(box, hand_x, round_ratio=0.75, max_across_hand_deg=45.0)
+    assert len(along) == 4 and all(abs(R[:, 0] @ hand_x) == pytest.approx(1.0) for R in along)
+    unknown_hand = grasp_rotations(box, None, round_ratio=0.75, max_across_hand_deg=45.0)  # nothing to filter by
+    assert len(unknown_hand) == 4 and all(np.allclose(a, b) for a, b in zip(unknown_hand, long_first))
 
 
 def test_the_pinch_preshape_is_the_most_closed_pinch_that_clears_the_object():

@@ -56,6 +56,10 @@ class SoftHandoverConfig:
     # seed's "y along the shortest side" is then arbitrary, and the fingers are laid along the
     # giver's hand instead (wrist to middle knuckle, from the keypoints), pointing to its wrist.
     round_ratio: float = 0.75
+    # The most the fingers may point across the giver's hand (deg between the fingers and the hand's
+    # wrist-to-knuckle axis in the plane); 90: any orientation, as the seed. Lower: orientations that
+    # lay the fingers across the hand, whose closing cage can wrap the hand's edge, are not tried.
+    max_across_hand_deg: float = 90.0
     offset_m: float = 0.08  # the seed's "fixed offset" above the box centre (not given there)
     # ... raised where the hand would not clear the object there: the soft hand's fingers and
     # thumb reach up to `Robot.effector.closing_reach_m` (6.5 cm) past the tool point, so over a
@@ -106,6 +110,8 @@ class SoftHandoverConfig:
             raise ConfigError(f"press_while_closing_m must be in [0, 0.1] m, got {self.press_while_closing_m}")
         if not -60.0 <= self.approach_tilt_deg <= 60.0:
             raise ConfigError(f"approach_tilt_deg must be in [-60, 60] deg, got {self.approach_tilt_deg}")
+        if not 0.0 <= self.max_across_hand_deg <= 90.0:
+            raise ConfigError(f"max_across_hand_deg must be in [0, 90] deg, got {self.max_across_hand_deg}")
         SEGMENTERS.get(self.segmenter)
 
 

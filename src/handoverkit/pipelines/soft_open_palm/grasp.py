@@ -101,7 +101,8 @@ def plan_soft_grasp(world_box: OrientedBox, *, offset_m: float, below_plane_m: f
     return SoftGraspPlan(above=above, deepest=deepest, descent_m=descent, box_center_m=c, hand_normal=n)
 
 
-def grasp_rotations(box: OrientedBox, hand_x_world: NDArray[np.float64] | None, round_ratio: float) -> list[NDArray[np.float64]]:
+def grasp_rotations(box: OrientedBox, hand_x_world: NDArray[np.float64] | None, round_ratio: float,
+                    max_across_hand_deg: float = 90.0) -> list[NDArray[np.float64]]:
     """Tool orientations to try over a world box, best first: the seed's (y along the shortest
     in-plane side, either sign), the same about the other side, and the fingers laid along the
     giver's hand (`hand_x_world`, toward its wrist first); a box whose in-plane sides are within
@@ -118,9 +119,15 @@ def grasp_rotations(box: OrientedBox, hand_x_world: NDArray[np.float64] | None, 
                 along_hand.append(rotation_with_fingers_along(box, sign * hand_x_world))
             except HandoverkitError:
                 pass
-    if major > 0 and minor / major >= round_ratio:
-        return along_hand + seed_rule + swapped
-    return seed_rule + swapped + along_hand
+    ordered = along_hand + seed_rule + swapped if major > 0 and minor / major >= round_ratio else \
+        seed_rule + swapped + along_hand
+    if hand_x_world is None or max_across_hand_deg >= 90.0:
+        return ordered
+    # Fingers laid across the giver's hand reach past its edge, and the closing cage can wrap the
+    # edge itself (soft-hand-iit, Smarties: 306 N on the little finger): such orientations are left out.
+    axis = np.asarray(hand_x_world, float) / np.linalg.norm(hand_x_world)
+    keep = float(np.cos(np.radians(max_across_hand_deg)))
+    return [R for R in ordered if abs(float(R[:, 0] @ axis)) >= keep - 1e-9]
 
 
 def approach_offset_m(box: OrientedBox, *, offset_m: float, closing_reach_m: float, clearance_m: float) -> float:

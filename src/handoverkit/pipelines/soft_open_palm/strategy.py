@@ -126,7 +126,10 @@ class SoftHandover(HandoverStrategy):
                                    clearance_m=cfg.approach_clearance_m)
         hand_x = self.seen.hand_x_world if self.seen is not None else None
         plans = [plan_soft_grasp(box, offset_m=offset, below_plane_m=cfg.below_plane_m, rotation=R,
-                                 tilt_rad=self.approach_tilt_rad) for R in grasp_rotations(box, hand_x, cfg.round_ratio)]
+                                 tilt_rad=self.approach_tilt_rad) for R in grasp_rotations(box, hand_x, cfg.round_ratio, cfg.max_across_hand_deg)]
+        if not plans:
+            raise PlanningError(f"every grasp orientation over the box lays the fingers more than "
+                                f"{cfg.max_across_hand_deg:g} deg across the giver's hand (max_across_hand_deg)")
         tried = []
         for plan in plans:
             reached = reach(robot, (plan.above, self.descent_end(robot, plan)), ik_seeds(robot, IK_SEEDS))
