@@ -82,14 +82,13 @@ import numpy as np
 
 from handoverkit.core.geometry import axis_angle_to_quat, euler_xyz_to_quat
 from handoverkit.sim.effectors.soft import (
-    ARMATURE,
-    DAMPING_RATIO,
     DARK,
     HAND_CONAFFINITY,
     HAND_CONTYPE,
     LIGHT,
     TCP_QUAT,
     add_tendon_motors,
+    hinge,
     soft_hand_model,
 )
 
@@ -144,16 +143,10 @@ LINKS = (("j1", "prox", LINK_M, MASS["phalanx"]), ("j2", "mid", LINK_M, MASS["ph
 THUMB_LINKS = (("j1", "prox", LINK_M, MASS["phalanx"]), ("j2", "tip", TIP_M, MASS["tip"]))
 
 
-def _joint(body: mujoco.MjsBody, name: str, axis, joint_range, stiffness: float) -> None:
-    body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis), range=list(joint_range),
-                   limited=mujoco.mjtLimited.mjLIMITED_TRUE, stiffness=[stiffness, 0, 0], springref=0.0,
-                   armature=ARMATURE, damping=[2 * DAMPING_RATIO * np.sqrt(stiffness * ARMATURE), 0, 0])
-
-
 def _synergy_joint(body, tendon, name: str, axis, joint_range, r: float, balance_rad: float) -> None:
     """A sprung joint on the synergy tendon: pulley PULLEY_M x r, balancing the full pull at `balance_rad`."""
     pulley = PULLEY_M * r
-    _joint(body, name, axis, joint_range, abs(pulley) * CLOSE_FORCE_N / balance_rad)
+    hinge(body, name, axis, joint_range, abs(pulley) * CLOSE_FORCE_N / balance_rad)
     tendon.wrap_joint(name, pulley)
 
 
@@ -203,7 +196,7 @@ def build() -> mujoco.MjSpec:
         knuckle = base.add_body(name=f"{f.prefix}_knuckle", pos=list(np.add(PALM_ORIGIN, f.pos)),
                                 quat=list(euler_xyz_to_quat(*f.rpy)))
         if f.abd_r == 0.0:
-            _joint(knuckle, f"{f.prefix}_j0", (0, 0, 1), ABD_RANGE, ABD_SPRING)
+            hinge(knuckle, f"{f.prefix}_j0", (0, 0, 1), ABD_RANGE, ABD_SPRING)
         else:
             _synergy_joint(knuckle, tendon, f"{f.prefix}_j0", (0, 0, 1), ABD_RANGE, f.abd_r / HALF_MAX, abs(f.abd_r))
         _pad(knuckle, f"{f.prefix}_knuckle", (LINK_M, 0, 0), MASS["knuckle"], DARK)
