@@ -121,7 +121,7 @@ def grasp_rotations(box: OrientedBox, hand_x_world: NDArray[np.float64] | None, 
                 pass
     ordered = along_hand + seed_rule + swapped if major > 0 and minor / major >= round_ratio else \
         seed_rule + swapped + along_hand
-    if hand_x_world is None or max_across_hand_deg >= 90.0:
+    if hand_x_world is None:
         return ordered
     # Fingers laid across the giver's hand reach past its edge, and the closing cage can wrap the
     # edge itself (soft-hand-iit, Smarties: 306 N on the little finger): such orientations are left out.

@@ -176,9 +176,10 @@ class SoftOpenPalm(SoftHandover):
 
     def preshape_command(self, robot: Robot) -> EffectorCommand:
         """The configured pre-shape, else the hand's own (soft-open-palm approaches partially closed)."""
-        own = robot.effector.preshape_closure
-        closure = self.config.preshape if self.config.preshape is not None else DEFAULT_PRESHAPE if own is None else own
-        return SetClosure(closure=closure)
+        closure = self.config.preshape
+        if closure is None:
+            closure = robot.effector.preshape_closure
+        return SetClosure(closure=DEFAULT_PRESHAPE if closure is None else closure)
 
     @property
     def approach_tilt_rad(self) -> float:  # type: ignore[override]  # overrides the base's default value
