@@ -29,7 +29,7 @@ import torch
 from handoverkit.bench.experiments.fed import SITES, TESTS, site_dir
 from handoverkit.learning.hanet.dataset import load_site
 from handoverkit.learning.hanet.federated.simulate import run_simulation
-from handoverkit.learning.hanet.model import RGB_ENCODERS, HANetConfig, load_hanet, save_hanet
+from handoverkit.learning.hanet.model import BACKBONES, RGB_ENCODERS, HANetConfig, load_hanet, save_hanet
 from handoverkit.learning.hanet.predict import SHIPPED_WEIGHTS, WEIGHTS_DIR
 from handoverkit.learning.hanet.train import TrainConfig, evaluate, train_centralised, train_sequential
 
@@ -66,6 +66,10 @@ ap.add_argument("--seed", type=int, default=0)
 ap.add_argument("--rgb-encoder", choices=RGB_ENCODERS, default="resnet",
                 help="colour stream of fed-hanet and central-hanet: resnet (from scratch) or efficientnet-lite0 "
                      "(frozen ImageNet blocks 0-4 and a trained projection; -s16: blocks 0-10, stride 16, upsampled)")
+ap.add_argument("--augment", action="store_true",
+                help="train on samples mirrored and rolled by 45-degree steps (default: as rendered, as the seed)")
+ap.add_argument("--backbone", choices=sorted(BACKBONES), default="cpu",
+                help="HANet backbone of every model: cpu (the default), light, or resnet101 (the seed's)")
 a = ap.parse_args()
 torch.set_num_threads(1)
 command = " ".join([".venv/bin/python scripts/train_hanet.py", *(shlex.quote(x) for x in sys.argv[1:])])
@@ -77,34 +81,39 @@ work = Path(a.work)
 only = set(a.only.split(","))
 print(f"sites {[str(s) for s in sites]}, tests {[t.name for t in tests]}, FL {epochs}E x {rounds}R, "
       f"centralised {a.central_epochs} epochs", flush=True)
-rgb = {"rgb-encoder": a.rgb_encoder}
-fl = {"backbone": "cpu", "schedule": f"{epochs}E x {rounds}R", "trained_on": [str(s) for s in sites]}
+rgb = {"rgb-encoder": a.rgb_encoder, "augment": a.augment}
+fl = {"backbone": a.backbone, "augment": a.augment, "schedule": f"{epochs}E x {rounds}R",
+      "trained_on": [str(s) for s in sites]}
 if "fed" in only:
     t0 = time.perf_counter()
     run_simulation(sites=sites, tests=tests, out=work / "fed", rounds=rounds, local_epochs=epochs,
-                   extra={"backbone": "cpu", **rgb}, timeout_s=3600.0)
+                   extra={"backbone": a.backbone, **rgb}, timeout_s=3600.0)
     _ship("fed-hanet", work / "fed" / "hanet.pt", tests, command, time.perf_counter() - t0, **fl)
 if "fed-depth" in only:
     t0 = time.perf_counter()
     if a.depth_mode == "fed":
         run_simulation(sites=sites, tests=tests, out=work / "fed_depth", rounds=rounds, local_epochs=epochs,
-                       extra={"backbone": "cpu", "depth-only": True}, timeout_s=3600.0)
+                       extra={"backbone": a.backbone, "depth-only": True, "augment": a.augment}, timeout_s=3600.0)
         trained = work / "fed_depth" / "hanet.pt"
     else:
         trained = train_centralised(sites, tests, work / "central_depth",
-                                    model_config=HANetConfig(backbone="cpu", depth_only=True),
-                                    train_config=TrainConfig(epochs=a.central_epochs, seed=a.seed))
+                                    model_config=HANetConfig(backbone=a.backbone, depth_only=True),
+                                    train_config=TrainConfig(epochs=a.central_epochs, seed=a.seed,
+                                                             augment=a.augment))
     _ship("fed-hanet-depth", trained, tests, command, time.perf_counter() - t0, depth_mode=a.depth_mode, **fl)
 if "central" in only:
     t0 = time.perf_counter()
     trained = train_centralised(sites, tests, work / "central",
-                                model_config=HANetConfig(backbone="cpu", rgb_encoder=a.rgb_encoder),
-                                train_config=TrainConfig(epochs=a.central_epochs, seed=a.seed))
-    _ship("central-hanet", trained, tests, command, time.perf_counter() - t0, backbone="cpu",
+                                model_config=HANetConfig(backbone=a.backbone, rgb_encoder=a.rgb_encoder),
+                                train_config=TrainConfig(epochs=a.central_epochs, seed=a.seed,
+                                                         augment=a.augment))
+    _ship("central-hanet", trained, tests, command, time.perf_counter() - t0, backbone=a.backbone,
+          augment=a.augment,
           epochs=a.central_epochs, trained_on=[str(s) for s in sites])
 if a.finetune_orders:
     for order in itertools.permutations((1, 2, 3)):
         name = "finetune-" + "-".join(map(str, order))
-        train_sequential([sites[i - 1] for i in order], tests, work / name, model_config=HANetConfig(backbone="cpu"),
-                         train_config=TrainConfig(epochs=a.finetune_epochs, seed=a.seed), label=name)
+        train_sequential([sites[i - 1] for i in order], tests, work / name, model_config=HANetConfig(backbone=a.backbone),
+                         train_config=TrainConfig(epochs=a.finetune_epochs, seed=a.seed,
+                                                  augment=a.augment), label=name)
         print(f"{name}: {work / name / 'history.jsonl'}", flush=True)

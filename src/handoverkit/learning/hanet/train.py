@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +18,7 @@ import torch
 from torch.nn import functional as F
 
 from handoverkit.core.errors import ConfigError
+from handoverkit.learning.hanet.augment import random_roll
 from handoverkit.learning.hanet.dataset import IGNORE, SiteData, load_site
 from handoverkit.learning.hanet.model import HANet, HANetConfig, build_hanet, graspable_logits, preprocess, save_hanet
 
@@ -31,6 +32,10 @@ class TrainConfig:
     batch_size: int = 5
     epochs: int = 1
     seed: int = 0
+    # Each training sample mirrored and turned by a random multiple of 45 deg (learning/hanet/augment.py),
+    # an exact relabelling of a rolled camera. Off by default (the seed trains on its images as taken):
+    # on the generated sites it did not raise the success on any test set (docs/federated.md).
+    augment: bool = False
 
     def __post_init__(self) -> None:
         if self.lr <= 0 or self.batch_size < 1 or self.epochs < 0:
@@ -59,9 +64,14 @@ def load_sites(folders: Sequence[str | Path]) -> SiteData:
                     depth_m=np.concatenate([s.depth_m for s in sites]), labels=np.concatenate([s.labels for s in sites]))
 
 
-def _batch(data: SiteData, idx: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    rgb, depth = preprocess(torch.from_numpy(data.rgb[idx]), torch.from_numpy(data.depth_m[idx].astype(np.float32)))
-    return rgb, depth, torch.from_numpy(data.labels[idx])
+def _batch(data: SiteData, idx: np.ndarray, rng: np.random.Generator | None = None
+           ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The samples `idx` as network inputs and labels; rolled at random (augment.random_roll) given `rng`."""
+    rgb, depth_m, labels = data.rgb[idx], data.depth_m[idx], data.labels[idx]
+    if rng is not None:
+        rgb, depth_m, labels = random_roll(rgb, depth_m, labels, rng)
+    rgb_t, depth_t = preprocess(torch.from_numpy(rgb), torch.from_numpy(depth_m.astype(np.float32)))
+    return rgb_t, depth_t, torch.from_numpy(labels)
 
 
 def masked_bce(logits: torch.Tensor, labels: torch.Tensor) -> tuple[torch.Tensor, int]:
@@ -84,7 +94,7 @@ def train_epochs(model: HANet, data: SiteData, config: TrainConfig) -> float:
         order = rng.permutation(len(data))
         for start in range(0, len(data), config.batch_size):
             idx = np.sort(order[start:start + config.batch_size])
-            rgb, depth, labels = _batch(data, idx)
+            rgb, depth, labels = _batch(data, idx, rng if config.augment else None)
             loss_sum, n = masked_bce(model(rgb, depth), labels)
             if n == 0:
                 continue
@@ -132,7 +142,7 @@ def train_centralised(train_dirs: Sequence[str | Path], test_dirs: Sequence[str 
     history.write_text("")
     t0 = time.perf_counter()
     for epoch in range(1, train_config.epochs + 1):
-        one = TrainConfig(lr=train_config.lr, batch_size=train_config.batch_size, epochs=1, seed=train_config.seed + epoch)
+        one = replace(train_config, epochs=1, seed=train_config.seed + epoch)
         train_loss = train_epochs(model, data, one)
         if epoch % eval_every == 0 or epoch == train_config.epochs:
             with history.open("a") as f:
@@ -161,8 +171,7 @@ def train_sequential(site_dirs: Sequence[str | Path], test_dirs: Sequence[str | 
     history.write_text("")
     t0 = time.perf_counter()
     for stage, data in enumerate(sites, start=1):
-        cfg = TrainConfig(lr=train_config.lr, batch_size=train_config.batch_size, epochs=train_config.epochs,
-                          seed=train_config.seed + 100 * stage)
+        cfg = replace(train_config, seed=train_config.seed + 100 * stage)
         train_loss = train_epochs(model, data, cfg)
         with history.open("a") as f:
             for name, test in tests.items():

@@ -49,7 +49,8 @@ def train(msg: Message, context: Context) -> Message:
     data = _site(settings, context)
     model = _model(settings, msg)
     loss = train_epochs(model, data, TrainConfig(lr=settings.lr, batch_size=settings.batch_size,
-                                                 epochs=settings.local_epochs, seed=settings.seed + 1000 * server_round + pid))
+                                                 epochs=settings.local_epochs, seed=settings.seed + 1000 * server_round + pid,
+                                                 augment=settings.augment))
     content = RecordDict({"arrays": ArrayRecord(exchanged_state(model)),
                           "metrics": MetricRecord({"train-loss": float(loss), "num-examples": len(data)})})
     return Message(content=content, reply_to=msg)

@@ -44,6 +44,7 @@ class RunSettings:
     fault_partition: int  # test hook: this partition's ClientApp process exits mid-training...
     fault_round: int  # ... in this round (0: never)
     seed: int
+    augment: bool = False  # TrainConfig.augment: each client's samples mirrored and rolled by 45 deg steps
 
     @classmethod
     def from_config(cls, c: Mapping[str, Any]) -> RunSettings:
@@ -56,7 +57,8 @@ class RunSettings:
                     straggler_grace_s=float(c.get("straggler-grace-s", 0.0)),
                     dp_mode=str(c["dp-mode"]), dp_noise_multiplier=float(c["dp-noise-multiplier"]),
                     dp_clipping_norm=float(c["dp-clipping-norm"]), record_dir=str(c["record-dir"]),
-                    fault_partition=int(c["fault-partition"]), fault_round=int(c["fault-round"]), seed=int(c["seed"]))
+                    fault_partition=int(c["fault-partition"]), fault_round=int(c["fault-round"]), seed=int(c["seed"]),
+                    augment=bool(c.get("augment", False)))
         except KeyError as exc:
             raise ConfigError(f"run config lacks {exc.args[0]!r} (see app/pyproject.toml [tool.flwr.app.config])") from None
         if s.rounds < 1 or s.local_epochs < 1 or s.min_clients < 1 or s.round_timeout_s <= 0 or s.straggler_grace_s < 0:
