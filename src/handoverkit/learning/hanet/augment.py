@@ -19,12 +19,8 @@ __all__ = ["roll_sample", "random_roll"]
 _STEP_DEG = 45.0
 
 
-def _check_step() -> None:
-    # The relabelling below assumes the maps are 0, 45, 90, 135 (= -45) deg in that order.
-    assert [t % 180 for t in THETAS_DEG] == [i * _STEP_DEG for i in range(len(THETAS_DEG))]
-
-
-_check_step()
+# The relabelling below assumes the maps are 0, 45, 90, 135 (= -45) deg in that order.
+assert [t % 180 for t in THETAS_DEG] == [i * _STEP_DEG for i in range(len(THETAS_DEG))]
 
 
 def roll_sample(rgb: np.ndarray, depth_m: np.ndarray, labels: np.ndarray, *, turns: int,
